@@ -1,0 +1,5 @@
+//! One module per armctl subcommand; each exposes its clap `Args` and a `run` function
+//! returning the process exit code.
+
+pub mod bench;
+pub mod model;

@@ -1,0 +1,3 @@
+//! armctl: the client library and command implementations for armd.
+
+pub mod cmd;

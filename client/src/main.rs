@@ -1,0 +1,41 @@
+//! armctl: command-line client for armd. Thin: every command lives in `armctl::cmd`.
+
+use std::process::ExitCode;
+
+use armctl::cmd;
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(name = "armctl", version, about = "Command-line client for the armd motion-control service")]
+struct Cli {
+    /// Daemon instance to talk to (iceoryx2 service prefix armd/<instance>/...).
+    #[arg(long, global = true, default_value = "arm0")]
+    instance: String,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Kinematics and dynamics of a robot model at one state.
+    Model(cmd::model::ModelArgs),
+    /// In-process benchmarks.
+    #[command(subcommand)]
+    Bench(cmd::bench::BenchCommand),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Model(args) => cmd::model::run(args),
+        Command::Bench(args) => cmd::bench::run(args),
+    };
+    let _ = &cli.instance;
+    match result {
+        Ok(code) => code,
+        Err(err) => {
+            eprintln!("armctl: {err:#}");
+            ExitCode::from(1)
+        }
+    }
+}

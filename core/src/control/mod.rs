@@ -1,0 +1,64 @@
+//! Controllers.
+//!
+//! Every controller is a plain struct implementing [`Controller`]: construction allocates
+//! whatever it needs, then [`Controller::step`] runs once per control period without
+//! allocating, locking or doing I/O. The model is passed in on every call so that the same
+//! controller value can run against the nominal model live and a perturbed one in tests.
+
+mod diagnostics;
+mod hold;
+mod joint_computed_torque;
+mod reference;
+pub mod registry;
+
+pub use diagnostics::{ControlDiagnostics, ControlMode, Region};
+pub use hold::{Hold, HoldGains};
+pub use joint_computed_torque::{JointComputedTorque, JointGains};
+pub use reference::{JointReference, Reference, TaskReference};
+pub use registry::ControllerTable;
+
+use crate::model::{JVec, RobotModel};
+use nalgebra::Vector6;
+
+/// What the loop hands a controller each cycle.
+#[derive(Clone, Copy, Debug)]
+pub struct ControlInput<const N: usize> {
+    /// Time since the loop started, s.
+    pub t: f64,
+    /// Control period, s.
+    pub dt: f64,
+    /// Measured joint positions, rad (m for prismatic joints).
+    pub q: JVec<N>,
+    /// Measured joint velocities, rad/s.
+    pub qd: JVec<N>,
+    /// Measured joint torques, N m (zeros when the plant has no torque sensing).
+    pub tau_measured: JVec<N>,
+    /// Wrench the environment applies to the end effector as measured by a force sensor,
+    /// `[f; n]` in base coordinates (zeros without a sensor).
+    pub wrench: Vector6<f64>,
+    /// The desired motion sampled for this cycle.
+    pub reference: Reference<N>,
+    /// The end point of the active trajectory (equal to `reference` when holding). Used by
+    /// controllers that replan, such as the hybrid controller at a switch.
+    pub goal: Reference<N>,
+}
+
+/// What a controller returns each cycle.
+#[derive(Clone, Copy, Debug)]
+pub struct ControlOutput<const N: usize> {
+    /// Commanded joint torques, N m, before the daemon's torque guard.
+    pub tau: JVec<N>,
+    /// Values worth recording and plotting (mode, switching variables, errors).
+    pub diagnostics: ControlDiagnostics,
+}
+
+/// A control law.
+pub trait Controller<const N: usize>: Send {
+    /// Registry name, as used by `--controller` and the switch request.
+    fn name(&self) -> &'static str;
+    /// Re-anchor internal state at the measured state (bumpless start or switch). Called
+    /// before the first step and whenever the controller becomes active.
+    fn reset(&mut self, model: &dyn RobotModel<N>, q: &JVec<N>, qd: &JVec<N>);
+    /// One control period.
+    fn step(&mut self, model: &dyn RobotModel<N>, input: &ControlInput<N>) -> ControlOutput<N>;
+}

@@ -1,0 +1,50 @@
+//! Controllers by name.
+//!
+//! The daemon builds every available controller once, at start, into a table
+//! ([`ControllerTable`]); switching at run time selects an index and never allocates.
+
+use super::Controller;
+
+/// One named, preconstructed controller.
+pub struct ControllerEntry<const N: usize> {
+    pub name: &'static str,
+    pub controller: Box<dyn Controller<N>>,
+}
+
+/// Every controller the daemon can switch to, built before the loop starts.
+pub struct ControllerTable<const N: usize> {
+    entries: Vec<ControllerEntry<N>>,
+}
+
+impl<const N: usize> Default for ControllerTable<N> {
+    fn default() -> Self {
+        Self { entries: Vec::new() }
+    }
+}
+
+impl<const N: usize> ControllerTable<N> {
+    pub fn push(&mut self, controller: Box<dyn Controller<N>>) {
+        let name = controller.name();
+        self.entries.push(ControllerEntry { name, controller });
+    }
+
+    pub fn index_of(&self, name: &str) -> Option<usize> {
+        self.entries.iter().position(|e| e.name == name)
+    }
+
+    pub fn names(&self) -> impl Iterator<Item = &'static str> + '_ {
+        self.entries.iter().map(|e| e.name)
+    }
+
+    pub fn len(&self) -> usize {
+        self.entries.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.entries.is_empty()
+    }
+
+    pub fn get_mut(&mut self, index: usize) -> Option<&mut dyn Controller<N>> {
+        self.entries.get_mut(index).map(|e| e.controller.as_mut() as &mut dyn Controller<N>)
+    }
+}

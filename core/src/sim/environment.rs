@@ -1,0 +1,26 @@
+//! What acts on the robot besides its actuators.
+
+use crate::model::{JVec, RobotModel};
+use nalgebra::Vector6;
+
+/// External effects on the plant, evaluated at every integration stage.
+pub trait Environment<const N: usize> {
+    /// Wrench `[f; n]` the environment applies to the end effector (base coordinates, moment
+    /// about the end-effector point) at time `t` (s) and state `(q, qd)`.
+    fn wrench(&self, model: &dyn RobotModel<N>, t: f64, q: &JVec<N>, qd: &JVec<N>) -> Vector6<f64>;
+
+    /// Disturbance torque acting directly on the joints, N m.
+    fn joint_disturbance(&self, _t: f64, _q: &JVec<N>, _qd: &JVec<N>) -> JVec<N> {
+        JVec::zeros()
+    }
+}
+
+/// No contact, no disturbance.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct FreeSpace;
+
+impl<const N: usize> Environment<N> for FreeSpace {
+    fn wrench(&self, _: &dyn RobotModel<N>, _: f64, _: &JVec<N>, _: &JVec<N>) -> Vector6<f64> {
+        Vector6::zeros()
+    }
+}
