@@ -1,0 +1,18 @@
+//! Trajectories: waypoints from clients, validation, C2 interpolation, and the executor the
+//! control loop runs every cycle.
+//!
+//! - [`Trajectory`]: validated and preallocated; `sample(t)` is allocation-free.
+//! - [`Spline`] / [`OrientationPath`]: quintic Hermite interpolation (C2), slerp orientation.
+//! - [`TrajectoryError`]: why a trajectory was rejected; points 0-based, joints 1-based.
+
+mod error;
+mod orientation;
+mod spline;
+mod validated;
+mod waypoint;
+
+pub use error::{Between, Quantity, RejectCode, TrajectoryError};
+pub use orientation::{OrientationPath, OrientationSample};
+pub use spline::{Spline, SplinePoint};
+pub use validated::{BuildError, Trajectory};
+pub use waypoint::{JointWaypoint, Space, TaskWaypoint, Waypoints};
