@@ -254,3 +254,80 @@ pub(crate) fn solve_spd<const N: usize>(m: JMat<N>, b: JVec<N>) -> JVec<N> {
     }
 }
 
+
+#[cfg(test)]
+mod tests {
+    use crate::model::{puma560, JMat, JVec, RobotModel};
+
+    fn state(seed: u64) -> (JVec<6>, JVec<6>, JVec<6>) {
+        // Small deterministic pseudo-random generator (no dev-dependency needed here).
+        let mut x = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        let mut next = || {
+            x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((x >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        let q = JVec::<6>::from_fn(|_, _| 3.0 * next());
+        let qd = JVec::<6>::from_fn(|_, _| 2.0 * next());
+        let qdd = JVec::<6>::from_fn(|_, _| 5.0 * next());
+        (q, qd, qdd)
+    }
+
+    #[test]
+    fn rnea_equals_mass_matrix_coriolis_and_gravity() {
+        let robot = puma560().to_rigid();
+        for seed in 0..20 {
+            let (q, qd, qdd) = state(seed);
+            let tau = robot.inverse_dynamics(&q, &qd, &qdd, None);
+            let m = robot.mass_matrix(&q);
+            let c = robot.coriolis_matrix(&q, &qd);
+            let expected = m * qdd + c * qd + robot.gravity(&q);
+            assert!((tau - expected).norm() < 1e-10, "{tau} vs {expected}");
+            assert!((robot.coriolis(&q, &qd) - c * qd).norm() < 1e-10);
+        }
+    }
+
+    #[test]
+    fn mdot_minus_two_c_is_skew_symmetric() {
+        let robot = puma560();
+        for seed in 0..20 {
+            let (q, qd, _) = state(seed);
+            let h = 1e-6;
+            let mdot: JMat<6> =
+                (robot.mass_matrix(&(q + qd * h)) - robot.mass_matrix(&(q - qd * h))) / (2.0 * h);
+            let n = mdot - robot.coriolis_matrix(&q, &qd) * 2.0;
+            assert!((n + n.transpose()).norm() < 1e-7, "{}", (n + n.transpose()).norm());
+        }
+    }
+
+    #[test]
+    fn forward_dynamics_inverts_inverse_dynamics() {
+        let robot = puma560();
+        for seed in 0..20 {
+            let (q, qd, qdd) = state(seed);
+            let tau = robot.inverse_dynamics(&q, &qd, &qdd, None);
+            let back = robot.forward_dynamics(&q, &qd, &tau, None);
+            assert!((back - qdd).norm() < 1e-8, "{back} vs {qdd}");
+        }
+    }
+
+    #[test]
+    fn jdot_qd_matches_finite_difference_of_jacobian() {
+        let robot = puma560();
+        for seed in 0..20 {
+            let (q, qd, _) = state(seed);
+            let h = 1e-6;
+            let jd = (robot.jacobian(&(q + qd * h)) - robot.jacobian(&(q - qd * h))) / (2.0 * h);
+            assert!((jd * qd - robot.jdot_qd(&q, &qd)).norm() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn wrench_maps_through_the_jacobian_transpose() {
+        let robot = puma560().to_rigid();
+        let (q, qd, qdd) = state(3);
+        let w = nalgebra::Vector6::new(10.0, -5.0, 3.0, 1.0, 0.5, -2.0);
+        let with = robot.inverse_dynamics(&q, &qd, &qdd, Some(&w));
+        let without = robot.inverse_dynamics(&q, &qd, &qdd, None);
+        assert!((without - with - robot.jacobian(&q).transpose() * w).norm() < 1e-10);
+    }
+}
