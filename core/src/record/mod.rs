@@ -1,5 +1,19 @@
 //! Cycle records and their MCAP schemas and encodings.
+//!
+//! Pure: no files, no clocks. The daemon's recorder writes these bytes into MCAP files and
+//! `armctl replay` reads them back; see `docs/recording.md`.
 
+pub mod cdr;
 mod cycle;
+mod message;
+mod metadata;
+pub mod schema;
+mod topic;
 
 pub use cycle::CycleRecord;
+pub use message::{
+    decode_into_record, decode_joint_state, event_kind, ns_from_stamp, stamp_from_ns, CycleEncoder,
+    JointStateMsg, MessageError, RecordEvent, RecordStatus, BASE_FRAME,
+};
+pub use metadata::{MetadataError, RecordingMetadata, METADATA_NAME};
+pub use topic::Topic;

@@ -1,0 +1,203 @@
+//! ros2msg schema texts of every recorded message.
+//!
+//! MCAP's `ros2msg` schema encoding is the message definition followed by the definitions of
+//! every type it uses, each introduced by a line of 80 `=` and a `MSG: pkg/Type` line (the
+//! format `ros2 bag` writes and that Foxglove and `mcap-ros2-support` parse). Types are always
+//! written fully qualified (`std_msgs/Header`, never `Header`) so that no reader has to resolve
+//! names relative to a package.
+
+/// Schema encoding name for MCAP.
+pub const SCHEMA_ENCODING: &str = "ros2msg";
+/// Message encoding name for MCAP.
+pub const MESSAGE_ENCODING: &str = "cdr";
+
+const TIME: &str = "int32 sec\nuint32 nanosec\n";
+const HEADER: &str = "builtin_interfaces/Time stamp\nstring frame_id\n";
+const POINT: &str = "float64 x\nfloat64 y\nfloat64 z\n";
+const QUATERNION: &str = "float64 x\nfloat64 y\nfloat64 z\nfloat64 w\n";
+const POSE: &str = "geometry_msgs/Point position\ngeometry_msgs/Quaternion orientation\n";
+const VECTOR3: &str = "float64 x\nfloat64 y\nfloat64 z\n";
+const WRENCH: &str = "geometry_msgs/Vector3 force\ngeometry_msgs/Vector3 torque\n";
+
+const JOINT_STATE: &str = "\
+std_msgs/Header header
+string[] name
+float64[] position
+float64[] velocity
+float64[] effort
+";
+
+const POSE_STAMPED: &str = "std_msgs/Header header\ngeometry_msgs/Pose pose\n";
+const WRENCH_STAMPED: &str = "std_msgs/Header header\ngeometry_msgs/Wrench wrench\n";
+
+const JOINT_REFERENCE: &str = "\
+# Desired joint motion sampled for one control cycle (rad, rad/s, rad/s^2; m for prismatic
+# joints). NaN when the active reference is in task space.
+std_msgs/Header header
+string[] name
+float64[] position
+float64[] velocity
+float64[] acceleration
+";
+
+const CONTROLLER_STATE: &str = "\
+# What the active controller reported in one control cycle.
+uint8 MODE_HOLD=0
+uint8 MODE_JOINT=1
+uint8 MODE_TASK=2
+uint8 MODE_DAMPED_LEAST_SQUARES=3
+uint8 REGION_NONE=0
+uint8 REGION_OMEGA0=1
+uint8 REGION_OMEGA1=2
+uint8 REGION_OMEGA2=3
+std_msgs/Header header
+# Registry name of the active controller and its index in the daemon's controller table.
+string controller
+uint8 controller_index
+# Continuous control law (MODE_*) and workspace region (REGION_*).
+uint8 mode
+uint8 region
+# Switching variables of the hybrid controller (1 = damping on, 1 = joint-level control).
+float64 ms1
+float64 ms2
+# Singular-condition values gamma_b, gamma_i, gamma_w (NaN if unused).
+float64[3] gamma
+# Damping factor of the damped least-squares inverse.
+float64 lambda
+# Norms of the task position error (m) and joint position error (rad); NaN if not computed.
+float64 task_error
+float64 joint_error
+# Torque the controller asked for, N m, before the daemon's torque guard.
+float64[] tau_requested
+# Active trajectory (0 = none) and its progress in [0, 1].
+uint64 trajectory_id
+float64 trajectory_progress
+";
+
+const CYCLE_TIMING: &str = "\
+# Timing of one control cycle.
+std_msgs/Header header
+# Sequence number of the joint-state sample used.
+uint64 state_seq
+# Wake-up latency after the cycle's deadline and compute time of the cycle, ns.
+uint32 wake_latency_ns
+uint32 compute_ns
+bool deadline_miss
+# Bit 0 deadline missed, 1 state sample stale, 2 torque clamped, 3 torque rate-limited,
+# 4 fault hold.
+uint32 flags
+";
+
+const EVENT: &str = "\
+# Something that happened in the daemon: trajectory_accepted, trajectory_finished,
+# trajectory_aborted, fault, fault_cleared, controller_switch, recording_started,
+# recording_stopped, recorder_drops.
+std_msgs/Header header
+uint64 cycle
+string kind
+string detail
+";
+
+const STATUS: &str = "\
+# Daemon status at a lower rate than the cycle topics.
+std_msgs/Header header
+uint64 cycles
+string state
+string controller
+string[] faults
+uint64 deadline_misses
+uint64 recorder_drops
+uint64 trajectory_id
+float64 trajectory_progress
+";
+
+/// One recorded message type.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MessageType {
+    /// Fully qualified ROS 2 name, `pkg/msg/Type`.
+    pub name: &'static str,
+    /// Its own definition.
+    definition: &'static str,
+    /// The types it uses, transitively, as (`pkg/Type`, definition).
+    dependencies: &'static [(&'static str, &'static str)],
+}
+
+impl MessageType {
+    /// The concatenated ros2msg schema text: own definition, then every dependency.
+    pub fn schema_text(&self) -> String {
+        let mut s = String::from(self.definition);
+        for (name, def) in self.dependencies {
+            s.push_str(&"=".repeat(80));
+            s.push('\n');
+            s.push_str("MSG: ");
+            s.push_str(name);
+            s.push('\n');
+            s.push_str(def);
+        }
+        s
+    }
+}
+
+const HEADER_DEPS: [(&str, &str); 2] = [
+    ("std_msgs/Header", HEADER),
+    ("builtin_interfaces/Time", TIME),
+];
+
+pub const JOINT_STATE_TYPE: MessageType = MessageType {
+    name: "sensor_msgs/msg/JointState",
+    definition: JOINT_STATE,
+    dependencies: &HEADER_DEPS,
+};
+
+pub const POSE_STAMPED_TYPE: MessageType = MessageType {
+    name: "geometry_msgs/msg/PoseStamped",
+    definition: POSE_STAMPED,
+    dependencies: &[
+        ("std_msgs/Header", HEADER),
+        ("builtin_interfaces/Time", TIME),
+        ("geometry_msgs/Pose", POSE),
+        ("geometry_msgs/Point", POINT),
+        ("geometry_msgs/Quaternion", QUATERNION),
+    ],
+};
+
+pub const WRENCH_STAMPED_TYPE: MessageType = MessageType {
+    name: "geometry_msgs/msg/WrenchStamped",
+    definition: WRENCH_STAMPED,
+    dependencies: &[
+        ("std_msgs/Header", HEADER),
+        ("builtin_interfaces/Time", TIME),
+        ("geometry_msgs/Wrench", WRENCH),
+        ("geometry_msgs/Vector3", VECTOR3),
+    ],
+};
+
+pub const JOINT_REFERENCE_TYPE: MessageType = MessageType {
+    name: "armd_msgs/msg/JointReference",
+    definition: JOINT_REFERENCE,
+    dependencies: &HEADER_DEPS,
+};
+
+pub const CONTROLLER_STATE_TYPE: MessageType = MessageType {
+    name: "armd_msgs/msg/ControllerState",
+    definition: CONTROLLER_STATE,
+    dependencies: &HEADER_DEPS,
+};
+
+pub const CYCLE_TIMING_TYPE: MessageType = MessageType {
+    name: "armd_msgs/msg/CycleTiming",
+    definition: CYCLE_TIMING,
+    dependencies: &HEADER_DEPS,
+};
+
+pub const EVENT_TYPE: MessageType = MessageType {
+    name: "armd_msgs/msg/Event",
+    definition: EVENT,
+    dependencies: &HEADER_DEPS,
+};
+
+pub const STATUS_TYPE: MessageType = MessageType {
+    name: "armd_msgs/msg/Status",
+    definition: STATUS,
+    dependencies: &HEADER_DEPS,
+};

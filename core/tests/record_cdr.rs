@@ -1,0 +1,295 @@
+//! CDR encoding of recorded messages: byte layout against the XCDR1 rules, round trips of
+//! every per-cycle topic, and clear errors on damaged messages.
+
+use armd_core::control::{ControlDiagnostics, ControlMode, Region};
+use armd_core::record::cdr::{CdrError, CdrReader, CdrWriter};
+use armd_core::record::{
+    decode_into_record, decode_joint_state, CycleEncoder, CycleRecord, RecordEvent, RecordStatus,
+    RecordingMetadata, Topic,
+};
+
+fn sample_record(cycle: u64) -> CycleRecord {
+    let mut r = CycleRecord {
+        cycle,
+        t_ns: 1_000_000 * cycle + 1_234_567_890_123,
+        dof: 6,
+        ..Default::default()
+    };
+    for i in 0..6 {
+        let x = cycle as f64 * 0.001 + i as f64;
+        r.q[i] = x.sin();
+        r.qd[i] = x.cos();
+        r.tau_measured[i] = 10.0 * x;
+        r.q_des[i] = x.sin() + 1e-3;
+        r.qd_des[i] = -x;
+        r.qdd_des[i] = 3.0 * x;
+        r.tau_controller[i] = 100.0 - x;
+        r.tau_command[i] = 90.0 - x;
+    }
+    r.state_seq = cycle + 7;
+    r.ee_position = [0.1, -0.2, 0.3];
+    r.ee_orientation = [0.5, 0.5, -0.5, 0.5];
+    r.ee_position_des = [0.11, -0.21, 0.31];
+    r.ee_orientation_des = [1.0, 0.0, 0.0, 0.0];
+    r.wrench = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0];
+    r.diagnostics = ControlDiagnostics {
+        mode: ControlMode::DampedLeastSquares,
+        region: Region::Omega1,
+        ms1: 1.0,
+        ms2: 0.0,
+        gamma: [0.4, -0.02, f64::NAN],
+        lambda: 0.0125,
+        task_error: 1e-4,
+        joint_error: 2e-4,
+    };
+    r.controller = 1;
+    r.trajectory_id = 42;
+    r.trajectory_progress = 0.25;
+    r.wake_latency_ns = 45_000;
+    r.compute_ns = 12_000;
+    r.flags = CycleRecord::FLAG_DEADLINE_MISS | CycleRecord::FLAG_TORQUE_CLAMPED;
+    r
+}
+
+fn encoder() -> CycleEncoder {
+    CycleEncoder::new(
+        (1..=6).map(|i| format!("joint{i}")).collect(),
+        vec!["hold".into(), "tan2004".into()],
+    )
+}
+
+#[test]
+fn alignment_is_relative_to_the_end_of_the_encapsulation_header() {
+    let mut buf = Vec::new();
+    let mut w = CdrWriter::new(&mut buf);
+    w.u8(7); // body offset 0
+    w.f64(1.5); // aligned to body offset 8 -> buffer offset 12
+    w.string("ab"); // u32 at body 16, "ab\0" at 20..23
+    w.u32(9); // aligned to body 24
+    assert_eq!(buf[..4], [0, 1, 0, 0]);
+    assert_eq!(buf[4], 7);
+    assert_eq!(&buf[5..12], &[0; 7]);
+    assert_eq!(&buf[12..20], &1.5f64.to_le_bytes());
+    assert_eq!(&buf[20..24], &3u32.to_le_bytes());
+    assert_eq!(&buf[24..27], b"ab\0");
+    assert_eq!(buf[27], 0);
+    assert_eq!(&buf[28..32], &9u32.to_le_bytes());
+    assert_eq!(buf.len(), 32);
+}
+
+#[test]
+fn joint_state_layout_matches_ros2_cdr() {
+    // sensor_msgs/JointState{stamp 3 s 5 ns, frame "", name ["a"], position [2.0], velocity [],
+    // effort []} laid out by hand from the XCDR1 rules.
+    let enc = CycleEncoder::new(vec!["a".into()], vec![]);
+    let rec = CycleRecord {
+        t_ns: 3_000_000_005,
+        dof: 1,
+        q: [2.0, 0., 0., 0., 0., 0., 0., 0.],
+        ..Default::default()
+    };
+    let mut buf = Vec::new();
+    enc.encode(Topic::JointStates, &rec, &mut buf);
+    let mut want = vec![0u8, 1, 0, 0];
+    want.extend(3i32.to_le_bytes()); // sec (body 0)
+    want.extend(5u32.to_le_bytes()); // nanosec (body 4)
+    want.extend(1u32.to_le_bytes()); // frame_id length incl. NUL (body 8)
+    want.push(0); // "" (body 12)
+    want.extend([0, 0, 0]); // pad to 16
+    want.extend(1u32.to_le_bytes()); // name count (body 16)
+    want.extend(2u32.to_le_bytes()); // "a\0" (body 20)
+    want.extend(b"a\0"); // body 24..26
+    want.extend([0, 0]); // pad to 28
+    want.extend(1u32.to_le_bytes()); // position count (body 28)
+    want.extend(2.0f64.to_le_bytes()); // body 32
+                                       // velocity and effort carry one element each (dof = 1, zero in the record).
+    want.extend(1u32.to_le_bytes()); // velocity count (body 40)
+    want.extend([0, 0, 0, 0]); // pad body 44 -> 48
+    want.extend(0.0f64.to_le_bytes()); // body 48
+    want.extend(1u32.to_le_bytes()); // effort count (body 56)
+    want.extend([0, 0, 0, 0]); // pad 60 -> 64
+    want.extend(0.0f64.to_le_bytes());
+    assert_eq!(buf, want);
+    let msg = decode_joint_state(&buf).unwrap();
+    assert_eq!(msg.t_ns, 3_000_000_005);
+    assert_eq!(msg.name, vec!["a".to_string()]);
+    assert_eq!(msg.position, vec![2.0]);
+}
+
+fn bits_equal(a: &CycleRecord, b: &CycleRecord) -> bool {
+    // NaN-aware, bit-exact comparison through the Debug of the bit patterns.
+    fn f(x: &[f64]) -> Vec<u64> {
+        x.iter().map(|v| v.to_bits()).collect()
+    }
+    a.cycle == b.cycle
+        && a.t_ns == b.t_ns
+        && a.state_seq == b.state_seq
+        && a.dof == b.dof
+        && f(&a.q) == f(&b.q)
+        && f(&a.qd) == f(&b.qd)
+        && f(&a.tau_measured) == f(&b.tau_measured)
+        && f(&a.q_des) == f(&b.q_des)
+        && f(&a.qd_des) == f(&b.qd_des)
+        && f(&a.qdd_des) == f(&b.qdd_des)
+        && f(&a.tau_controller) == f(&b.tau_controller)
+        && f(&a.tau_command) == f(&b.tau_command)
+        && f(&a.ee_position) == f(&b.ee_position)
+        && f(&a.ee_orientation) == f(&b.ee_orientation)
+        && f(&a.ee_position_des) == f(&b.ee_position_des)
+        && f(&a.ee_orientation_des) == f(&b.ee_orientation_des)
+        && f(&a.wrench) == f(&b.wrench)
+        && a.diagnostics.mode == b.diagnostics.mode
+        && a.diagnostics.region == b.diagnostics.region
+        && f(&[
+            a.diagnostics.ms1,
+            a.diagnostics.ms2,
+            a.diagnostics.lambda,
+            a.diagnostics.task_error,
+            a.diagnostics.joint_error,
+        ]) == f(&[
+            b.diagnostics.ms1,
+            b.diagnostics.ms2,
+            b.diagnostics.lambda,
+            b.diagnostics.task_error,
+            b.diagnostics.joint_error,
+        ])
+        && f(&a.diagnostics.gamma) == f(&b.diagnostics.gamma)
+        && a.controller == b.controller
+        && a.trajectory_id == b.trajectory_id
+        && a.trajectory_progress.to_bits() == b.trajectory_progress.to_bits()
+        && a.wake_latency_ns == b.wake_latency_ns
+        && a.compute_ns == b.compute_ns
+        && a.flags == b.flags
+}
+
+#[test]
+fn every_per_cycle_topic_round_trips_bit_exactly() {
+    let enc = encoder();
+    let mut buf = Vec::new();
+    for cycle in [0u64, 1, 999, 123_456] {
+        let rec = sample_record(cycle);
+        let mut back = CycleRecord {
+            cycle,
+            ..Default::default()
+        };
+        for topic in Topic::PER_CYCLE {
+            enc.encode(topic, &rec, &mut buf);
+            decode_into_record(topic, &buf, &mut back).unwrap();
+        }
+        assert!(
+            bits_equal(&rec, &back),
+            "cycle {cycle}: {rec:?}\n!=\n{back:?}"
+        );
+    }
+}
+
+#[test]
+fn events_status_and_metadata_round_trip() {
+    let mut buf = Vec::new();
+    let ev = RecordEvent::new(5_000_000, 5, "controller_switch", "hold -> tan2004");
+    ev.encode(&mut buf);
+    assert_eq!(RecordEvent::decode(&buf).unwrap(), ev);
+
+    let st = RecordStatus {
+        t_ns: 9,
+        cycles: 10,
+        state: "tracking".into(),
+        controller: "joint".into(),
+        faults: vec!["stale_state".into(), "fault_hold".into()],
+        deadline_misses: 3,
+        recorder_drops: 2,
+        trajectory_id: 4,
+        trajectory_progress: 0.5,
+    };
+    st.encode(&mut buf);
+    assert_eq!(RecordStatus::decode(&buf).unwrap(), st);
+
+    let md = RecordingMetadata {
+        armd_version: "0.1.0".into(),
+        git_revision: "abc".into(),
+        robot: "puma560".into(),
+        joint_names: vec!["j1".into(), "j2".into()],
+        controllers: vec!["hold".into(), "joint".into()],
+        config_toml: "[loop]\nperiod_ms = 1\n".into(),
+        timing_mode: "fast".into(),
+        period_ns: 1_000_000,
+        instance: "arm0".into(),
+        start_unix_ns: 1_700_000_000_000_000_000,
+        file_index: 2,
+    };
+    assert_eq!(RecordingMetadata::from_map(&md.to_map()).unwrap(), md);
+    let mut m = md.to_map();
+    m.remove("robot");
+    assert_eq!(
+        RecordingMetadata::from_map(&m).unwrap_err().to_string(),
+        "recording metadata `armd` has no key `robot`"
+    );
+}
+
+#[test]
+fn damaged_messages_give_errors_that_name_the_field() {
+    let enc = encoder();
+    let rec = sample_record(3);
+    let mut buf = Vec::new();
+    enc.encode(Topic::Controller, &rec, &mut buf);
+    let mut back = CycleRecord {
+        dof: 6,
+        ..Default::default()
+    };
+    let cut = &buf[..buf.len() - 3];
+    let err = decode_into_record(Topic::Controller, cut, &mut back).unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        format!(
+            "/controller: CDR message ends at byte {} but trajectory_progress needs 8 bytes at offset {}",
+            cut.len(),
+            buf.len() - 8
+        )
+    );
+
+    let err = CdrReader::new(&[0, 0, 0, 0]).err().unwrap();
+    assert_eq!(
+        err,
+        CdrError::UnsupportedEncapsulation {
+            found: [0, 0, 0, 0]
+        }
+    );
+
+    // A joint count that disagrees with /joint_states is refused.
+    let mut four = rec;
+    four.dof = 4;
+    enc.encode(Topic::JointCommand, &four, &mut buf);
+    let err = decode_into_record(Topic::JointCommand, &buf, &mut back).unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "/joint_command: effort has 4 joints but /joint_states has 6"
+    );
+}
+
+#[test]
+fn schema_texts_name_every_dependency_once() {
+    for topic in Topic::ALL {
+        let text = topic.message_type().schema_text();
+        let sep = "=".repeat(80);
+        for line in text.lines() {
+            // Every non-primitive field type used must be defined after a separator.
+            let ty = line.split_whitespace().next().unwrap_or("");
+            if line.starts_with('#')
+                || line.starts_with("MSG:")
+                || line.starts_with('=')
+                || line.is_empty()
+            {
+                continue;
+            }
+            let base = ty.trim_end_matches("[]");
+            let base = base.split('[').next().unwrap();
+            if base.contains('/') {
+                assert!(
+                    text.contains(&format!("{sep}\nMSG: {base}\n")),
+                    "{}: {base} not defined",
+                    topic.name()
+                );
+            }
+        }
+    }
+}
