@@ -12,6 +12,7 @@
 use super::chain::SerialChain;
 use super::kinematics::KinematicState;
 use super::spatial::{cross_force, cross_motion, join, SpatialInertia};
+pub(crate) use super::linalg::solve_spd;
 use super::{CycleTerms, JMat, JVec, JointLimits, RobotModel, SingularConditions, TaskSpace};
 use nalgebra::{Isometry3, Vector3, Vector6};
 
@@ -243,17 +244,6 @@ impl<const N: usize> RobotModel<N> for SerialChain<N> {
         }
     }
 }
-
-/// Solve `M x = b` for a symmetric positive-definite `M` by Cholesky. Allocation-free. An
-/// indefinite `M` (only a corrupt model produces one) yields NaN, which every consumer treats
-/// as a fault.
-pub(crate) fn solve_spd<const N: usize>(m: JMat<N>, b: JVec<N>) -> JVec<N> {
-    match m.cholesky() {
-        Some(ch) => ch.solve(&b),
-        None => JVec::repeat(f64::NAN),
-    }
-}
-
 
 #[cfg(test)]
 mod tests {
