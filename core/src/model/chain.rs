@@ -94,7 +94,11 @@ pub struct Joint {
     pub axis: Vector3<f64>,
     /// Added to the joint variable before the motion is applied.
     pub offset: f64,
-    pub fixed: Isometry3<f64>,
+    fixed: Isometry3<f64>,
+    /// `fixed` as a rotation matrix and translation, cached because the kinematic pass runs
+    /// several times per control cycle.
+    fixed_r: Matrix3<f64>,
+    fixed_p: Vector3<f64>,
     pub inertial: Inertial,
     pub drive: Drive,
     pub dh: Option<Dh>,
@@ -107,20 +111,42 @@ impl Joint {
             Translation3::new(dh.a, 0.0, dh.d),
             UnitQuaternion::from_axis_angle(&Vector3::x_axis(), dh.alpha),
         );
-        Self {
-            kind: JointKind::Revolute,
-            axis: Vector3::z(),
-            offset: dh.offset,
-            fixed,
-            inertial,
-            drive,
-            dh: Some(dh),
-        }
+        let mut joint = Self::new(JointKind::Revolute, Vector3::z(), fixed, inertial);
+        joint.offset = dh.offset;
+        joint.drive = drive;
+        joint.dh = Some(dh);
+        joint
     }
 
     /// A joint moving about/along `axis` (frame `i-1`), followed by `fixed`.
     pub fn new(kind: JointKind, axis: Vector3<f64>, fixed: Isometry3<f64>, inertial: Inertial) -> Self {
-        Self { kind, axis: axis.normalize(), offset: 0.0, fixed, inertial, drive: Drive::NONE, dh: None }
+        Self {
+            kind,
+            axis: axis.normalize(),
+            offset: 0.0,
+            fixed,
+            fixed_r: fixed.rotation.to_rotation_matrix().into_inner(),
+            fixed_p: fixed.translation.vector,
+            inertial,
+            drive: Drive::NONE,
+            dh: None,
+        }
+    }
+
+    /// Transform from the moved joint frame to the link frame.
+    pub fn fixed(&self) -> &Isometry3<f64> {
+        &self.fixed
+    }
+
+    pub fn set_fixed(&mut self, fixed: Isometry3<f64>) {
+        self.fixed = fixed;
+        self.fixed_r = fixed.rotation.to_rotation_matrix().into_inner();
+        self.fixed_p = fixed.translation.vector;
+    }
+
+    #[inline(always)]
+    pub(crate) fn fixed_parts(&self) -> (&Matrix3<f64>, &Vector3<f64>) {
+        (&self.fixed_r, &self.fixed_p)
     }
 }
 

@@ -65,8 +65,8 @@ impl<const N: usize> SerialChain<N> {
                 }
             };
             let moved = parent.compose(&motion_r, &motion_p);
-            let fixed_r = joint.fixed.rotation.to_rotation_matrix().into_inner();
-            let frame = moved.compose(&fixed_r, &joint.fixed.translation.vector);
+            let (fixed_r, fixed_p) = joint.fixed_parts();
+            let frame = moved.compose(fixed_r, fixed_p);
             frames[i] = frame;
             parent = frame;
         }
