@@ -115,17 +115,30 @@ impl Quantity {
 pub struct Between {
     /// Time from trajectory start, s.
     pub t: f64,
+    /// In the approach segment the daemon prepended (from the current position to point 0).
+    pub approach: bool,
 }
 
 /// Suffix naming where along the interpolated path a violation happens.
 fn between_suffix(point: &usize, between: &Option<Between>) -> String {
     match between {
+        Some(b) if b.approach => format!(
+            " at t = {:.3} s, in the approach segment before point 0",
+            b.t
+        ),
         Some(b) => format!(
             " at t = {:.3} s, between points {} and {}",
             b.t,
             point,
             point + 1
         ),
+        None => String::new(),
+    }
+}
+
+fn joint_label(joint: &Option<usize>) -> String {
+    match joint {
+        Some(j) => format!(", joint {j}"),
         None => String::new(),
     }
 }
@@ -141,11 +154,14 @@ pub enum TrajectoryError {
         count: usize,
         limit: usize,
     },
-    #[error("point {point}, {what}: value {value} is not a finite number")]
+    #[error(
+        "point {point}{}: {quantity} is {value}, not a finite number",
+        joint_label(joint)
+    )]
     NotFinite {
         point: usize,
         joint: Option<usize>,
-        what: String,
+        quantity: &'static str,
         value: f64,
     },
     #[error("point {point}: time {t:.3} s is before the trajectory start (0)")]

@@ -6,13 +6,21 @@
 //! - [`TrajectoryError`]: why a trajectory was rejected; points 0-based, joints 1-based.
 
 mod error;
+mod executor;
+mod ik;
 mod orientation;
 mod spline;
+mod validate;
 mod validated;
 mod waypoint;
 
 pub use error::{Between, Quantity, RejectCode, TrajectoryError};
+pub use executor::{
+    AbortReason, ExecutionState, Executor, ExecutorConfig, ExecutorOutput, Progress,
+};
+pub use ik::{solve_ik, IkConfig, IkFailure};
 pub use orientation::{OrientationPath, OrientationSample};
 pub use spline::{Spline, SplinePoint};
+pub use validate::{StartPolicy, ValidationConfig, Validator};
 pub use validated::{BuildError, Trajectory};
 pub use waypoint::{JointWaypoint, Space, TaskWaypoint, Waypoints};

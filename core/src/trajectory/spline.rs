@@ -104,6 +104,18 @@ impl<const D: usize> Spline<D> {
         }
     }
 
+    /// The same curve with a knot at rest at `(t, p)` in front of the first one (`t` before
+    /// the first knot time): the daemon's approach segment. The first knot keeps its velocity
+    /// and acceleration, so the joined curve stays C2.
+    pub fn with_rest_knot_before(mut self, t: f64, p: SVector<f64, D>) -> Self {
+        debug_assert!(t < self.t[0]);
+        self.t.insert(0, t);
+        self.p.insert(0, p);
+        self.v.insert(0, SVector::zeros());
+        self.a.insert(0, SVector::zeros());
+        self
+    }
+
     /// Number of knots.
     pub fn len(&self) -> usize {
         self.t.len()
@@ -283,6 +295,66 @@ fn clamped_cubic_derivatives<const D: usize>(
     acc[0] = SVector::zeros();
     acc[n - 1] = SVector::zeros();
     (v, acc)
+}
+
+/// Smallest and largest value of the polynomial `c` (ascending coefficients, up to degree 5)
+/// on `[0, h]`, as `(min, s_min, max, s_max)`. Candidates are the interval ends and the roots
+/// of the derivative, bracketed on a uniform grid and refined by bisection.
+pub(crate) fn poly_extrema(c: &[f64; 6], h: f64) -> (f64, f64, f64, f64) {
+    let eval = |x: f64| c.iter().rev().fold(0.0, |acc, &k| acc * x + k);
+    let deriv = |x: f64| {
+        let mut acc = 0.0;
+        for k in (1..6).rev() {
+            acc = acc * x + k as f64 * c[k];
+        }
+        acc
+    };
+    let mut best = (eval(0.0), 0.0, eval(0.0), 0.0);
+    let mut consider = |s: f64| {
+        let v = eval(s);
+        if v < best.0 {
+            best.0 = v;
+            best.1 = s;
+        }
+        if v > best.2 {
+            best.2 = v;
+            best.3 = s;
+        }
+    };
+    consider(h);
+    const GRID: usize = 16;
+    let mut s0 = 0.0;
+    let mut d0 = deriv(0.0);
+    for k in 1..=GRID {
+        let s1 = h * k as f64 / GRID as f64;
+        let d1 = deriv(s1);
+        if d0 == 0.0 {
+            consider(s0);
+        } else if d0.signum() != d1.signum() {
+            let (mut lo, mut hi, dlo) = (s0, s1, d0);
+            for _ in 0..60 {
+                let mid = 0.5 * (lo + hi);
+                let dm = deriv(mid);
+                if dm.signum() == dlo.signum() {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            consider(0.5 * (lo + hi));
+        }
+        // Sampled values too: catches extrema where the derivative touches zero without
+        // changing sign inside a grid cell.
+        consider(s1);
+        s0 = s1;
+        d0 = d1;
+    }
+    best
+}
+
+/// Derivative coefficients of `c` (padded with zeros to six).
+pub(crate) fn poly_derivative(c: &[f64; 6]) -> [f64; 6] {
+    [c[1], 2.0 * c[2], 3.0 * c[3], 4.0 * c[4], 5.0 * c[5], 0.0]
 }
 
 #[cfg(test)]

@@ -8,6 +8,8 @@ use crate::model::JVec;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3, Vector6};
 
 /// The geometric content of a trajectory.
+// Vec headers only (a few hundred bytes); a trajectory is boxed as a whole anyway.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq)]
 enum Path<const N: usize> {
     Joint(Spline<N>),
@@ -127,6 +129,15 @@ impl<const N: usize> Trajectory<N> {
             path: Path::Joint(Spline::new(t, q, qd, qdd)),
             prepended: 0,
         })
+    }
+
+    /// Wraps a joint spline built by the validator.
+    pub(crate) fn from_joint_spline(id: u64, spline: Spline<N>) -> Self {
+        Self {
+            id,
+            path: Path::Joint(spline),
+            prepended: 0,
+        }
     }
 
     /// Standing still at `q` (what the loop runs when there is nothing to do).

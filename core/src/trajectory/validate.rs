@@ -1,0 +1,611 @@
+//! The validator: turns submitted waypoints into a [`Trajectory`] or a [`TrajectoryError`]
+//! naming the point and joint at fault. Runs in the daemon's request thread, never in the loop.
+//!
+//! Checks, in order (the first failure is reported):
+//! 1. at least one point, at most `max_points`;
+//! 2. per point, in order: joint count, time finite, `>= 0` and strictly increasing, every
+//!    value finite, velocities/accelerations given for all points or none, unit quaternions;
+//! 3. rest at the first and last point (given velocities/accelerations must be zero there);
+//! 4. joint position, velocity and acceleration limits at every waypoint;
+//! 5. task space: every pose reachable (IK from the previous solution, seeded with the
+//!    current position, converges inside the joint limits);
+//! 6. the start: point 0 within `start_tolerance` of the current position, or else (policy
+//!    `approach`) a rest-to-rest approach segment from the current position is prepended;
+//! 7. position, velocity and acceleration limits along the *interpolated* joint path, with the
+//!    exact extremum of every quintic segment (task space: along the joint spline through the
+//!    IK solutions).
+
+use super::error::{Between, Quantity, TrajectoryError};
+use super::ik::{solve_ik, IkConfig};
+use super::spline::{poly_derivative, poly_extrema, Spline};
+use super::validated::Trajectory;
+use super::waypoint::{JointWaypoint, TaskWaypoint, Waypoints};
+use crate::model::{JVec, JointLimits, RobotModel, TaskSpace};
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
+
+/// What to do when point 0 is not where the robot is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StartPolicy {
+    /// Reject the trajectory (`start_mismatch`).
+    Reject,
+    /// Prepend a smooth rest-to-rest approach segment from the current position.
+    Approach,
+}
+
+/// Validator settings (daemon config section `[trajectory]`).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ValidationConfig {
+    /// Largest number of points accepted in one trajectory.
+    pub max_points: usize,
+    pub start_policy: StartPolicy,
+    /// Largest joint distance of point 0 from the current position accepted without an
+    /// approach segment, rad.
+    pub start_tolerance: f64,
+    /// Same for task-space trajectories: position (m) and orientation (rad).
+    pub start_tolerance_m: f64,
+    pub start_tolerance_rad: f64,
+    /// Shortest approach segment, s.
+    pub approach_min_duration: f64,
+    /// Fraction of the velocity and acceleration limits the approach segment may use.
+    pub approach_limit_fraction: f64,
+    /// Largest accepted deviation of a quaternion's norm from 1 (it is then normalised).
+    pub quaternion_tolerance: f64,
+    pub ik: IkConfig,
+}
+
+impl Default for ValidationConfig {
+    fn default() -> Self {
+        Self {
+            max_points: 1_000_000,
+            start_policy: StartPolicy::Approach,
+            start_tolerance: 0.01,
+            start_tolerance_m: 0.002,
+            start_tolerance_rad: 0.01,
+            approach_min_duration: 0.5,
+            approach_limit_fraction: 0.5,
+            quaternion_tolerance: 1e-3,
+            ik: IkConfig::default(),
+        }
+    }
+}
+
+/// Relative slack on limit comparisons (floating-point noise of the interpolation).
+const LIMIT_SLACK: f64 = 1e-9;
+
+/// Names of the task coordinates, 1-based in messages (`joint` field of the error).
+const TASK_COORDINATES: [&str; 7] = ["x", "y", "z", "qw", "qx", "qy", "qz"];
+
+/// Validates waypoints against a robot model and limits.
+pub struct Validator<'a, const N: usize> {
+    model: &'a dyn RobotModel<N>,
+    limits: JointLimits<N>,
+    config: ValidationConfig,
+}
+
+impl<'a, const N: usize> Validator<'a, N> {
+    /// `limits` are usually `*model.limits()`, possibly tightened by the daemon config.
+    pub fn new(
+        model: &'a dyn RobotModel<N>,
+        limits: JointLimits<N>,
+        config: ValidationConfig,
+    ) -> Self {
+        Self {
+            model,
+            limits,
+            config,
+        }
+    }
+
+    pub fn config(&self) -> &ValidationConfig {
+        &self.config
+    }
+
+    pub fn limits(&self) -> &JointLimits<N> {
+        &self.limits
+    }
+
+    /// Validates `waypoints` for a robot currently at `q_now` and builds the trajectory.
+    pub fn validate(
+        &self,
+        id: u64,
+        waypoints: &Waypoints,
+        q_now: &JVec<N>,
+    ) -> Result<Trajectory<N>, TrajectoryError> {
+        match waypoints {
+            Waypoints::Joint(p) => self.validate_joint(id, p, q_now),
+            Waypoints::Task(p) => self.validate_task(id, p, q_now),
+        }
+    }
+
+    fn check_count(&self, n: usize) -> Result<(), TrajectoryError> {
+        if n == 0 {
+            return Err(TrajectoryError::Empty);
+        }
+        if n > self.config.max_points {
+            return Err(TrajectoryError::TooManyPoints {
+                point: self.config.max_points,
+                count: n,
+                limit: self.config.max_points,
+            });
+        }
+        Ok(())
+    }
+
+    pub fn validate_joint(
+        &self,
+        id: u64,
+        pts: &[JointWaypoint],
+        q_now: &JVec<N>,
+    ) -> Result<Trajectory<N>, TrajectoryError> {
+        self.check_count(pts.len())?;
+        let has_qd = pts[0].qd.is_some();
+        let has_qdd = pts[0].qdd.is_some();
+        for (i, p) in pts.iter().enumerate() {
+            if p.dof != N {
+                return Err(TrajectoryError::JointCount {
+                    point: i,
+                    got: p.dof,
+                    expected: N,
+                });
+            }
+            check_time(i, p.t, if i > 0 { Some(pts[i - 1].t) } else { None })?;
+            check_finite_joints::<N>(i, "position", &p.q)?;
+            check_presence(i, "velocities", has_qd, p.qd.is_some())?;
+            check_presence(i, "accelerations", has_qdd, p.qdd.is_some())?;
+            if let Some(v) = &p.qd {
+                check_finite_joints::<N>(i, "velocity", v)?;
+            }
+            if let Some(a) = &p.qdd {
+                check_finite_joints::<N>(i, "acceleration", a)?;
+            }
+        }
+        let last = pts.len() - 1;
+        for i in [0, last] {
+            check_rest(i, Quantity::Velocity, pts[i].qd.as_ref().map(|v| &v[..N]))?;
+            check_rest(
+                i,
+                Quantity::Acceleration,
+                pts[i].qdd.as_ref().map(|v| &v[..N]),
+            )?;
+        }
+        for (i, p) in pts.iter().enumerate() {
+            self.check_waypoint_limits(i, &p.q, p.qd.as_ref(), p.qdd.as_ref())?;
+        }
+
+        let q: Vec<JVec<N>> = pts.iter().map(|p| JVec::from_fn(|j, _| p.q[j])).collect();
+        let qd = has_qd.then(|| {
+            pts.iter()
+                .map(|p| JVec::from_fn(|j, _| p.qd.unwrap_or_default()[j]))
+                .collect()
+        });
+        let qdd = has_qdd.then(|| {
+            pts.iter()
+                .map(|p| JVec::from_fn(|j, _| p.qdd.unwrap_or_default()[j]))
+                .collect()
+        });
+        let (shift, approach) = self.plan_start(&q[0], q_now, pts[0].t)?;
+        let t: Vec<f64> = pts.iter().map(|p| p.t + shift).collect();
+        let mut spline = Spline::new(t, q, qd, qdd);
+        let mut prepended = 0;
+        if approach {
+            spline = spline.with_rest_knot_before(0.0, *q_now);
+            prepended = 1;
+        }
+        self.check_interpolated(&spline, prepended)?;
+        Ok(Trajectory::from_joint_spline(id, spline).with_prepended(prepended))
+    }
+
+    pub fn validate_task(
+        &self,
+        id: u64,
+        pts: &[TaskWaypoint],
+        q_now: &JVec<N>,
+    ) -> Result<Trajectory<N>, TrajectoryError> {
+        self.check_count(pts.len())?;
+        let has_v = pts[0].velocity.is_some();
+        let has_a = pts[0].acceleration.is_some();
+        let mut orientation = Vec::with_capacity(pts.len());
+        for (i, p) in pts.iter().enumerate() {
+            check_time(i, p.t, if i > 0 { Some(pts[i - 1].t) } else { None })?;
+            for (k, &x) in p.position.iter().chain(&p.orientation).enumerate() {
+                if !x.is_finite() {
+                    return Err(TrajectoryError::NotFinite {
+                        point: i,
+                        joint: None,
+                        quantity: coordinate_name(k),
+                        value: x,
+                    });
+                }
+            }
+            check_presence(i, "velocities", has_v, p.velocity.is_some())?;
+            check_presence(i, "accelerations", has_a, p.acceleration.is_some())?;
+            for (quantity, v) in [("velocity", &p.velocity), ("acceleration", &p.acceleration)] {
+                if let Some(v) = v {
+                    if let Some(&x) = v.iter().find(|x| !x.is_finite()) {
+                        return Err(TrajectoryError::NotFinite {
+                            point: i,
+                            joint: None,
+                            quantity,
+                            value: x,
+                        });
+                    }
+                }
+            }
+            let [w, x, y, z] = p.orientation;
+            let quat = Quaternion::new(w, x, y, z);
+            let norm = quat.norm();
+            if (norm - 1.0).abs() > self.config.quaternion_tolerance {
+                return Err(TrajectoryError::NotUnitQuaternion {
+                    point: i,
+                    norm,
+                    tolerance: self.config.quaternion_tolerance,
+                });
+            }
+            orientation.push(UnitQuaternion::from_quaternion(quat));
+        }
+        let last = pts.len() - 1;
+        for i in [0, last] {
+            check_rest(
+                i,
+                Quantity::Velocity,
+                pts[i].velocity.as_ref().map(|v| &v[..]),
+            )?;
+            check_rest(
+                i,
+                Quantity::Acceleration,
+                pts[i].acceleration.as_ref().map(|v| &v[..]),
+            )?;
+        }
+
+        // Reachability: IK from the previous solution, starting at the current position.
+        let mut solutions: Vec<JVec<N>> = Vec::with_capacity(pts.len() + 1);
+        let mut seed = *q_now;
+        for (i, p) in pts.iter().enumerate() {
+            let target = Isometry3::from_parts(
+                Translation3::from(Vector3::from(p.position)),
+                orientation[i],
+            );
+            let q = solve_ik(self.model, &target, &seed, &self.config.ik).map_err(|f| TrajectoryError::Unreachable {
+                point: i,
+                joint: None,
+                reason: format!(
+                    "inverse kinematics did not converge inside the joint limits (position error {:.4} m, orientation error {:.4} rad after {} iterations)",
+                    f.position_error, f.orientation_error, f.iterations
+                ),
+            })?;
+            solutions.push(q);
+            seed = q;
+        }
+
+        let start_pose = self.model.fk(q_now);
+        let (dist, angle) = pose_distance(
+            &start_pose,
+            &pts[0].position,
+            &orientation[0],
+            self.model.task_space(),
+        );
+        let matches =
+            dist <= self.config.start_tolerance_m && angle <= self.config.start_tolerance_rad;
+        let (shift, approach) = if matches {
+            (0.0, false)
+        } else {
+            match self.config.start_policy {
+                StartPolicy::Reject => {
+                    return Err(TrajectoryError::StartPoseMismatch {
+                        distance: dist,
+                        angle,
+                        tolerance_m: self.config.start_tolerance_m,
+                        tolerance_rad: self.config.start_tolerance_rad,
+                    })
+                }
+                StartPolicy::Approach => {
+                    (self.approach_shift(&solutions[0], q_now, pts[0].t), true)
+                }
+            }
+        };
+        let mut t: Vec<f64> = pts.iter().map(|p| p.t + shift).collect();
+        let mut position: Vec<Vector3<f64>> =
+            pts.iter().map(|p| Vector3::from(p.position)).collect();
+        let mut velocity: Option<Vec<Vector3<f64>>> = has_v.then(|| {
+            pts.iter()
+                .map(|p| Vector3::from(p.velocity.unwrap_or_default()))
+                .collect()
+        });
+        let mut acceleration: Option<Vec<Vector3<f64>>> = has_a.then(|| {
+            pts.iter()
+                .map(|p| Vector3::from(p.acceleration.unwrap_or_default()))
+                .collect()
+        });
+        let mut prepended = 0;
+        if approach {
+            t.insert(0, 0.0);
+            position.insert(0, start_pose.translation.vector);
+            orientation.insert(0, start_pose.rotation);
+            solutions.insert(0, *q_now);
+            for v in velocity.iter_mut().chain(acceleration.iter_mut()) {
+                v.insert(0, Vector3::zeros());
+            }
+            prepended = 1;
+        }
+        let traj = Trajectory::from_task_knots(
+            id,
+            t,
+            position,
+            velocity,
+            acceleration,
+            &orientation,
+            solutions,
+        )
+        .map_err(|e| TrajectoryError::Malformed {
+            point: None,
+            joint: None,
+            message: e.to_string(),
+        })?;
+        self.check_interpolated(traj.joint_spline(), prepended)?;
+        Ok(traj.with_prepended(prepended))
+    }
+
+    /// Position at the waypoint (exact message of the issue), then given velocities and
+    /// accelerations.
+    fn check_waypoint_limits(
+        &self,
+        i: usize,
+        q: &[f64; crate::MAX_DOF],
+        qd: Option<&[f64; crate::MAX_DOF]>,
+        qdd: Option<&[f64; crate::MAX_DOF]>,
+    ) -> Result<(), TrajectoryError> {
+        let l = &self.limits;
+        for j in 0..N {
+            self.check_value(i, j, Quantity::Position, q[j], l.q_min[j], l.q_max[j], None)?;
+        }
+        if let Some(v) = qd {
+            for j in 0..N {
+                self.check_value(
+                    i,
+                    j,
+                    Quantity::Velocity,
+                    v[j],
+                    -l.qd_max[j],
+                    l.qd_max[j],
+                    None,
+                )?;
+            }
+        }
+        if let Some(a) = qdd {
+            for j in 0..N {
+                self.check_value(
+                    i,
+                    j,
+                    Quantity::Acceleration,
+                    a[j],
+                    -l.qdd_max[j],
+                    l.qdd_max[j],
+                    None,
+                )?;
+            }
+        }
+        Ok(())
+    }
+
+    fn check_value(
+        &self,
+        point: usize,
+        j: usize,
+        quantity: Quantity,
+        value: f64,
+        min: f64,
+        max: f64,
+        between: Option<Between>,
+    ) -> Result<(), TrajectoryError> {
+        let slack_lo = LIMIT_SLACK * (1.0 + min.abs());
+        let slack_hi = LIMIT_SLACK * (1.0 + max.abs());
+        if value < min - slack_lo || value > max + slack_hi {
+            return Err(TrajectoryError::Limit {
+                point,
+                joint: j + 1,
+                quantity,
+                value,
+                min,
+                max,
+                between,
+            });
+        }
+        Ok(())
+    }
+
+    /// How much later than submitted the client's points run (approach needed) and whether an
+    /// approach segment is needed at all.
+    fn plan_start(
+        &self,
+        q0: &JVec<N>,
+        q_now: &JVec<N>,
+        t0: f64,
+    ) -> Result<(f64, bool), TrajectoryError> {
+        let worst = (0..N).max_by(|&a, &b| {
+            (q0[a] - q_now[a])
+                .abs()
+                .total_cmp(&(q0[b] - q_now[b]).abs())
+        });
+        let Some(j) = worst else {
+            return Ok((0.0, false));
+        };
+        if (q0[j] - q_now[j]).abs() <= self.config.start_tolerance {
+            return Ok((0.0, false));
+        }
+        match self.config.start_policy {
+            StartPolicy::Reject => Err(TrajectoryError::StartMismatch {
+                joint: j + 1,
+                start: q0[j],
+                current: q_now[j],
+                tolerance: self.config.start_tolerance,
+            }),
+            StartPolicy::Approach => Ok((self.approach_shift(q0, q_now, t0), true)),
+        }
+    }
+
+    /// Shift of the client's times so that the approach segment from `q_now` to `q0` stays
+    /// within `approach_limit_fraction` of the velocity and acceleration limits. A
+    /// rest-to-rest quintic over `T` peaks at `1.875 d / T` velocity and `5.7735 d / T^2`
+    /// acceleration.
+    fn approach_shift(&self, q0: &JVec<N>, q_now: &JVec<N>, t0: f64) -> f64 {
+        let f = self.config.approach_limit_fraction;
+        let mut duration = self.config.approach_min_duration;
+        for j in 0..N {
+            let d = (q0[j] - q_now[j]).abs();
+            let v = f * self.limits.qd_max[j];
+            let a = f * self.limits.qdd_max[j];
+            if v.is_finite() && v > 0.0 {
+                duration = duration.max(1.875 * d / v);
+            }
+            if a.is_finite() && a > 0.0 {
+                duration = duration.max((5.7735 * d / a).sqrt());
+            }
+        }
+        (duration - t0).max(0.0)
+    }
+
+    /// Limits along every segment of the interpolated joint path (exact polynomial extrema).
+    fn check_interpolated(
+        &self,
+        spline: &Spline<N>,
+        prepended: usize,
+    ) -> Result<(), TrajectoryError> {
+        let l = &self.limits;
+        let times = spline.times();
+        for i in 0..times.len().saturating_sub(1) {
+            let approach = i < prepended;
+            let point = i.saturating_sub(prepended);
+            for j in 0..N {
+                let (h, c) = spline.coefficients(i, j);
+                let dc = poly_derivative(&c);
+                let ddc = poly_derivative(&dc);
+                let checks = [
+                    (Quantity::Position, &c, l.q_min[j], l.q_max[j]),
+                    (Quantity::Velocity, &dc, -l.qd_max[j], l.qd_max[j]),
+                    (Quantity::Acceleration, &ddc, -l.qdd_max[j], l.qdd_max[j]),
+                ];
+                for (quantity, poly, min, max) in checks {
+                    let (lo, s_lo, hi, s_hi) = poly_extrema(poly, h);
+                    let (value, s) = if lo < min { (lo, s_lo) } else { (hi, s_hi) };
+                    let at_knot = s <= 0.0 || s >= h;
+                    // A violation exactly at a client waypoint is reported as at that point.
+                    let (point, between) = match (at_knot, approach) {
+                        (true, _) if s >= h => (i + 1 - prepended.min(i + 1), None),
+                        (true, false) => (point, None),
+                        _ => (
+                            point,
+                            Some(Between {
+                                t: times[i] + s,
+                                approach,
+                            }),
+                        ),
+                    };
+                    self.check_value(point, j, quantity, value, min, max, between)?;
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+fn coordinate_name(k: usize) -> &'static str {
+    match TASK_COORDINATES.get(k) {
+        Some(&"x") => "coordinate x",
+        Some(&"y") => "coordinate y",
+        Some(&"z") => "coordinate z",
+        Some(&"qw") => "coordinate qw",
+        Some(&"qx") => "coordinate qx",
+        Some(&"qy") => "coordinate qy",
+        _ => "coordinate qz",
+    }
+}
+
+fn check_time(i: usize, t: f64, previous: Option<f64>) -> Result<(), TrajectoryError> {
+    if !t.is_finite() {
+        return Err(TrajectoryError::NotFinite {
+            point: i,
+            joint: None,
+            quantity: "time",
+            value: t,
+        });
+    }
+    if t < 0.0 {
+        return Err(TrajectoryError::NegativeTime { point: i, t });
+    }
+    if let Some(previous) = previous {
+        if t <= previous {
+            return Err(TrajectoryError::TimeNotIncreasing {
+                point: i,
+                t,
+                previous,
+            });
+        }
+    }
+    Ok(())
+}
+
+fn check_finite_joints<const N: usize>(
+    i: usize,
+    quantity: &'static str,
+    v: &[f64; crate::MAX_DOF],
+) -> Result<(), TrajectoryError> {
+    match v[..N].iter().position(|x| !x.is_finite()) {
+        Some(j) => Err(TrajectoryError::NotFinite {
+            point: i,
+            joint: Some(j + 1),
+            quantity,
+            value: v[j],
+        }),
+        None => Ok(()),
+    }
+}
+
+fn check_presence(i: usize, what: &str, first: bool, this: bool) -> Result<(), TrajectoryError> {
+    if first == this {
+        return Ok(());
+    }
+    let message = if first {
+        format!("point {i}: {what} given for point 0 but not for this point (give them for every point or none)")
+    } else {
+        format!("point {i}: {what} given for this point but not for point 0 (give them for every point or none)")
+    };
+    Err(TrajectoryError::Malformed {
+        point: Some(i),
+        joint: None,
+        message,
+    })
+}
+
+fn check_rest(i: usize, quantity: Quantity, values: Option<&[f64]>) -> Result<(), TrajectoryError> {
+    if let Some(values) = values {
+        if let Some((j, &value)) = values.iter().enumerate().find(|(_, v)| **v != 0.0) {
+            return Err(TrajectoryError::NotAtRest {
+                point: i,
+                joint: j + 1,
+                quantity,
+                value,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Position and orientation distance between a pose and a waypoint, in the robot's task
+/// coordinates.
+fn pose_distance(
+    pose: &Isometry3<f64>,
+    p: &[f64; 3],
+    q: &UnitQuaternion<f64>,
+    space: TaskSpace,
+) -> (f64, f64) {
+    let d = Vector3::from(*p) - pose.translation.vector;
+    let r = (q * pose.rotation.inverse()).scaled_axis();
+    match space {
+        TaskSpace::Spatial => (d.norm(), r.norm()),
+        TaskSpace::Planar { orientation } => {
+            (d[0].hypot(d[1]), if orientation { r[2].abs() } else { 0.0 })
+        }
+    }
+}
