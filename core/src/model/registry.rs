@@ -1,0 +1,147 @@
+//! Robots by name, and a way to run code that is generic over the joint count on any of
+//! them.
+//!
+//! [`AnyRobot`] holds one model per shape (joint count and kind of model), so generic code
+//! is instantiated once per shape, not once per robot:
+//!
+//! ```
+//! use armd_core::model::{robot_by_name, RobotModel};
+//! use armd_core::with_robot;
+//!
+//! fn dof<const N: usize>(m: &impl RobotModel<N>) -> usize { N }
+//! let robot = robot_by_name("elbow2").unwrap();
+//! assert_eq!(with_robot!(&robot, m => dof(m)), 2);
+//! ```
+
+use super::{
+    ddarm, elbow2, hyriso, puma560, puma560_singular_conditions, Hyriso, JVec, RobotFile,
+    RobotFileError, RobotModel, SerialChain,
+};
+
+/// Every name [`robot_by_name`] accepts, in the order listed in errors and help texts.
+pub const ROBOT_NAMES: [&str; 4] = ["puma560", "elbow2", "ddarm", "hyriso"];
+
+/// A robot name that is not in [`ROBOT_NAMES`].
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown robot '{name}' (known robots: puma560, elbow2, ddarm, hyriso)")]
+pub struct UnknownRobotError {
+    pub name: String,
+}
+
+/// Why [`AnyRobot::from_toml_str`] failed.
+#[derive(Debug, PartialEq, thiserror::Error)]
+pub enum AnyRobotFileError {
+    #[error(transparent)]
+    File(#[from] RobotFileError),
+    #[error("robot file '{name}': {links} links; supported serial chains have 2 or 6 links")]
+    UnsupportedJointCount { name: String, links: usize },
+}
+
+/// One robot model of any supported shape.
+#[derive(Clone, Debug)]
+pub enum AnyRobot {
+    /// Two-joint serial chains (elbow2, ddarm, planar two-link robot files).
+    Serial2(SerialChain<2>),
+    /// Six-joint serial chains (puma560, six-link robot files).
+    Serial6(SerialChain<6>),
+    /// The 2R2S hybrid rigid-soft robot (6 configuration variables).
+    Hyriso(Box<Hyriso>),
+}
+
+/// The model registered under `name`.
+pub fn robot_by_name(name: &str) -> Result<AnyRobot, UnknownRobotError> {
+    match name {
+        "puma560" => Ok(AnyRobot::Serial6(puma560())),
+        "elbow2" => Ok(AnyRobot::Serial2(elbow2())),
+        "ddarm" => Ok(AnyRobot::Serial2(ddarm())),
+        "hyriso" => Ok(AnyRobot::Hyriso(Box::new(hyriso()))),
+        _ => Err(UnknownRobotError {
+            name: name.to_string(),
+        }),
+    }
+}
+
+/// Code generic over the joint count, run by [`AnyRobot::visit`].
+pub trait RobotVisitor {
+    type Output;
+    fn visit<const N: usize>(self, model: &dyn RobotModel<N>) -> Self::Output;
+}
+
+impl AnyRobot {
+    /// A serial chain from a robot file in the format of `core/data/puma560.toml` (2 or 6
+    /// revolute DH links). A six-link file named `puma560` gets the PUMA's singular
+    /// conditions.
+    pub fn from_toml_str(text: &str) -> Result<AnyRobot, AnyRobotFileError> {
+        let file = RobotFile::from_toml_str(text)?;
+        match file.dof() {
+            2 => Ok(AnyRobot::Serial2(file.to_chain::<2>()?)),
+            6 => {
+                let chain = file.to_chain::<6>()?;
+                Ok(AnyRobot::Serial6(if file.name == "puma560" {
+                    chain.with_singular_conditions(puma560_singular_conditions)
+                } else {
+                    chain
+                }))
+            }
+            links => Err(AnyRobotFileError::UnsupportedJointCount {
+                name: file.name,
+                links,
+            }),
+        }
+    }
+
+    /// Registry name of the robot.
+    pub fn name(&self) -> &str {
+        crate::with_robot!(self, m => m.name())
+    }
+
+    /// Number of configuration variables (joints).
+    pub fn dof(&self) -> usize {
+        match self {
+            AnyRobot::Serial2(_) => 2,
+            AnyRobot::Serial6(_) | AnyRobot::Hyriso(_) => 6,
+        }
+    }
+
+    /// The same robot without armature and friction (and, for hyriso, without the soft
+    /// segments' stiffness and damping).
+    pub fn to_rigid(&self) -> AnyRobot {
+        match self {
+            AnyRobot::Serial2(m) => AnyRobot::Serial2(m.to_rigid()),
+            AnyRobot::Serial6(m) => AnyRobot::Serial6(m.to_rigid()),
+            AnyRobot::Hyriso(m) => AnyRobot::Hyriso(Box::new(m.to_rigid())),
+        }
+    }
+
+    /// Run generic code on the model.
+    pub fn visit<V: RobotVisitor>(&self, visitor: V) -> V::Output {
+        match self {
+            AnyRobot::Serial2(m) => visitor.visit::<2>(m),
+            AnyRobot::Serial6(m) => visitor.visit::<6>(m),
+            AnyRobot::Hyriso(m) => visitor.visit::<6>(m.as_ref()),
+        }
+    }
+}
+
+/// `with_robot!(robot_ref, m => expr)`: evaluate `expr` with `m` bound to the concrete model
+/// inside an `&AnyRobot` (a `&SerialChain<N>` or `&Hyriso`, both `RobotModel<N>`). `expr` is
+/// compiled once per shape, so it may call functions generic over `const N: usize`.
+#[macro_export]
+macro_rules! with_robot {
+    ($robot:expr, $m:ident => $body:expr) => {
+        match $robot {
+            $crate::model::AnyRobot::Serial2($m) => $body,
+            $crate::model::AnyRobot::Serial6($m) => $body,
+            $crate::model::AnyRobot::Hyriso(boxed) => {
+                let $m: &$crate::model::Hyriso = &**boxed;
+                $body
+            }
+        }
+    };
+}
+
+/// Parse-free helper for callers holding a slice: the joint vector of a robot with `N`
+/// joints, or `None` when the slice has the wrong length.
+pub fn joint_vector<const N: usize>(values: &[f64]) -> Option<JVec<N>> {
+    (values.len() == N).then(|| JVec::<N>::from_column_slice(values))
+}
