@@ -7,6 +7,7 @@
 
 mod error;
 mod executor;
+mod file;
 mod ik;
 mod orientation;
 mod spline;
@@ -18,6 +19,7 @@ pub use error::{Between, Quantity, RejectCode, TrajectoryError};
 pub use executor::{
     AbortReason, ExecutionState, Executor, ExecutorConfig, ExecutorOutput, Progress,
 };
+pub use file::{joint_csv, parse_trajectory, task_csv, FileError};
 pub use ik::{solve_ik, IkConfig, IkFailure};
 pub use orientation::{OrientationPath, OrientationSample};
 pub use spline::{Spline, SplinePoint};

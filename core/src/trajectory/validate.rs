@@ -259,6 +259,23 @@ impl<'a, const N: usize> Validator<'a, N> {
             )?;
         }
 
+        let start_pose = self.model.fk(q_now);
+        let (dist, angle) = pose_distance(
+            &start_pose,
+            &pts[0].position,
+            &orientation[0],
+            self.model.task_space(),
+        );
+        let matches =
+            dist <= self.config.start_tolerance_m && angle <= self.config.start_tolerance_rad;
+        if !matches && self.config.start_policy == StartPolicy::Reject {
+            return Err(TrajectoryError::StartPoseMismatch {
+                distance: dist,
+                angle,
+                tolerance_m: self.config.start_tolerance_m,
+                tolerance_rad: self.config.start_tolerance_rad,
+            });
+        }
         // Reachability: IK from the previous solution, starting at the current position.
         let mut solutions: Vec<JVec<N>> = Vec::with_capacity(pts.len() + 1);
         let mut seed = *q_now;
@@ -279,15 +296,6 @@ impl<'a, const N: usize> Validator<'a, N> {
             seed = q;
         }
 
-        let start_pose = self.model.fk(q_now);
-        let (dist, angle) = pose_distance(
-            &start_pose,
-            &pts[0].position,
-            &orientation[0],
-            self.model.task_space(),
-        );
-        let matches =
-            dist <= self.config.start_tolerance_m && angle <= self.config.start_tolerance_rad;
         let (shift, approach) = if matches {
             (0.0, false)
         } else {
