@@ -1,0 +1,84 @@
+//! Fault bits reported in [`super::Status`], with their names.
+
+/// One fault condition of the daemon.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u32)]
+pub enum Fault {
+    /// No joint state for `plant_lost_after` consecutive cycles; the daemon holds.
+    PlantLost = 1 << 0,
+    /// The controller produced NaN or infinity; the daemon switched to a fault hold.
+    NonFiniteTorque = 1 << 1,
+    /// The plant sent a non-finite state, another protocol version, or the wrong joint count.
+    BadState = 1 << 2,
+    /// Real-time scheduling (SCHED_FIFO, mlockall or affinity) was refused; running without.
+    RtUnavailable = 1 << 3,
+    /// The recorder stopped on an I/O error; control continues.
+    RecorderError = 1 << 4,
+    /// The recorder ring overflowed at least once (cycle records were dropped).
+    RecorderDrops = 1 << 5,
+}
+
+impl Fault {
+    pub const ALL: [Fault; 6] = [
+        Fault::PlantLost,
+        Fault::NonFiniteTorque,
+        Fault::BadState,
+        Fault::RtUnavailable,
+        Fault::RecorderError,
+        Fault::RecorderDrops,
+    ];
+
+    /// snake_case name, as printed by `armctl status`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Fault::PlantLost => "plant_lost",
+            Fault::NonFiniteTorque => "nonfinite_torque",
+            Fault::BadState => "bad_state",
+            Fault::RtUnavailable => "rt_unavailable",
+            Fault::RecorderError => "recorder_error",
+            Fault::RecorderDrops => "recorder_drops",
+        }
+    }
+
+    pub fn bit(self) -> u32 {
+        self as u32
+    }
+}
+
+/// A set of [`Fault`]s as a bitset.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Faults(pub u32);
+
+impl Faults {
+    pub fn contains(self, f: Fault) -> bool {
+        self.0 & f.bit() != 0
+    }
+    pub fn insert(&mut self, f: Fault) {
+        self.0 |= f.bit();
+    }
+    pub fn remove(&mut self, f: Fault) {
+        self.0 &= !f.bit();
+    }
+    pub fn is_empty(self) -> bool {
+        self.0 == 0
+    }
+    /// Names of the faults present, in bit order.
+    pub fn names(self) -> impl Iterator<Item = &'static str> {
+        Fault::ALL.into_iter().filter(move |f| self.contains(*f)).map(Fault::name)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_follow_bits() {
+        let mut f = Faults::default();
+        f.insert(Fault::PlantLost);
+        f.insert(Fault::RecorderError);
+        assert_eq!(f.names().collect::<Vec<_>>(), ["plant_lost", "recorder_error"]);
+        f.remove(Fault::PlantLost);
+        assert!(!f.contains(Fault::PlantLost));
+    }
+}

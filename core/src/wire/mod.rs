@@ -1,0 +1,103 @@
+//! Wire payloads shared by every armd process, and the protocol version.
+//!
+//! Every payload is `#[repr(C)]`, `Copy`, made of fixed-size arrays (`MAX_DOF` entries, `dof`
+//! of them used) and implements iceoryx2's `ZeroCopySend`, so it can live in shared memory and
+//! be read by a process built from another compilation unit. Each payload's size is asserted at
+//! compile time: a change of layout must come with a bump of [`PROTOCOL_VERSION`].
+//!
+//! The version is checked twice when peers connect: every service is opened with the iceoryx2
+//! attribute `armd.protocol = PROTOCOL_VERSION` (an old peer fails to open the service with a
+//! clear error), and every payload carries the version in its first field (a receiver drops
+//! and reports samples whose version differs).
+
+mod faults;
+mod joint_state;
+pub mod services;
+mod status;
+mod torque_command;
+
+pub use faults::{Fault, Faults};
+pub use joint_state::JointState;
+pub use services::{service_name, ServiceKind, PROTOCOL_ATTRIBUTE_KEY};
+pub use status::{DaemonState, Percentiles, Status, TimingStats, TrajectoryProgress, TrajectoryState};
+pub use torque_command::TorqueCommand;
+
+use crate::MAX_DOF;
+
+/// Version of the wire protocol. Bump on any change of a payload's layout or meaning.
+pub const PROTOCOL_VERSION: u32 = 1;
+
+/// Why a received payload was refused.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum WireError {
+    #[error("peer speaks armd protocol version {got}, this build speaks {expected}")]
+    ProtocolMismatch { got: u32, expected: u32 },
+    #[error("payload carries {got} joints, expected {expected}")]
+    DofMismatch { got: u32, expected: u32 },
+    #[error("payload carries {got} joints, more than MAX_DOF = {max}")]
+    DofTooLarge { got: u32, max: u32 },
+    #[error("payload holds a non-finite value")]
+    NonFinite,
+}
+
+/// Checks the protocol version and joint count shared by every payload.
+pub(crate) fn check_header(protocol: u32, dof: u32, expected_dof: usize) -> Result<(), WireError> {
+    if protocol != PROTOCOL_VERSION {
+        return Err(WireError::ProtocolMismatch { got: protocol, expected: PROTOCOL_VERSION });
+    }
+    if dof as usize > MAX_DOF {
+        return Err(WireError::DofTooLarge { got: dof, max: MAX_DOF as u32 });
+    }
+    if dof as usize != expected_dof {
+        return Err(WireError::DofMismatch { got: dof, expected: expected_dof as u32 });
+    }
+    Ok(())
+}
+
+/// Copies `src` into the first entries of a `MAX_DOF` array, zeroing the rest.
+pub fn to_wire_array(src: &[f64]) -> [f64; MAX_DOF] {
+    let mut out = [0.0; MAX_DOF];
+    let n = src.len().min(MAX_DOF);
+    out[..n].copy_from_slice(&src[..n]);
+    out
+}
+
+/// Fixed-size, NUL-padded ASCII name (controller and robot names in [`Status`]).
+pub fn to_wire_name<const L: usize>(name: &str) -> [u8; L] {
+    let mut out = [0u8; L];
+    let bytes = name.as_bytes();
+    let n = bytes.len().min(L);
+    out[..n].copy_from_slice(&bytes[..n]);
+    out
+}
+
+/// The text of a name written by [`to_wire_name`] (up to the first NUL; invalid UTF-8 yields
+/// `"?"`).
+pub fn from_wire_name(name: &[u8]) -> &str {
+    let end = name.iter().position(|&b| b == 0).unwrap_or(name.len());
+    core::str::from_utf8(&name[..end]).unwrap_or("?")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_round_trip_and_truncate() {
+        let n: [u8; 8] = to_wire_name("joint");
+        assert_eq!(from_wire_name(&n), "joint");
+        let n: [u8; 4] = to_wire_name("hybrid");
+        assert_eq!(from_wire_name(&n), "hybr");
+    }
+
+    #[test]
+    fn header_check_names_the_problem() {
+        assert_eq!(check_header(PROTOCOL_VERSION, 6, 6), Ok(()));
+        assert_eq!(
+            check_header(99, 6, 6).unwrap_err().to_string(),
+            format!("peer speaks armd protocol version 99, this build speaks {PROTOCOL_VERSION}")
+        );
+        assert_eq!(check_header(PROTOCOL_VERSION, 2, 6), Err(WireError::DofMismatch { got: 2, expected: 6 }));
+        assert_eq!(check_header(PROTOCOL_VERSION, 9, 9), Err(WireError::DofTooLarge { got: 9, max: 8 }));
+    }
+}

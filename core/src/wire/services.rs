@@ -1,0 +1,62 @@
+//! Service names and the protocol attribute.
+
+/// The services of one armd instance.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ServiceKind {
+    /// Plant -> daemon: [`super::JointState`] (publish-subscribe, plus an event service of the
+    /// same name that wakes the daemon).
+    State,
+    /// Daemon -> plant: [`super::TorqueCommand`] (publish-subscribe, plus an event service of
+    /// the same name that wakes the plant).
+    Command,
+    /// Daemon -> clients: [`super::Status`] at about 50 Hz (publish-subscribe).
+    Status,
+    /// Clients <-> daemon: request-response (trajectories, hold, switch, recording).
+    Control,
+}
+
+impl ServiceKind {
+    pub fn suffix(self) -> &'static str {
+        match self {
+            ServiceKind::State => "state",
+            ServiceKind::Command => "command",
+            ServiceKind::Status => "status",
+            ServiceKind::Control => "control",
+        }
+    }
+}
+
+/// `armd/<instance>/<kind>`.
+pub fn service_name(instance: &str, kind: ServiceKind) -> String {
+    format!("armd/{instance}/{}", kind.suffix())
+}
+
+/// Publishers allowed on the state service (the plant, plus one slot so that a restarted plant
+/// can connect while a dead one is being cleaned up).
+pub const STATE_MAX_PUBLISHERS: usize = 2;
+/// Publishers allowed on the command service (the daemon, plus one slot for a restart).
+pub const COMMAND_MAX_PUBLISHERS: usize = 2;
+/// Subscribers per pub/sub service (peer, plus monitoring tools).
+pub const MAX_SUBSCRIBERS: usize = 8;
+/// Samples a subscriber buffers; with safe overflow the oldest is overwritten, so a publisher
+/// never blocks on a slow reader.
+pub const SUBSCRIBER_BUFFER: usize = 4;
+/// Notifiers and listeners per event service.
+pub const EVENT_MAX_PORTS: usize = 4;
+
+/// iceoryx2 service attribute every armd service is created and opened with; its value is
+/// [`super::PROTOCOL_VERSION`] in decimal.
+pub const PROTOCOL_ATTRIBUTE_KEY: &str = "armd.protocol";
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_follow_the_design() {
+        assert_eq!(service_name("arm0", ServiceKind::State), "armd/arm0/state");
+        assert_eq!(service_name("x", ServiceKind::Command), "armd/x/command");
+        assert_eq!(service_name("x", ServiceKind::Status), "armd/x/status");
+        assert_eq!(service_name("x", ServiceKind::Control), "armd/x/control");
+    }
+}

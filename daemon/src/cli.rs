@@ -1,0 +1,78 @@
+//! Command line of armd.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use clap::Parser;
+
+use crate::config::{DaemonConfig, LoopMode};
+
+#[derive(Parser, Debug, Clone, Default)]
+#[command(name = "armd", version, about = "armd: real-time motion-control daemon (1 kHz loop over iceoryx2)")]
+pub struct DaemonArgs {
+    /// TOML configuration file (every key optional; defaults are built in).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Robot registry name (default puma560).
+    #[arg(long)]
+    pub robot: Option<String>,
+    /// Instance name: services armd/<instance>/... (default arm0).
+    #[arg(long)]
+    pub instance: Option<String>,
+    /// realtime: 1 ms absolute deadlines; fast: no sleeping, simulated time (stepped plant).
+    #[arg(long, value_enum)]
+    pub mode: Option<LoopMode>,
+    /// Controller active at start (default hold).
+    #[arg(long)]
+    pub controller: Option<String>,
+    /// Record every cycle to MCAP files in DIR from the start.
+    #[arg(long, value_name = "DIR")]
+    pub record: Option<PathBuf>,
+    /// Refuse to run when SCHED_FIFO / mlockall / pinning are not permitted.
+    #[arg(long)]
+    pub strict_rt: bool,
+    /// Stop (hold, exit 0) after this much loop time, s: simulated time in fast mode.
+    #[arg(long, value_name = "SECONDS")]
+    pub duration: Option<f64>,
+    /// Print a JSON summary (cycles, wall time, timing, final state, state digest) on exit.
+    #[arg(long)]
+    pub summary: bool,
+    /// Print the built-in default configuration and exit.
+    #[arg(long)]
+    pub print_default_config: bool,
+}
+
+impl DaemonArgs {
+    /// File (if any) over the defaults, then the flags; validated.
+    pub fn config(&self) -> Result<DaemonConfig> {
+        let mut cfg = match &self.config {
+            Some(path) => {
+                let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+                DaemonConfig::from_toml(&text).with_context(|| format!("parsing {}", path.display()))?
+            }
+            None => DaemonConfig::default(),
+        };
+        if let Some(r) = &self.robot {
+            cfg.robot = r.clone();
+        }
+        if let Some(i) = &self.instance {
+            cfg.instance = i.clone();
+        }
+        if let Some(m) = self.mode {
+            cfg.mode = m;
+        }
+        if let Some(c) = &self.controller {
+            cfg.controller = c.clone();
+        }
+        if self.strict_rt {
+            cfg.rt.strict = true;
+        }
+        cfg.validate().map_err(|e| anyhow::anyhow!("config: {e}"))?;
+        if let Some(d) = self.duration {
+            if !(d.is_finite() && d > 0.0) {
+                anyhow::bail!("--duration: must be > 0 s, got {d}");
+            }
+        }
+        Ok(cfg)
+    }
+}

@@ -1,0 +1,492 @@
+//! One control cycle, without clocks or IPC: newest joint state in, guarded torque command and
+//! cycle record out. The runner (`runner.rs`) supplies time and moves the samples; tests drive
+//! this directly.
+
+use std::sync::Arc;
+
+use armd_core::control::{ControlDiagnostics, ControlInput, ControllerTable, Reference};
+use armd_core::model::{JVec, RobotModel};
+use armd_core::record::CycleRecord;
+use armd_core::wire::{
+    to_wire_array, to_wire_name, DaemonState, Fault, Faults, JointState, Status, TimingStats, TorqueCommand,
+    TrajectoryState, PROTOCOL_VERSION,
+};
+use armd_core::MAX_DOF;
+use nalgebra::{Isometry3, Vector6};
+
+use crate::commands::{LoopCommand, LoopEnds, Returned};
+use crate::guard::TorqueGuard;
+use crate::motion::{abort_reason, Motion};
+
+/// Everything the loop needs, built before it starts.
+pub struct LoopSetup<const N: usize> {
+    pub model: Arc<dyn RobotModel<N>>,
+    pub controllers: ControllerTable<N>,
+    /// Index of the controller active at start.
+    pub initial_controller: usize,
+    /// Index of the `hold` controller, used for fault holds.
+    pub hold_controller: usize,
+    pub guard: TorqueGuard<N>,
+    /// Control period, s.
+    pub period: f64,
+    /// Consecutive missing samples before `plant_lost`.
+    pub plant_lost_after: u32,
+    /// Compute end-effector poses for the cycle record (only worth it when recording).
+    pub record_poses: bool,
+    /// 0 = realtime, 1 = fast (reported in status).
+    pub mode: u8,
+    pub rt_active: bool,
+}
+
+/// How the runner's clock saw this cycle.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct CycleTiming {
+    /// Loop time, ns since the first cycle with a plant (scheduled time, not wake time).
+    pub t_ns: u64,
+    pub wake_latency_ns: u64,
+    /// Deadlines skipped before this cycle (0 = on schedule).
+    pub missed_deadlines: u64,
+}
+
+pub struct ControlLoop<const N: usize> {
+    model: Arc<dyn RobotModel<N>>,
+    controllers: ControllerTable<N>,
+    controller_names: [[u8; 16]; 32],
+    active: usize,
+    hold_controller: usize,
+    guard: TorqueGuard<N>,
+    motion: Motion<N>,
+    commands: Option<LoopEnds<N>>,
+    period: f64,
+    plant_lost_after: u32,
+    record_poses: bool,
+
+    /// Newest valid joint state.
+    last: JointState,
+    have_plant: bool,
+    consecutive_missing: u32,
+    faults: Faults,
+    cycle: u64,
+    t_ns: u64,
+    last_state_cycle: u64,
+    plant_lost_cycle: u64,
+    reanchors: u64,
+    stats: TimingStats,
+    last_tau: JVec<N>,
+    last_torque_step: f64,
+    command: TorqueCommand,
+    record: CycleRecord,
+    stopping: bool,
+    mode: u8,
+    rt_active: bool,
+}
+
+impl<const N: usize> ControlLoop<N> {
+    pub fn new(setup: LoopSetup<N>, commands: Option<LoopEnds<N>>) -> Self {
+        assert!(N <= MAX_DOF, "robots with more than MAX_DOF joints cannot be sent on the wire");
+        let mut names = [[0u8; 16]; 32];
+        for (i, name) in setup.controllers.names().enumerate().take(32) {
+            names[i] = to_wire_name(name);
+        }
+        Self {
+            model: setup.model,
+            controllers: setup.controllers,
+            controller_names: names,
+            active: setup.initial_controller,
+            hold_controller: setup.hold_controller,
+            guard: setup.guard,
+            motion: Motion::holding(JVec::zeros()),
+            commands,
+            period: setup.period,
+            plant_lost_after: setup.plant_lost_after,
+            record_poses: setup.record_poses,
+            last: JointState::zeroed(N),
+            have_plant: false,
+            consecutive_missing: 0,
+            faults: Faults::default(),
+            cycle: 0,
+            t_ns: 0,
+            last_state_cycle: 0,
+            plant_lost_cycle: 0,
+            reanchors: 0,
+            stats: TimingStats::default(),
+            last_tau: JVec::zeros(),
+            last_torque_step: 0.0,
+            command: TorqueCommand::zeroed(N),
+            record: CycleRecord::default(),
+            stopping: false,
+            mode: setup.mode,
+            rt_active: setup.rt_active,
+        }
+    }
+
+    /// Whether a plant has answered at least once (the loop controls a robot).
+    /// Control period, s.
+    pub fn period(&self) -> f64 {
+        self.period
+    }
+    pub fn have_plant(&self) -> bool {
+        self.have_plant
+    }
+    pub fn faults(&self) -> Faults {
+        self.faults
+    }
+    pub fn cycles(&self) -> u64 {
+        self.cycle
+    }
+    pub fn last_command(&self) -> &TorqueCommand {
+        &self.command
+    }
+    pub fn last_state(&self) -> &JointState {
+        &self.last
+    }
+    pub fn record(&self) -> &CycleRecord {
+        &self.record
+    }
+    pub fn record_mut(&mut self) -> &mut CycleRecord {
+        &mut self.record
+    }
+    /// Largest per-joint torque change of the last cycle, N m.
+    pub fn last_torque_step(&self) -> f64 {
+        self.last_torque_step
+    }
+    pub fn stats_mut(&mut self) -> &mut TimingStats {
+        &mut self.stats
+    }
+    pub fn set_fault(&mut self, f: Fault, on: bool) {
+        if on {
+            self.faults.insert(f)
+        } else {
+            self.faults.remove(f)
+        }
+    }
+
+    fn give_back(&mut self, t: Option<Box<armd_core::trajectory::Trajectory<N>>>) {
+        let Some(t) = t else { return };
+        match self.commands.as_mut() {
+            Some(ends) => ends.give_back(Returned::Trajectory(t)),
+            // No server to free it (tests without rings): leaking beats freeing in the loop.
+            None => std::mem::forget(t),
+        }
+    }
+
+    fn q(&self) -> JVec<N> {
+        JVec::<N>::from_fn(|i, _| self.last.q[i])
+    }
+    fn qd(&self) -> JVec<N> {
+        JVec::<N>::from_fn(|i, _| self.last.qd[i])
+    }
+
+    /// Re-anchor: hold at the measured position with the active controller reset there.
+    fn reanchor(&mut self) {
+        let (q, qd) = (self.q(), self.qd());
+        let old = self.motion.hold_at(q, TrajectoryState::Aborted, abort_reason::PLANT_LOST);
+        self.give_back(old);
+        if let Some(c) = self.controllers.get_mut(self.active) {
+            c.reset(self.model.as_ref(), &q, &qd);
+        }
+    }
+
+    fn switch_controller(&mut self, index: usize) {
+        if index >= self.controllers.len() || !self.have_plant {
+            return;
+        }
+        let (q, qd) = (self.q(), self.qd());
+        self.active = index;
+        if let Some(c) = self.controllers.get_mut(index) {
+            c.reset(self.model.as_ref(), &q, &qd);
+        }
+        if !self.motion.executing() {
+            // Bumpless: the new controller starts holding where the robot is.
+            let old = self.motion.hold_at(q, TrajectoryState::None, 0);
+            self.give_back(old);
+        }
+    }
+
+    fn apply_commands(&mut self, t: f64) {
+        // Commands wait in their ring until a plant answers (nothing to anchor them to).
+        if !self.have_plant {
+            return;
+        }
+        loop {
+            let Some(cmd) = self.commands.as_mut().and_then(|e| e.next()) else { break };
+            match cmd {
+                LoopCommand::Execute(traj) => {
+                    if self.faults.contains(Fault::PlantLost) {
+                        // Refused at the loop: nothing to execute it on.
+                        self.give_back(Some(traj));
+                        continue;
+                    }
+                    let old = self.motion.execute(traj, t);
+                    self.give_back(old);
+                }
+                LoopCommand::Hold => {
+                    let old = self.motion.hold_here(TrajectoryState::Cancelled, 0);
+                    self.give_back(old);
+                }
+                LoopCommand::Cancel => {
+                    let old = self.motion.hold_here(TrajectoryState::Cancelled, 0);
+                    self.give_back(old);
+                }
+                LoopCommand::Resume => {
+                    self.faults.remove(Fault::NonFiniteTorque);
+                    self.faults.remove(Fault::BadState);
+                    let q = self.q();
+                    let old = self.motion.hold_at(q, TrajectoryState::Cancelled, 0);
+                    self.give_back(old);
+                    let qd = self.qd();
+                    if let Some(c) = self.controllers.get_mut(self.active) {
+                        c.reset(self.model.as_ref(), &q, &qd);
+                    }
+                }
+                LoopCommand::SwitchController(i) => self.switch_controller(i),
+            }
+        }
+    }
+
+    /// Ask for a hold (shutdown): the next cycle holds at the current desired position.
+    pub fn begin_stop(&mut self) {
+        self.stopping = true;
+        let old = self.motion.hold_here(TrajectoryState::Aborted, abort_reason::SHUTDOWN);
+        self.give_back(old);
+    }
+
+    /// Run one cycle. `fresh` is the newest joint state received since the previous cycle
+    /// (None: nothing new). Returns the command to publish, or None while no plant has ever
+    /// answered (there is nothing safe to command).
+    pub fn cycle(&mut self, fresh: Option<&JointState>, timing: CycleTiming) -> Option<&TorqueCommand> {
+        // 1. Bookkeeping of the plant sample.
+        let mut got_state = false;
+        if let Some(s) = fresh {
+            match s.validate(N) {
+                Err(_) => {
+                    self.faults.insert(Fault::BadState);
+                }
+                Ok(()) if self.have_plant && s.seq == self.last.seq && !self.faults.contains(Fault::PlantLost) => {
+                    self.stats.duplicate_samples += 1;
+                }
+                Ok(()) => {
+                    let first = !self.have_plant;
+                    let returning = self.faults.contains(Fault::PlantLost);
+                    self.last = *s;
+                    self.have_plant = true;
+                    self.consecutive_missing = 0;
+                    self.last_state_cycle = self.cycle;
+                    got_state = true;
+                    if first || returning {
+                        if returning {
+                            self.faults.remove(Fault::PlantLost);
+                            self.reanchors += 1;
+                        }
+                        // Nothing has been applied to this plant yet: do not rate-limit the
+                        // first torque against the previous plant's.
+                        self.guard.unprime();
+                        self.reanchor();
+                    }
+                }
+            }
+        }
+        if !self.have_plant {
+            return None;
+        }
+        let t = timing.t_ns as f64 * 1e-9;
+        self.t_ns = timing.t_ns;
+        self.stats.deadline_misses += timing.missed_deadlines;
+        if !got_state {
+            self.stats.missing_samples += 1;
+            self.consecutive_missing = self.consecutive_missing.saturating_add(1);
+            if self.consecutive_missing >= self.plant_lost_after && !self.faults.contains(Fault::PlantLost) {
+                self.faults.insert(Fault::PlantLost);
+                self.plant_lost_cycle = self.cycle;
+                let old = self.motion.hold_here(TrajectoryState::Aborted, abort_reason::PLANT_LOST);
+                self.give_back(old);
+            }
+        }
+
+        // 2. Commands from the control server.
+        self.apply_commands(t);
+
+        // 3. Control, or repeat the previous torque on stale data: a controller stepped twice
+        //    on the same sample would integrate or difference garbage.
+        let (q, qd) = (self.q(), self.qd());
+        let mut flags = 0u32;
+        let mut record_flags = 0u32;
+        let (tau_controller, tau, reference, diagnostics) = if got_state {
+            let (reference, goal) = self.motion.sample(t, &q);
+            let input = ControlInput {
+                t,
+                dt: self.period,
+                q,
+                qd,
+                tau_measured: JVec::<N>::from_fn(|i, _| self.last.tau[i]),
+                wrench: Vector6::from_column_slice(&self.last.wrench),
+                reference,
+                goal,
+            };
+            let model = self.model.as_ref();
+            let out = match self.controllers.get_mut(self.active) {
+                Some(c) => c.step(model, &input),
+                None => armd_core::control::ControlOutput { tau: JVec::repeat(f64::NAN), diagnostics: ControlDiagnostics::default() },
+            };
+            let (mut tau, mut report) = self.guard.apply(&out.tau);
+            let mut diagnostics = out.diagnostics;
+            if report.non_finite {
+                // Fault hold: the hold controller at the measured position, this very cycle.
+                self.faults.insert(Fault::NonFiniteTorque);
+                let old = self.motion.hold_at(q, TrajectoryState::Aborted, abort_reason::NONFINITE_TORQUE);
+                self.give_back(old);
+                self.active = self.hold_controller;
+                let model = self.model.as_ref();
+                if let Some(c) = self.controllers.get_mut(self.active) {
+                    c.reset(model, &q, &qd);
+                    let (r, g) = self.motion.sample(t, &q);
+                    let out = c.step(model, &ControlInput { reference: r, goal: g, ..input });
+                    diagnostics = out.diagnostics;
+                    (tau, report) = self.guard.apply(&out.tau);
+                }
+                record_flags |= CycleRecord::FLAG_FAULT_HOLD;
+            }
+            if report.clamped {
+                self.stats.clamped_cycles += 1;
+                record_flags |= CycleRecord::FLAG_TORQUE_CLAMPED;
+            }
+            if report.rate_limited {
+                self.stats.rate_limited_cycles += 1;
+                record_flags |= CycleRecord::FLAG_TORQUE_RATE_LIMITED;
+            }
+            (out.tau, tau, reference, diagnostics)
+        } else {
+            flags |= TorqueCommand::FLAG_STALE;
+            record_flags |= CycleRecord::FLAG_STALE_STATE;
+            let tau = *self.guard.previous();
+            let (reference, _) = self.motion.sample(t, &q);
+            (tau, tau, reference, ControlDiagnostics::default())
+        };
+        if self.faults.contains(Fault::PlantLost) || self.faults.contains(Fault::NonFiniteTorque) {
+            flags |= TorqueCommand::FLAG_FAULT_HOLD;
+            record_flags |= CycleRecord::FLAG_FAULT_HOLD;
+        }
+        if timing.missed_deadlines > 0 {
+            record_flags |= CycleRecord::FLAG_DEADLINE_MISS;
+        }
+
+        // 4. The command.
+        let step = (tau - self.last_tau).amax();
+        self.last_torque_step = if self.cycle == 0 { 0.0 } else { step };
+        self.last_tau = tau;
+        self.command = TorqueCommand {
+            protocol: PROTOCOL_VERSION,
+            dof: N as u32,
+            seq: self.cycle,
+            t_ns: timing.t_ns,
+            state_seq: self.last.seq,
+            mode: diagnostics.mode as u8,
+            _reserved: [0; 3],
+            flags,
+            tau: to_wire_array(tau.as_slice()),
+        };
+
+        // 5. The record.
+        self.fill_record(&q, &qd, &reference, &tau_controller, &tau, diagnostics, timing, record_flags);
+        self.cycle += 1;
+        Some(&self.command)
+    }
+
+    fn fill_record(
+        &mut self,
+        q: &JVec<N>,
+        qd: &JVec<N>,
+        reference: &Reference<N>,
+        tau_controller: &JVec<N>,
+        tau: &JVec<N>,
+        diagnostics: ControlDiagnostics,
+        timing: CycleTiming,
+        flags: u32,
+    ) {
+        let r = &mut self.record;
+        r.cycle = self.cycle;
+        r.t_ns = timing.t_ns;
+        r.state_seq = self.last.seq;
+        r.dof = N as u8;
+        r.q = self.last.q;
+        r.qd = self.last.qd;
+        r.tau_measured = self.last.tau;
+        match reference {
+            Reference::Joint(j) => {
+                r.q_des = to_wire_array(j.q.as_slice());
+                r.qd_des = to_wire_array(j.qd.as_slice());
+                r.qdd_des = to_wire_array(j.qdd.as_slice());
+            }
+            Reference::Task(_) => {
+                r.q_des = [f64::NAN; MAX_DOF];
+                r.qd_des = [f64::NAN; MAX_DOF];
+                r.qdd_des = [f64::NAN; MAX_DOF];
+            }
+        }
+        r.tau_controller = to_wire_array(tau_controller.as_slice());
+        r.tau_command = to_wire_array(tau.as_slice());
+        if self.record_poses {
+            let pose = self.model.fk(q);
+            write_pose(&pose, &mut r.ee_position, &mut r.ee_orientation);
+            let desired = match reference {
+                Reference::Joint(j) => self.model.fk(&j.q),
+                Reference::Task(t) => t.pose,
+            };
+            write_pose(&desired, &mut r.ee_position_des, &mut r.ee_orientation_des);
+        }
+        let _ = qd;
+        r.wrench = self.last.wrench;
+        r.diagnostics = diagnostics;
+        r.controller = self.active as u8;
+        r.trajectory_id = self.motion.trajectory_id();
+        r.trajectory_progress = self.motion.progress().fraction;
+        r.wake_latency_ns = timing.wake_latency_ns.min(u32::MAX as u64) as u32;
+        r.compute_ns = 0;
+        r.flags = flags;
+    }
+
+    /// Write the loop's part of the status (timing percentiles are the status thread's).
+    pub fn fill_status(&self, s: &mut Status) {
+        s.protocol = PROTOCOL_VERSION;
+        s.dof = N as u32;
+        s.state = if self.stopping {
+            DaemonState::Stopping
+        } else if !self.have_plant {
+            DaemonState::WaitingForPlant
+        } else if self.faults.contains(Fault::PlantLost) || self.faults.contains(Fault::NonFiniteTorque) {
+            DaemonState::FaultHold
+        } else {
+            DaemonState::Running
+        } as u8;
+        s.mode = self.mode;
+        s.controller_index = self.active as u8;
+        s.rt_active = self.rt_active as u8;
+        s.faults = self.faults.0;
+        s.controller = self.controller_names.get(self.active).copied().unwrap_or([0; 16]);
+        s.robot = to_wire_name_static(self.model.name());
+        s.cycles = self.cycle;
+        s.t_ns = self.t_ns;
+        s.last_state_cycle = self.last_state_cycle;
+        s.plant_lost_cycle = self.plant_lost_cycle;
+        s.reanchors = self.reanchors;
+        s.q = self.last.q;
+        s.qd = self.last.qd;
+        s.tau = self.command.tau;
+        s.trajectory = *self.motion.progress();
+        let p = (s.timing.wake_latency_ns, s.timing.compute_ns);
+        s.timing = self.stats;
+        (s.timing.wake_latency_ns, s.timing.compute_ns) = p;
+    }
+}
+
+/// `to_wire_name` without a heap: names are short ASCII.
+fn to_wire_name_static(name: &str) -> [u8; 16] {
+    to_wire_name(name)
+}
+
+fn write_pose(pose: &Isometry3<f64>, p: &mut [f64; 3], o: &mut [f64; 4]) {
+    let t = pose.translation.vector;
+    *p = [t[0], t[1], t[2]];
+    let r = pose.rotation;
+    *o = [r.w, r.i, r.j, r.k];
+}

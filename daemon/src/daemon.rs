@@ -1,0 +1,191 @@
+//! Daemon start-up and shutdown: build everything the loop needs, start the threads, wait for
+//! SIGTERM/SIGINT, stop in order.
+//!
+//! Threads: `armd-loop` (real-time, pinned), `armd-status` (status + sd_notify), the control
+//! server and the recorder (see docs/runtime.md for their hooks). The main thread only waits
+//! and relays signals.
+
+use std::sync::atomic::Ordering;
+use std::sync::Arc;
+use std::time::Duration;
+
+use anyhow::{anyhow, Context, Result};
+use armd_core::model::{JVec, RobotModel};
+use armd_core::record::CycleRecord;
+use armd_plant::robots::{with_robot, Robot};
+
+use crate::cli::DaemonArgs;
+use crate::commands::{command_channel, ServerEnds};
+use crate::config::{per_joint, DaemonConfig, LoopMode};
+use crate::control_loop::LoopSetup;
+use crate::controllers::build_table;
+use crate::guard::TorqueGuard;
+use crate::runner::{run_loop, CycleObserver, LoopSummary, RunnerSetup};
+use crate::shared::Shared;
+use crate::status_thread::{self, StatusThreadSetup};
+
+/// What the control server gets (seam (a) of docs/runtime.md).
+pub struct ControlContext<const N: usize> {
+    pub instance: String,
+    pub model: Arc<dyn RobotModel<N>>,
+    /// Controller names, in table order (`SwitchController(index)`).
+    pub controller_names: Vec<&'static str>,
+    pub ends: ServerEnds<N>,
+    /// The loop's status snapshot (current q, trajectory progress, faults).
+    pub shared: Arc<Shared>,
+    pub config: DaemonConfig,
+}
+
+/// What the recorder gets (seam (b)): the consumer side of the cycle ring.
+pub struct RecorderContext {
+    pub consumer: rtrb::Consumer<CycleRecord>,
+    /// Records the loop dropped (ring full); the loop increments it.
+    pub drops: Arc<std::sync::atomic::AtomicU64>,
+    pub record_dir: Option<std::path::PathBuf>,
+    pub config: DaemonConfig,
+}
+
+/// Options for running the daemon in-process (tests, benchmarks).
+#[derive(Default)]
+pub struct RunOptions {
+    pub duration: Option<f64>,
+    pub observer: Option<Box<dyn CycleObserver>>,
+    /// Keep the command ring's server end for the caller instead of starting a control server.
+    pub take_server_ends: bool,
+}
+
+/// The daemon as started by `main`.
+pub fn run(args: &DaemonArgs) -> Result<Option<LoopSummary>> {
+    let cfg = args.config()?;
+    for key in cfg.unknown_keys() {
+        tracing::warn!("config: unknown top-level key {key:?} ignored");
+    }
+    let opts = RunOptions { duration: args.duration, ..Default::default() };
+    with_robot(&cfg.robot, |robot| match robot {
+        Robot::N6(model, _) => run_robot::<6>(Arc::from(model), &cfg, args, opts).map(Some),
+    })
+}
+
+fn jvec<const N: usize>(field: &str, v: &[f64]) -> Result<JVec<N>> {
+    Ok(JVec::<N>::from_column_slice(&per_joint(field, v, N).map_err(|e| anyhow!("config: {e}"))?))
+}
+
+/// Build the loop for robot `model` and run it to the end.
+pub fn run_robot<const N: usize>(model: Arc<dyn RobotModel<N>>, cfg: &DaemonConfig, args: &DaemonArgs, opts: RunOptions) -> Result<LoopSummary> {
+    let controllers = build_table::<N>(&cfg.controllers)?;
+    let names: Vec<&'static str> = controllers.names().collect();
+    let initial = controllers
+        .index_of(&cfg.controller)
+        .ok_or_else(|| anyhow!("controller: unknown controller {:?} (available: {})", cfg.controller, names.join(", ")))?;
+    let hold = controllers.index_of("hold").ok_or_else(|| anyhow!("the hold controller is missing from the table"))?;
+    let tau_max = if cfg.guard.tau_max.is_empty() { model.limits().tau_max } else { jvec::<N>("guard.tau_max", &cfg.guard.tau_max)? };
+    if tau_max.iter().any(|t| !t.is_finite()) {
+        return Err(anyhow!("guard.tau_max: robot {} has no torque limits; set guard.tau_max", model.name()));
+    }
+    let tau_rate = jvec::<N>("guard.tau_rate_max", &cfg.guard.tau_rate_max)?;
+    let period = cfg.cycle.period;
+
+    let shared = Arc::new(Shared::new());
+    let (server_ends, loop_ends) = command_channel::<N>(cfg.cycle.command_ring);
+    let (producer, consumer) = rtrb::RingBuffer::<CycleRecord>::new(cfg.cycle.recorder_ring);
+
+    // Seam (b): the recorder consumes `consumer`. Until it is wired in, nobody records and
+    // the loop gets no ring (so it neither fills nor counts drops).
+    let recorder = RecorderContext { consumer, drops: shared.recorder_drops.clone(), record_dir: args.record.clone(), config: cfg.clone() };
+    let recorder_running = start_recorder(recorder)?;
+
+    let status = status_thread::spawn(StatusThreadSetup {
+        instance: cfg.instance.clone(),
+        rate: cfg.status.rate,
+        watchdog_fraction: cfg.status.watchdog_fraction,
+        shared: shared.clone(),
+        housekeeping_cpu: cfg.rt.housekeeping_cpu,
+    })?;
+
+    let setup = RunnerSetup {
+        loop_setup: LoopSetup {
+            model: model.clone(),
+            controllers,
+            initial_controller: initial,
+            hold_controller: hold,
+            guard: TorqueGuard::new(tau_max, tau_rate, period),
+            period,
+            plant_lost_after: cfg.cycle.plant_lost_after,
+            record_poses: recorder_running,
+            mode: if cfg.mode == LoopMode::Fast { 1 } else { 0 },
+            rt_active: false,
+        },
+        commands: Some(loop_ends),
+        recorder: if recorder_running { Some(producer) } else { None },
+        shared: shared.clone(),
+        instance: cfg.instance.clone(),
+        mode: cfg.mode,
+        cpu: cfg.rt.cpu,
+        priority: cfg.rt.priority,
+        mlockall: cfg.rt.mlockall,
+        strict_rt: cfg.rt.strict,
+        fast_sample_timeout: Duration::from_secs_f64(cfg.cycle.fast_sample_timeout),
+        duration: opts.duration,
+        observer: opts.observer,
+    };
+    let loop_thread = std::thread::Builder::new().name("armd-loop".into()).spawn(move || run_loop(setup)).context("spawning the loop thread")?;
+
+    // Seam (a): the control server takes `server_ends`. Until it exists, the main thread keeps
+    // them and frees whatever the loop hands back.
+    let ctx = ControlContext { instance: cfg.instance.clone(), model, controller_names: names, ends: server_ends, shared: shared.clone(), config: cfg.clone() };
+    let mut kept_ends = start_control_server(ctx)?;
+
+    tracing::info!(instance = %cfg.instance, mode = ?cfg.mode, controller = %cfg.controller, "armd started");
+    while !loop_thread.is_finished() {
+        if armd_plant::signals::terminate_requested() && !shared.stop.load(Ordering::Relaxed) {
+            tracing::info!("termination requested: holding and stopping");
+            shared.stop.store(true, Ordering::Relaxed);
+        }
+        if let Some(ends) = kept_ends.as_mut() {
+            ends.collect_returns();
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let summary = loop_thread.join().map_err(|_| anyhow!("the loop thread panicked"))?;
+    // The status thread exits after publishing the final state.
+    shared.loop_done.store(true, Ordering::Release);
+    match status.join() {
+        Ok(Err(e)) => tracing::warn!("status thread: {e:#}"),
+        Err(_) => tracing::warn!("status thread panicked"),
+        Ok(Ok(())) => {}
+    }
+    let summary = summary?;
+    tracing::info!(cycles = summary.cycles, "armd stopped");
+    Ok(summary)
+}
+
+/// Seam (b): start the recorder thread on `ctx.consumer`; returns whether one runs.
+fn start_recorder(ctx: RecorderContext) -> Result<bool> {
+    if let Some(dir) = &ctx.record_dir {
+        return Err(anyhow!("--record {}: recording is not wired into the daemon yet", dir.display()));
+    }
+    Ok(false)
+}
+
+/// Seam (a): start the control server on `ctx.ends`; returns the ends if nobody took them.
+fn start_control_server<const N: usize>(ctx: ControlContext<N>) -> Result<Option<ServerEnds<N>>> {
+    Ok(Some(ctx.ends))
+}
+
+/// The `--summary` line.
+pub fn summary_json(s: &LoopSummary) -> String {
+    let n = s.final_state.dof as usize;
+    serde_json::json!({
+        "cycles": s.cycles,
+        "loop_time_s": s.loop_time,
+        "wall_time_s": s.wall_time,
+        "real_time_factor": if s.wall_time > 0.0 { s.loop_time / s.wall_time } else { 0.0 },
+        "state_digest": format!("{:016x}", s.state_digest),
+        "final_seq": s.final_state.seq,
+        "q": &s.final_state.q[..n],
+        "qd": &s.final_state.qd[..n],
+        "q_bits": s.final_state.q[..n].iter().map(|v| format!("{:016x}", v.to_bits())).collect::<Vec<_>>(),
+        "rt_active": s.rt_active,
+    })
+    .to_string()
+}

@@ -1,0 +1,31 @@
+//! armd binary: flags, logging, signals; everything else is in the library.
+
+use std::process::ExitCode;
+
+use clap::Parser;
+
+fn main() -> ExitCode {
+    let args = armd_daemon::DaemonArgs::parse();
+    if args.print_default_config {
+        print!("{}", armd_daemon::config::DEFAULT_CONFIG_TOML);
+        return ExitCode::SUCCESS;
+    }
+    tracing_subscriber::fmt()
+        .with_env_filter(tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into()))
+        .with_writer(std::io::stderr)
+        .init();
+    iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Warn);
+    armd_plant::signals::install();
+    match armd_daemon::daemon::run(&args) {
+        Ok(summary) => {
+            if let (true, Some(s)) = (args.summary, summary) {
+                println!("{}", armd_daemon::daemon::summary_json(&s));
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("armd: {e:#}");
+            ExitCode::from(1)
+        }
+    }
+}

@@ -1,0 +1,122 @@
+//! The daemon's side of the plant connection: receive `JointState`, publish `TorqueCommand`,
+//! wake each other through iceoryx2 events. Created on the loop thread (ipc ports are not
+//! `Send`) before the loop starts; nothing here allocates in steady state.
+
+use std::time::Duration;
+
+use anyhow::{Context, Result};
+use armd_core::wire::{self, JointState, ServiceKind, TorqueCommand};
+use armd_plant::link::{open_command_service, open_event, open_state_service, protocol_verifier};
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+
+/// What one drain of the state subscriber found.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Drain {
+    pub newest: Option<JointState>,
+    /// Samples received (more than one: the plant ran ahead and older ones were skipped).
+    pub count: u32,
+}
+
+pub struct DaemonLink {
+    command_pub: Publisher<ipc::Service, TorqueCommand, ()>,
+    command_notifier: Notifier<ipc::Service>,
+    state_sub: Subscriber<ipc::Service, JointState, ()>,
+    state_listener: Listener<ipc::Service>,
+    node: Node<ipc::Service>,
+}
+
+pub fn node(name: &str) -> Result<Node<ipc::Service>> {
+    let node_name = NodeName::new(name).map_err(|e| anyhow::anyhow!("node name {name:?}: {e:?}"))?;
+    NodeBuilder::new()
+        .name(&node_name)
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()
+        .context("creating the iceoryx2 node")
+}
+
+pub fn service_name(instance: &str, kind: ServiceKind) -> Result<ServiceName> {
+    let name = wire::service_name(instance, kind);
+    ServiceName::new(&name).map_err(|e| anyhow::anyhow!("service name {name:?}: {e:?}"))
+}
+
+impl DaemonLink {
+    pub fn open(instance: &str) -> Result<Self> {
+        let node = node(&format!("armd-{instance}-loop"))?;
+        let verifier = protocol_verifier()?;
+        let state_name = service_name(instance, ServiceKind::State)?;
+        let command_name = service_name(instance, ServiceKind::Command)?;
+        let state = open_state_service(&node, &state_name, &verifier)?;
+        let state_sub = state.subscriber_builder().create().context("creating the state subscriber")?;
+        let state_event = open_event(&node, &state_name, &verifier)?;
+        let state_listener = state_event.listener_builder().create().context("creating the state listener")?;
+        let command = open_command_service(&node, &command_name, &verifier)?;
+        let command_pub = command
+            .publisher_builder()
+            .backpressure_strategy(BackpressureStrategy::DiscardData)
+            .create()
+            .context("creating the command publisher")?;
+        let command_event = open_event(&node, &command_name, &verifier)?;
+        let command_notifier = command_event.notifier_builder().create().context("creating the command notifier")?;
+        Ok(Self { command_pub, command_notifier, state_sub, state_listener, node })
+    }
+
+    /// Everything received since the last drain; keeps the newest. Receive errors count as
+    /// nothing received (the cycle then runs on stale data and says so).
+    pub fn drain(&self) -> Drain {
+        let mut d = Drain::default();
+        while let Ok(Some(sample)) = self.state_sub.receive() {
+            d.newest = Some(*sample.payload());
+            d.count += 1;
+        }
+        // Consume the wake-ups that came with the samples (non-blocking).
+        let _ = self.state_listener.try_wait(|_| {});
+        d
+    }
+
+    /// Fast mode: wait up to `timeout` for the sample answering command `seq` (older samples,
+    /// e.g. published by a plant on its own clock, are skipped). Returns the newest sample seen
+    /// if the answer does not come.
+    pub fn wait_for_answer(&self, seq: Option<u64>, timeout: Duration, now_ns: impl Fn() -> u64) -> Drain {
+        let start = now_ns();
+        let deadline = start + timeout.as_nanos() as u64;
+        let mut total = Drain::default();
+        loop {
+            let d = self.drain();
+            if d.count > 0 {
+                total.count += d.count;
+                total.newest = d.newest;
+                let answered = match (seq, d.newest) {
+                    (None, Some(_)) => true,
+                    (Some(k), Some(s)) => s.command_seq == k,
+                    _ => false,
+                };
+                if answered {
+                    return total;
+                }
+            }
+            let now = now_ns();
+            if now >= deadline {
+                // No answer: report nothing fresh (a sample not answering our command is not
+                // the state after our command).
+                return Drain { newest: None, count: total.count };
+            }
+            let _ = self.state_listener.timed_wait(|_| {}, Duration::from_nanos(deadline - now));
+        }
+    }
+
+    /// Publish a command and wake the plant. Never blocks (DiscardData, safe overflow).
+    pub fn publish(&self, cmd: &TorqueCommand) -> bool {
+        let Ok(sample) = self.command_pub.loan_uninit() else { return false };
+        let ok = sample.write_payload(*cmd).send().is_ok();
+        let _ = self.command_notifier.notify();
+        ok
+    }
+
+    pub fn node(&self) -> &Node<ipc::Service> {
+        &self.node
+    }
+}

@@ -1,0 +1,281 @@
+//! The loop thread: real-time setup, the plant link, and the clock of the two timing modes
+//! around [`ControlLoop::cycle`].
+//!
+//! realtime: absolute `clock_nanosleep(CLOCK_MONOTONIC)` deadlines every period. After a late
+//! wake-up the schedule skips the deadlines already past (counted as misses) rather than
+//! running cycles back to back on stale data; the phase never drifts.
+//!
+//! fast: no sleeping. Each cycle waits for the plant's answer to the previous command (the
+//! sample whose `command_seq` matches) and runs on simulated time `cycle * period`, so the
+//! state sequence is bit-for-bit the same on every run and the same as a realtime run without
+//! missed deadlines.
+
+use std::sync::atomic::Ordering;
+use std::sync::Arc;
+use std::time::Duration;
+
+use anyhow::{bail, Result};
+use armd_core::record::CycleRecord;
+use armd_core::wire::{Fault, JointState, Status};
+use armd_plant::clock::{monotonic_ns, sleep_until};
+
+use crate::commands::LoopEnds;
+use crate::config::LoopMode;
+use crate::control_loop::{ControlLoop, CycleTiming, LoopSetup};
+use crate::plant_link::DaemonLink;
+use crate::rt;
+use crate::shared::Shared;
+
+/// Called on the loop thread after every cycle (tests use it to mark the steady state for the
+/// counting allocator). Must not allocate or block.
+pub trait CycleObserver: Send {
+    fn after_cycle(&mut self, cycle: u64);
+}
+
+/// Everything the loop thread needs.
+pub struct RunnerSetup<const N: usize> {
+    pub loop_setup: LoopSetup<N>,
+    pub commands: Option<LoopEnds<N>>,
+    /// Producer side of the recorder ring (None: nobody records).
+    pub recorder: Option<rtrb::Producer<CycleRecord>>,
+    pub shared: Arc<Shared>,
+    pub instance: String,
+    pub mode: LoopMode,
+    pub cpu: i32,
+    pub priority: i32,
+    pub mlockall: bool,
+    pub strict_rt: bool,
+    /// Fast mode: wall time to wait for the plant's answer.
+    pub fast_sample_timeout: Duration,
+    /// Stop after this much loop time, s (benchmarks, tests).
+    pub duration: Option<f64>,
+    pub observer: Option<Box<dyn CycleObserver>>,
+}
+
+/// What the loop reports when it ends.
+#[derive(Clone, Copy, Debug)]
+pub struct LoopSummary {
+    pub cycles: u64,
+    /// Loop time reached, s.
+    pub loop_time: f64,
+    /// Wall time from the first controlled cycle to the end, s.
+    pub wall_time: f64,
+    /// FNV-1a digest of every fresh joint state used (seq, q, qd, tau, wrench bits): equal
+    /// digests mean bit-identical state sequences.
+    pub state_digest: u64,
+    pub final_state: JointState,
+    pub rt_active: bool,
+}
+
+/// FNV-1a over 64-bit words.
+#[derive(Clone, Copy, Debug)]
+pub struct Digest(pub u64);
+
+impl Digest {
+    pub const fn new() -> Self {
+        Digest(0xcbf2_9ce4_8422_2325)
+    }
+    fn word(&mut self, w: u64) {
+        for b in w.to_le_bytes() {
+            self.0 ^= b as u64;
+            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    pub fn state(&mut self, s: &JointState) {
+        self.word(s.seq);
+        let n = s.dof as usize;
+        for v in s.q[..n].iter().chain(&s.qd[..n]).chain(&s.tau[..n]).chain(&s.wrench) {
+            self.word(v.to_bits());
+        }
+    }
+}
+
+impl Default for Digest {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+struct Cycle<'a, const N: usize> {
+    ctl: ControlLoop<N>,
+    link: &'a DaemonLink,
+    recorder: Option<rtrb::Producer<CycleRecord>>,
+    shared: &'a Shared,
+    status: Status,
+    digest: Digest,
+    observer: Option<Box<dyn CycleObserver>>,
+}
+
+impl<const N: usize> Cycle<'_, N> {
+    /// One cycle after the wake-up at `wake_ns`: control, publish, record, share.
+    fn run(&mut self, fresh: Option<&JointState>, received: u32, timing: CycleTiming, wake_ns: u64) {
+        if received > 1 {
+            self.ctl.stats_mut().skipped_samples += (received - 1) as u64;
+        }
+        if let Some(s) = fresh {
+            self.digest.state(s);
+        }
+        let sent = match self.ctl.cycle(fresh, timing) {
+            Some(cmd) => {
+                self.link.publish(cmd);
+                true
+            }
+            None => false,
+        };
+        if sent {
+            let compute = monotonic_ns().saturating_sub(wake_ns);
+            self.ctl.record_mut().compute_ns = compute.min(u32::MAX as u64) as u32;
+            self.shared.compute.record(compute);
+            if timing.wake_latency_ns > 0 || timing.t_ns > 0 {
+                self.shared.wake_latency.record(timing.wake_latency_ns);
+            }
+            self.shared.note_torque_step(self.ctl.last_torque_step());
+            if let Some(p) = self.recorder.as_mut() {
+                if p.push(*self.ctl.record()).is_err() {
+                    self.shared.recorder_drops.fetch_add(1, Ordering::Relaxed);
+                    self.ctl.stats_mut().recorder_drops += 1;
+                    self.ctl.set_fault(Fault::RecorderDrops, true);
+                }
+            }
+            if !self.shared.ready.load(Ordering::Relaxed) {
+                self.shared.ready.store(true, Ordering::Release);
+            }
+        }
+        self.ctl.fill_status(&mut self.status);
+        self.shared.status.write(&self.status);
+        self.shared.heartbeat.fetch_add(1, Ordering::Relaxed);
+        if let Some(o) = self.observer.as_mut() {
+            o.after_cycle(self.ctl.cycles());
+        }
+    }
+}
+
+/// Run the loop on the calling thread until stopped. Call on a dedicated thread.
+pub fn run_loop<const N: usize>(mut setup: RunnerSetup<N>) -> Result<LoopSummary> {
+    let rt_report = match setup.mode {
+        LoopMode::Realtime => Some(rt::setup_realtime(setup.cpu, setup.priority, setup.mlockall)),
+        // Fast mode never runs SCHED_FIFO: it does not sleep, and a FIFO thread that does not
+        // sleep starves the plant.
+        LoopMode::Fast => None,
+    };
+    let rt_active = rt_report.as_ref().is_some_and(|r| r.active());
+    if let Some(r) = &rt_report {
+        if !rt_active || r.pinned.is_err() {
+            if setup.strict_rt {
+                bail!("real-time scheduling not available ({}); refusing to run (--strict-rt)", r.problems());
+            }
+            tracing::warn!("running without full real-time scheduling: {}", r.problems());
+        } else {
+            tracing::info!(cpu = setup.cpu, priority = setup.priority, "loop thread: SCHED_FIFO, pinned, memory locked");
+        }
+    }
+    let link = DaemonLink::open(&setup.instance)?;
+    setup.loop_setup.rt_active = rt_active;
+    let mut ctl = ControlLoop::new(setup.loop_setup, setup.commands.take());
+    if !rt_active && setup.mode == LoopMode::Realtime {
+        ctl.set_fault(Fault::RtUnavailable, true);
+    }
+    let period_ns = {
+        let mut s = Status::zeroed();
+        ctl.fill_status(&mut s);
+        setup.shared.status.write(&s);
+        (setup_period(&setup.fast_sample_timeout, &ctl)).max(1)
+    };
+    let duration_ns = setup.duration.map(|d| (d * 1e9) as u64);
+    let mut c = Cycle {
+        ctl,
+        link: &link,
+        recorder: setup.recorder.take(),
+        shared: &setup.shared,
+        status: Status::zeroed(),
+        digest: Digest::new(),
+        observer: setup.observer.take(),
+    };
+    let mut wall_start: Option<u64> = None;
+    let mut stopping = false;
+    let mut loop_t_ns = 0u64;
+
+    match setup.mode {
+        LoopMode::Realtime => {
+            let mut next = monotonic_ns() + period_ns;
+            let mut t0: Option<u64> = None;
+            let mut missed = 0u64;
+            loop {
+                sleep_until(next);
+                let wake = monotonic_ns();
+                let d = link.drain();
+                if t0.is_none() && d.newest.is_some() {
+                    t0 = Some(next);
+                    wall_start = Some(wake);
+                }
+                let t_ns = t0.map_or(0, |t0| next - t0);
+                loop_t_ns = t_ns;
+                let timing = CycleTiming { t_ns, wake_latency_ns: wake.saturating_sub(next), missed_deadlines: missed };
+                c.run(d.newest.as_ref(), d.count, timing, wake);
+                if stopping {
+                    break;
+                }
+                if setup.shared.stop_requested() || duration_ns.is_some_and(|d| t0.is_some() && t_ns >= d) {
+                    c.ctl.begin_stop();
+                    stopping = true;
+                }
+                next += period_ns;
+                let now = monotonic_ns();
+                missed = 0;
+                if now >= next {
+                    // Overran into the next period: skip every deadline already past.
+                    let behind = (now - next) / period_ns + 1;
+                    next += behind * period_ns;
+                    missed = behind;
+                }
+            }
+        }
+        LoopMode::Fast => {
+            let mut expected: Option<u64> = None;
+            let mut sim_t = 0u64;
+            loop {
+                if !c.ctl.have_plant() && setup.shared.stop_requested() {
+                    break;
+                }
+                let d = link.wait_for_answer(expected, setup.fast_sample_timeout, monotonic_ns);
+                let wake = monotonic_ns();
+                if wall_start.is_none() && d.newest.is_some() {
+                    wall_start = Some(wake);
+                }
+                let had_plant = c.ctl.have_plant();
+                let timing = CycleTiming { t_ns: sim_t, wake_latency_ns: 0, missed_deadlines: 0 };
+                loop_t_ns = sim_t;
+                c.run(d.newest.as_ref(), d.count, timing, wake);
+                if c.ctl.have_plant() {
+                    expected = Some(c.ctl.last_command().seq);
+                    if had_plant || d.newest.is_some() {
+                        sim_t += period_ns;
+                    }
+                }
+                if stopping {
+                    break;
+                }
+                if setup.shared.stop_requested() || duration_ns.is_some_and(|d| c.ctl.have_plant() && sim_t >= d) {
+                    c.ctl.begin_stop();
+                    stopping = true;
+                }
+            }
+        }
+    }
+    let wall_time = wall_start.map_or(0.0, |w| (monotonic_ns() - w) as f64 * 1e-9);
+    c.ctl.fill_status(&mut c.status);
+    setup.shared.status.write(&c.status);
+    setup.shared.loop_done.store(true, Ordering::Release);
+    Ok(LoopSummary {
+        cycles: c.ctl.cycles(),
+        loop_time: loop_t_ns as f64 * 1e-9,
+        wall_time,
+        state_digest: c.digest.0,
+        final_state: *c.ctl.last_state(),
+        rt_active,
+    })
+}
+
+fn setup_period<const N: usize>(_timeout: &Duration, ctl: &ControlLoop<N>) -> u64 {
+    (ctl.period() * 1e9).round() as u64
+}

@@ -1,0 +1,125 @@
+//! The plant's environment: an end-effector wrench (constant and/or time-profiled) and a stiff
+//! wall modelled as a penalty spring-damper. The wall force is what the force sensor measures.
+
+use armd_core::model::{JVec, RobotModel};
+use armd_core::sim::Environment;
+use nalgebra::{Vector3, Vector6};
+
+use crate::config::EnvironmentConfig;
+
+/// Penalty-contact wall: a half space `{p : (p - point) . normal < 0}` the end effector may
+/// enter only against `F = (k d - c vn) normal`, `d` the penetration depth and `vn` the
+/// normal velocity; the force pushes, never pulls (clamped at zero).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Wall {
+    pub point: Vector3<f64>,
+    /// Unit normal out of the wall.
+    pub normal: Vector3<f64>,
+    /// N/m.
+    pub stiffness: f64,
+    /// N s/m.
+    pub damping: f64,
+}
+
+impl Wall {
+    /// Force on the end effector at position `p` moving with velocity `v`.
+    pub fn force(&self, p: &Vector3<f64>, v: &Vector3<f64>) -> Vector3<f64> {
+        let depth = (self.point - p).dot(&self.normal);
+        if depth <= 0.0 {
+            return Vector3::zeros();
+        }
+        let magnitude = self.stiffness * depth - self.damping * v.dot(&self.normal);
+        self.normal * magnitude.max(0.0)
+    }
+}
+
+/// Everything outside the robot.
+#[derive(Clone, Debug, Default)]
+pub struct PlantEnvironment {
+    pub constant: Vector6<f64>,
+    /// Rows `[t, wrench...]`, increasing `t`.
+    pub profile: Vec<[f64; 7]>,
+    pub wall: Option<Wall>,
+}
+
+impl PlantEnvironment {
+    pub fn from_config(c: &EnvironmentConfig) -> Self {
+        Self {
+            constant: c.wrench.map(Vector6::from).unwrap_or_else(Vector6::zeros),
+            profile: c.wrench_profile.clone(),
+            wall: c.wall.as_ref().map(|w| Wall {
+                point: Vector3::from(w.point),
+                normal: Vector3::from(w.normal).normalize(),
+                stiffness: w.stiffness,
+                damping: w.damping,
+            }),
+        }
+    }
+
+    /// The profiled wrench at plant time `t`, linear between rows.
+    pub fn profiled(&self, t: f64) -> Vector6<f64> {
+        let p = &self.profile;
+        let row = |r: &[f64; 7]| Vector6::from_column_slice(&r[1..]);
+        match p.len() {
+            0 => Vector6::zeros(),
+            _ if t <= p[0][0] => row(&p[0]),
+            _ if t >= p[p.len() - 1][0] => row(&p[p.len() - 1]),
+            _ => {
+                // Binary search keeps this O(log n) for long profiles; no allocation.
+                let i = p.partition_point(|r| r[0] <= t);
+                let (a, b) = (&p[i - 1], &p[i]);
+                let s = (t - a[0]) / (b[0] - a[0]);
+                row(a) * (1.0 - s) + row(b) * s
+            }
+        }
+    }
+
+    /// Whether any wall contact force acts at `(q, qd)`.
+    pub fn wall_force<const N: usize>(&self, model: &dyn RobotModel<N>, q: &JVec<N>, qd: &JVec<N>) -> Vector3<f64> {
+        let Some(wall) = &self.wall else { return Vector3::zeros() };
+        let p = model.fk(q).translation.vector;
+        let v = (model.jacobian(q) * qd).fixed_rows::<3>(0).into_owned();
+        wall.force(&p, &v)
+    }
+}
+
+impl<const N: usize> Environment<N> for PlantEnvironment {
+    fn wrench(&self, model: &dyn RobotModel<N>, t: f64, q: &JVec<N>, qd: &JVec<N>) -> Vector6<f64> {
+        let mut w = self.constant + self.profiled(t);
+        if self.wall.is_some() {
+            let f = self.wall_force(model, q, qd);
+            w[0] += f[0];
+            w[1] += f[1];
+            w[2] += f[2];
+        }
+        w
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wall_pushes_only_when_penetrated() {
+        let wall = Wall { point: Vector3::new(1.0, 0.0, 0.0), normal: Vector3::new(-1.0, 0.0, 0.0), stiffness: 1e4, damping: 0.0 };
+        assert_eq!(wall.force(&Vector3::new(0.9, 0.0, 0.0), &Vector3::zeros()), Vector3::zeros());
+        let f = wall.force(&Vector3::new(1.01, 0.0, 0.0), &Vector3::zeros());
+        assert!((f - Vector3::new(-100.0, 0.0, 0.0)).norm() < 1e-9);
+        // Moving out fast: damping would pull; clamped to zero.
+        let wall = Wall { damping: 1e4, ..wall };
+        assert_eq!(wall.force(&Vector3::new(1.01, 0.0, 0.0), &Vector3::new(-1.0, 0.0, 0.0)), Vector3::zeros());
+    }
+
+    #[test]
+    fn profile_interpolates_and_holds() {
+        let env = PlantEnvironment {
+            profile: vec![[1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [3.0, 10.0, 0.0, 0.0, 0.0, 0.0, 2.0]],
+            ..Default::default()
+        };
+        assert_eq!(env.profiled(0.0)[0], 0.0);
+        assert!((env.profiled(2.0)[0] - 5.0).abs() < 1e-12);
+        assert!((env.profiled(2.0)[5] - 1.0).abs() < 1e-12);
+        assert_eq!(env.profiled(9.0)[0], 10.0);
+    }
+}

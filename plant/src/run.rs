@@ -1,0 +1,164 @@
+//! The plant process loop: stepped or free-running, with fault injection.
+
+use std::time::Duration;
+
+use anyhow::{bail, Result};
+use armd_core::model::{JVec, RobotModel};
+use armd_core::wire::JointState;
+
+use crate::clock::{monotonic_ns, sleep_until};
+use crate::config::{PlantConfig, PlantMode};
+use crate::link::PlantLink;
+use crate::signals::terminate_requested;
+use crate::sim_plant::{IdleOutcome, SimPlant};
+
+/// Turns the configured initial pose into a joint vector, checking its length and limits.
+pub fn initial_pose<const N: usize>(model: &dyn RobotModel<N>, q0: &[f64], default: JVec<N>) -> Result<JVec<N>> {
+    if q0.is_empty() {
+        return Ok(default);
+    }
+    if q0.len() != N {
+        bail!("q0: {} values given, robot {} has {N} joints", q0.len(), model.name());
+    }
+    let q = JVec::<N>::from_column_slice(q0);
+    let l = model.limits();
+    for i in 0..N {
+        if !q[i].is_finite() || q[i] < l.q_min[i] || q[i] > l.q_max[i] {
+            bail!("q0: joint {}: {:.3} rad outside the limits [{:.3}, {:.3}]", i + 1, q[i], l.q_min[i], l.q_max[i]);
+        }
+    }
+    Ok(q)
+}
+
+/// What the fault injection does to one publication.
+struct Publication {
+    drop_every: u64,
+    delay_ns: u64,
+    stop_after_ns: Option<u64>,
+    published: u64,
+    stopped_logged: bool,
+}
+
+impl Publication {
+    fn publish(&mut self, link: &PlantLink, s: &JointState) -> Result<()> {
+        if let Some(stop) = self.stop_after_ns {
+            if s.t_ns >= stop {
+                if !self.stopped_logged {
+                    tracing::warn!(t_ns = s.t_ns, "fault injection: stopped publishing");
+                    self.stopped_logged = true;
+                }
+                return Ok(());
+            }
+        }
+        self.published += 1;
+        if self.drop_every > 0 && self.published % self.drop_every == 0 {
+            return Ok(());
+        }
+        if self.delay_ns > 0 {
+            sleep_until(monotonic_ns() + self.delay_ns);
+        }
+        link.publish(s)
+    }
+}
+
+/// Run the plant until SIGTERM/SIGINT or `faults.exit_after`.
+pub fn run<const N: usize>(mut plant: SimPlant<N>, cfg: &PlantConfig) -> Result<()> {
+    let link = PlantLink::open(&cfg.instance)?;
+    let period_ns = (cfg.period * 1e9).round() as u64;
+    let exit_after_ns = cfg.faults.exit_after.map(|t| (t * 1e9) as u64);
+    let mut publication = Publication {
+        drop_every: cfg.faults.drop_every,
+        delay_ns: (cfg.faults.delay * 1e9) as u64,
+        stop_after_ns: cfg.faults.stop_publishing_after.map(|t| (t * 1e9) as u64),
+        published: 0,
+        stopped_logged: false,
+    };
+    let freerun = cfg.mode == PlantMode::Freerun;
+    tracing::info!(robot = plant.model().name(), instance = %cfg.instance, mode = ?cfg.mode, "plant running");
+    // Periods counted on the plant's own clock while no command arrives; also the free-run
+    // clock. Absolute deadlines, re-armed after every command in stepped mode.
+    let mut next_tick = monotonic_ns() + period_ns;
+    publication.publish(&link, &plant.sample(freerun))?;
+    let mut exit_reason = "signal";
+    while !terminate_requested() {
+        if let Some(limit) = exit_after_ns {
+            if (plant.state().t * 1e9) as u64 >= limit {
+                exit_reason = "fault injection exit_after";
+                break;
+            }
+        }
+        let now = monotonic_ns();
+        if freerun {
+            sleep_until(next_tick);
+            next_tick += period_ns;
+            let now = monotonic_ns();
+            if now > next_tick {
+                // Overran by more than a period: keep the phase, skip the lost ticks.
+                next_tick += (now - next_tick) / period_ns * period_ns + period_ns;
+            }
+            match link.newest_command()? {
+                Some(cmd) => {
+                    if let Err(e) = plant.accept(&cmd) {
+                        tracing::warn!("refused command {}: {e}", cmd.seq);
+                    }
+                    plant.advance();
+                }
+                None => match plant.idle_period() {
+                    IdleOutcome::BrakeEngaged => log_brake(&plant, cfg),
+                    IdleOutcome::Waiting if plant.started() => plant.advance(),
+                    _ => {}
+                },
+            }
+            publication.publish(&link, &plant.sample(true))?;
+            continue;
+        }
+        // Stepped: wait for a command, but no longer than the next tick of our own clock.
+        if now < next_tick {
+            link.wait_for_command(Duration::from_nanos(next_tick - now))?;
+        }
+        match link.newest_command()? {
+            Some(cmd) => {
+                let was_braking = plant.braking() && plant.started();
+                match plant.accept(&cmd) {
+                    Ok(()) => {
+                        if was_braking {
+                            tracing::info!(seq = cmd.seq, "commands resumed: brake released");
+                        }
+                        plant.advance();
+                        publication.publish(&link, &plant.sample(false))?;
+                    }
+                    Err(e) => tracing::warn!("refused command {}: {e}", cmd.seq),
+                }
+                next_tick = monotonic_ns() + period_ns;
+            }
+            None if monotonic_ns() >= next_tick => {
+                let outcome = plant.idle_period();
+                if outcome == IdleOutcome::BrakeEngaged {
+                    log_brake(&plant, cfg);
+                }
+                // Before the first command and while braking the plant keeps publishing on its
+                // own clock, so a (re)starting daemon finds samples.
+                if plant.braking() {
+                    publication.publish(&link, &plant.sample(false))?;
+                }
+                next_tick += period_ns;
+                let now = monotonic_ns();
+                if now > next_tick + period_ns {
+                    next_tick = now + period_ns;
+                }
+            }
+            None => {}
+        }
+    }
+    tracing::info!(reason = exit_reason, "plant stopping");
+    Ok(())
+}
+
+fn log_brake<const N: usize>(plant: &SimPlant<N>, cfg: &PlantConfig) {
+    tracing::warn!(
+        "braking: no command for {} periods ({:.1} ms), last command seq {}",
+        cfg.brake_after_periods(),
+        cfg.brake_after_periods() as f64 * cfg.period * 1e3,
+        plant.last_command_seq()
+    );
+}

@@ -1,0 +1,240 @@
+//! The simulated robot without any IPC: state, zero-order-hold torque, brake, sensor model.
+//!
+//! Separate from the process loop so that tests (and the daemon's in-process tests) can drive
+//! it directly.
+
+use armd_core::model::{JVec, RobotModel};
+use armd_core::sim::{integrate_period, PlantState};
+use armd_core::wire::{to_wire_array, JointState, TorqueCommand, WireError, PROTOCOL_VERSION};
+use armd_core::MAX_DOF;
+
+use crate::config::PlantConfig;
+use crate::environment::PlantEnvironment;
+use crate::noise::Noise;
+
+/// What happened on a period without a command.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum IdleOutcome {
+    /// Still inside the command timeout: time stands still (stepped) / latest torque held.
+    Waiting,
+    /// The brake engaged on this period.
+    BrakeEngaged,
+    /// Braking continues.
+    Braking,
+}
+
+pub struct SimPlant<const N: usize> {
+    model: Box<dyn RobotModel<N>>,
+    env: PlantEnvironment,
+    state: PlantState<N>,
+    /// Latest commanded torque (zero-order hold).
+    tau: JVec<N>,
+    /// Torque actually applied during the last period (commanded or brake).
+    tau_applied: JVec<N>,
+    brake_damping: JVec<N>,
+    period: f64,
+    substeps: usize,
+    brake_after_periods: u32,
+    periods_without_command: u32,
+    /// A command has arrived at least once.
+    started: bool,
+    braking: bool,
+    last_command_seq: u64,
+    seq: u64,
+    noise: Noise,
+    noise_q: f64,
+    noise_qd: f64,
+    fault_injection: bool,
+}
+
+impl<const N: usize> SimPlant<N> {
+    pub fn new(model: Box<dyn RobotModel<N>>, q0: JVec<N>, cfg: &PlantConfig) -> Self {
+        let env = PlantEnvironment::from_config(&cfg.environment);
+        let d = &cfg.brake_damping;
+        let brake_damping = JVec::<N>::from_fn(|i, _| if d.len() == 1 { d[0] } else { d.get(i).copied().unwrap_or(0.0) });
+        let mut state = PlantState::at_rest(q0);
+        state.wrench = armd_core::sim::Environment::<N>::wrench(&env, model.as_ref(), 0.0, &state.q, &state.qd);
+        let f = &cfg.faults;
+        Self {
+            model,
+            env,
+            state,
+            tau: JVec::zeros(),
+            tau_applied: JVec::zeros(),
+            brake_damping,
+            period: cfg.period,
+            substeps: cfg.substeps(),
+            brake_after_periods: cfg.brake_after_periods(),
+            periods_without_command: 0,
+            started: false,
+            braking: true,
+            last_command_seq: u64::MAX,
+            seq: 0,
+            noise: Noise::new(f.noise_seed),
+            noise_q: f.noise_q,
+            noise_qd: f.noise_qd,
+            fault_injection: f.noise_q > 0.0 || f.noise_qd > 0.0 || f.delay > 0.0 || f.drop_every > 0,
+        }
+    }
+
+    pub fn model(&self) -> &dyn RobotModel<N> {
+        self.model.as_ref()
+    }
+    pub fn state(&self) -> &PlantState<N> {
+        &self.state
+    }
+    pub fn braking(&self) -> bool {
+        self.braking
+    }
+    pub fn started(&self) -> bool {
+        self.started
+    }
+    pub fn last_command_seq(&self) -> u64 {
+        self.last_command_seq
+    }
+
+    /// Take a command as the new held torque. Refused commands leave the torque unchanged.
+    pub fn accept(&mut self, cmd: &TorqueCommand) -> Result<(), WireError> {
+        cmd.validate(N)?;
+        self.tau = JVec::<N>::from_fn(|i, _| cmd.tau[i]);
+        self.last_command_seq = cmd.seq;
+        self.periods_without_command = 0;
+        self.started = true;
+        self.braking = false;
+        Ok(())
+    }
+
+    /// Integrate one period under the held torque (or the brake, while braking).
+    pub fn advance(&mut self) {
+        self.tau_applied = if self.braking { -self.brake_damping.component_mul(&self.state.qd) } else { self.tau };
+        integrate_period(self.model.as_ref(), &self.env, &mut self.state, &self.tau_applied, self.period, self.substeps);
+    }
+
+    /// One period of the plant's own clock passed without a command. While braking the plant
+    /// moves under the brake torque (after having started at least once: before the first
+    /// command it stands locked at its initial pose, so that every run starts identically).
+    pub fn idle_period(&mut self) -> IdleOutcome {
+        self.periods_without_command = self.periods_without_command.saturating_add(1);
+        let outcome = if self.braking {
+            IdleOutcome::Braking
+        } else if self.periods_without_command >= self.brake_after_periods {
+            self.braking = true;
+            IdleOutcome::BrakeEngaged
+        } else {
+            IdleOutcome::Waiting
+        };
+        if self.braking && self.started {
+            self.advance();
+        }
+        outcome
+    }
+
+    /// The sample a sensor would publish now; advances the sample sequence.
+    pub fn sample(&mut self, freerun: bool) -> JointState {
+        let mut s = JointState {
+            protocol: PROTOCOL_VERSION,
+            dof: N as u32,
+            seq: self.seq,
+            t_ns: (self.state.t * 1e9).round() as u64,
+            command_seq: self.last_command_seq,
+            flags: 0,
+            periods_without_command: self.periods_without_command,
+            q: to_wire_array(self.state.q.as_slice()),
+            qd: to_wire_array(self.state.qd.as_slice()),
+            tau: to_wire_array(self.tau_applied.as_slice()),
+            wrench: [0.0; 6],
+        };
+        s.wrench.copy_from_slice(self.state.wrench.as_slice());
+        if self.noise_q > 0.0 || self.noise_qd > 0.0 {
+            for i in 0..N.min(MAX_DOF) {
+                s.q[i] += self.noise_q * self.noise.gaussian();
+                s.qd[i] += self.noise_qd * self.noise.gaussian();
+            }
+        }
+        if self.braking {
+            s.flags |= JointState::FLAG_BRAKING;
+        }
+        if freerun || self.braking {
+            s.flags |= JointState::FLAG_FREERUN;
+        }
+        if self.state.wrench.fixed_rows::<3>(0).norm() > 0.0 && self.env.wall.is_some() {
+            let f = self.env.wall_force(self.model.as_ref(), &self.state.q, &self.state.qd);
+            if f.norm() > 0.0 {
+                s.flags |= JointState::FLAG_CONTACT;
+            }
+        }
+        if self.fault_injection {
+            s.flags |= JointState::FLAG_FAULT_INJECTION;
+        }
+        self.seq += 1;
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use armd_core::model::puma560;
+
+    fn plant() -> SimPlant<6> {
+        let q0 = JVec::<6>::from([0.0, 0.6, -2.2, 0.0, 0.6, 0.0]);
+        SimPlant::new(Box::new(puma560()), q0, &PlantConfig::default())
+    }
+
+    #[test]
+    fn locked_before_the_first_command() {
+        let mut p = plant();
+        let q0 = p.state().q;
+        for _ in 0..50 {
+            p.idle_period();
+        }
+        assert_eq!(p.state().q, q0);
+        let s = p.sample(false);
+        assert!(s.braking());
+        assert_eq!(s.command_seq, u64::MAX);
+    }
+
+    #[test]
+    fn brakes_after_the_timeout_and_resumes_on_a_command() {
+        let mut p = plant();
+        let mut cmd = TorqueCommand::zeroed(6);
+        let g = p.model().gravity(&p.state().q);
+        cmd.tau[..6].copy_from_slice(g.as_slice());
+        p.accept(&cmd).unwrap();
+        p.advance();
+        for k in 1..20 {
+            assert_eq!(p.idle_period(), IdleOutcome::Waiting, "period {k}");
+        }
+        assert_eq!(p.idle_period(), IdleOutcome::BrakeEngaged);
+        assert!(p.sample(false).braking());
+        cmd.seq = 1;
+        p.accept(&cmd).unwrap();
+        assert!(!p.braking());
+        assert!(!p.sample(false).braking());
+    }
+
+    #[test]
+    fn refuses_bad_commands() {
+        let mut p = plant();
+        let mut cmd = TorqueCommand::zeroed(6);
+        cmd.tau[1] = f64::NAN;
+        assert_eq!(p.accept(&cmd), Err(WireError::NonFinite));
+        assert!(!p.started());
+        let cmd = TorqueCommand::zeroed(2);
+        assert!(matches!(p.accept(&cmd), Err(WireError::DofMismatch { .. })));
+    }
+
+    #[test]
+    fn gravity_torque_keeps_it_still() {
+        let mut p = plant();
+        let q0 = p.state().q;
+        let mut cmd = TorqueCommand::zeroed(6);
+        cmd.tau[..6].copy_from_slice(p.model().gravity(&q0).as_slice());
+        for k in 0..100 {
+            cmd.seq = k;
+            p.accept(&cmd).unwrap();
+            p.advance();
+        }
+        assert!((p.state().q - q0).norm() < 1e-9, "drift {}", (p.state().q - q0).norm());
+    }
+}
