@@ -8,6 +8,7 @@
 pub mod control;
 pub mod model;
 pub mod trajectory;
+pub mod wire;
 pub mod record;
 pub mod sim;
 
