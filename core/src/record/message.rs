@@ -155,6 +155,7 @@ impl CycleEncoder {
             }
             Topic::Timing => {
                 write_header(&mut w, rec.t_ns, "");
+                w.u64(rec.cycle);
                 w.u64(rec.state_seq);
                 w.u32(rec.wake_latency_ns);
                 w.u32(rec.compute_ns);
@@ -318,6 +319,7 @@ pub fn decode_into_record(
             rec.trajectory_progress = r.f64("trajectory_progress").map_err(&e)?;
         }
         Topic::Timing => {
+            rec.cycle = r.u64("cycle").map_err(&e)?;
             rec.state_seq = r.u64("state_seq").map_err(&e)?;
             rec.wake_latency_ns = r.u32("wake_latency_ns").map_err(&e)?;
             rec.compute_ns = r.u32("compute_ns").map_err(&e)?;

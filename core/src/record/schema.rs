@@ -77,6 +77,8 @@ float64 trajectory_progress
 const CYCLE_TIMING: &str = "\
 # Timing of one control cycle.
 std_msgs/Header header
+# Cycle number since the daemon started (the MCAP sequence is this number modulo 2^32).
+uint64 cycle
 # Sequence number of the joint-state sample used.
 uint64 state_seq
 # Wake-up latency after the cycle's deadline and compute time of the cycle, ns.
