@@ -1,0 +1,218 @@
+//! Property test: random garbage fed to the parser and the validator never panics, and every
+//! trajectory the validator accepts is valid (finite, inside position/velocity/acceleration
+//! limits everywhere along the interpolated path, starting at the current position or within
+//! tolerance of it, ending at rest). Nothing invalid can reach the loop.
+
+use armd_core::control::Reference;
+use armd_core::model::{puma560, JVec, RobotModel, SerialChain};
+use armd_core::trajectory::{
+    parse_trajectory, JointWaypoint, StartPolicy, TaskWaypoint, Trajectory, ValidationConfig,
+    Validator, Waypoints,
+};
+use proptest::prelude::*;
+
+const Q_NOW: [f64; 6] = [0.0, 0.7, -2.0, 0.0, 0.6, 0.0];
+
+/// Mostly plausible numbers, with NaN, infinities, huge and tiny values mixed in.
+fn number(centre: f64) -> impl Strategy<Value = f64> {
+    prop_oneof![
+        80 => (centre - 0.15)..(centre + 0.15),
+        1 => any::<f64>(),
+        1 => Just(f64::NAN),
+        1 => prop_oneof![Just(f64::INFINITY), Just(f64::NEG_INFINITY), Just(1e308), Just(-1e-320), Just(0.0)],
+    ]
+}
+
+fn maybe_values(n: usize) -> impl Strategy<Value = Option<[f64; 8]>> {
+    prop_oneof![
+        12 => Just(None),
+        2 => Just(Some([0.0; 8])),
+        1 => prop::collection::vec(number(0.0), n).prop_map(|v| {
+            let mut a = [0.0; 8];
+            a[..v.len()].copy_from_slice(&v);
+            Some(a)
+        }),
+    ]
+}
+
+fn joint_point() -> impl Strategy<Value = (f64, usize, Vec<f64>, Option<[f64; 8]>, Option<[f64; 8]>)>
+{
+    (
+        prop_oneof![30 => 0.3f64..1.5, 1 => any::<f64>(), 1 => Just(0.0)],
+        prop_oneof![30 => Just(6usize), 1 => 0usize..9],
+    )
+        .prop_flat_map(|(dt, dof)| {
+            let q = (0..dof.min(8))
+                .map(|j| number(Q_NOW.get(j).copied().unwrap_or(0.0)))
+                .collect::<Vec<_>>();
+            (
+                Just(dt),
+                Just(dof),
+                q,
+                maybe_values(dof.min(8)),
+                maybe_values(dof.min(8)),
+            )
+        })
+}
+
+fn joint_waypoints() -> impl Strategy<Value = Vec<JointWaypoint>> {
+    prop::collection::vec(joint_point(), 0..10).prop_map(|raw| {
+        let mut t = 0.0;
+        raw.into_iter()
+            .map(|(dt, dof, q, qd, qdd)| {
+                // Times mostly increasing (cumulative), sometimes garbage.
+                t = if dt.is_finite() && dt.abs() < 10.0 {
+                    t + dt
+                } else {
+                    dt
+                };
+                let mut p = JointWaypoint::new(t, &q);
+                p.dof = dof;
+                p.qd = qd;
+                p.qdd = qdd;
+                p
+            })
+            .collect()
+    })
+}
+
+fn task_waypoints(model: SerialChain<6>) -> impl Strategy<Value = Vec<TaskWaypoint>> {
+    let home = model.fk(&JVec::from_column_slice(&Q_NOW));
+    let p0 = home.translation.vector;
+    let r0 = home.rotation;
+    prop::collection::vec(
+        (
+            0.3f64..1.5,
+            number(p0[0]),
+            number(p0[1]),
+            number(p0[2]),
+            prop_oneof![12 => Just([r0.w, r0.i, r0.j, r0.k]), 1 => [number(0.5), number(0.5), number(0.5), number(0.5)]],
+        ),
+        0..6,
+    )
+    .prop_map(|raw| {
+        let mut t = 0.0;
+        raw.into_iter()
+            .map(|(dt, x, y, z, o)| {
+                t += dt;
+                TaskWaypoint::new(t, [x, y, z], o)
+            })
+            .collect()
+    })
+}
+
+/// Everything the loop may rely on, checked on an accepted trajectory.
+fn assert_valid(model: &SerialChain<6>, traj: &Trajectory<6>, config: &ValidationConfig) {
+    let l = model.limits();
+    let q_now = JVec::<6>::from_column_slice(&Q_NOW);
+    let times = traj.knot_times();
+    assert!(times.iter().all(|t| t.is_finite() && *t >= 0.0));
+    assert!(times.windows(2).all(|w| w[1] > w[0]));
+    let slack = 1e-6;
+    let check = |t: f64| {
+        let r = traj.sample_joint(t);
+        for j in 0..6 {
+            assert!(
+                r.q[j].is_finite() && r.qd[j].is_finite() && r.qdd[j].is_finite(),
+                "non-finite at t={t}"
+            );
+            assert!(
+                r.q[j] >= l.q_min[j] - slack && r.q[j] <= l.q_max[j] + slack,
+                "joint {} position {} at t={t}",
+                j + 1,
+                r.q[j]
+            );
+            assert!(
+                r.qd[j].abs() <= l.qd_max[j] * (1.0 + slack),
+                "joint {} velocity {} at t={t}",
+                j + 1,
+                r.qd[j]
+            );
+            assert!(
+                r.qdd[j].abs() <= l.qdd_max[j] * (1.0 + slack),
+                "joint {} acceleration {} at t={t}",
+                j + 1,
+                r.qdd[j]
+            );
+        }
+        if let Reference::Task(task) = traj.sample(t) {
+            assert!(task.pose.translation.vector.iter().all(|v| v.is_finite()));
+            assert!(task
+                .twist
+                .iter()
+                .chain(task.accel.iter())
+                .all(|v| v.is_finite()));
+        }
+    };
+    for w in times.windows(2) {
+        for k in 0..=20 {
+            check(w[0] + (w[1] - w[0]) * k as f64 / 20.0);
+        }
+    }
+    check(0.0);
+    check(traj.duration() + 1.0);
+    let start = traj.sample_joint(0.0);
+    assert!((start.q - q_now).amax() <= config.start_tolerance.max(1e-3) || traj.prepended() == 1);
+    let end = traj.sample_joint(traj.duration());
+    assert_eq!(end.qd, JVec::<6>::zeros());
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+
+    #[test]
+    fn joint_garbage_never_panics_and_accepted_is_valid(pts in joint_waypoints(), approach in any::<bool>()) {
+        let model = puma560();
+        let config = ValidationConfig {
+            start_policy: if approach { StartPolicy::Approach } else { StartPolicy::Reject },
+            start_tolerance: 0.35,
+            ..ValidationConfig::default()
+        };
+        let v = Validator::new(&model, *model.limits(), config);
+        if let Ok(traj) = v.validate(1, &Waypoints::Joint(pts), &JVec::from_column_slice(&Q_NOW)) {
+            assert_valid(&model, &traj, &config);
+        }
+    }
+
+    #[test]
+    fn task_garbage_never_panics_and_accepted_is_valid(pts in task_waypoints(puma560()), approach in any::<bool>()) {
+        let model = puma560();
+        let config = ValidationConfig {
+            start_policy: if approach { StartPolicy::Approach } else { StartPolicy::Reject },
+            start_tolerance_m: 0.3,
+            start_tolerance_rad: 3.2,
+            start_tolerance: 10.0,
+            ..ValidationConfig::default()
+        };
+        let v = Validator::new(&model, *model.limits(), config);
+        if let Ok(traj) = v.validate(1, &Waypoints::Task(pts), &JVec::from_column_slice(&Q_NOW)) {
+            assert_valid(&model, &traj, &config);
+        }
+    }
+
+    #[test]
+    fn byte_garbage_never_panics(bytes in prop::collection::vec(any::<u8>(), 0..400)) {
+        let model = puma560();
+        let v = Validator::new(&model, *model.limits(), ValidationConfig::default());
+        if let Ok(w) = parse_trajectory(&bytes, None) {
+            let _ = v.validate(1, &w, &JVec::from_column_slice(&Q_NOW));
+        }
+    }
+
+    #[test]
+    fn csv_shaped_garbage_never_panics(rows in prop::collection::vec(prop::collection::vec("[-0-9.eEnaNif,x ]{0,8}", 0..9), 0..8),
+                                       header in prop_oneof![Just("t,q1,q2,q3,q4,q5,q6"), Just("t,x,y,z,qw,qx,qy,qz"), Just("t,q1,qd1"), Just("q1,t")]) {
+        let model = puma560();
+        let v = Validator::new(&model, *model.limits(), ValidationConfig::default());
+        let mut text = format!("{header}\n");
+        for r in rows {
+            text.push_str(&r.join(","));
+            text.push('\n');
+        }
+        if let Ok(w) = parse_trajectory(text.as_bytes(), None) {
+            if let Ok(traj) = v.validate(1, &w, &JVec::from_column_slice(&Q_NOW)) {
+                assert_valid(&model, &traj, v.config());
+            }
+        }
+    }
+}
