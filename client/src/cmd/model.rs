@@ -1,0 +1,328 @@
+//! `armctl model <robot> --q ...`: kinematics and dynamics of a robot model at one state.
+//!
+//! Exit codes: 0 on success; 2 on bad input (unknown robot, unreadable robot file, wrong
+//! number of values, a non-numeric or non-finite value), with one line on stderr naming the
+//! argument.
+
+use std::collections::BTreeMap;
+use std::process::ExitCode;
+
+use anyhow::Result;
+use armd_core::model::{robot_by_name, AnyRobot, RobotModel, RobotVisitor};
+use clap::Args;
+use nalgebra::DMatrix;
+use serde::Serialize;
+
+#[derive(Args, Debug, Clone)]
+pub struct ModelArgs {
+    /// Robot name (puma560, elbow2, ddarm, hyriso) or a path to a robot file (*.toml).
+    pub robot: String,
+    /// Joint positions, comma-separated (rad; m for prismatic joints).
+    #[arg(long, allow_hyphen_values = true, value_name = "Q1,Q2,...")]
+    pub q: String,
+    /// Joint velocities, comma-separated (rad/s). Default: zeros.
+    #[arg(long, allow_hyphen_values = true, value_name = "QD1,QD2,...")]
+    pub qd: Option<String>,
+    /// Joint accelerations for inverse dynamics, comma-separated (rad/s^2). Default: zeros.
+    #[arg(long, allow_hyphen_values = true, value_name = "QDD1,QDD2,...")]
+    pub qdd: Option<String>,
+    /// Leave out armature (reflected motor inertia) and friction (for hyriso also the soft
+    /// segments' stiffness and damping).
+    #[arg(long)]
+    pub rigid: bool,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Everything `armctl model` prints. Field names are the JSON keys.
+#[derive(Debug, Clone, Serialize)]
+pub struct ModelReport {
+    pub robot: String,
+    pub dof: usize,
+    pub rigid: bool,
+    pub q: Vec<f64>,
+    pub qd: Vec<f64>,
+    pub qdd: Vec<f64>,
+    /// Base-to-end-effector homogeneous transform, rows.
+    pub fk: [[f64; 4]; 4],
+    /// Geometric Jacobian in the base frame, 6 rows `[v; omega]` of `dof` columns.
+    pub jacobian: Vec<Vec<f64>>,
+    /// `Jdot(q, qd) qd`, `[a; alpha]`.
+    pub jdot_qd: Vec<f64>,
+    pub mass_matrix: Vec<Vec<f64>>,
+    pub gravity: Vec<f64>,
+    /// `C(q, qd) qd`.
+    pub coriolis: Vec<f64>,
+    /// Friction (and passive elastic) torque acting on the joints at `(q, qd)`.
+    pub friction: Vec<f64>,
+    /// `M qdd + C qd + g - friction`.
+    pub inverse_dynamics: Vec<f64>,
+    /// Named singular-condition values (empty when the robot defines none).
+    pub singular: BTreeMap<String, f64>,
+    /// Task-space rows of the Jacobian used for `det_jacobian` (indices into `[v; omega]`).
+    pub task_rows: Vec<usize>,
+    /// `det(J_t)` when the task Jacobian `J_t` is square, otherwise the manipulability
+    /// `sqrt(det(J_t J_t^T))` (more joints than task coordinates) or `sqrt(det(J_t^T J_t))`.
+    pub det_jacobian: f64,
+    /// `"det"` or `"sqrt_det_jjt"` / `"sqrt_det_jtj"`: which of the above `det_jacobian` is.
+    pub det_jacobian_kind: &'static str,
+}
+
+/// Bad command-line input: printed as one line, exit code 2.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum InputError {
+    #[error("{0}")]
+    UnknownRobot(String),
+    #[error("robot file '{path}': {message}")]
+    RobotFile { path: String, message: String },
+    #[error("{arg}: value {index} ('{text}') is not a number")]
+    NotANumber {
+        arg: &'static str,
+        index: usize,
+        text: String,
+    },
+    #[error("{arg}: value {index} ({text}) is not finite")]
+    NotFinite {
+        arg: &'static str,
+        index: usize,
+        text: String,
+    },
+    #[error("{arg}: expected {expected} comma-separated values for {robot}, got {found}")]
+    Count {
+        arg: &'static str,
+        robot: String,
+        expected: usize,
+        found: usize,
+    },
+}
+
+/// Parse a comma-separated list of finite numbers; `arg` names the option in errors.
+pub fn parse_values(arg: &'static str, text: &str) -> Result<Vec<f64>, InputError> {
+    text.split(',')
+        .enumerate()
+        .map(|(i, raw)| {
+            let t = raw.trim();
+            let v: f64 = t.parse().map_err(|_| InputError::NotANumber {
+                arg,
+                index: i + 1,
+                text: t.to_string(),
+            })?;
+            if v.is_finite() {
+                Ok(v)
+            } else {
+                Err(InputError::NotFinite {
+                    arg,
+                    index: i + 1,
+                    text: t.to_string(),
+                })
+            }
+        })
+        .collect()
+}
+
+/// Load the robot named (or the robot file at) `robot`.
+pub fn load_robot(robot: &str) -> Result<AnyRobot, InputError> {
+    if robot.ends_with(".toml") {
+        let text = std::fs::read_to_string(robot).map_err(|e| InputError::RobotFile {
+            path: robot.to_string(),
+            message: e.to_string(),
+        })?;
+        return AnyRobot::from_toml_str(&text).map_err(|e| InputError::RobotFile {
+            path: robot.to_string(),
+            message: e.to_string(),
+        });
+    }
+    robot_by_name(robot).map_err(|e| InputError::UnknownRobot(e.to_string()))
+}
+
+/// Build the report for validated input (the vectors have the robot's length).
+pub fn model_report(args: &ModelArgs) -> Result<ModelReport, InputError> {
+    let mut robot = load_robot(&args.robot)?;
+    if args.rigid {
+        robot = robot.to_rigid();
+    }
+    let dof = robot.dof();
+    let vector = |arg: &'static str, text: Option<&str>| -> Result<Vec<f64>, InputError> {
+        let values = match text {
+            Some(t) => parse_values(arg, t)?,
+            None => vec![0.0; dof],
+        };
+        if values.len() != dof {
+            return Err(InputError::Count {
+                arg,
+                robot: robot.name().to_string(),
+                expected: dof,
+                found: values.len(),
+            });
+        }
+        Ok(values)
+    };
+    let q = vector("--q", Some(&args.q))?;
+    let qd = vector("--qd", args.qd.as_deref())?;
+    let qdd = vector("--qdd", args.qdd.as_deref())?;
+    Ok(robot.visit(Evaluate {
+        q: &q,
+        qd: &qd,
+        qdd: &qdd,
+    }))
+}
+
+struct Evaluate<'a> {
+    q: &'a [f64],
+    qd: &'a [f64],
+    qdd: &'a [f64],
+}
+
+fn rows<const R: usize, const C: usize>(m: &nalgebra::SMatrix<f64, R, C>) -> Vec<Vec<f64>> {
+    (0..R)
+        .map(|r| (0..C).map(|c| m[(r, c)]).collect())
+        .collect()
+}
+
+/// `det(J_t)` for a square task Jacobian, otherwise the manipulability measure.
+fn task_determinant(jt: &DMatrix<f64>) -> (f64, &'static str) {
+    let (r, c) = jt.shape();
+    if r == c {
+        (jt.determinant(), "det")
+    } else if r < c {
+        (
+            (jt * jt.transpose()).determinant().max(0.0).sqrt(),
+            "sqrt_det_jjt",
+        )
+    } else {
+        (
+            (jt.transpose() * jt).determinant().max(0.0).sqrt(),
+            "sqrt_det_jtj",
+        )
+    }
+}
+
+impl RobotVisitor for Evaluate<'_> {
+    type Output = ModelReport;
+
+    fn visit<const N: usize>(self, m: &dyn RobotModel<N>) -> ModelReport {
+        let q = armd_core::model::JVec::<N>::from_column_slice(self.q);
+        let qd = armd_core::model::JVec::<N>::from_column_slice(self.qd);
+        let qdd = armd_core::model::JVec::<N>::from_column_slice(self.qdd);
+        let pose = m.fk(&q).to_homogeneous();
+        let mut fk = [[0.0; 4]; 4];
+        for (r, row) in fk.iter_mut().enumerate() {
+            for (c, x) in row.iter_mut().enumerate() {
+                *x = pose[(r, c)];
+            }
+        }
+        let jac = m.jacobian(&q);
+        let task_rows: Vec<usize> = m.task_space().rows().to_vec();
+        let jt = DMatrix::from_fn(task_rows.len(), N, |r, c| jac[(task_rows[r], c)]);
+        let (det_jacobian, det_jacobian_kind) = task_determinant(&jt);
+        let singular = m
+            .singular_conditions(&q)
+            .iter()
+            .map(|(name, value)| (name.to_string(), value))
+            .collect();
+        ModelReport {
+            robot: m.name().to_string(),
+            dof: N,
+            rigid: m.rigid(),
+            q: self.q.to_vec(),
+            qd: self.qd.to_vec(),
+            qdd: self.qdd.to_vec(),
+            fk,
+            jacobian: rows(&jac),
+            jdot_qd: m.jdot_qd(&q, &qd).iter().copied().collect(),
+            mass_matrix: rows(&m.mass_matrix(&q)),
+            gravity: m.gravity(&q).iter().copied().collect(),
+            coriolis: m.coriolis(&q, &qd).iter().copied().collect(),
+            friction: m.friction(&q, &qd).iter().copied().collect(),
+            inverse_dynamics: m
+                .inverse_dynamics(&q, &qd, &qdd, None)
+                .iter()
+                .copied()
+                .collect(),
+            singular,
+            task_rows,
+            det_jacobian,
+            det_jacobian_kind,
+        }
+    }
+}
+
+fn fmt_row(values: &[f64]) -> String {
+    values
+        .iter()
+        .map(|v| format!("{v:>12.6}"))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// The human-readable table.
+pub fn render_table(r: &ModelReport) -> String {
+    let mut out = String::new();
+    let mut line = |s: String| {
+        out.push_str(&s);
+        out.push('\n');
+    };
+    line(format!(
+        "robot {} ({} joints{})",
+        r.robot,
+        r.dof,
+        if r.rigid {
+            ", rigid: no armature, no friction"
+        } else {
+            ""
+        }
+    ));
+    line(format!("{:<18}{}", "q", fmt_row(&r.q)));
+    line(format!("{:<18}{}", "qd", fmt_row(&r.qd)));
+    line(format!("{:<18}{}", "qdd", fmt_row(&r.qdd)));
+    line("fk (base to end effector)".to_string());
+    for row in &r.fk {
+        line(format!("{:<18}{}", "", fmt_row(row)));
+    }
+    line("jacobian [v; w]".to_string());
+    for (name, row) in ["vx", "vy", "vz", "wx", "wy", "wz"].iter().zip(&r.jacobian) {
+        line(format!("  {:<16}{}", name, fmt_row(row)));
+    }
+    line(format!("{:<18}{}", "jdot_qd", fmt_row(&r.jdot_qd)));
+    line("mass_matrix".to_string());
+    for row in &r.mass_matrix {
+        line(format!("{:<18}{}", "", fmt_row(row)));
+    }
+    line(format!("{:<18}{}", "gravity", fmt_row(&r.gravity)));
+    line(format!("{:<18}{}", "coriolis", fmt_row(&r.coriolis)));
+    line(format!("{:<18}{}", "friction", fmt_row(&r.friction)));
+    line(format!(
+        "{:<18}{}",
+        "inverse_dynamics",
+        fmt_row(&r.inverse_dynamics)
+    ));
+    if r.singular.is_empty() {
+        line(format!("{:<18}{}", "singular", "(none defined)"));
+    } else {
+        for (name, value) in &r.singular {
+            line(format!("{:<18}{:>12.6}", format!("singular.{name}"), value));
+        }
+    }
+    line(format!(
+        "{:<18}{:>12.6}  ({})",
+        "det_jacobian", r.det_jacobian, r.det_jacobian_kind
+    ));
+    out
+}
+
+pub fn run(args: &ModelArgs) -> Result<ExitCode> {
+    let report = match model_report(args) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("armctl model: {e}");
+            return Ok(ExitCode::from(2));
+        }
+    };
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print!("{}", render_table(&report));
+    }
+    Ok(ExitCode::SUCCESS)
+}
