@@ -45,26 +45,26 @@ pub enum ExecutionState {
 #[repr(u8)]
 pub enum AbortReason {
     None = 0,
-    /// The tracking error exceeded the path tolerance.
-    PathTolerance = 1,
-    /// The goal was not reached within the goal tolerance in the goal time.
-    GoalTolerance = 2,
-    /// The plant stopped answering.
-    PlantLost = 3,
-    /// The daemon entered a fault hold (non-finite torque, bad state).
-    Fault = 4,
+    /// The plant stopped answering (the runtime's `abort_reason::PLANT_LOST`).
+    PlantLost = 1,
+    /// The controller produced a non-finite torque; fault hold.
+    Fault = 2,
     /// The daemon is shutting down.
-    Shutdown = 5,
+    Shutdown = 3,
+    /// The tracking error exceeded the path tolerance.
+    PathTolerance = 4,
+    /// The goal was not reached within the goal tolerance in the goal time.
+    GoalTolerance = 5,
 }
 
 impl AbortReason {
     pub fn from_u8(v: u8) -> Self {
         match v {
-            1 => AbortReason::PathTolerance,
-            2 => AbortReason::GoalTolerance,
-            3 => AbortReason::PlantLost,
-            4 => AbortReason::Fault,
-            5 => AbortReason::Shutdown,
+            1 => AbortReason::PlantLost,
+            2 => AbortReason::Fault,
+            3 => AbortReason::Shutdown,
+            4 => AbortReason::PathTolerance,
+            5 => AbortReason::GoalTolerance,
             _ => AbortReason::None,
         }
     }

@@ -10,12 +10,16 @@
 //! clear error), and every payload carries the version in its first field (a receiver drops
 //! and reports samples whose version differs).
 
+mod control;
 mod faults;
 mod joint_state;
 pub mod services;
 mod status;
 mod torque_command;
 
+pub use control::{
+    decode_trajectory, encode_trajectory, ControlPoint, ControlRequestHeader, ControlResponseHeader, RequestKind,
+};
 pub use faults::{Fault, Faults};
 pub use joint_state::JointState;
 pub use services::{service_name, ServiceKind, PROTOCOL_ATTRIBUTE_KEY};

@@ -1,0 +1,331 @@
+//! Clients <-> daemon: the control service `armd/<instance>/control` (iceoryx2
+//! request-response).
+//!
+//! Types of the service (both sides must use exactly these):
+//! - request payload: a slice `[ControlPoint]` (empty for commands without points), with
+//!   request user header [`ControlRequestHeader`]; the client loans the slice with
+//!   `AllocationStrategy::PowerOfTwo`, so one request carries any number of points (the
+//!   daemon's `max_points` limit decides; the default accepts a million);
+//! - response payload: a slice `[u8]` holding UTF-8 text (the rejection message, or the JSON
+//!   document of `GetConfig`), with response user header [`ControlResponseHeader`].
+//!
+//! Numbering: `point` is 0-based, `joint` 1-based, -1 when not applicable (see
+//! `armd_core::trajectory` error docs).
+
+use iceoryx2::prelude::ZeroCopySend;
+
+use super::PROTOCOL_VERSION;
+use crate::trajectory::{
+    JointWaypoint, RejectCode, Space, TaskWaypoint, TrajectoryError, Waypoints,
+};
+use crate::MAX_DOF;
+
+/// What a request asks for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u32)]
+pub enum RequestKind {
+    /// Execute the trajectory in the payload (preempts the running one).
+    SubmitTrajectory = 1,
+    /// Decelerate along the path to a stop, drop the trajectory, hold.
+    Cancel = 2,
+    /// Decelerate along the path to a stop and wait (resume continues).
+    Hold = 3,
+    /// Continue after a hold; also leaves a fault hold.
+    Resume = 4,
+    /// Switch to the controller named in `name` (bumpless).
+    SwitchController = 5,
+    /// Start recording (to the directory in `name`, or the configured one when empty).
+    StartRecording = 6,
+    StopRecording = 7,
+    /// The daemon's configuration as JSON (robot, limits, controllers, tolerances).
+    GetConfig = 8,
+}
+
+impl RequestKind {
+    pub fn from_u32(v: u32) -> Option<Self> {
+        use RequestKind::*;
+        [
+            SubmitTrajectory,
+            Cancel,
+            Hold,
+            Resume,
+            SwitchController,
+            StartRecording,
+            StopRecording,
+            GetConfig,
+        ]
+        .into_iter()
+        .find(|k| *k as u32 == v)
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            RequestKind::SubmitTrajectory => "submit_trajectory",
+            RequestKind::Cancel => "cancel",
+            RequestKind::Hold => "hold",
+            RequestKind::Resume => "resume",
+            RequestKind::SwitchController => "switch_controller",
+            RequestKind::StartRecording => "start_recording",
+            RequestKind::StopRecording => "stop_recording",
+            RequestKind::GetConfig => "get_config",
+        }
+    }
+}
+
+/// One trajectory point on the wire.
+///
+/// Joint space: `values[..dof]` positions (rad), `first[..dof]` velocities, `second[..dof]`
+/// accelerations. Task space: `values[..7]` = x, y, z (m), qw, qx, qy, qz; `first[..3]` linear
+/// velocity, `second[..3]` linear acceleration. Whether `first`/`second` are meaningful is
+/// said by the header flags.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Default, ZeroCopySend)]
+#[type_name("armd::wire::ControlPoint")]
+pub struct ControlPoint {
+    /// Time from trajectory start, s.
+    pub t: f64,
+    pub values: [f64; MAX_DOF],
+    pub first: [f64; MAX_DOF],
+    pub second: [f64; MAX_DOF],
+}
+
+const _: () = assert!(core::mem::size_of::<ControlPoint>() == 200);
+
+/// Request user header.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+#[type_name("armd::wire::ControlRequestHeader")]
+pub struct ControlRequestHeader {
+    pub protocol: u32,
+    /// [`RequestKind`] as `u32`.
+    pub kind: u32,
+    /// Joint count of the points (joint space), 7 for task space.
+    pub dof: u32,
+    /// `Space` as `u8`.
+    pub space: u8,
+    /// 1 when `ControlPoint::first` / `second` carry values.
+    pub has_first: u8,
+    pub has_second: u8,
+    pub _reserved: u8,
+    /// Controller name (`SwitchController`) or recording directory (`StartRecording`),
+    /// UTF-8, NUL-padded.
+    pub name: [u8; 248],
+}
+
+const _: () = assert!(core::mem::size_of::<ControlRequestHeader>() == 264);
+
+impl Default for ControlRequestHeader {
+    fn default() -> Self {
+        Self {
+            protocol: PROTOCOL_VERSION,
+            kind: 0,
+            dof: 0,
+            space: 0,
+            has_first: 0,
+            has_second: 0,
+            _reserved: 0,
+            name: [0; 248],
+        }
+    }
+}
+
+impl ControlRequestHeader {
+    /// A header for a request without points.
+    pub fn command(kind: RequestKind, name: &str) -> Self {
+        Self {
+            kind: kind as u32,
+            name: super::to_wire_name(name),
+            ..Self::default()
+        }
+    }
+
+    pub fn name(&self) -> &str {
+        super::from_wire_name(&self.name)
+    }
+}
+
+/// Response user header.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+#[type_name("armd::wire::ControlResponseHeader")]
+pub struct ControlResponseHeader {
+    pub protocol: u32,
+    /// 1 accepted, 0 rejected.
+    pub accepted: u32,
+    /// Trajectory id when a trajectory was accepted (0 otherwise).
+    pub id: u64,
+    /// [`RejectCode`] as `u16` (0 when accepted).
+    pub code: u32,
+    pub _reserved: u32,
+    /// 0-based point index at fault, -1 for none.
+    pub point: i64,
+    /// 1-based joint (or task coordinate) at fault, -1 for none.
+    pub joint: i64,
+}
+
+const _: () = assert!(core::mem::size_of::<ControlResponseHeader>() == 40);
+
+impl Default for ControlResponseHeader {
+    fn default() -> Self {
+        Self {
+            protocol: PROTOCOL_VERSION,
+            accepted: 0,
+            id: 0,
+            code: 0,
+            _reserved: 0,
+            point: -1,
+            joint: -1,
+        }
+    }
+}
+
+impl ControlResponseHeader {
+    pub fn accepted(id: u64) -> Self {
+        Self {
+            accepted: 1,
+            id,
+            ..Self::default()
+        }
+    }
+
+    pub fn rejected(code: RejectCode, point: Option<usize>, joint: Option<usize>) -> Self {
+        Self {
+            accepted: 0,
+            code: code as u16 as u32,
+            point: point.map_or(-1, |p| p as i64),
+            joint: joint.map_or(-1, |j| j as i64),
+            ..Self::default()
+        }
+    }
+
+    pub fn from_error(e: &TrajectoryError) -> Self {
+        Self::rejected(e.code(), e.point(), e.joint())
+    }
+}
+
+/// Header and points for `waypoints`.
+pub fn encode_trajectory(waypoints: &Waypoints) -> (ControlRequestHeader, Vec<ControlPoint>) {
+    let mut h = ControlRequestHeader {
+        kind: RequestKind::SubmitTrajectory as u32,
+        ..Default::default()
+    };
+    h.space = waypoints.space() as u8;
+    let points = match waypoints {
+        Waypoints::Joint(pts) => {
+            h.dof = pts.first().map_or(0, |p| p.dof.min(MAX_DOF) as u32);
+            h.has_first = pts.first().is_some_and(|p| p.qd.is_some()) as u8;
+            h.has_second = pts.first().is_some_and(|p| p.qdd.is_some()) as u8;
+            pts.iter()
+                .map(|p| ControlPoint {
+                    t: p.t,
+                    values: p.q,
+                    first: p.qd.unwrap_or([0.0; MAX_DOF]),
+                    second: p.qdd.unwrap_or([0.0; MAX_DOF]),
+                })
+                .collect()
+        }
+        Waypoints::Task(pts) => {
+            h.dof = 7;
+            h.has_first = pts.first().is_some_and(|p| p.velocity.is_some()) as u8;
+            h.has_second = pts.first().is_some_and(|p| p.acceleration.is_some()) as u8;
+            pts.iter()
+                .map(|p| {
+                    let mut c = ControlPoint {
+                        t: p.t,
+                        ..Default::default()
+                    };
+                    c.values[..3].copy_from_slice(&p.position);
+                    c.values[3..7].copy_from_slice(&p.orientation);
+                    c.first[..3].copy_from_slice(&p.velocity.unwrap_or_default());
+                    c.second[..3].copy_from_slice(&p.acceleration.unwrap_or_default());
+                    c
+                })
+                .collect()
+        }
+    };
+    (h, points)
+}
+
+/// Waypoints from a received request (the validator checks everything else).
+pub fn decode_trajectory(
+    h: &ControlRequestHeader,
+    points: &[ControlPoint],
+) -> Result<Waypoints, TrajectoryError> {
+    let malformed = |message: String| TrajectoryError::Malformed {
+        point: None,
+        joint: None,
+        message,
+    };
+    match h.space {
+        s if s == Space::Joint as u8 => {
+            let dof = h.dof as usize;
+            if dof > MAX_DOF {
+                return Err(malformed(format!(
+                    "request carries {dof} joints, more than MAX_DOF = {MAX_DOF}"
+                )));
+            }
+            Ok(Waypoints::Joint(
+                points
+                    .iter()
+                    .map(|c| {
+                        let mut p = JointWaypoint::new(c.t, &c.values[..dof]);
+                        p.qd = (h.has_first != 0).then_some(c.first);
+                        p.qdd = (h.has_second != 0).then_some(c.second);
+                        p
+                    })
+                    .collect(),
+            ))
+        }
+        s if s == Space::Task as u8 => Ok(Waypoints::Task(
+            points
+                .iter()
+                .map(|c| {
+                    let v = &c.values;
+                    let mut p =
+                        TaskWaypoint::new(c.t, [v[0], v[1], v[2]], [v[3], v[4], v[5], v[6]]);
+                    p.velocity = (h.has_first != 0).then_some([c.first[0], c.first[1], c.first[2]]);
+                    p.acceleration =
+                        (h.has_second != 0).then_some([c.second[0], c.second[1], c.second[2]]);
+                    p
+                })
+                .collect(),
+        )),
+        other => Err(TrajectoryError::UnsupportedSpace(format!(
+            "request space {other} is neither joint (0) nor task (1)"
+        ))),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn trajectories_round_trip() {
+        let mut a = JointWaypoint::new(0.0, &[0.1, 0.2, 0.3]);
+        a.qd = Some([0.0; MAX_DOF]);
+        let mut b = JointWaypoint::new(1.0, &[0.4, 0.5, 0.6]);
+        b.qd = Some([0.0; MAX_DOF]);
+        let w = Waypoints::Joint(vec![a, b]);
+        let (h, pts) = encode_trajectory(&w);
+        assert_eq!(decode_trajectory(&h, &pts).unwrap(), w);
+        let w = Waypoints::Task(vec![TaskWaypoint::new(
+            0.5,
+            [1.0, 2.0, 3.0],
+            [1.0, 0.0, 0.0, 0.0],
+        )]);
+        let (h, pts) = encode_trajectory(&w);
+        assert_eq!(decode_trajectory(&h, &pts).unwrap(), w);
+    }
+
+    #[test]
+    fn kinds_and_names() {
+        assert_eq!(
+            RequestKind::from_u32(5),
+            Some(RequestKind::SwitchController)
+        );
+        assert_eq!(RequestKind::from_u32(99), None);
+        let h = ControlRequestHeader::command(RequestKind::SwitchController, "hybrid");
+        assert_eq!(h.name(), "hybrid");
+    }
+}
