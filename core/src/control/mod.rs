@@ -10,12 +10,14 @@ mod hold;
 mod joint_computed_torque;
 mod reference;
 pub mod registry;
+pub mod tan2004;
 
 pub use diagnostics::{ControlDiagnostics, ControlMode, Region};
 pub use hold::{Hold, HoldGains};
 pub use joint_computed_torque::{JointComputedTorque, JointGains};
 pub use reference::{JointReference, Reference, TaskReference};
 pub use registry::ControllerTable;
+pub use tan2004::{DampedLeastSquares, HybridController, TaskComputedTorque, Tan2004Params};
 
 use crate::model::{JVec, RobotModel};
 use nalgebra::Vector6;
