@@ -1,3 +1,4 @@
 //! armctl: the client library and command implementations for armd.
 
 pub mod cmd;
+pub mod recording;
