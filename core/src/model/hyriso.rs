@@ -359,6 +359,10 @@ pub struct HyrisoParams {
     pub soft_mass: [f64; 2],
     /// Motor masses of revolute joints 2, 3 and 4 (joint 1's motor sits on the base), kg.
     pub motor_mass: [f64; 3],
+    /// Rotational inertia of those motors' housings about their joint axis, kg m^2. Each
+    /// housing is fixed to the distal end of the link before its joint (for joint 4: the
+    /// tip of soft segment 3, turning with the tip tangent).
+    pub motor_inertia: [f64; 3],
     /// End-effector mass at the tip, kg.
     pub ee_mass: f64,
     /// End-effector rotational inertia about the tip (z), kg m^2.
@@ -381,6 +385,7 @@ impl HyrisoParams {
         soft_length: [0.20, 0.15],
         soft_mass: [0.15, 0.10],
         motor_mass: [0.40, 0.30, 0.20],
+        motor_inertia: [2.0e-4, 1.5e-4, 1.0e-4],
         ee_mass: 0.10,
         ee_inertia: 1.0e-4,
         stiffness: [0.50, 0.40],
@@ -456,7 +461,7 @@ pub fn hyriso_from(p: &HyrisoParams) -> Hyriso {
                     (p.rigid_mass[0], Vector3::new(-0.5 * l1, 0.0, 0.0)),
                     (p.motor_mass[0], o),
                 ],
-                0.0,
+                p.motor_inertia[0],
             ),
         ),
         // theta2: rigid link 2 with motor 3 at its tip.
@@ -467,18 +472,22 @@ pub fn hyriso_from(p: &HyrisoParams) -> Hyriso {
                     (p.rigid_mass[1], Vector3::new(-0.5 * l2, 0.0, 0.0)),
                     (p.motor_mass[1], o),
                 ],
-                0.0,
+                p.motor_inertia[1],
             ),
         ),
         // theta3: the revolute joint at the base of soft segment 3.
         revolute_z(0.0, none),
         // Segment 3 as RPPR: half the bend, half chord (mass at the chord midpoint), the
-        // other half chord (motor 4 at the tip), the other half of the bend.
+        // other half chord, the other half of the bend to the tip tangent, which carries
+        // motor 4. The housing's rotational inertia matters: with point masses only, the
+        // motion (theta3, kappa3, theta4) = (-1, 2, -1) of a straight segment 3 moves no
+        // mass to first order (the chord does not change), and M would be singular there.
         revolute_z(0.0, none),
         prismatic_x(lumped(&[(p.soft_mass[0], o)], 0.0)),
-        prismatic_x(lumped(&[(p.motor_mass[2], o)], 0.0)),
-        revolute_z(0.0, none),
-        // theta4, then segment 4 as RPPR carrying the end effector at its tip frame.
+        prismatic_x(none),
+        revolute_z(0.0, lumped(&[(p.motor_mass[2], o)], p.motor_inertia[2])),
+        // theta4, then segment 4 as RPPR carrying the end effector at its tip frame (its
+        // rotational inertia keeps M positive definite at kappa4 = 0 for the same reason).
         revolute_z(0.0, none),
         revolute_z(0.0, none),
         prismatic_x(lumped(&[(p.soft_mass[1], o)], 0.0)),
