@@ -342,6 +342,7 @@ impl State {
                     Some(f) => Err(RecorderError::AlreadyRecording(f.path.clone())),
                     None => self.open_file(&dir, 0),
                 };
+                self.publish_status();
                 let _ = reply.send(r);
             }
             Command::Stop { reply } => {
@@ -355,6 +356,7 @@ impl State {
                     Ok(()) => Ok(path),
                     Err(e) => Err(e),
                 };
+                self.publish_status();
                 let _ = reply.send(r);
             }
             Command::Shutdown => {
