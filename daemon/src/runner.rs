@@ -60,7 +60,7 @@ pub struct LoopSummary {
     pub loop_time: f64,
     /// Wall time from the first controlled cycle to the end, s.
     pub wall_time: f64,
-    /// FNV-1a digest of every fresh joint state used (seq, q, qd, tau, wrench bits): equal
+    /// FNV-1a digest of every fresh joint state used (q, qd, tau, wrench bits): equal
     /// digests mean bit-identical state sequences.
     pub state_digest: u64,
     pub final_state: JointState,
@@ -81,8 +81,9 @@ impl Digest {
             self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
         }
     }
+    /// The measured values of a sample (not its sequence number, which counts the plant's
+    /// idle publications before the first command and so depends on start-up timing).
     pub fn state(&mut self, s: &JointState) {
-        self.word(s.seq);
         let n = s.dof as usize;
         for v in s.q[..n].iter().chain(&s.qd[..n]).chain(&s.tau[..n]).chain(&s.wrench) {
             self.word(v.to_bits());

@@ -44,7 +44,7 @@ impl Default for PlantConfig {
             period: 1e-3,
             substep: 0.25e-3,
             brake_after: 20e-3,
-            brake_damping: vec![20.0],
+            brake_damping: vec![200.0],
             environment: EnvironmentConfig::default(),
             faults: FaultConfig::default(),
         }

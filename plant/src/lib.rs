@@ -23,10 +23,14 @@ pub use sim_plant::SimPlant;
 
 /// Build the configured robot and run the plant until asked to stop.
 pub fn run(cfg: &PlantConfig) -> Result<()> {
-    robots::with_robot(&cfg.robot, |robot| match robot {
+    match robots::robot(&cfg.robot)? {
+        robots::Robot::N2(model, default_q0) => {
+            let q0 = run::initial_pose(model.as_ref(), &cfg.q0, default_q0)?;
+            run::run(SimPlant::new(model, q0, cfg), cfg)
+        }
         robots::Robot::N6(model, default_q0) => {
             let q0 = run::initial_pose(model.as_ref(), &cfg.q0, default_q0)?;
             run::run(SimPlant::new(model, q0, cfg), cfg)
         }
-    })
+    }
 }

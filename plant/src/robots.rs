@@ -1,11 +1,12 @@
-//! Robot selection by name. Kept in one place so that the model registry (core) can replace
-//! it; until then it knows the PUMA 560.
+//! Robot selection by name through the model registry, as owned trait objects for the two
+//! supported joint counts, with each robot's default initial pose.
 
-use anyhow::{bail, Result};
-use armd_core::model::{puma560, JVec, RobotModel};
+use anyhow::Result;
+use armd_core::model::{robot_by_name, AnyRobot, JVec, RobotModel};
 
 /// A robot and its default initial pose, by joint count.
 pub enum Robot {
+    N2(Box<dyn RobotModel<2>>, JVec<2>),
     N6(Box<dyn RobotModel<6>>, JVec<6>),
 }
 
@@ -16,9 +17,34 @@ pub fn puma560_default_pose() -> JVec<6> {
     JVec::<6>::from([0.0, FRAC_PI_4, -PI, 0.0, FRAC_PI_4, 0.0])
 }
 
-pub fn with_robot<T>(name: &str, f: impl FnOnce(Robot) -> Result<T>) -> Result<T> {
-    match name {
-        "puma560" => f(Robot::N6(Box::new(puma560()), puma560_default_pose())),
-        other => bail!("robot: unknown robot {other:?} (known: puma560)"),
+/// Default pose of robots without a documented one: zero, moved inside the joint limits.
+fn inside_limits<const N: usize>(model: &dyn RobotModel<N>) -> JVec<N> {
+    let l = model.limits();
+    JVec::<N>::from_fn(|i, _| 0.0f64.clamp(l.q_min[i], l.q_max[i]))
+}
+
+fn pose6(model: &dyn RobotModel<6>) -> JVec<6> {
+    if model.name() == "puma560" {
+        puma560_default_pose()
+    } else {
+        inside_limits(model)
     }
+}
+
+/// The robot registered under `name`.
+pub fn robot(name: &str) -> Result<Robot> {
+    Ok(match robot_by_name(name).map_err(|e| anyhow::anyhow!("robot: {e}"))? {
+        AnyRobot::Serial2(m) => {
+            let q = inside_limits(&m);
+            Robot::N2(Box::new(m), q)
+        }
+        AnyRobot::Serial6(m) => {
+            let q = pose6(&m);
+            Robot::N6(Box::new(m), q)
+        }
+        AnyRobot::Hyriso(m) => {
+            let q = inside_limits(m.as_ref());
+            Robot::N6(m, q)
+        }
+    })
 }

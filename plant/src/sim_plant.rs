@@ -42,6 +42,9 @@ pub struct SimPlant<const N: usize> {
     last_command_seq: u64,
     seq: u64,
     noise: Noise,
+    noise_seed: u64,
+    /// Periods integrated so far.
+    steps: u64,
     noise_q: f64,
     noise_qd: f64,
     fault_injection: bool,
@@ -71,6 +74,8 @@ impl<const N: usize> SimPlant<N> {
             last_command_seq: u64::MAX,
             seq: 0,
             noise: Noise::new(f.noise_seed),
+            noise_seed: f.noise_seed,
+            steps: 0,
             noise_q: f.noise_q,
             noise_qd: f.noise_qd,
             fault_injection: f.noise_q > 0.0 || f.noise_qd > 0.0 || f.delay > 0.0 || f.drop_every > 0,
@@ -108,6 +113,7 @@ impl<const N: usize> SimPlant<N> {
     pub fn advance(&mut self) {
         self.tau_applied = if self.braking { -self.brake_damping.component_mul(&self.state.qd) } else { self.tau };
         integrate_period(self.model.as_ref(), &self.env, &mut self.state, &self.tau_applied, self.period, self.substeps);
+        self.steps += 1;
     }
 
     /// One period of the plant's own clock passed without a command. While braking the plant
@@ -146,6 +152,10 @@ impl<const N: usize> SimPlant<N> {
         };
         s.wrench.copy_from_slice(self.state.wrench.as_slice());
         if self.noise_q > 0.0 || self.noise_qd > 0.0 {
+            // Noise drawn from (seed, integrated periods), not from the publication count: the
+            // number of samples published before the first command depends on start-up timing,
+            // and a reproducible run must not.
+            self.noise = Noise::new(self.noise_seed ^ self.steps.wrapping_mul(0x9E37_79B9_7F4A_7C15));
             for i in 0..N.min(MAX_DOF) {
                 s.q[i] += self.noise_q * self.noise.gaussian();
                 s.qd[i] += self.noise_qd * self.noise.gaussian();

@@ -1,1 +1,215 @@
+//! Process-test harness: start armd-plant, armd and armctl as child processes with unique
+//! instance names, read status, kill.
+//!
+//! The binaries must be built first (`cargo build --workspace --bins`, which the README's test
+//! command `scripts/test.sh` does): a test binary in `target/<profile>/deps/` looks for them in
+//! `target/<profile>/`. Timeouts here are safety nets against hangs, never assertions.
 
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::sync::atomic::{AtomicU32, Ordering};
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+
+/// `target/<profile>/` of the running test binary.
+pub fn bin_dir() -> PathBuf {
+    let exe = std::env::current_exe().expect("current_exe");
+    let deps = exe.parent().expect("test binary directory");
+    if deps.file_name().is_some_and(|n| n == "deps") {
+        deps.parent().expect("profile directory").to_path_buf()
+    } else {
+        deps.to_path_buf()
+    }
+}
+
+/// Path of a workspace binary; panics with the command to run when it is missing.
+pub fn bin(name: &str) -> PathBuf {
+    let p = bin_dir().join(name);
+    assert!(p.exists(), "{} not found: build the binaries first with `cargo build --workspace --bins` (scripts/test.sh does)", p.display());
+    p
+}
+
+/// An instance name no other test (or test run) uses.
+pub fn unique_instance(tag: &str) -> String {
+    static N: AtomicU32 = AtomicU32::new(0);
+    format!("t{}-{}-{}", tag, std::process::id(), N.fetch_add(1, Ordering::Relaxed))
+}
+
+fn log_dir() -> PathBuf {
+    let d = std::env::temp_dir().join("armd-tests");
+    std::fs::create_dir_all(&d).expect("creating the test log directory");
+    d
+}
+
+/// A child process, killed (SIGKILL) when dropped. stderr goes to a log file.
+pub struct Proc {
+    pub name: String,
+    child: Child,
+    log: PathBuf,
+    stdout: PathBuf,
+}
+
+impl Proc {
+    pub fn spawn(binary: &str, args: &[String], tag: &str) -> Proc {
+        let log = log_dir().join(format!("{tag}.{binary}.stderr"));
+        let stdout = log_dir().join(format!("{tag}.{binary}.stdout"));
+        let child = Command::new(bin(binary))
+            .args(args)
+            .stdin(Stdio::null())
+            .stdout(std::fs::File::create(&stdout).expect("stdout log"))
+            .stderr(std::fs::File::create(&log).expect("stderr log"))
+            .env("RUST_LOG", "info")
+            .spawn()
+            .unwrap_or_else(|e| panic!("starting {binary}: {e}"));
+        Proc { name: binary.into(), child, log, stdout }
+    }
+
+    pub fn pid(&self) -> u32 {
+        self.child.id()
+    }
+
+    fn signal(&self, sig: libc::c_int) {
+        // SAFETY: plain kill(2) on our own child's pid.
+        unsafe { libc::kill(self.child.id() as libc::pid_t, sig) };
+    }
+
+    pub fn kill9(&mut self) {
+        self.signal(libc::SIGKILL);
+        let _ = self.child.wait();
+    }
+
+    pub fn terminate(&self) {
+        self.signal(libc::SIGTERM);
+    }
+
+    /// Whether the process is still running.
+    pub fn alive(&mut self) -> bool {
+        matches!(self.child.try_wait(), Ok(None))
+    }
+
+    /// Wait for the exit (None: still running after `timeout`).
+    pub fn wait_exit(&mut self, timeout: Duration) -> Option<ExitStatus> {
+        let start = Instant::now();
+        loop {
+            if let Ok(Some(s)) = self.child.try_wait() {
+                return Some(s);
+            }
+            if start.elapsed() > timeout {
+                return None;
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    }
+
+    pub fn stderr_text(&self) -> String {
+        std::fs::read_to_string(&self.log).unwrap_or_default()
+    }
+    pub fn stdout_text(&self) -> String {
+        std::fs::read_to_string(&self.stdout).unwrap_or_default()
+    }
+    pub fn log_path(&self) -> &Path {
+        &self.log
+    }
+}
+
+impl Drop for Proc {
+    fn drop(&mut self) {
+        if self.alive() {
+            self.signal(libc::SIGKILL);
+            let _ = self.child.wait();
+        }
+    }
+}
+
+fn strings(v: &[&str]) -> Vec<String> {
+    v.iter().map(|s| s.to_string()).collect()
+}
+
+/// `armd-plant --instance NAME ARGS...`
+pub fn spawn_plant(instance: &str, args: &[&str]) -> Proc {
+    let mut a = strings(&["--instance", instance]);
+    a.extend(strings(args));
+    Proc::spawn("armd-plant", &a, &format!("{instance}-{}", std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_nanos()))
+}
+
+/// `armd --instance NAME ARGS...`
+pub fn spawn_daemon(instance: &str, args: &[&str]) -> Proc {
+    let mut a = strings(&["--instance", instance]);
+    a.extend(strings(args));
+    Proc::spawn("armd", &a, &format!("{instance}-{}", std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_nanos()))
+}
+
+/// `armctl --instance NAME status --json`, parsed; None when no daemon answers.
+pub fn status(instance: &str) -> Option<Value> {
+    let out = Command::new(bin("armctl"))
+        .args(["--instance", instance, "status", "--json", "--timeout", "0.5"])
+        .stdin(Stdio::null())
+        .output()
+        .expect("running armctl");
+    if !out.status.success() {
+        return None;
+    }
+    serde_json::from_slice(&out.stdout).ok()
+}
+
+/// Poll the status until `pred` holds (None: not within `timeout`, a hang guard).
+pub fn wait_status(instance: &str, timeout: Duration, pred: impl Fn(&Value) -> bool) -> Option<Value> {
+    let start = Instant::now();
+    while start.elapsed() < timeout {
+        if let Some(s) = status(instance) {
+            if pred(&s) {
+                return Some(s);
+            }
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    None
+}
+
+/// Poll a process's stderr until it contains `needle`.
+pub fn wait_log(p: &Proc, needle: &str, timeout: Duration) -> Option<String> {
+    let start = Instant::now();
+    while start.elapsed() < timeout {
+        let text = p.stderr_text();
+        if let Some(line) = text.lines().find(|l| l.contains(needle)) {
+            return Some(line.to_string());
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    None
+}
+
+pub fn faults(s: &Value) -> Vec<String> {
+    s["faults"].as_array().map(|a| a.iter().filter_map(|f| f.as_str().map(String::from)).collect()).unwrap_or_default()
+}
+
+pub fn f64s(v: &Value) -> Vec<f64> {
+    v.as_array().map(|a| a.iter().filter_map(Value::as_f64).collect()).unwrap_or_default()
+}
+
+/// Run a stepped plant (extra config `plant_toml`, TOML) and a fast-mode daemon for `duration`
+/// s of simulated time; returns the daemon's `--summary`.
+pub fn run_fast(tag: &str, duration: f64, plant_toml: &str, plant_args: &[&str], daemon_args: &[&str]) -> Value {
+    let instance = unique_instance(tag);
+    // A long brake timeout: on a loaded machine a scheduling stall must not engage the brake
+    // mid-run (the plant counts its own wall-clock periods).
+    let cfg = log_dir().join(format!("{instance}.plant.toml"));
+    std::fs::write(&cfg, format!("brake_after = 5.0\n{plant_toml}\n")).unwrap();
+    let cfg = cfg.to_string_lossy().into_owned();
+    let mut pa = vec!["--config", cfg.as_str()];
+    pa.extend_from_slice(plant_args);
+    let _plant = spawn_plant(&instance, &pa);
+    let d = duration.to_string();
+    let dcfg = log_dir().join(format!("{instance}.armd.toml"));
+    std::fs::write(&dcfg, "[loop]\nfast_sample_timeout = 5.0\n").unwrap();
+    let dcfg = dcfg.to_string_lossy().into_owned();
+    let mut da = vec!["--mode", "fast", "--duration", d.as_str(), "--summary", "--config", dcfg.as_str()];
+    da.extend_from_slice(daemon_args);
+    let mut daemon = spawn_daemon(&instance, &da);
+    let status = daemon.wait_exit(Duration::from_secs(120)).expect("fast run did not finish (hang guard)");
+    assert!(status.success(), "armd failed: {}\n{}", status, daemon.stderr_text());
+    let out = daemon.stdout_text();
+    let line = out.lines().last().unwrap_or_else(|| panic!("no summary on stdout; stderr:\n{}", daemon.stderr_text()));
+    serde_json::from_str(line).expect("summary is JSON")
+}

@@ -1,0 +1,221 @@
+//! `armctl status`: the daemon's status, once (`--json` for machines) or live (`--watch`).
+//!
+//! Exit codes: 0 status read; 1 error; 2 no daemon answered (service missing or silent).
+
+use std::io::Write;
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use anyhow::{anyhow, Context, Result};
+use armd_core::wire::{self, from_wire_name, DaemonState, Faults, ServiceKind, Status, TrajectoryState, PROTOCOL_ATTRIBUTE_KEY, PROTOCOL_VERSION};
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use iceoryx2::service::attribute::{AttributeKey, AttributeValue, AttributeVerifier};
+
+#[derive(clap::Args, Debug)]
+pub struct StatusArgs {
+    /// Print one JSON object (one per update with --watch).
+    #[arg(long)]
+    pub json: bool,
+    /// Keep printing updates until interrupted.
+    #[arg(long)]
+    pub watch: bool,
+    /// How long to wait for the daemon, s.
+    #[arg(long, default_value_t = 2.0)]
+    pub timeout: f64,
+}
+
+/// A subscription to one instance's status.
+pub struct StatusReader {
+    subscriber: Subscriber<ipc::Service, Status, ()>,
+    _node: Node<ipc::Service>,
+}
+
+#[derive(Debug, thiserror::Error)]
+#[error("no armd instance {instance:?} is running (service {service} {why})")]
+pub struct NoDaemon {
+    pub instance: String,
+    pub service: String,
+    pub why: &'static str,
+}
+
+impl StatusReader {
+    pub fn open(instance: &str) -> Result<Self> {
+        let node = NodeBuilder::new()
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .context("creating the iceoryx2 node")?;
+        let name = wire::service_name(instance, ServiceKind::Status);
+        let service_name = ServiceName::new(&name).map_err(|e| anyhow!("service name {name:?}: {e:?}"))?;
+        let key = AttributeKey::try_from(PROTOCOL_ATTRIBUTE_KEY).map_err(|e| anyhow!("{e:?}"))?;
+        let value = AttributeValue::try_from(PROTOCOL_VERSION.to_string().as_str()).map_err(|e| anyhow!("{e:?}"))?;
+        let verifier = AttributeVerifier::new().require(&key, &value).map_err(|e| anyhow!("{e:?}"))?;
+        use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenError as E;
+        let service = match node.service_builder(&service_name).publish_subscribe::<Status>().open_with_attributes(&verifier) {
+            Ok(s) => s,
+            Err(E::DoesNotExist) => return Err(NoDaemon { instance: instance.into(), service: name, why: "does not exist" }.into()),
+            Err(E::IncompatibleAttributes) => {
+                return Err(anyhow!("armd instance {instance:?} speaks another protocol version (this armctl speaks {PROTOCOL_VERSION})"))
+            }
+            Err(e) => return Err(anyhow!("opening {name}: {e}")),
+        };
+        let subscriber = service.subscriber_builder().create().context("creating the status subscriber")?;
+        Ok(Self { subscriber, _node: node })
+    }
+
+    /// The newest status received within `timeout`.
+    pub fn next(&self, timeout: Duration) -> Result<Option<Status>> {
+        let start = Instant::now();
+        loop {
+            let mut newest = None;
+            while let Some(sample) = self.subscriber.receive().context("receiving status")? {
+                newest = Some(*sample.payload());
+            }
+            if let Some(s) = newest {
+                if s.protocol != PROTOCOL_VERSION {
+                    return Err(anyhow!("status speaks protocol {}, this armctl {PROTOCOL_VERSION}", s.protocol));
+                }
+                return Ok(Some(s));
+            }
+            if start.elapsed() >= timeout {
+                return Ok(None);
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    }
+}
+
+/// One status of `instance`, waiting up to `timeout`.
+pub fn read_status(instance: &str, timeout: Duration) -> Result<Status> {
+    let reader = StatusReader::open(instance)?;
+    reader.next(timeout)?.ok_or_else(|| {
+        NoDaemon { instance: instance.into(), service: wire::service_name(instance, ServiceKind::Status), why: "is silent" }.into()
+    })
+}
+
+fn us(ns: u32) -> f64 {
+    ns as f64 * 1e-3
+}
+
+/// The JSON form (keys documented in docs/runtime.md).
+pub fn status_json(s: &Status) -> serde_json::Value {
+    let n = (s.dof as usize).min(armd_core::MAX_DOF);
+    let t = &s.timing;
+    let tr = &s.trajectory;
+    serde_json::json!({
+        "protocol": s.protocol,
+        "state": DaemonState::from_u8(s.state).map_or("unknown", DaemonState::name),
+        "faults": Faults(s.faults).names().collect::<Vec<_>>(),
+        "controller": from_wire_name(&s.controller),
+        "controller_index": s.controller_index,
+        "robot": from_wire_name(&s.robot),
+        "mode": if s.mode == 1 { "fast" } else { "realtime" },
+        "rt_active": s.rt_active != 0,
+        "cycles": s.cycles,
+        "t": s.t_ns as f64 * 1e-9,
+        "q": &s.q[..n],
+        "qd": &s.qd[..n],
+        "tau": &s.tau[..n],
+        "torque_step_max": s.torque_step_max,
+        "last_state_cycle": s.last_state_cycle,
+        "plant_lost_cycle": s.plant_lost_cycle,
+        "reanchors": s.reanchors,
+        "trajectory": {
+            "id": tr.id,
+            "state": TrajectoryState::from_u8(tr.state).map_or("unknown", TrajectoryState::name),
+            "abort_reason": tr.abort_reason,
+            "fraction": tr.fraction,
+            "tracking_error": tr.tracking_error,
+        },
+        "timing": {
+            "wake_latency_us": {"p50": us(t.wake_latency_ns.p50), "p99": us(t.wake_latency_ns.p99), "p999": us(t.wake_latency_ns.p999), "max": us(t.wake_latency_ns.max)},
+            "compute_us": {"p50": us(t.compute_ns.p50), "p99": us(t.compute_ns.p99), "p999": us(t.compute_ns.p999), "max": us(t.compute_ns.max)},
+            "deadline_misses": t.deadline_misses,
+            "missing_samples": t.missing_samples,
+            "skipped_samples": t.skipped_samples,
+            "duplicate_samples": t.duplicate_samples,
+            "recorder_drops": t.recorder_drops,
+            "clamped_cycles": t.clamped_cycles,
+            "rate_limited_cycles": t.rate_limited_cycles,
+        },
+    })
+}
+
+/// The compact human view (one block, redrawn in place with --watch).
+pub fn status_text(s: &Status) -> String {
+    let n = (s.dof as usize).min(armd_core::MAX_DOF);
+    let faults: Vec<_> = Faults(s.faults).names().collect();
+    let t = &s.timing;
+    let fmt = |v: &[f64]| v.iter().map(|x| format!("{x:+.4}")).collect::<Vec<_>>().join(" ");
+    let tr = &s.trajectory;
+    format!(
+        "{} {} | {} | controller {} | cycles {} | t {:.3} s{}\n\
+         faults: {}\n\
+         q   [{}] rad\n\
+         qd  [{}] rad/s\n\
+         tau [{}] N m\n\
+         trajectory {}: {} {:.0}% err {:.2e}\n\
+         wake latency us p50 {:.1} p99 {:.1} p99.9 {:.1} max {:.1} | compute us p50 {:.1} p99 {:.1} max {:.1}\n\
+         deadline misses {} | missing samples {} | skipped {} | recorder drops {}",
+        from_wire_name(&s.robot),
+        if s.mode == 1 { "fast" } else { "realtime" },
+        DaemonState::from_u8(s.state).map_or("unknown", DaemonState::name),
+        from_wire_name(&s.controller),
+        s.cycles,
+        s.t_ns as f64 * 1e-9,
+        if s.rt_active != 0 { "" } else { " (no RT)" },
+        if faults.is_empty() { "none".to_string() } else { faults.join(", ") },
+        fmt(&s.q[..n]),
+        fmt(&s.qd[..n]),
+        fmt(&s.tau[..n]),
+        tr.id,
+        TrajectoryState::from_u8(tr.state).map_or("unknown", TrajectoryState::name),
+        tr.fraction * 100.0,
+        tr.tracking_error,
+        us(t.wake_latency_ns.p50),
+        us(t.wake_latency_ns.p99),
+        us(t.wake_latency_ns.p999),
+        us(t.wake_latency_ns.max),
+        us(t.compute_ns.p50),
+        us(t.compute_ns.p99),
+        us(t.compute_ns.max),
+        t.deadline_misses,
+        t.missing_samples,
+        t.skipped_samples,
+        t.recorder_drops,
+    )
+}
+
+pub fn run(args: &StatusArgs, instance: &str) -> Result<ExitCode> {
+    let timeout = Duration::from_secs_f64(args.timeout.max(0.01));
+    let reader = match StatusReader::open(instance) {
+        Ok(r) => r,
+        Err(e) if e.is::<NoDaemon>() => {
+            eprintln!("armctl: {e}");
+            return Ok(ExitCode::from(2));
+        }
+        Err(e) => return Err(e),
+    };
+    let mut first = true;
+    loop {
+        let Some(s) = reader.next(if first { timeout } else { Duration::from_secs(1) })? else {
+            eprintln!("armctl: {}", NoDaemon { instance: instance.into(), service: wire::service_name(instance, ServiceKind::Status), why: "is silent" });
+            return Ok(ExitCode::from(2));
+        };
+        let mut out = std::io::stdout().lock();
+        if args.json {
+            writeln!(out, "{}", status_json(&s))?;
+        } else if args.watch {
+            // Clear screen and home the cursor: a live view.
+            write!(out, "\x1b[2J\x1b[H{}\n", status_text(&s))?;
+        } else {
+            writeln!(out, "{}", status_text(&s))?;
+        }
+        out.flush()?;
+        if !args.watch {
+            return Ok(ExitCode::SUCCESS);
+        }
+        first = false;
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}
