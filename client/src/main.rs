@@ -19,6 +19,8 @@ struct Cli {
 enum Command {
     /// Kinematics and dynamics of a robot model at one state.
     Model(cmd::model::ModelArgs),
+    /// The daemon's status: state, faults, controller, joint state, timing.
+    Status(cmd::status::StatusArgs),
     /// In-process benchmarks.
     #[command(subcommand)]
     Bench(cmd::bench::BenchCommand),
@@ -29,6 +31,7 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Model(args) => cmd::model::run(args),
         Command::Bench(args) => cmd::bench::run(args),
+        Command::Status(args) => cmd::status::run(args, &cli.instance),
     };
     let _ = &cli.instance;
     match result {
