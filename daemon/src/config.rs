@@ -6,13 +6,13 @@
 //! [`DaemonConfig::extra`] so that a section added by a newer component never makes an older
 //! build refuse the file; unknown keys inside a known section are errors.
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 /// The configuration documented in docs/runtime.md, as a file a user can start from.
 pub const DEFAULT_CONFIG_TOML: &str = include_str!("../../systemd/armd.toml");
 
 /// How the loop is clocked.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum LoopMode {
     /// Absolute 1 ms deadlines on CLOCK_MONOTONIC, SCHED_FIFO where permitted.
@@ -21,7 +21,7 @@ pub enum LoopMode {
     Fast,
 }
 
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(default)]
 pub struct DaemonConfig {
     /// Robot registry name.
@@ -59,7 +59,7 @@ impl Default for DaemonConfig {
     }
 }
 
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct LoopConfig {
     /// Control period, s.
@@ -81,7 +81,7 @@ impl Default for LoopConfig {
     }
 }
 
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RtConfig {
     /// CPU the loop thread is pinned to (`-1` = no pinning).
@@ -102,7 +102,7 @@ impl Default for RtConfig {
     }
 }
 
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct GuardConfig {
     /// Torque limits, N m per joint. Empty = the robot model's limits.
@@ -118,7 +118,7 @@ impl Default for GuardConfig {
     }
 }
 
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct StatusConfig {
     /// Status publication rate, Hz.
@@ -134,7 +134,7 @@ impl Default for StatusConfig {
 }
 
 /// Gains of the controllers built at start. Other controllers add their own sub-tables.
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(default)]
 pub struct ControllersConfig {
     pub hold: HoldConfig,
@@ -151,7 +151,7 @@ impl Default for ControllersConfig {
 }
 
 /// `hold`: `tau = Kp (q_hold - q) - Kd qd + g(q)`.
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct HoldConfig {
     /// N m/rad per joint (one value = all joints).
@@ -167,7 +167,7 @@ impl Default for HoldConfig {
 }
 
 /// `joint`: computed torque, gains on the error acceleration.
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct JointConfig {
     /// 1/s^2 per joint (one value = all joints).

@@ -1,0 +1,98 @@
+//! Starting the recorder from the daemon (seam (b) of docs/runtime.md).
+
+use super::config::RecordingConfig;
+use super::thread::{CreateNew, Recorder, RecorderSetup};
+use crate::config::{DaemonConfig, LoopMode};
+use crate::daemon::RecorderContext;
+use anyhow::{Context, Result};
+use armd_core::record::RecordingMetadata;
+
+/// The daemon's effective configuration (file, defaults and command-line flags merged) as
+/// TOML text: what a recording needs to be re-run (`armctl replay --verify`).
+pub fn effective_config_toml(cfg: &DaemonConfig) -> Result<String> {
+    toml::to_string(cfg).context("serialising the effective configuration to TOML")
+}
+
+/// The metadata template of every file this daemon records.
+pub fn daemon_metadata(
+    cfg: &DaemonConfig,
+    dof: usize,
+    controllers: &[&str],
+) -> Result<RecordingMetadata> {
+    Ok(RecordingMetadata {
+        armd_version: env!("CARGO_PKG_VERSION").to_owned(),
+        git_revision: super::git_revision().to_owned(),
+        robot: cfg.robot.clone(),
+        // Models carry no joint names; ROS tools want some, so joint1..jointN.
+        joint_names: (1..=dof).map(|i| format!("joint{i}")).collect(),
+        controllers: controllers.iter().map(|s| (*s).to_owned()).collect(),
+        config_toml: effective_config_toml(cfg)?,
+        timing_mode: match cfg.mode {
+            LoopMode::Realtime => "realtime",
+            LoopMode::Fast => "fast",
+        }
+        .to_owned(),
+        period_ns: (cfg.cycle.period * 1e9).round() as u64,
+        instance: cfg.instance.clone(),
+        start_unix_ns: 0,
+        file_index: 0,
+    })
+}
+
+/// Starts the recorder thread on the loop's ring. Records from start when `--record DIR` or
+/// `[recording].dir` is given; otherwise waits for StartRecording.
+pub fn spawn_daemon_recorder(
+    ctx: RecorderContext,
+    dof: usize,
+    controllers: &[&str],
+) -> Result<Recorder> {
+    let mut config = RecordingConfig::from_section(ctx.config.extra.get("recording"))?;
+    if let Some(dir) = ctx.record_dir {
+        config.dir = Some(dir);
+    }
+    let metadata = daemon_metadata(&ctx.config, dof, controllers)?;
+    let recorder = Recorder::spawn(RecorderSetup {
+        config,
+        metadata,
+        consumer: ctx.consumer,
+        drops: ctx.drops,
+        files: Box::new(CreateNew),
+    })?;
+    Ok(recorder)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn effective_config_round_trips_through_toml() {
+        let mut cfg = DaemonConfig::from_toml("[recording]\nrotate_seconds = 60\n").unwrap();
+        cfg.controller = "joint".into();
+        cfg.mode = LoopMode::Fast;
+        cfg.controllers.joint.kp = vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0];
+        let text = effective_config_toml(&cfg).unwrap();
+        let back = DaemonConfig::from_toml(&text).unwrap();
+        assert_eq!(back.controller, "joint");
+        assert_eq!(back.mode, LoopMode::Fast);
+        assert_eq!(back.controllers.joint.kp, cfg.controllers.joint.kp);
+        assert_eq!(back.controllers.hold.kd, cfg.controllers.hold.kd);
+        let rec = RecordingConfig::from_section(back.extra.get("recording")).unwrap();
+        assert_eq!(rec.rotate_seconds, 60);
+    }
+
+    #[test]
+    fn bad_recording_section_is_named() {
+        let cfg = DaemonConfig::from_toml("[recording]\nchunk_interval_ms = 5000\n").unwrap();
+        let e = RecordingConfig::from_section(cfg.extra.get("recording")).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "[recording].chunk_interval_ms: must be in 1..=1000 ms (a SIGKILL loses at most this much), got 5000"
+        );
+        let cfg = DaemonConfig::from_toml("[recording]\nrotate_secs = 5\n").unwrap();
+        let e = RecordingConfig::from_section(cfg.extra.get("recording"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("rotate_secs"), "{e}");
+    }
+}
