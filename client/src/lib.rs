@@ -1,4 +1,5 @@
 //! armctl: the client library and command implementations for armd.
 
+pub mod client;
 pub mod cmd;
 pub mod recording;

@@ -24,6 +24,16 @@ enum Command {
     /// In-process benchmarks.
     #[command(subcommand)]
     Bench(cmd::bench::BenchCommand),
+    /// Submit a trajectory file (CSV or JSON); --wait follows it to the end.
+    Send(cmd::send::SendArgs),
+    /// Decelerate along the path and wait there.
+    Hold(cmd::hold::HoldArgs),
+    /// Continue after a hold.
+    Resume(cmd::resume::ResumeArgs),
+    /// Stop the running trajectory smoothly and hold.
+    Cancel(cmd::cancel::CancelArgs),
+    /// Bumpless switch to another controller.
+    Switch(cmd::switch::SwitchArgs),
 }
 
 fn main() -> ExitCode {
@@ -32,6 +42,11 @@ fn main() -> ExitCode {
         Command::Model(args) => cmd::model::run(args),
         Command::Bench(args) => cmd::bench::run(args),
         Command::Status(args) => cmd::status::run(args, &cli.instance),
+        Command::Send(args) => cmd::send::run(args, &cli.instance),
+        Command::Hold(args) => cmd::hold::run(args, &cli.instance),
+        Command::Resume(args) => cmd::resume::run(args, &cli.instance),
+        Command::Cancel(args) => cmd::cancel::run(args, &cli.instance),
+        Command::Switch(args) => cmd::switch::run(args, &cli.instance),
     };
     let _ = &cli.instance;
     match result {

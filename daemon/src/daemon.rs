@@ -169,7 +169,9 @@ fn start_recorder(ctx: RecorderContext) -> Result<bool> {
 
 /// Seam (a): start the control server on `ctx.ends`; returns the ends if nobody took them.
 fn start_control_server<const N: usize>(ctx: ControlContext<N>) -> Result<Option<ServerEnds<N>>> {
-    Ok(Some(ctx.ends))
+    // The server thread owns the ends from here on and exits once the loop is done.
+    crate::control_server::spawn(ctx, None)?;
+    Ok(None)
 }
 
 /// The `--summary` line.

@@ -4,3 +4,8 @@
 pub mod bench;
 pub mod model;
 pub mod status;
+pub mod cancel;
+pub mod hold;
+pub mod resume;
+pub mod send;
+pub mod switch;

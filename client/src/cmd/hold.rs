@@ -1,0 +1,24 @@
+//! `armctl hold`: Decelerate along the path and wait there (resume continues).
+//!
+//! Exit codes: 0 accepted; 1 error; 2 no daemon; 4 rejected.
+
+use std::process::ExitCode;
+
+use anyhow::Result;
+
+use crate::cmd::send::{connect, report};
+
+#[derive(clap::Args, Debug)]
+pub struct HoldArgs {
+    /// Print the reply as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run(args: &HoldArgs, instance: &str) -> Result<ExitCode> {
+    let client = match connect(instance, args.json)? {
+        Ok(c) => c,
+        Err(code) => return Ok(code),
+    };
+    Ok(report(&client.hold()?, args.json))
+}

@@ -1,0 +1,30 @@
+//! `armctl switch CONTROLLER`: bumpless switch to another controller (the reference is
+//! re-anchored at the measured state).
+//!
+//! Exit codes: 0 accepted; 1 error; 2 no daemon; 4 rejected (unknown controller).
+
+use std::process::ExitCode;
+
+use anyhow::Result;
+
+use crate::cmd::send::{connect, report};
+
+#[derive(clap::Args, Debug)]
+pub struct SwitchArgs {
+    /// Controller registry name (`hold`, `joint`, ...; `armctl config` lists them).
+    pub controller: String,
+    /// Print the reply as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run(args: &SwitchArgs, instance: &str) -> Result<ExitCode> {
+    let client = match connect(instance, args.json)? {
+        Ok(c) => c,
+        Err(code) => return Ok(code),
+    };
+    Ok(report(
+        &client.switch_controller(&args.controller)?,
+        args.json,
+    ))
+}
