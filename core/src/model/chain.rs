@@ -69,7 +69,8 @@ impl Drive {
         } else {
             0.0
         };
-        -g * (self.b * g * qd + coulomb)
+        // `+ 0.0` turns the -0.0 of a joint at rest into 0.0 (printed output stays clean).
+        -g * (self.b * g * qd + coulomb) + 0.0
     }
 }
 
