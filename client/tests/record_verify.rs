@@ -1,0 +1,189 @@
+//! `armctl replay --verify`: a fast-mode recording re-runs bit-exactly, and altering one
+//! recorded input makes verify fail at exactly that cycle.
+//!
+//! The recording is made in-process by the daemon's own control loop (`ControlLoop`, the
+//! controller table from the default config, the torque guard) against the plant simulator
+//! (`SimPlant`, stepped, as in fast mode, with an unmodelled constant end-effector wrench),
+//! and written by the recorder's MCAP writer with the
+//! metadata the daemon writes. A controller switch (hold -> joint) happens mid-run.
+
+use armd_core::model::JVec;
+use armd_core::record::CycleRecord;
+use armd_daemon::commands::{command_channel, LoopCommand};
+use armd_daemon::config::{per_joint, DaemonConfig, LoopMode};
+use armd_daemon::control_loop::{ControlLoop, CycleTiming, LoopSetup};
+use armd_daemon::controllers::build_table;
+use armd_daemon::guard::TorqueGuard;
+use armd_daemon::recorder::{daemon_metadata, ChunkOptions, RecordingWriter};
+use armd_plant::config::PlantConfig;
+use armd_plant::robots::{robot, Robot};
+use armd_plant::sim_plant::SimPlant;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::Arc;
+
+const CYCLES: u64 = 3000;
+const SWITCH_AT: u64 = 1000;
+
+fn puma() -> (Box<dyn armd_core::model::RobotModel<6>>, JVec<6>) {
+    match robot("puma560").unwrap() {
+        Robot::N6(m, q0) => (m, q0),
+        _ => panic!("puma560 has 6 joints"),
+    }
+}
+
+/// Runs the loop against the simulator in fast mode; returns every cycle record.
+fn fast_run(cfg: &DaemonConfig) -> Vec<CycleRecord> {
+    let (model, q0) = puma();
+    let (plant_model, _) = puma();
+    // A constant push on the end effector that the controllers' model does not know about:
+    // the arm deflects and the controllers work (and the wrench is a recorded input).
+    let mut plant_cfg = PlantConfig::default();
+    plant_cfg.environment.wrench = Some([30.0, -20.0, 10.0, 0.0, 1.0, 0.0]);
+    let mut plant = SimPlant::new(plant_model, q0, &plant_cfg);
+    let table = build_table::<6>(&cfg.controllers).unwrap();
+    let tau_max = model.limits().tau_max;
+    let rate =
+        JVec::<6>::from_column_slice(&per_joint("rate", &cfg.guard.tau_rate_max, 6).unwrap());
+    let period = cfg.cycle.period;
+    let setup = LoopSetup {
+        model: Arc::from(model),
+        controllers: table,
+        initial_controller: 0,
+        hold_controller: 0,
+        guard: TorqueGuard::new(tau_max, rate, period),
+        period,
+        plant_lost_after: cfg.cycle.plant_lost_after,
+        record_poses: true,
+        mode: 1,
+        rt_active: false,
+    };
+    let (mut server, ends) = command_channel::<6>(16);
+    let mut ctl = ControlLoop::new(setup, Some(ends));
+    let mut out = Vec::new();
+    for k in 0..CYCLES {
+        if k == SWITCH_AT {
+            assert!(server.send(LoopCommand::SwitchController(1)).is_ok());
+        }
+        let sample = plant.sample(false);
+        let timing = CycleTiming {
+            t_ns: k * 1_000_000,
+            wake_latency_ns: 0,
+            missed_deadlines: 0,
+        };
+        let cmd = *ctl
+            .cycle(Some(&sample), timing)
+            .expect("the plant answered");
+        plant.accept(&cmd).unwrap();
+        plant.advance();
+        out.push(*ctl.record());
+    }
+    out
+}
+
+fn write(path: &Path, cfg: &DaemonConfig, records: &[CycleRecord]) {
+    let md = daemon_metadata(cfg, 6, &["hold", "joint"]).unwrap();
+    let file = BufWriter::new(std::fs::File::create(path).unwrap());
+    let mut w = RecordingWriter::new(
+        file,
+        &md,
+        ChunkOptions {
+            chunk_bytes: 1 << 20,
+            zstd_level: 0,
+        },
+    )
+    .unwrap();
+    for r in records {
+        w.write_cycle(r).unwrap();
+    }
+    w.finish().unwrap();
+}
+
+fn replay(args: &[&str]) -> (i32, serde_json::Value, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_armctl"))
+        .arg("replay")
+        .args(args)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout).to_string();
+    let json = serde_json::from_str(stdout.lines().next().unwrap_or("null"))
+        .unwrap_or(serde_json::Value::Null);
+    (
+        out.status.code().unwrap_or(-1),
+        json,
+        stdout + &String::from_utf8_lossy(&out.stderr),
+    )
+}
+
+fn temp(name: &str) -> PathBuf {
+    std::env::temp_dir().join(format!(
+        "armctl-verify-test-{}-{name}.mcap",
+        std::process::id()
+    ))
+}
+
+fn config() -> DaemonConfig {
+    DaemonConfig {
+        mode: LoopMode::Fast,
+        ..DaemonConfig::default()
+    }
+}
+
+#[test]
+fn verify_passes_on_an_untouched_fast_mode_recording() {
+    let cfg = config();
+    let records = fast_run(&cfg);
+    // The run must exercise something: the switch, and torques that change.
+    assert_eq!(records[SWITCH_AT as usize - 1].controller, 0);
+    assert_eq!(records[SWITCH_AT as usize].controller, 1);
+    assert_ne!(records[10].tau_controller, records[2000].tau_controller);
+    let path = temp("untouched");
+    write(&path, &cfg, &records);
+    let (code, json, all) = replay(&["--verify", "--json", path.to_str().unwrap()]);
+    assert_eq!(code, 0, "{all}");
+    assert_eq!(json["ok"], true, "{all}");
+    assert_eq!(json["checked_cycles"], CYCLES, "{all}");
+    std::fs::remove_file(&path).unwrap();
+}
+
+#[test]
+fn verify_fails_at_the_cycle_whose_recorded_input_was_altered() {
+    let cfg = config();
+    for altered in [1234usize, SWITCH_AT as usize] {
+        let mut records = fast_run(&cfg);
+        // One measured joint position, off by one part in 1e12.
+        records[altered].q[2] *= 1.0 + 1e-12;
+        let path = temp(&format!("altered-{altered}"));
+        write(&path, &cfg, &records);
+        let (code, json, all) = replay(&["--verify", "--json", path.to_str().unwrap()]);
+        assert_eq!(code, 2, "{all}");
+        assert_eq!(json["ok"], false, "{all}");
+        assert_eq!(json["mismatch"]["cycle"], altered as u64, "{all}");
+        assert_eq!(json["checked_cycles"], altered as u64, "{all}");
+        let (_, _, human) = replay(&["--verify", path.to_str().unwrap()]);
+        assert!(
+            human.contains(&format!("verify: FAILED at cycle {altered}: joint ")),
+            "{human}"
+        );
+        std::fs::remove_file(&path).unwrap();
+    }
+}
+
+#[test]
+fn summary_reports_the_switch_and_every_cycle() {
+    let cfg = config();
+    let records = fast_run(&cfg);
+    let path = temp("summary");
+    write(&path, &cfg, &records);
+    let (code, json, all) = replay(&["--summary", "--json", path.to_str().unwrap()]);
+    assert_eq!(code, 0, "{all}");
+    assert_eq!(json["cycles"], CYCLES);
+    assert_eq!(json["drops"]["missing_cycles"], 0);
+    assert_eq!(json["switches"][0]["cycle"], SWITCH_AT);
+    assert_eq!(json["switches"][0]["from"], "hold");
+    assert_eq!(json["switches"][0]["to"], "joint");
+    assert_eq!(json["timing_mode"], "fast");
+    assert!((json["duration_s"].as_f64().unwrap() - 3.0).abs() < 1e-12);
+    std::fs::remove_file(&path).unwrap();
+}
