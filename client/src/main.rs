@@ -34,6 +34,8 @@ enum Command {
     Cancel(cmd::cancel::CancelArgs),
     /// Bumpless switch to another controller.
     Switch(cmd::switch::SwitchArgs),
+    /// Summarise, plot, export or re-verify MCAP recordings offline.
+    Replay(cmd::replay::ReplayArgs),
 }
 
 fn main() -> ExitCode {
@@ -47,6 +49,7 @@ fn main() -> ExitCode {
         Command::Resume(args) => cmd::resume::run(args, &cli.instance),
         Command::Cancel(args) => cmd::cancel::run(args, &cli.instance),
         Command::Switch(args) => cmd::switch::run(args, &cli.instance),
+        Command::Replay(args) => cmd::replay::run(args),
     };
     let _ = &cli.instance;
     match result {

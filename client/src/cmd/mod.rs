@@ -9,3 +9,4 @@ pub mod hold;
 pub mod resume;
 pub mod send;
 pub mod switch;
+pub mod replay;
