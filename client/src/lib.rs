@@ -2,4 +2,5 @@
 
 pub mod client;
 pub mod cmd;
+pub mod plot;
 pub mod recording;

@@ -24,6 +24,9 @@ enum Command {
     /// In-process benchmarks.
     #[command(subcommand)]
     Bench(cmd::bench::BenchCommand),
+    /// Offline (or live) runs of the Tan, Xi & Wang 2004 experiments, with metrics and plots.
+    #[command(subcommand)]
+    Scenario(cmd::scenario::ScenarioCommand),
     /// Submit a trajectory file (CSV or JSON); --wait follows it to the end.
     Send(cmd::send::SendArgs),
     /// Decelerate along the path and wait there.
@@ -43,6 +46,7 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Model(args) => cmd::model::run(args),
         Command::Bench(args) => cmd::bench::run(args),
+        Command::Scenario(args) => cmd::scenario::run(args, &cli.instance),
         Command::Status(args) => cmd::status::run(args, &cli.instance),
         Command::Send(args) => cmd::send::run(args, &cli.instance),
         Command::Hold(args) => cmd::hold::run(args, &cli.instance),

@@ -35,8 +35,8 @@ fn hybrid_reaches_and_stays_at_the_boundary_singularity_within_torque_limits() {
     let x = &run.metrics;
     assert!(x.completed && !x.diverged, "{:?}", x.abort_reason);
     assert!(x.reached_singular, "never got below mu_b");
-    // Reaches: ends with the elbow within ~1.3 degrees of straight (|gamma_b| = d4 sin(angle)).
-    assert!(x.final_abs_gamma[0] < 0.01, "final |gamma_b| = {}", x.final_abs_gamma[0]);
+    // Reaches: ends with the elbow within ~0.7 degrees of straight (|gamma_b| = d4 sin(angle)).
+    assert!(x.final_abs_gamma[0] < 0.005, "final |gamma_b| = {}", x.final_abs_gamma[0]);
     // Stays: one switch into joint level and none back out.
     assert_eq!(x.joint_level_switches, 1);
     let last = run.trace.last().unwrap();
@@ -67,11 +67,7 @@ fn task_level_control_saturates_near_the_boundary_singularity() {
     let t_hit = x.torque_limit_hit_at_s.unwrap();
     let at_hit = run.trace.iter().find(|s| s.t >= t_hit).unwrap();
     // The saturation happens near the singularity (inside the outer threshold eps_b) ...
-    assert!(
-        at_hit.diagnostics.gamma[0].abs() < 0.25,
-        "gamma_b at first saturation {:?}",
-        at_hit.diagnostics.gamma
-    );
+    assert!(at_hit.gamma[0].abs() < 0.25, "gamma_b at first saturation {:?}", at_hit.gamma);
     // ... with torque demands orders of magnitude above the limits, and the arm is lost.
     assert!(x.max_abs_torque.iter().zip(&x.torque_limits).any(|(t, l)| *t > 100.0 * l));
     assert!(x.diverged || x.max_position_error_m > 0.2, "max error {}", x.max_position_error_m);
@@ -89,7 +85,7 @@ fn damped_least_squares_alone_does_not_reach_the_stretched_arm() {
     // The approach has stalled (it creeps, it does not converge): over the last 2 s |gamma_b|
     // moved by less than 0.002 while still 0.02 away.
     let n = dls.trace.len();
-    let two_s_ago = dls.trace[n - 2000].diagnostics.gamma[0].abs();
+    let two_s_ago = dls.trace[n - 2000].gamma[0].abs();
     assert!((two_s_ago - g_dls).abs() < 0.002, "{two_s_ago} -> {g_dls}");
     // Its residual task error is larger than the hybrid's.
     assert!(x.final_position_error_m > hybrid.metrics.final_position_error_m);

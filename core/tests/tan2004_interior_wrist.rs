@@ -25,7 +25,7 @@ fn hybrid_passes_through_the_double_interior_and_wrist_singularity() {
     );
     // ... at the same time, while the reference rests there (8 s to 11 s).
     let at_rest = run.trace.iter().find(|s| s.t >= 10.0).unwrap();
-    let g = at_rest.diagnostics.gamma;
+    let g = at_rest.gamma;
     assert!(g[1].abs() < 0.08 && g[2].abs() < 0.03, "gamma at t = 10 s: {g:?}");
     // ... and left again: every condition outside its outer threshold at the end.
     let eps = [0.25, 0.15, 0.15];
@@ -52,13 +52,13 @@ fn task_level_control_saturates_at_the_double_singularity() {
     // Saturation happens while some condition is inside its outer threshold.
     let eps = [0.25, 0.15, 0.15];
     let saturated_near_singularity = run.trace.iter().any(|s| {
-        let g = s.diagnostics.gamma;
+        let g = s.gamma;
         let saturated = (0..6).any(|i| s.tau_cmd[i].abs() > x.torque_limits[i]);
         saturated && (0..3).any(|i| g[i].abs() < eps[i])
     });
     assert!(saturated_near_singularity);
     let saturated_far = run.trace.iter().any(|s| {
-        let g = s.diagnostics.gamma;
+        let g = s.gamma;
         let saturated = (0..6).any(|i| s.tau_cmd[i].abs() > x.torque_limits[i]);
         saturated && (0..3).all(|i| g[i].abs() > eps[i])
     });

@@ -10,3 +10,4 @@ pub mod resume;
 pub mod send;
 pub mod switch;
 pub mod replay;
+pub mod scenario;

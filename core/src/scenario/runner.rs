@@ -84,6 +84,8 @@ pub struct TraceSample {
     pub x: [f64; 3],
     pub position_error: f64,
     pub orientation_error: f64,
+    /// Singular conditions of the plant at `q` (γ_b, γ_i, γ_w), whatever the controller.
+    pub gamma: [f64; 3],
     /// Torque the controller asked for, and what the guard applied.
     pub tau_cmd: [f64; 6],
     pub tau_applied: [f64; 6],
@@ -210,6 +212,7 @@ pub fn run_with<C: Controller<6>, M: RobotModel<6>>(
             x: actual.translation.vector.into(),
             position_error,
             orientation_error,
+            gamma: plant.singular_conditions(&state.q).values,
             tau_cmd: out.tau.into(),
             tau_applied: tau_applied.into(),
             diagnostics: out.diagnostics,
@@ -292,7 +295,7 @@ fn summarize(
     let mut sum_sq = 0.0;
     let mut prev: Option<&TraceSample> = None;
     for s in trace {
-        let gamma = s.diagnostics.gamma;
+        let gamma = s.gamma;
         let singular = (0..3).any(|i| gamma[i].abs() < mu[i]);
         if singular {
             m.time_at_singular_s += dt;
@@ -340,7 +343,7 @@ fn summarize(
         prev = Some(s);
     }
     if let Some(last) = trace.last() {
-        m.final_abs_gamma = last.diagnostics.gamma.map(f64::abs);
+        m.final_abs_gamma = last.gamma.map(f64::abs);
         m.final_position_error_m = last.position_error;
         m.final_orientation_error_rad = last.orientation_error;
         m.final_goal_error_m = (Vector3::from(last.x) - goal_position).norm();

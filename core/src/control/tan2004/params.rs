@@ -93,7 +93,7 @@ impl Default for Tan2004Params {
             period: 0.001,
             replan_velocity_fraction: 0.1,
             replan_acceleration_fraction: 0.1,
-            ik_iterations: 200,
+            ik_iterations: 100,
             ik_tolerance: 1e-9,
             return_blend_time: 1.0,
         }

@@ -21,7 +21,13 @@ use crate::model::{JMat, JVec, JointLimits, RobotModel};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3, Vector6};
 
 /// Damped-least-squares inverse kinematics towards `target`, starting at `q0`, clamped to
-/// the position limits. Stops after `iterations` or when the step falls below `tolerance`.
+/// the position limits. Each step is the paper's `dq = w1 (w1 JᵀJ + w2 I)⁻¹ Jᵀ dx`; the first
+/// uses the given `w2`, later ones follow a Levenberg–Marquardt schedule (a step that lowers
+/// the error is kept and the damping divided by 3, down to `w2·1e-6`; one that does not is
+/// rejected and the damping multiplied by 4), because with a fixed `w2 = 1` convergence near
+/// a singularity takes thousands of iterations. For an unreachable target this converges to
+/// the closest reachable pose (for the PUMA's boundary: the stretched arm pointing at it).
+/// Stops after `iterations` steps or once a kept step is shorter than `tolerance`.
 pub fn dls_inverse_kinematics<const N: usize>(
     model: &dyn RobotModel<N>,
     q0: &JVec<N>,
@@ -33,15 +39,36 @@ pub fn dls_inverse_kinematics<const N: usize>(
 ) -> JVec<N> {
     let limits = model.limits();
     let mut q = *q0;
+    let mut dx = pose_error(target, &model.fk(&q));
+    let mut err = dx.norm_squared();
+    let mut jac = model.jacobian(&q);
+    let mut damping = w2;
+    let (floor, ceiling) = (w2 * 1e-6, w2 * 1e6);
     for _ in 0..iterations {
-        let dx = pose_error(target, &model.fk(&q));
-        let jac = model.jacobian(&q);
-        let normal = jac.transpose() * jac * w1 + JMat::<N>::identity() * w2;
+        if err < 1e-24 {
+            break;
+        }
+        let normal = jac.transpose() * jac * w1 + JMat::<N>::identity() * damping;
         let Some(chol) = normal.cholesky() else { break };
         let dq = chol.solve(&(jac.transpose() * dx)) * w1;
-        q = (q + dq).sup(&limits.q_min).inf(&limits.q_max);
-        if dq.norm() < tolerance {
-            break;
+        let q_new = (q + dq).sup(&limits.q_min).inf(&limits.q_max);
+        let dx_new = pose_error(target, &model.fk(&q_new));
+        let err_new = dx_new.norm_squared();
+        if err_new < err {
+            let step = (q_new - q).norm();
+            q = q_new;
+            dx = dx_new;
+            err = err_new;
+            jac = model.jacobian(&q);
+            damping = (damping / 3.0).max(floor);
+            if step < tolerance {
+                break;
+            }
+        } else {
+            damping *= 4.0;
+            if damping > ceiling {
+                break;
+            }
         }
     }
     q
