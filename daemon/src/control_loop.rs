@@ -88,6 +88,9 @@ impl<const N: usize> ControlLoop<N> {
         for (i, name) in setup.controllers.names().enumerate().take(32) {
             names[i] = to_wire_name(name);
         }
+        let mut motion = Motion::holding(setup.model.clone(), JVec::zeros());
+        let initial = armd_core::wire::from_wire_name(&names[setup.initial_controller.min(31)]);
+        motion.set_task_references(!matches!(initial, "hold" | "joint"));
         Self {
             model: setup.model,
             controllers: setup.controllers,
@@ -95,7 +98,7 @@ impl<const N: usize> ControlLoop<N> {
             active: setup.initial_controller,
             hold_controller: setup.hold_controller,
             guard: setup.guard,
-            motion: Motion::holding(JVec::zeros()),
+            motion,
             commands,
             period: setup.period,
             plant_lost_after: setup.plant_lost_after,
@@ -187,7 +190,7 @@ impl<const N: usize> ControlLoop<N> {
         }
     }
 
-    fn switch_controller(&mut self, index: usize) {
+    fn switch_controller(&mut self, index: usize, t: f64) {
         if index >= self.controllers.len() || !self.have_plant {
             return;
         }
@@ -196,11 +199,11 @@ impl<const N: usize> ControlLoop<N> {
         if let Some(c) = self.controllers.get_mut(index) {
             c.reset(self.model.as_ref(), &q, &qd);
         }
-        if !self.motion.executing() {
-            // Bumpless: the new controller starts holding where the robot is.
-            let old = self.motion.hold_at(q, TrajectoryState::None, 0);
-            self.give_back(old);
-        }
+        let name = armd_core::wire::from_wire_name(&self.controller_names[index.min(31)]);
+        self.motion.set_task_references(!matches!(name, "hold" | "joint"));
+        // Bumpless: the reference restarts at the measured state (and blends back into a
+        // running trajectory); idle, the new controller holds where the robot is.
+        self.motion.reanchor(t, &q, &qd);
     }
 
     fn apply_commands(&mut self, t: f64) {
@@ -220,13 +223,10 @@ impl<const N: usize> ControlLoop<N> {
                     let old = self.motion.execute(traj, t);
                     self.give_back(old);
                 }
-                LoopCommand::Hold => {
-                    let old = self.motion.hold_here(TrajectoryState::Cancelled, 0);
-                    self.give_back(old);
-                }
-                LoopCommand::Cancel => {
-                    let old = self.motion.hold_here(TrajectoryState::Cancelled, 0);
-                    self.give_back(old);
+                LoopCommand::Hold => self.motion.hold(t),
+                LoopCommand::Cancel => self.motion.cancel(t),
+                LoopCommand::Resume if !self.faults.contains(Fault::NonFiniteTorque) && !self.faults.contains(Fault::BadState) => {
+                    self.motion.resume(t)
                 }
                 LoopCommand::Resume => {
                     self.faults.remove(Fault::NonFiniteTorque);
@@ -239,7 +239,7 @@ impl<const N: usize> ControlLoop<N> {
                         c.reset(self.model.as_ref(), &q, &qd);
                     }
                 }
-                LoopCommand::SwitchController(i) => self.switch_controller(i),
+                LoopCommand::SwitchController(i) => self.switch_controller(i, t),
             }
         }
     }
@@ -313,6 +313,8 @@ impl<const N: usize> ControlLoop<N> {
         let mut record_flags = 0u32;
         let (tau_controller, tau, reference, diagnostics) = if got_state {
             let (reference, goal) = self.motion.sample(t, &q);
+            let retired = self.motion.take_retired();
+            self.give_back(retired);
             let input = ControlInput {
                 t,
                 dt: self.period,

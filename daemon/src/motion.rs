@@ -2,16 +2,21 @@
 //! per cycle, allocation-free.
 //!
 //! This is the trajectory seam of docs/runtime.md: the control server builds and validates a
-//! `Trajectory`, the loop takes it through the command ring and this executor samples it.
-//! Goal/path tolerances and smooth cancel belong to the trajectory component and extend this
-//! file's `Motion` (keep `sample` allocation-free).
+//! `Trajectory`, the loop takes it through the command ring and this wrapper hands it to the
+//! trajectory component's [`Executor`] (armd_core::trajectory::executor: time-scaled hold,
+//! resume and cancel along the path, blended preemption and bumpless re-anchoring, goal and
+//! path tolerances). `Motion` keeps the loop's view: status progress bytes, the runtime's
+//! abort reasons, and the trajectories to give back.
 
-use armd_core::control::{JointReference, Reference};
-use armd_core::model::JVec;
-use armd_core::trajectory::Trajectory;
+use std::sync::Arc;
+
+use armd_core::control::Reference;
+use armd_core::model::{JVec, RobotModel};
+use armd_core::trajectory::{AbortReason, ExecutorConfig, Executor, Trajectory};
 use armd_core::wire::{TrajectoryProgress, TrajectoryState};
 
-/// Abort reasons reported in `TrajectoryProgress::abort_reason` by the runtime.
+/// Abort reasons reported in `TrajectoryProgress::abort_reason` by the runtime (the same
+/// numbering as `armd_core::trajectory::AbortReason`, which adds path and goal tolerance).
 pub mod abort_reason {
     /// The plant stopped answering.
     pub const PLANT_LOST: u8 = 1;
@@ -22,21 +27,36 @@ pub mod abort_reason {
 }
 
 pub struct Motion<const N: usize> {
-    trajectory: Option<Box<Trajectory<N>>>,
-    /// Loop time at which the trajectory started, s.
-    t_start: f64,
-    /// Held position when no trajectory executes.
-    hold: JVec<N>,
-    /// The reference of the previous cycle (to hold where we were going, not where we are).
-    last: JointReference<N>,
+    exec: Executor<N>,
+    model: Arc<dyn RobotModel<N>>,
     progress: TrajectoryProgress,
+    /// A trajectory the executor finished with, waiting to be given back by the loop.
+    retired: Option<Box<Trajectory<N>>>,
+}
+
+fn progress_bytes(p: &armd_core::trajectory::Progress) -> TrajectoryProgress {
+    TrajectoryProgress {
+        id: p.id,
+        state: p.state as u8,
+        abort_reason: p.abort_reason as u8,
+        _reserved: [0; 6],
+        fraction: p.fraction,
+        tracking_error: p.tracking_error,
+    }
 }
 
 impl<const N: usize> Motion<N> {
-    pub fn holding(q: JVec<N>) -> Self {
-        let mut progress = armd_core::wire::Status::zeroed().trajectory;
-        progress.state = TrajectoryState::None as u8;
-        Self { trajectory: None, t_start: 0.0, hold: q, last: JointReference::at_rest(q), progress }
+    /// Holding at `q`, executor settings `config`, stop ramps sized by the model's
+    /// acceleration limits.
+    pub fn new(model: Arc<dyn RobotModel<N>>, config: ExecutorConfig, q: JVec<N>) -> Self {
+        let exec = Executor::new(config, model.limits().qdd_max, q);
+        let progress = progress_bytes(&exec.progress());
+        Self { exec, model, progress, retired: None }
+    }
+
+    /// Holding at `q` with the default executor settings.
+    pub fn holding(model: Arc<dyn RobotModel<N>>, q: JVec<N>) -> Self {
+        Self::new(model, ExecutorConfig::default(), q)
     }
 
     pub fn progress(&self) -> &TrajectoryProgress {
@@ -44,92 +64,117 @@ impl<const N: usize> Motion<N> {
     }
 
     pub fn executing(&self) -> bool {
-        self.progress.state == TrajectoryState::Executing as u8
+        self.exec.active_id().is_some()
     }
 
     pub fn trajectory_id(&self) -> u64 {
         self.progress.id
     }
 
-    /// Start `traj` at loop time `t`; returns the preempted trajectory (to give back).
-    pub fn execute(&mut self, traj: Box<Trajectory<N>>, t: f64) -> Option<Box<Trajectory<N>>> {
-        if self.executing() {
-            self.progress.state = TrajectoryState::Preempted as u8;
-        }
-        self.progress = TrajectoryProgress {
-            id: traj.id(),
-            state: TrajectoryState::Executing as u8,
-            abort_reason: 0,
-            _reserved: [0; 6],
-            fraction: 0.0,
-            tracking_error: 0.0,
-        };
-        self.t_start = t;
-        self.trajectory.replace(traj)
+    /// Whether the active controller takes task-space references (else task trajectories
+    /// are followed through their joint-space companion).
+    pub fn set_task_references(&mut self, on: bool) {
+        self.exec.set_task_references(on);
     }
 
-    /// Stop and hold at `q`; the trajectory (if any) ends in `end_state`. Returns it.
+    /// Start `traj` at loop time `t`, preempting (blended, no jump) the running one; returns
+    /// the preempted trajectory (to give back).
+    pub fn execute(&mut self, traj: Box<Trajectory<N>>, t: f64) -> Option<Box<Trajectory<N>>> {
+        let old = self.exec.start(self.model.as_ref(), traj, t);
+        self.progress = progress_bytes(&self.exec.progress());
+        old
+    }
+
+    /// Pause along the path (smooth deceleration); `resume` continues.
+    pub fn hold(&mut self, t: f64) {
+        self.exec.hold(t);
+    }
+
+    pub fn resume(&mut self, t: f64) {
+        self.exec.resume(t);
+    }
+
+    /// Decelerate along the path, stop, end the trajectory as `cancelled`.
+    pub fn cancel(&mut self, t: f64) {
+        self.exec.cancel(t);
+    }
+
+    /// Bumpless re-anchor after a controller switch: the reference restarts at the measured
+    /// state and converges back to the trajectory (or holds at `q` when idle).
+    pub fn reanchor(&mut self, t: f64, q: &JVec<N>, qd: &JVec<N>) {
+        self.exec.reanchor(self.model.as_ref(), t, q, qd);
+    }
+
+    /// Stop at once and hold at `q`; a running trajectory ends in `end_state` (aborted with
+    /// `reason`, or dropped). Returns it.
     pub fn hold_at(&mut self, q: JVec<N>, end_state: TrajectoryState, reason: u8) -> Option<Box<Trajectory<N>>> {
-        if self.executing() {
+        let was_executing = self.executing();
+        let old = self.exec.abort(AbortReason::from_u8(reason), &q);
+        if was_executing {
+            self.progress = progress_bytes(&self.exec.progress());
             self.progress.state = end_state as u8;
             self.progress.abort_reason = reason;
         }
-        self.hold = q;
-        self.last = JointReference::at_rest(q);
-        self.trajectory.take()
+        old
     }
 
-    /// Hold where the reference currently is (desired, not measured: no jump in the error).
+    /// Stop at once and hold where the reference currently is (desired, not measured: no jump
+    /// in the error).
     pub fn hold_here(&mut self, end_state: TrajectoryState, reason: u8) -> Option<Box<Trajectory<N>>> {
-        let q = self.last.q;
+        let q = self.exec.desired_q();
         self.hold_at(q, end_state, reason)
     }
 
-    /// The reference and goal for loop time `t`, and the measured `q` for the tracking error.
-    /// A finished trajectory leaves the executor holding at its goal (the box stays until the
-    /// next command replaces it, so nothing is freed here).
+    /// The reference and goal for loop time `t`, and the measured `q` for the tracking error
+    /// and tolerances. A trajectory that ends here is kept for [`Motion::take_retired`].
     pub fn sample(&mut self, t: f64, q: &JVec<N>) -> (Reference<N>, Reference<N>) {
-        let Some(traj) = self.trajectory.as_deref() else {
-            let r = Reference::Joint(JointReference::at_rest(self.hold));
-            return (r, r);
-        };
-        if !self.executing() {
-            let r = Reference::Joint(JointReference::at_rest(self.hold));
-            return (r, r);
+        let (out, finished) = self.exec.reference(self.model.as_ref(), t, q, &JVec::zeros());
+        if finished.is_some() {
+            // One trajectory can end per cycle and the loop takes it the same cycle.
+            debug_assert!(self.retired.is_none());
+            if self.retired.is_none() {
+                self.retired = finished;
+            } else {
+                std::mem::forget(finished);
+            }
         }
-        let tau = t - self.t_start;
-        let duration = traj.duration();
-        let reference = traj.sample(tau);
-        let joint = traj.sample_joint(tau);
-        self.last = joint;
-        self.progress.fraction = if duration > 0.0 { (tau / duration).clamp(0.0, 1.0) } else { 1.0 };
-        self.progress.tracking_error = (joint.q - q).norm();
-        if tau >= duration {
-            self.progress.state = TrajectoryState::Succeeded as u8;
-            self.hold = traj.goal_joint();
-        }
-        (reference, traj.goal())
+        self.progress = progress_bytes(&out.progress);
+        (out.reference, out.goal)
+    }
+
+    /// A trajectory that finished during the last `sample`, to be given back.
+    pub fn take_retired(&mut self) -> Option<Box<Trajectory<N>>> {
+        self.retired.take()
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use armd_core::control::JointReference;
+    use armd_core::model::{JointLimits, SerialChain};
+
+    fn model() -> Arc<dyn RobotModel<2>> {
+        let m: SerialChain<2> = armd_core::model::elbow2();
+        Arc::new(m.with_limits(JointLimits::unlimited()))
+    }
 
     #[test]
     fn executes_then_holds_at_the_goal() {
         let q0 = JVec::<2>::new(0.0, 0.0);
         let q1 = JVec::<2>::new(1.0, -1.0);
-        let mut m = Motion::holding(q0);
+        let mut m = Motion::holding(model(), q0);
         let traj = Box::new(Trajectory::from_joint_points(5, &[(0.0, q0), (1.0, q1)]).unwrap());
         assert!(m.execute(traj, 10.0).is_none());
-        let (Reference::Joint(r), _) = m.sample(10.5, &q0) else { panic!() };
+        // Measured on the path (a 0.5 rad error would exceed the path tolerance and abort).
+        let (Reference::Joint(r), _) = m.sample(10.5, &JVec::<2>::new(0.5, -0.5)) else { panic!() };
         assert!((r.q[0] - 0.5).abs() < 1e-9);
         assert!(m.executing());
         m.sample(11.0, &q1);
         assert_eq!(m.progress().state, TrajectoryState::Succeeded as u8);
+        assert!(m.take_retired().is_some());
         let (Reference::Joint(r), _) = m.sample(12.0, &q1) else { panic!() };
-        assert_eq!(r.q, q1);
+        assert_eq!(r, JointReference::at_rest(q1));
         assert_eq!(m.progress().fraction, 1.0);
     }
 
@@ -137,9 +182,9 @@ mod tests {
     fn hold_here_aborts_at_the_desired_position() {
         let q0 = JVec::<2>::new(0.0, 0.0);
         let q1 = JVec::<2>::new(1.0, 1.0);
-        let mut m = Motion::holding(q0);
+        let mut m = Motion::holding(model(), q0);
         m.execute(Box::new(Trajectory::from_joint_points(1, &[(0.0, q0), (1.0, q1)]).unwrap()), 0.0);
-        m.sample(0.5, &q0);
+        m.sample(0.5, &JVec::<2>::new(0.5, 0.5));
         let old = m.hold_here(TrajectoryState::Aborted, abort_reason::PLANT_LOST);
         assert!(old.is_some());
         assert_eq!(m.progress().state, TrajectoryState::Aborted as u8);

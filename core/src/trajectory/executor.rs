@@ -289,6 +289,16 @@ impl<const N: usize> Executor<N> {
         self.progress
     }
 
+    /// The joint position the reference was at last cycle (the hold position when idle).
+    pub fn desired_q(&self) -> JVec<N> {
+        match (self.last_output, self.hold_ref) {
+            (Some((joint, _)), _) => joint.q,
+            (None, Reference::Joint(j)) => j.q,
+            // A task hold without any output yet cannot happen (task holds follow outputs).
+            (None, Reference::Task(_)) => JVec::zeros(),
+        }
+    }
+
     /// Tells the executor whether the active controller takes task-space references.
     pub fn set_task_references(&mut self, on: bool) {
         self.task_references = on;
