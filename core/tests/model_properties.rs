@@ -258,23 +258,20 @@ const ENERGY_TOL: f64 = 1e-6;
 
 #[test]
 fn plant_integrator_conserves_energy_of_unforced_frictionless_serial_chains() {
-    for (chain6, q0, qd0, secs) in [(
-        frictionless(&puma560()),
-        JVec::<6>::from([0.2, 0.6, -2.5, 0.4, 0.8, -0.3]),
-        JVec::<6>::from([0.5, -0.4, 0.6, 1.0, -0.8, 1.2]),
-        1.0,
-    )] {
-        let energy = |q: &JVec<6>, qd: &JVec<6>| {
-            let mut frames = [Isometry3::identity(); 6];
-            chain6.frames_to(q, &mut frames);
-            0.5 * qd.dot(&(chain6.mass_matrix(q) * qd)) + potential(&chain6, &frames)
-        };
-        let (drift, kinetic) = energy_drift(&chain6, energy, q0, qd0, secs);
-        assert!(
-            drift < ENERGY_TOL,
-            "puma560: drift {drift:e} of T0 = {kinetic}"
-        );
-    }
+    // Armature stays (it is inertia), friction goes.
+    let chain6 = frictionless(&puma560());
+    let q0 = JVec::<6>::from([0.2, 0.6, -2.5, 0.4, 0.8, -0.3]);
+    let qd0 = JVec::<6>::from([0.5, -0.4, 0.6, 1.0, -0.8, 1.2]);
+    let energy = |q: &JVec<6>, qd: &JVec<6>| {
+        let mut frames = [Isometry3::identity(); 6];
+        chain6.frames_to(q, &mut frames);
+        0.5 * qd.dot(&(chain6.mass_matrix(q) * qd)) + potential(&chain6, &frames)
+    };
+    let (drift, kinetic) = energy_drift(&chain6, energy, q0, qd0, 1.0);
+    assert!(
+        drift < ENERGY_TOL,
+        "puma560: drift {drift:e} of T0 = {kinetic}"
+    );
     for chain2 in [frictionless(&elbow2()), frictionless(&ddarm())] {
         let energy = |q: &JVec<2>, qd: &JVec<2>| {
             let mut frames = [Isometry3::identity(); 2];

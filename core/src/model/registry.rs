@@ -38,6 +38,9 @@ pub enum AnyRobotFileError {
 }
 
 /// One robot model of any supported shape.
+// Built once at start-up and matched once per call: the size difference between variants
+// costs nothing, while boxing the chains would put the hot-path model behind a pointer.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug)]
 pub enum AnyRobot {
     /// Two-joint serial chains (elbow2, ddarm, planar two-link robot files).
