@@ -112,7 +112,7 @@ impl Default for ExecutorConfig {
             goal_tolerance: 0.02,
             goal_tolerance_m: 0.01,
             goal_time: 2.0,
-            blend_time: 0.3,
+            blend_time: 0.5,
             min_ramp_time: 0.2,
             stop_limit_fraction: 0.5,
         }
@@ -327,8 +327,22 @@ impl<const N: usize> Executor<N> {
             tracking_error: 0.0,
             held: false,
         };
-        // Offset from the reference the controller saw last cycle to the new target now.
-        if let Some((joint, task)) = previous {
+        // Offset from the reference the controller saw last cycle, carried forward to now
+        // (second-order), to the new target now.
+        if let Some((mut joint, mut task)) = previous {
+            let dt = (t - self.last_t).max(0.0);
+            joint.q += joint.qd * dt + joint.qdd * (0.5 * dt * dt);
+            joint.qd += joint.qdd * dt;
+            if let Some(task) = task.as_mut() {
+                let v = task.twist.fixed_rows::<3>(0).into_owned();
+                let a = task.accel.fixed_rows::<3>(0).into_owned();
+                task.pose.translation.vector += v * dt + a * (0.5 * dt * dt);
+                let w = task.twist.fixed_rows::<3>(3).into_owned();
+                task.pose.rotation = UnitQuaternion::from_scaled_axis(w * dt) * task.pose.rotation;
+                let lin = v + a * dt;
+                let ang = w + task.accel.fixed_rows::<3>(3) * dt;
+                task.twist = Vector6::new(lin[0], lin[1], lin[2], ang[0], ang[1], ang[2]);
+            }
             self.blend_from(model, t, &joint, task.as_ref());
         }
         old
