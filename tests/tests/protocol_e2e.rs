@@ -1,0 +1,366 @@
+//! The control protocol end to end, as processes: armd-plant (stepped) + armd (fast mode,
+//! joint controller) + armctl. Submit/execute/succeed, rejections with their exact messages,
+//! malformed and binary files, cancel, preemption, hold/resume, a 100 000-point trajectory,
+//! and the daemon still running after all of it.
+//!
+//! Fast mode runs simulated time as fast as the plant answers, so trajectories here are long
+//! in simulated time (tens of seconds) to leave room for a command in between.
+
+use std::path::PathBuf;
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+use armd_tests::{
+    bin, f64s, spawn_daemon, spawn_plant, status, unique_instance, wait_status, Proc,
+};
+use serde_json::Value;
+
+struct Rig {
+    instance: String,
+    dir: PathBuf,
+    _plant: Proc,
+    daemon: Proc,
+}
+
+impl Rig {
+    fn start(tag: &str) -> Rig {
+        let instance = unique_instance(tag);
+        let dir = std::env::temp_dir().join("armd-tests").join(&instance);
+        std::fs::create_dir_all(&dir).unwrap();
+        let plant_cfg = dir.join("plant.toml");
+        std::fs::write(&plant_cfg, "brake_after = 5.0\n").unwrap();
+        let armd_cfg = dir.join("armd.toml");
+        std::fs::write(&armd_cfg, "[loop]\nfast_sample_timeout = 5.0\n").unwrap();
+        let plant = spawn_plant(&instance, &["--config", plant_cfg.to_str().unwrap()]);
+        let daemon = spawn_daemon(
+            &instance,
+            &[
+                "--mode",
+                "fast",
+                "--controller",
+                "joint",
+                "--config",
+                armd_cfg.to_str().unwrap(),
+            ],
+        );
+        let rig = Rig {
+            instance,
+            dir,
+            _plant: plant,
+            daemon,
+        };
+        rig.wait_running();
+        rig
+    }
+
+    fn wait_running(&self) -> Value {
+        wait_status(&self.instance, Duration::from_secs(30), |s| {
+            s["state"] == "running"
+        })
+        .unwrap_or_else(|| panic!("daemon not running; stderr:\n{}", self.daemon.stderr_text()))
+    }
+
+    fn q(&self) -> Vec<f64> {
+        f64s(&self.wait_running()["q"])
+    }
+
+    /// `armctl --instance I ARGS...`: (exit code, stdout lines).
+    fn armctl(&self, args: &[&str]) -> (i32, Vec<String>) {
+        let out = Command::new(bin("armctl"))
+            .arg("--instance")
+            .arg(&self.instance)
+            .args(args)
+            .stdin(Stdio::null())
+            .output()
+            .expect("running armctl");
+        let lines = String::from_utf8_lossy(&out.stdout)
+            .lines()
+            .map(String::from)
+            .collect();
+        (out.status.code().unwrap_or(-1), lines)
+    }
+
+    fn json(&self, args: &[&str]) -> (i32, Vec<Value>) {
+        let (code, lines) = self.armctl(args);
+        let values = lines
+            .iter()
+            .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{l}: {e}")))
+            .collect();
+        (code, values)
+    }
+
+    fn write(&self, name: &str, content: &[u8]) -> String {
+        let p = self.dir.join(name);
+        std::fs::write(&p, content).unwrap();
+        p.to_string_lossy().into_owned()
+    }
+
+    /// CSV of a rest-to-rest motion of joint 1 by `delta` rad over `seconds`, from `q`.
+    fn sweep(&self, name: &str, q: &[f64], delta: f64, seconds: f64, rows: usize) -> String {
+        let mut text = String::from("t,q1,q2,q3,q4,q5,q6\n");
+        for i in 0..rows {
+            let t = seconds * i as f64 / (rows - 1) as f64;
+            let s = 0.5 * (1.0 - (std::f64::consts::PI * t / seconds).cos());
+            let mut p = q.to_vec();
+            p[0] += delta * s;
+            text.push_str(&format!(
+                "{t},{}\n",
+                p.iter()
+                    .map(|v| v.to_string())
+                    .collect::<Vec<_>>()
+                    .join(",")
+            ));
+        }
+        self.write(name, text.as_bytes())
+    }
+
+    fn assert_alive(&mut self) {
+        assert!(
+            self.daemon.alive(),
+            "armd died:\n{}",
+            self.daemon.stderr_text()
+        );
+        let s = status(&self.instance).expect("status");
+        assert_eq!(s["state"], "running", "{s}");
+    }
+}
+
+#[test]
+fn submit_execute_succeed() {
+    let mut rig = Rig::start("psub");
+    let q = rig.q();
+    let file = rig.sweep("sweep.csv", &q, 0.4, 3.0, 301);
+    let (code, out) = rig.json(&["send", &file, "--wait", "--json"]);
+    assert_eq!(code, 0, "{out:?}");
+    assert_eq!(out[0]["accepted"], true);
+    let id = out[0]["id"].as_u64().unwrap();
+    assert_eq!(out[1]["id"].as_u64(), Some(id));
+    assert_eq!(out[1]["state"], "succeeded", "{out:?}");
+    let s = status(&rig.instance).unwrap();
+    assert_eq!(s["trajectory"]["id"].as_u64(), Some(id));
+    assert_eq!(s["trajectory"]["state"], "succeeded");
+    let end = f64s(&s["q"]);
+    assert!((end[0] - (q[0] + 0.4)).abs() < 0.02, "ended at {end:?}");
+    rig.assert_alive();
+}
+
+#[test]
+fn rejections_carry_code_point_joint_and_exact_message() {
+    let mut rig = Rig::start("prej");
+    let q = rig.q();
+    // Point 3 puts joint 2 beyond its upper limit (3.927 rad).
+    let mut text = String::from("t,q1,q2,q3,q4,q5,q6\n");
+    for i in 0..5 {
+        let mut p = q.clone();
+        if i == 3 {
+            p[1] = 4.6;
+        }
+        text.push_str(&format!(
+            "{i},{}\n",
+            p.iter()
+                .map(|v| v.to_string())
+                .collect::<Vec<_>>()
+                .join(",")
+        ));
+    }
+    let file = rig.write("limit.csv", text.as_bytes());
+    let (code, out) = rig.json(&["send", &file, "--json"]);
+    assert_eq!(code, 4);
+    assert_eq!(
+        out[0],
+        serde_json::json!({
+            "accepted": false,
+            "code": "position_limit",
+            "message": "point 3, joint 2: position 4.600 rad beyond limit [-0.785, 3.927]",
+            "point": 3,
+            "joint": 2,
+        })
+    );
+
+    // Too fast between two points: checked along the interpolated path.
+    let mut text = String::from("t,q1,q2,q3,q4,q5,q6\n");
+    let row = |t: f64, d: f64| {
+        let mut p = q.clone();
+        p[0] += d;
+        format!(
+            "{t},{}\n",
+            p.iter()
+                .map(|v| v.to_string())
+                .collect::<Vec<_>>()
+                .join(",")
+        )
+    };
+    text.push_str(&row(0.0, 0.0));
+    text.push_str(&row(0.5, 1.0));
+    let file = rig.write("fast.csv", text.as_bytes());
+    let (code, out) = rig.json(&["send", &file, "--json"]);
+    assert_eq!(code, 4);
+    assert_eq!(out[0]["code"], "velocity_limit");
+    assert_eq!(
+        out[0]["message"],
+        "point 0, joint 1: velocity 3.750 rad/s beyond limit [-3.000, 3.000] at t = 0.250 s, between points 0 and 1"
+    );
+
+    // Malformed CSV, binary garbage, a missing file: exit 3, the daemon is never asked.
+    let file = rig.write("bad.csv", b"t,q1,q2,q3,q4,q5,q6\n0,1,2,3\n");
+    let (code, out) = rig.json(&["send", &file, "--json"]);
+    assert_eq!(code, 3);
+    assert_eq!(out[0]["code"], "malformed");
+    assert!(
+        out[0]["message"]
+            .as_str()
+            .unwrap()
+            .ends_with("bad.csv: line 2 (point 0): 4 fields, the header has 7"),
+        "{out:?}"
+    );
+    let file = rig.write(
+        "noise.bin",
+        &[0x7f, b'E', b'L', b'F', 2, 1, 1, 0, 0, 0, 0xff, 0xfe],
+    );
+    let (code, out) = rig.json(&["send", &file, "--json"]);
+    assert_eq!(code, 3);
+    assert!(out[0]["message"]
+        .as_str()
+        .unwrap()
+        .ends_with("file contains NUL bytes: not a text trajectory file (binary?)"));
+    let (code, _) = rig.json(&["send", "/nonexistent/armd/trajectory.csv", "--json"]);
+    assert_eq!(code, 3);
+    // A task-space file with a non-unit quaternion.
+    let file = rig.write(
+        "quat.csv",
+        b"t,x,y,z,qw,qx,qy,qz\n0,0.4,0.1,0.5,0.5,0,0,0\n",
+    );
+    let (code, out) = rig.json(&["send", &file, "--json", "--space", "task"]);
+    assert_eq!(code, 4);
+    assert_eq!(out[0]["code"], "not_unit_quaternion");
+    assert_eq!(out[0]["point"], 0);
+
+    let (code, out) = rig.json(&["switch", "no-such-controller", "--json"]);
+    assert_eq!(code, 4);
+    assert_eq!(out[0]["code"], "unknown_controller");
+    // The list grows as controllers are registered; it always starts with the runtime's own.
+    assert!(
+        out[0]["message"]
+            .as_str()
+            .unwrap()
+            .starts_with("unknown controller \"no-such-controller\" (available: hold, joint"),
+        "{out:?}"
+    );
+    rig.assert_alive();
+}
+
+#[test]
+fn cancel_stops_and_preemption_replaces() {
+    let mut rig = Rig::start("pcan");
+    let q = rig.q();
+    // Cancel: a long trajectory (60 s simulated), cancelled while it runs.
+    let long = rig.sweep("long.csv", &q, 0.5, 60.0, 601);
+    let (code, out) = rig.json(&["send", &long, "--json"]);
+    assert_eq!(code, 0, "{out:?}");
+    let id = out[0]["id"].as_u64().unwrap();
+    wait_status(&rig.instance, Duration::from_secs(30), |s| {
+        s["trajectory"]["id"].as_u64() == Some(id)
+    })
+    .expect("trajectory started");
+    let (code, out) = rig.json(&["cancel", "--json"]);
+    assert_eq!((code, out[0]["accepted"].clone()), (0, Value::Bool(true)));
+    let s = wait_status(&rig.instance, Duration::from_secs(30), |s| {
+        s["trajectory"]["state"] != "executing"
+    })
+    .expect("cancel took effect");
+    assert_eq!(s["trajectory"]["state"], "cancelled", "{s}");
+    assert!(s["trajectory"]["fraction"].as_f64().unwrap() < 1.0);
+
+    // Preemption: a second submission replaces the first; the first reports preempted.
+    let q = rig.q();
+    let first = rig.sweep("first.csv", &q, 0.3, 60.0, 601);
+    let (_, out) = rig.json(&["send", &first, "--json"]);
+    let first_id = out[0]["id"].as_u64().unwrap();
+    let waiter = Command::new(bin("armctl"))
+        .args([
+            "--instance",
+            &rig.instance,
+            "send",
+            &first,
+            "--wait",
+            "--json",
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    // The waiter submitted its own copy (preempting `first_id`); now preempt it too.
+    std::thread::sleep(Duration::from_millis(300));
+    let q = rig.q();
+    let second = rig.sweep("second.csv", &q, -0.2, 2.0, 201);
+    let (code, out) = rig.json(&["send", &second, "--wait", "--json"]);
+    assert_eq!(code, 0, "{out:?}");
+    assert!(out[0]["id"].as_u64().unwrap() > first_id + 1);
+    assert_eq!(out[1]["state"], "succeeded");
+    let waited = waiter.wait_with_output().unwrap();
+    assert_eq!(
+        waited.status.code(),
+        Some(5),
+        "a preempted trajectory is not a success"
+    );
+    let last: Value = serde_json::from_str(
+        String::from_utf8_lossy(&waited.stdout)
+            .lines()
+            .last()
+            .unwrap(),
+    )
+    .unwrap();
+    assert_eq!(last["state"], "preempted", "{last}");
+    rig.assert_alive();
+}
+
+#[test]
+fn hold_pauses_resume_continues() {
+    let mut rig = Rig::start("phold");
+    let q = rig.q();
+    let long = rig.sweep("long.csv", &q, 0.5, 40.0, 401);
+    let (_, out) = rig.json(&["send", &long, "--json"]);
+    let id = out[0]["id"].as_u64().unwrap();
+    wait_status(&rig.instance, Duration::from_secs(30), |s| {
+        s["trajectory"]["id"].as_u64() == Some(id)
+    })
+    .unwrap();
+    let (code, _) = rig.json(&["hold", "--json"]);
+    assert_eq!(code, 0);
+    // Once held the fraction stops moving.
+    std::thread::sleep(Duration::from_millis(500));
+    let a = status(&rig.instance).unwrap()["trajectory"]["fraction"]
+        .as_f64()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(500));
+    let b = status(&rig.instance).unwrap()["trajectory"]["fraction"]
+        .as_f64()
+        .unwrap();
+    assert_eq!(a, b, "held trajectory advanced");
+    assert!(a < 1.0);
+    let (code, _) = rig.json(&["resume", "--json"]);
+    assert_eq!(code, 0);
+    let s = wait_status(&rig.instance, Duration::from_secs(60), |s| {
+        s["trajectory"]["state"] != "executing"
+    })
+    .unwrap();
+    assert_eq!(s["trajectory"]["state"], "succeeded", "{s}");
+    rig.assert_alive();
+}
+
+#[test]
+fn a_hundred_thousand_point_trajectory_travels_in_one_request() {
+    let mut rig = Rig::start("pbig");
+    let q = rig.q();
+    let file = rig.sweep("big.csv", &q, 0.2, 100.0, 100_000);
+    let (code, out) = rig.json(&["send", &file, "--json"]);
+    assert_eq!(code, 0, "{out:?}");
+    assert!(
+        out[0]["message"]
+            .as_str()
+            .unwrap()
+            .contains("100000 points"),
+        "{out:?}"
+    );
+    rig.assert_alive();
+}
