@@ -298,7 +298,7 @@ fn plant_integrator_conserves_energy_of_the_undamped_soft_robot() {
     // Stiffness stays (elastic energy 1/2 q^T K q), damping removed.
     let params = HyrisoParams {
         damping: [0.0, 0.0],
-        ..HyrisoParams::NOMINAL
+        ..HyrisoParams::nominal()
     };
     let m = hyriso_from(&params);
     let k = m.stiffness_matrix();
@@ -330,7 +330,7 @@ fn plant_integrator_conserves_energy_of_the_undamped_soft_robot() {
 fn hyriso_kinetic_energy_matches_an_independent_pcc_model() {
     // Positions of the lumped masses from the closed-form PCC kinematics (not the augmented
     // chain), velocities by central differences, T = sum 1/2 m v^2 + 1/2 I w^2.
-    let p = HyrisoParams::NOMINAL;
+    let p = HyrisoParams::nominal();
     let m = hyriso();
     // Returns the point masses and the angles of the bodies with rotational inertia: link 1
     // (motor 2), link 2 (motor 3), the tip tangent of segment 3 (motor 4), the end effector.
@@ -500,6 +500,14 @@ fn robot_files_round_trip_through_any_robot() {
     assert_eq!(armd_core::with_robot!(&robot, m => m.frame_count()), 6);
     let elbow = armd_core::model::AnyRobot::from_toml_str(armd_core::model::ELBOW2_TOML).unwrap();
     assert_eq!((elbow.name(), elbow.dof()), ("elbow2", 2));
+    let soft = armd_core::model::AnyRobot::from_toml_str(armd_core::model::HYRISO_TOML).unwrap();
+    assert_eq!((soft.name(), soft.dof()), ("hyriso", 6));
+    let no_inertia =
+        armd_core::model::HYRISO_TOML.replace("ee_inertia = 1.0e-4", "ee_inertia = 0.0");
+    assert_eq!(
+        armd_core::model::AnyRobot::from_toml_str(&no_inertia).unwrap_err().to_string(),
+        "hybrid robot file 'hyriso': motor_inertia[2] and ee_inertia must be positive (M is singular at straight segments otherwise)"
+    );
     let bad = armd_core::model::AnyRobot::from_toml_str(
         "name = \"x\"\n[[link]]\na = 1.0\nd = 0.0\nalpha = 0.0\n",
     );

@@ -347,7 +347,8 @@ impl<const N: usize, const NA: usize> RobotModel<N> for HybridRobot<N, NA> {
 
 /// Parameters of the planar 2R2S HyRiSo robot (rigid, rigid, soft, soft; every joint
 /// revolute). SI units. See docs/models.md for where each value comes from.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct HyrisoParams {
     /// Rigid link lengths, m.
     pub rigid_length: [f64; 2],
@@ -375,24 +376,109 @@ pub struct HyrisoParams {
     pub joint_actuation: [f64; 4],
     /// Actuator mapping: soft segments, N m of generalized curvature force per kPa.
     pub soft_actuation: [f64; 2],
+    /// Symmetric position limits |q_i| <= q_limit_i (rad).
+    pub q_limit: [f64; 6],
+    /// Velocity limits, rad/s.
+    pub qd_max: [f64; 6],
+    /// Generalized force limits, N m.
+    pub tau_max: [f64; 6],
 }
 
 impl HyrisoParams {
-    /// The parameters of the `hyriso` robot (chosen, the seed gives none; docs/models.md).
-    pub const NOMINAL: HyrisoParams = HyrisoParams {
-        rigid_length: [0.30, 0.25],
-        rigid_mass: [1.0, 0.8],
-        soft_length: [0.20, 0.15],
-        soft_mass: [0.15, 0.10],
-        motor_mass: [0.40, 0.30, 0.20],
-        motor_inertia: [2.0e-4, 1.5e-4, 1.0e-4],
-        ee_mass: 0.10,
-        ee_inertia: 1.0e-4,
-        stiffness: [0.50, 0.40],
-        damping: [0.05, 0.04],
-        joint_actuation: [1.0, 1.0, 1.0, 1.0],
-        soft_actuation: [0.02, 0.02],
-    };
+    /// The parameters of the `hyriso` robot, from `core/data/hyriso.toml` (chosen, the seed
+    /// gives none; docs/models.md).
+    pub fn nominal() -> HyrisoParams {
+        HyrisoFile::from_toml_str(HYRISO_TOML)
+            .expect("embedded hyriso.toml is valid")
+            .parameters
+    }
+
+    /// Reject parameters for which the model is not physical or M is singular.
+    pub fn validate(&self) -> Result<(), &'static str> {
+        let all = |v: &[f64], ok: fn(f64) -> bool| v.iter().all(|x| x.is_finite() && ok(*x));
+        let positive = |x: f64| x > 0.0;
+        let non_negative = |x: f64| x >= 0.0;
+        if !all(&self.rigid_length, positive) || !all(&self.soft_length, positive) {
+            return Err("rigid_length and soft_length must be positive");
+        }
+        if !all(&self.rigid_mass, positive)
+            || !all(&self.soft_mass, non_negative)
+            || !all(&self.motor_mass, non_negative)
+            || !all(&[self.ee_mass], non_negative)
+        {
+            return Err("rigid_mass must be positive, the other masses non-negative");
+        }
+        // Without these two inertias M is singular at straight segments (docs/models.md).
+        if !all(&self.motor_inertia, non_negative)
+            || !all(&[self.motor_inertia[2], self.ee_inertia], positive)
+        {
+            return Err("motor_inertia[2] and ee_inertia must be positive (M is singular at straight segments otherwise)");
+        }
+        if !all(&self.stiffness, non_negative) || !all(&self.damping, non_negative) {
+            return Err("stiffness and damping must be non-negative");
+        }
+        if !all(&self.joint_actuation, |x| x != 0.0) || !all(&self.soft_actuation, |x| x != 0.0) {
+            return Err("actuator mappings must be finite and non-zero");
+        }
+        if !all(&self.q_limit, positive)
+            || !all(&self.qd_max, positive)
+            || !all(&self.tau_max, positive)
+        {
+            return Err("q_limit, qd_max and tau_max must be positive");
+        }
+        Ok(())
+    }
+}
+
+/// The project's hyriso definition.
+pub const HYRISO_TOML: &str = include_str!("../../data/hyriso.toml");
+
+/// Why a hybrid-robot file could not be turned into a model.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum HyrisoFileError {
+    #[error("hybrid robot file: {0}")]
+    Parse(String),
+    #[error("hybrid robot file '{name}': kind '{kind}' is not supported (expected hybrid_2r2s)")]
+    Kind { name: String, kind: String },
+    #[error("hybrid robot file '{name}': {what}")]
+    Invalid { name: String, what: &'static str },
+}
+
+/// A hybrid rigid-soft robot file: `name`, `kind = "hybrid_2r2s"` and a `[parameters]`
+/// table with the fields of [`HyrisoParams`].
+#[derive(Debug, Clone, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HyrisoFile {
+    pub name: String,
+    pub kind: String,
+    pub parameters: HyrisoParams,
+}
+
+impl HyrisoFile {
+    pub fn from_toml_str(text: &str) -> Result<Self, HyrisoFileError> {
+        let file: HyrisoFile =
+            toml::from_str(text).map_err(|e| HyrisoFileError::Parse(e.message().to_string()))?;
+        if file.kind != "hybrid_2r2s" {
+            return Err(HyrisoFileError::Kind {
+                name: file.name,
+                kind: file.kind,
+            });
+        }
+        file.parameters
+            .validate()
+            .map_err(|what| HyrisoFileError::Invalid {
+                name: file.name.clone(),
+                what,
+            })?;
+        Ok(file)
+    }
+
+    /// The robot this file describes.
+    pub fn to_robot(&self) -> Hyriso {
+        let mut robot = hyriso_from(&self.parameters);
+        robot.name = self.name.clone();
+        robot
+    }
 }
 
 /// Configuration layout of `hyriso`: `q = [theta1, theta2, theta3, kappa3, theta4, kappa4]`
@@ -444,7 +530,8 @@ fn prismatic_x(inertial: Inertial) -> Joint {
     )
 }
 
-/// Build the 2R2S HyRiSo robot from its parameters.
+/// Build the 2R2S HyRiSo robot (named `hyriso`) from its parameters. Call
+/// [`HyrisoParams::validate`] first for parameters from outside the program.
 pub fn hyriso_from(p: &HyrisoParams) -> Hyriso {
     let o = Vector3::zeros();
     let [l1, l2] = p.rigid_length;
@@ -522,20 +609,21 @@ pub fn hyriso_from(p: &HyrisoParams) -> Hyriso {
         p.joint_actuation[3],
         p.soft_actuation[1],
     ]);
-    let pi = std::f64::consts::PI;
     let limits = JointLimits {
-        q_min: JVec::from([-2.8, -2.4, -2.0, -pi, -2.0, -pi]),
-        q_max: JVec::from([2.8, 2.4, 2.0, pi, 2.0, pi]),
-        qd_max: JVec::from([3.0, 3.0, 4.0, 6.0, 4.0, 6.0]),
+        q_min: -JVec::from(p.q_limit),
+        q_max: JVec::from(p.q_limit),
+        qd_max: JVec::from(p.qd_max),
         qdd_max: JVec::repeat(f64::INFINITY),
-        tau_max: JVec::from([20.0, 10.0, 4.0, 2.0, 2.0, 1.0]),
+        tau_max: JVec::from(p.tau_max),
     };
     HybridRobot::new("hyriso", chain, map, k, d, a)
         .with_limits(limits)
         .with_task_space(TaskSpace::Planar { orientation: false })
 }
 
-/// The `hyriso` robot with its nominal parameters.
+/// The `hyriso` robot with its nominal parameters (`core/data/hyriso.toml`).
 pub fn hyriso() -> Hyriso {
-    hyriso_from(&HyrisoParams::NOMINAL)
+    HyrisoFile::from_toml_str(HYRISO_TOML)
+        .expect("embedded hyriso.toml is valid")
+        .to_robot()
 }

@@ -35,8 +35,8 @@ pub use spatial::SpatialInertia;
 pub use puma560::{puma560, puma560_file, puma560_singular_conditions, PUMA560_TOML};
 pub use soft_segment::{half_chord, tip_position, HalfChord};
 pub use hyriso::{
-    hyriso, hyriso_from, AugmentedCoordinate, AugmentedState, HybridRobot, Hyriso, HyrisoParams,
-    HYRISO_COORDINATES,
+    hyriso, hyriso_from, AugmentedCoordinate, AugmentedState, HybridRobot, Hyriso, HyrisoFile,
+    HyrisoFileError, HyrisoParams, HYRISO_COORDINATES, HYRISO_TOML,
 };
 pub use elbow2::{elbow2, elbow2_estimated, elbow2_file, Elbow2Disturbance, ELBOW2_ESTIMATE_GAIN, ELBOW2_TOML};
 pub use ddarm::{ddarm, ddarm_file, DDARM_TOML};

@@ -14,8 +14,8 @@
 //! ```
 
 use super::{
-    ddarm, elbow2, hyriso, puma560, puma560_singular_conditions, Hyriso, JVec, RobotFile,
-    RobotFileError, RobotModel, SerialChain,
+    ddarm, elbow2, hyriso, puma560, puma560_singular_conditions, Hyriso, HyrisoFile,
+    HyrisoFileError, JVec, RobotFile, RobotFileError, RobotModel, SerialChain,
 };
 
 /// Every name [`robot_by_name`] accepts, in the order listed in errors and help texts.
@@ -33,6 +33,8 @@ pub struct UnknownRobotError {
 pub enum AnyRobotFileError {
     #[error(transparent)]
     File(#[from] RobotFileError),
+    #[error(transparent)]
+    Hybrid(#[from] HyrisoFileError),
     #[error("robot file '{name}': {links} links; supported serial chains have 2 or 6 links")]
     UnsupportedJointCount { name: String, links: usize },
 }
@@ -71,10 +73,19 @@ pub trait RobotVisitor {
 }
 
 impl AnyRobot {
-    /// A serial chain from a robot file in the format of `core/data/puma560.toml` (2 or 6
-    /// revolute DH links). A six-link file named `puma560` gets the PUMA's singular
-    /// conditions.
+    /// A robot from a robot file: a serial chain in the format of `core/data/puma560.toml`
+    /// (2 or 6 revolute DH links; a six-link file named `puma560` gets the PUMA's singular
+    /// conditions), or a hybrid rigid-soft robot in the format of `core/data/hyriso.toml`
+    /// (recognised by its top-level `kind` key).
     pub fn from_toml_str(text: &str) -> Result<AnyRobot, AnyRobotFileError> {
+        let has_kind = text
+            .parse::<toml::Table>()
+            .map(|t| t.contains_key("kind"))
+            .unwrap_or(false);
+        if has_kind {
+            let file = HyrisoFile::from_toml_str(text)?;
+            return Ok(AnyRobot::Hyriso(Box::new(file.to_robot())));
+        }
         let file = RobotFile::from_toml_str(text)?;
         match file.dof() {
             2 => Ok(AnyRobot::Serial2(file.to_chain::<2>()?)),
