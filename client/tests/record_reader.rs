@@ -94,6 +94,7 @@ impl Seek for SharedFile {
 const OPTS: ChunkOptions = ChunkOptions {
     chunk_bytes: 16 * 1024 * 1024,
     zstd_level: 0,
+    message_indexes: true,
 };
 
 /// Writes `n` cycles, closing a chunk after every 300; returns the finished bytes.

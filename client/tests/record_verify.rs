@@ -91,6 +91,7 @@ fn write(path: &Path, cfg: &DaemonConfig, records: &[CycleRecord]) {
         ChunkOptions {
             chunk_bytes: 1 << 20,
             zstd_level: 0,
+            message_indexes: false,
         },
     )
     .unwrap();

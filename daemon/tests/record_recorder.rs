@@ -70,6 +70,7 @@ fn writer_produces_a_finished_mcap_with_one_message_per_cycle_per_topic() {
     let opts = ChunkOptions {
         chunk_bytes: 64 * 1024,
         zstd_level: 0,
+        message_indexes: false,
     };
     let sink = SharedVec::default();
     let mut w = RecordingWriter::new(sink.clone(), &metadata(), opts).unwrap();

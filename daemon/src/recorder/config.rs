@@ -26,8 +26,13 @@ pub struct RecordingConfig {
     pub chunk_interval_ms: u64,
     /// Target uncompressed chunk size, bytes (a chunk is also closed when it reaches this).
     pub chunk_bytes: u64,
-    /// zstd level (0 = zstd's default, 3).
+    /// zstd level (0 = zstd's default, 3). Levels 1 and 9 give the same size on cycle data
+    /// (float mantissas do not compress further).
     pub zstd_level: u32,
+    /// Write MCAP message-index records after each chunk (16 bytes per message, uncompressed:
+    /// about 30 % of the file). Readers (Foxglove, `mcap` Python, armctl replay) work from the
+    /// chunk index without them; turn on for tools that seek by message index.
+    pub message_indexes: bool,
     /// Start a new file when the current one reaches this many bytes (0 = never).
     pub rotate_bytes: u64,
     /// Start a new file after this many seconds of recorded time (0 = never).
@@ -45,6 +50,7 @@ impl Default for RecordingConfig {
             chunk_interval_ms: 500,
             chunk_bytes: 4 * 1024 * 1024,
             zstd_level: 0,
+            message_indexes: false,
             rotate_bytes: 2 * 1024 * 1024 * 1024,
             rotate_seconds: 3600,
             status_interval_ms: 100,

@@ -397,6 +397,7 @@ impl State {
         let opts = ChunkOptions {
             chunk_bytes: self.config.chunk_bytes,
             zstd_level: self.config.zstd_level,
+            message_indexes: self.config.message_indexes,
         };
         let mut writer =
             RecordingWriter::new(BufWriter::with_capacity(256 * 1024, file), &metadata, opts)

@@ -65,6 +65,8 @@ pub struct ChunkOptions {
     pub chunk_bytes: u64,
     /// zstd level, 0 = default.
     pub zstd_level: u32,
+    /// Emit message-index records (see `RecordingConfig::message_indexes`).
+    pub message_indexes: bool,
 }
 
 /// Writes cycle records, events and status to one MCAP file.
@@ -98,6 +100,7 @@ impl<W: Write + Seek> RecordingWriter<W> {
             // the plant for the non-RT core, and the recorder's CPU share is measurable.
             .compression_threads(0)
             .chunk_size(Some(opts.chunk_bytes))
+            .emit_message_indexes(opts.message_indexes)
             .profile("ros2")
             .library(concat!("armd/", env!("CARGO_PKG_VERSION")));
         let sink = CountingWriter::new(sink);
