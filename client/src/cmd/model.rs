@@ -251,6 +251,8 @@ impl RobotVisitor for Evaluate<'_> {
 fn fmt_row(values: &[f64]) -> String {
     values
         .iter()
+        // Print rounding noise such as -1e-17 as 0 rather than "-0.000000".
+        .map(|v| if v.abs() < 5e-7 { 0.0 } else { *v })
         .map(|v| format!("{v:>12.6}"))
         .collect::<Vec<_>>()
         .join(" ")
