@@ -516,3 +516,27 @@ fn robot_files_round_trip_through_any_robot() {
         "robot file 'x': 1 links; supported serial chains have 2 or 6 links"
     );
 }
+
+#[test]
+fn identities_hold_with_a_tool_offset_and_a_moved_base() {
+    use nalgebra::{Translation3, UnitQuaternion};
+    let tool = Isometry3::from_parts(
+        Translation3::new(0.02, -0.03, 0.15),
+        UnitQuaternion::from_euler_angles(0.3, -0.2, 0.5),
+    );
+    let base = Isometry3::from_parts(
+        Translation3::new(0.5, -0.2, 0.8),
+        UnitQuaternion::from_euler_angles(0.1, 0.4, -0.7),
+    );
+    let moved = puma560().with_tool(tool).with_base(base);
+    Properties { seed: 99 }.visit::<6>(&moved);
+    // The tool point is where FK says: the flange pose composed with the tool offset.
+    let q = JVec::<6>::from([0.1, 0.5, -1.0, 0.3, 0.7, -0.2]);
+    let expected = base * puma560().fk(&q) * tool;
+    assert!(
+        (moved.fk(&q).to_homogeneous() - expected.to_homogeneous())
+            .abs()
+            .max()
+            < 1e-12
+    );
+}
