@@ -236,7 +236,7 @@ mod tests {
             .with(Series::dashed("gap", gap))
             .threshold("half", 0.5);
         let path = dir.join("ok.png");
-        plot_panels(&path, "title", &t, &[panel.clone()], 400, 200).unwrap();
+        plot_panels(&path, "title", &t, std::slice::from_ref(&panel), 400, 200).unwrap();
         let bytes = std::fs::read(&path).unwrap();
         assert_eq!(&bytes[1..4], b"PNG");
         let bad = Panel::new("bad", "y").with(Series::solid("short", vec![0.0; 3]));

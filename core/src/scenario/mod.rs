@@ -4,7 +4,7 @@
 
 mod definition;
 mod metrics;
-mod path;
+pub mod path;
 mod runner;
 
 pub use definition::{scenario, tool_down, Scenario, ScenarioError, INTERIOR_Q2, SCENARIO_NAMES};

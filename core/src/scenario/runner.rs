@@ -9,7 +9,9 @@
 use super::definition::Scenario;
 use super::metrics::{ScenarioMetrics, TimeInRegion};
 use super::path::error_norms;
-use crate::control::tan2004::{DampedLeastSquares, HybridController, TaskComputedTorque};
+use crate::control::tan2004::{
+    DampedLeastSquares, HybridController, Switching, TaskComputedTorque,
+};
 use crate::control::{
     ControlDiagnostics, ControlInput, Controller, JointComputedTorque, JointGains, Reference,
     Region,
@@ -294,6 +296,9 @@ fn summarize(
     };
     let mut sum_sq = 0.0;
     let mut prev: Option<&TraceSample> = None;
+    // For controllers without regions: where the hybrid automaton would be.
+    let mut automaton = Switching::new(&scenario.params);
+    automaton.reset(&trace.first().map_or([f64::NAN; 3], |s| s.gamma));
     for s in trace {
         let gamma = s.gamma;
         let singular = (0..3).any(|i| gamma[i].abs() < mu[i]);
@@ -327,7 +332,10 @@ fn summarize(
         m.max_position_error_m = m.max_position_error_m.max(s.position_error);
         m.max_orientation_error_rad = m.max_orientation_error_rad.max(s.orientation_error);
         sum_sq += s.position_error * s.position_error;
-        match s.diagnostics.region {
+        let would_be = automaton.update(&gamma).region;
+        let region =
+            if s.diagnostics.region == Region::None { would_be } else { s.diagnostics.region };
+        match region {
             Region::Omega2 => m.time_in_region_s.omega2 += dt,
             Region::Omega1 => m.time_in_region_s.omega1 += dt,
             Region::Omega0 | Region::None => m.time_in_region_s.omega0 += dt,

@@ -8,7 +8,9 @@
 
 use super::params::{DampingSource, Tan2004Params};
 use super::switching::{SwitchDecision, Switching};
-use super::task_computed_torque::{solve_jacobian, task_acceleration, task_reference, TaskGains};
+use super::task_computed_torque::{
+    solve_jacobian, solve_jacobian_pair, task_acceleration, task_reference, TaskGains,
+};
 use crate::control::{ControlDiagnostics, ControlInput, ControlMode, ControlOutput, Controller};
 use crate::model::{CycleTerms, JMat, JVec, Jacobian, RobotModel};
 use nalgebra::{Matrix6, Vector6};
@@ -24,6 +26,27 @@ pub fn damped_solve<const N: usize>(jac: &Jacobian<N>, lambda: f64, a: &Vector6<
     match normal.cholesky() {
         Some(chol) => chol.solve(&rhs),
         None => JVec::repeat(f64::NAN),
+    }
+}
+
+/// [`damped_solve`] for two right-hand sides with one factorisation: `(J# a, J# b)`.
+pub fn damped_solve_pair<const N: usize>(
+    jac: &Jacobian<N>,
+    lambda: f64,
+    a: &Vector6<f64>,
+    b: &Vector6<f64>,
+) -> (JVec<N>, JVec<N>) {
+    let nan = || (JVec::repeat(f64::NAN), JVec::repeat(f64::NAN));
+    if lambda <= 0.0 {
+        return match solve_jacobian_pair(jac, a, b) {
+            Some(pair) => pair,
+            None => nan(),
+        };
+    }
+    let normal = jac.transpose() * jac + JMat::<N>::identity() * lambda;
+    match normal.cholesky() {
+        Some(chol) => (chol.solve(&(jac.transpose() * a)), chol.solve(&(jac.transpose() * b))),
+        None => nan(),
     }
 }
 
@@ -78,8 +101,7 @@ pub fn dls_torque<const N: usize>(
 ) -> (JVec<N>, f64, f64) {
     let (a, e1) = task_acceleration(terms, qd, reference, gains);
     let lambda = damping(params, decision, &terms.jacobian) * decision.ms1;
-    let qdd = damped_solve(&terms.jacobian, lambda, &a);
-    let qd_des = damped_solve(&terms.jacobian, lambda, &reference.twist);
+    let (qdd, qd_des) = damped_solve_pair(&terms.jacobian, lambda, &a, &reference.twist);
     let tau = terms.mass * qdd + terms.coriolis + terms.gravity - model.friction(q, &qd_des);
     (tau, lambda, e1.fixed_rows::<3>(0).norm())
 }

@@ -88,6 +88,23 @@ pub fn solve_jacobian<const N: usize>(jac: &Jacobian<N>, a: &Vector6<f64>) -> Op
     }
 }
 
+/// `(J⁻¹ a, J⁻¹ b)` with one factorisation (see [`solve_jacobian`]).
+pub fn solve_jacobian_pair<const N: usize>(
+    jac: &Jacobian<N>,
+    a: &Vector6<f64>,
+    b: &Vector6<f64>,
+) -> Option<(JVec<N>, JVec<N>)> {
+    if N == 6 {
+        let lu = Matrix6::from_fn(|r, c| jac[(r, c)]).lu();
+        let (x, y) = (lu.solve(a)?, lu.solve(b)?);
+        let finite = x.iter().chain(y.iter()).all(|v| v.is_finite());
+        finite.then(|| (JVec::<N>::from_fn(|r, _| x[r]), JVec::<N>::from_fn(|r, _| y[r])))
+    } else {
+        let chol = (jac.transpose() * jac).cholesky()?;
+        Some((chol.solve(&(jac.transpose() * a)), chol.solve(&(jac.transpose() * b))))
+    }
+}
+
 /// Pure task-level computed torque, eq. 2.3, everywhere (no singularity handling: this is
 /// the baseline that the paper's hybrid controller fixes).
 #[derive(Clone, Copy, Debug)]
@@ -114,10 +131,10 @@ impl<const N: usize> Controller<N> for TaskComputedTorque {
         let (a, e1) = task_acceleration(&terms, &input.qd, &reference, &self.gains);
         // An exactly singular J has no inverse: the law is undefined there and says so
         // with a non-finite torque, which the torque guard turns into a fault hold.
-        let qdd = solve_jacobian(&terms.jacobian, &a).unwrap_or(JVec::repeat(f64::NAN));
         // Friction feed-forward at the desired joint velocity J⁻¹ ẋ_d, as in u_d and u_j.
-        let qd_des =
-            solve_jacobian(&terms.jacobian, &reference.twist).unwrap_or(JVec::repeat(f64::NAN));
+        let nan = JVec::repeat(f64::NAN);
+        let (qdd, qd_des) =
+            solve_jacobian_pair(&terms.jacobian, &a, &reference.twist).unwrap_or((nan, nan));
         let tau =
             terms.mass * qdd + terms.coriolis + terms.gravity - model.friction(&input.q, &qd_des);
         let sc = model.singular_conditions(&input.q);
