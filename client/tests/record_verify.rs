@@ -83,7 +83,9 @@ fn fast_run(cfg: &DaemonConfig) -> Vec<CycleRecord> {
 }
 
 fn write(path: &Path, cfg: &DaemonConfig, records: &[CycleRecord]) {
-    let md = daemon_metadata(cfg, 6, &["hold", "joint"]).unwrap();
+    let table = build_table::<6>(&cfg.controllers).unwrap();
+    let names: Vec<&str> = table.names().collect();
+    let md = daemon_metadata(cfg, 6, &names).unwrap();
     let file = BufWriter::new(std::fs::File::create(path).unwrap());
     let mut w = RecordingWriter::new(
         file,
