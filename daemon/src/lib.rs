@@ -15,6 +15,7 @@ pub mod controllers;
 pub mod daemon;
 pub mod guard;
 pub mod histogram;
+pub mod loop_pool;
 pub mod motion;
 pub mod notify;
 pub mod plant_link;

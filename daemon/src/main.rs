@@ -4,6 +4,11 @@ use std::process::ExitCode;
 
 use clap::Parser;
 
+/// Serves the loop thread's per-sample iceoryx2 allocations from a fixed pool (see
+/// `armd_daemon::loop_pool`).
+#[global_allocator]
+static ALLOCATOR: armd_daemon::loop_pool::LoopPool = armd_daemon::loop_pool::LoopPool;
+
 fn main() -> ExitCode {
     let args = armd_daemon::DaemonArgs::parse();
     if args.print_default_config {
@@ -14,7 +19,7 @@ fn main() -> ExitCode {
         .with_env_filter(tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into()))
         .with_writer(std::io::stderr)
         .init();
-    iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Warn);
+    iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
     armd_plant::signals::install();
     match armd_daemon::daemon::run(&args) {
         Ok(summary) => {

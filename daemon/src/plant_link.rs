@@ -104,7 +104,9 @@ impl DaemonLink {
                 // the state after our command).
                 return Drain { newest: None, count: total.count };
             }
-            let _ = self.state_listener.timed_wait(|_| {}, Duration::from_nanos(deadline - now));
+            // SAFETY: the descriptor belongs to the listener, which outlives this call.
+            let fd = unsafe { self.state_listener.file_descriptor().native_handle() };
+            armd_plant::clock::wait_readable(fd, deadline - now);
         }
     }
 

@@ -30,6 +30,8 @@ use crate::shared::Shared;
 /// counting allocator). Must not allocate or block.
 pub trait CycleObserver: Send {
     fn after_cycle(&mut self, cycle: u64);
+    /// The loop has left its last cycle (teardown follows).
+    fn loop_ended(&mut self) {}
 }
 
 /// Everything the loop thread needs.
@@ -194,6 +196,7 @@ pub fn run_loop<const N: usize>(mut setup: RunnerSetup<N>) -> Result<LoopSummary
     };
     let mut wall_start: Option<u64> = None;
     let mut stopping = false;
+    crate::loop_pool::enter_loop();
     let mut loop_t_ns = 0u64;
 
     match setup.mode {
@@ -262,6 +265,10 @@ pub fn run_loop<const N: usize>(mut setup: RunnerSetup<N>) -> Result<LoopSummary
                 }
             }
         }
+    }
+    crate::loop_pool::leave_loop();
+    if let Some(o) = c.observer.as_mut() {
+        o.loop_ended();
     }
     let wall_time = wall_start.map_or(0.0, |w| (monotonic_ns() - w) as f64 * 1e-9);
     c.ctl.fill_status(&mut c.status);

@@ -19,3 +19,14 @@ pub fn sleep_until(deadline_ns: u64) {
         }
     }
 }
+
+/// Wait until `fd` is readable or `timeout_ns` passed (ppoll: high-resolution timeout, unlike
+/// a socket receive timeout, which counts in scheduler ticks and treats zero as "forever").
+/// Returns whether the descriptor became readable.
+pub fn wait_readable(fd: i32, timeout_ns: u64) -> bool {
+    let mut pfd = libc::pollfd { fd, events: libc::POLLIN, revents: 0 };
+    let ts = libc::timespec { tv_sec: (timeout_ns / 1_000_000_000) as libc::time_t, tv_nsec: (timeout_ns % 1_000_000_000) as libc::c_long };
+    // SAFETY: one valid pollfd, a valid timespec, no signal mask.
+    let rc = unsafe { libc::ppoll(&mut pfd, 1, &ts, std::ptr::null()) };
+    rc > 0 && pfd.revents & libc::POLLIN != 0
+}

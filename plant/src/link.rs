@@ -64,9 +64,13 @@ impl PlantLink {
         Ok(())
     }
 
-    /// Wait up to `timeout` for a command event.
+    /// Wait up to `timeout` for a command event (consumed).
     pub fn wait_for_command(&self, timeout: Duration) -> Result<()> {
-        self.command_listener.timed_wait(|_| {}, timeout).context("waiting for a command event")?;
+        // SAFETY: the descriptor belongs to the listener, which outlives this call.
+        let fd = unsafe { self.command_listener.file_descriptor().native_handle() };
+        if crate::clock::wait_readable(fd, timeout.as_nanos() as u64) {
+            self.command_listener.try_wait(|_| {}).context("consuming a command event")?;
+        }
         Ok(())
     }
 

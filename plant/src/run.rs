@@ -80,6 +80,8 @@ pub fn run<const N: usize>(mut plant: SimPlant<N>, cfg: &PlantConfig) -> Result<
     let mut next_tick = monotonic_ns() + period_ns;
     publication.publish(&link, &plant.sample(freerun))?;
     let mut exit_reason = "signal";
+    // Wall time of the last accepted command, for the brake log line.
+    let mut last_command_wall = monotonic_ns();
     while !terminate_requested() {
         if let Some(limit) = exit_after_ns {
             if (plant.state().t * 1e9) as u64 >= limit {
@@ -98,13 +100,14 @@ pub fn run<const N: usize>(mut plant: SimPlant<N>, cfg: &PlantConfig) -> Result<
             }
             match link.newest_command()? {
                 Some(cmd) => {
-                    if let Err(e) = plant.accept(&cmd) {
-                        tracing::warn!("refused command {}: {e}", cmd.seq);
+                    match plant.accept(&cmd) {
+                        Ok(()) => last_command_wall = monotonic_ns(),
+                        Err(e) => tracing::warn!("refused command {}: {e}", cmd.seq),
                     }
                     plant.advance();
                 }
                 None => match plant.idle_period() {
-                    IdleOutcome::BrakeEngaged => log_brake(&plant, cfg),
+                    IdleOutcome::BrakeEngaged => log_brake(&plant, cfg, last_command_wall),
                     IdleOutcome::Waiting if plant.started() => plant.advance(),
                     _ => {}
                 },
@@ -121,6 +124,7 @@ pub fn run<const N: usize>(mut plant: SimPlant<N>, cfg: &PlantConfig) -> Result<
                 let was_braking = plant.braking() && plant.started();
                 match plant.accept(&cmd) {
                     Ok(()) => {
+                        last_command_wall = monotonic_ns();
                         if was_braking {
                             tracing::info!(seq = cmd.seq, "commands resumed: brake released");
                         }
@@ -134,7 +138,7 @@ pub fn run<const N: usize>(mut plant: SimPlant<N>, cfg: &PlantConfig) -> Result<
             None if monotonic_ns() >= next_tick => {
                 let outcome = plant.idle_period();
                 if outcome == IdleOutcome::BrakeEngaged {
-                    log_brake(&plant, cfg);
+                    log_brake(&plant, cfg, last_command_wall);
                 }
                 // Before the first command and while braking the plant keeps publishing on its
                 // own clock, so a (re)starting daemon finds samples.
@@ -154,11 +158,12 @@ pub fn run<const N: usize>(mut plant: SimPlant<N>, cfg: &PlantConfig) -> Result<
     Ok(())
 }
 
-fn log_brake<const N: usize>(plant: &SimPlant<N>, cfg: &PlantConfig) {
+fn log_brake<const N: usize>(plant: &SimPlant<N>, cfg: &PlantConfig, last_command_wall_ns: u64) {
     tracing::warn!(
-        "braking: no command for {} periods ({:.1} ms), last command seq {}",
+        "braking: no command for {} periods ({:.1} ms), last command seq {}, {:.1} ms of wall time since it",
         cfg.brake_after_periods(),
         cfg.brake_after_periods() as f64 * cfg.period * 1e3,
-        plant.last_command_seq()
+        plant.last_command_seq(),
+        (monotonic_ns() - last_command_wall_ns) as f64 * 1e-6
     );
 }

@@ -1,0 +1,175 @@
+//! Zero allocations per cycle in steady state, proven with a counting global allocator.
+//!
+//! The real loop (`runner::run_loop`, iceoryx2 ports, controller, guard, status seqlock,
+//! histograms, recorder ring) runs in this process against an in-process plant thread (the
+//! real `armd_plant::run::run` over iceoryx2). The allocator counts only on the loop thread,
+//! and only after the observer marks the steady state (cycle 500 onwards). The test installs
+//! the daemon's own allocator (`loop_pool`), so it counts what would reach the system
+//! allocator in armd: iceoryx2 0.10 allocates one small `Rc` per published sample, which the
+//! loop pool serves without a system call; those are reported separately.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+
+use armd_core::model::{puma560, RobotModel};
+use armd_core::record::CycleRecord;
+use armd_daemon::commands::{command_channel, LoopCommand};
+use armd_daemon::config::{ControllersConfig, LoopMode};
+use armd_daemon::control_loop::LoopSetup;
+use armd_daemon::controllers::build_table;
+use armd_daemon::guard::TorqueGuard;
+use armd_daemon::loop_pool;
+use armd_daemon::runner::{run_loop, CycleObserver, RunnerSetup};
+use armd_daemon::shared::Shared;
+use armd_plant::{PlantConfig, SimPlant};
+
+struct Counting;
+
+static STEADY_ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+
+thread_local! {
+    static COUNT_HERE: Cell<bool> = const { Cell::new(false) };
+    static REENTRANT: Cell<bool> = const { Cell::new(false) };
+}
+
+fn note() {
+    if COUNT_HERE.with(|c| c.get()) {
+        let n = STEADY_ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        // Show where the first few come from (the backtrace itself allocates: guarded).
+        if n < 3 && std::env::var_os("ARMD_ALLOC_BACKTRACE").is_some() && !REENTRANT.with(|r| r.replace(true)) {
+            eprintln!("allocation {n} on the loop thread:\n{}", std::backtrace::Backtrace::force_capture());
+            REENTRANT.with(|r| r.set(false));
+        }
+    }
+}
+
+/// The daemon's allocator (loop pool, then system), counting what reaches the system.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        if let Some(p) = loop_pool::try_alloc(layout) {
+            return p;
+        }
+        note();
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        if loop_pool::try_dealloc(ptr) {
+            return;
+        }
+        note();
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        note();
+        unsafe { loop_pool::LoopPool.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// Marks the loop thread's steady state and counts the cycles observed in it.
+struct Steady {
+    from: u64,
+    cycles: Arc<AtomicU64>,
+}
+
+impl CycleObserver for Steady {
+    fn after_cycle(&mut self, cycle: u64) {
+        if cycle >= self.from {
+            COUNT_HERE.with(|c| c.set(true));
+            self.cycles.fetch_add(1, Ordering::Relaxed);
+        }
+    }
+    fn loop_ended(&mut self) {
+        COUNT_HERE.with(|c| c.set(false));
+    }
+}
+
+/// (system allocations, steady-state cycles, pool allocations) on the loop thread.
+fn run(mode: LoopMode, tag: &str, duration: f64) -> (u64, u64, u64) {
+    let pool_before = loop_pool::pool_allocations();
+    let instance = format!("alloc-{tag}-{}", std::process::id());
+    let mut plant_cfg = PlantConfig { instance: instance.clone(), ..PlantConfig::default() };
+    plant_cfg.brake_after = 5.0;
+    plant_cfg.faults.exit_after = Some(duration + 1.0);
+    let model = puma560();
+    let q0 = armd_plant::robots::puma560_default_pose();
+    let plant_model: Box<dyn RobotModel<6>> = Box::new(model.clone());
+    let plant = std::thread::spawn(move || armd_plant::run::run(SimPlant::new(plant_model, q0, &plant_cfg), &plant_cfg));
+    std::thread::sleep(Duration::from_millis(100));
+
+    let model: Arc<dyn RobotModel<6>> = Arc::new(model);
+    let controllers = build_table::<6>(&ControllersConfig::default()).unwrap();
+    let joint = controllers.index_of("joint").unwrap();
+    let hold = controllers.index_of("hold").unwrap();
+    let shared = Arc::new(Shared::new());
+    let (mut server, loop_ends) = command_channel::<6>(16);
+    // A recorder ring that nobody drains: it fills, and the loop must keep dropping (and
+    // counting) without allocating.
+    let (producer, _consumer) = rtrb::RingBuffer::<CycleRecord>::new(256);
+    let cycles = Arc::new(AtomicU64::new(0));
+    let setup = RunnerSetup {
+        loop_setup: LoopSetup {
+            model: model.clone(),
+            controllers,
+            initial_controller: joint,
+            hold_controller: hold,
+            guard: TorqueGuard::new(model.limits().tau_max, armd_core::model::JVec::<6>::repeat(20_000.0), 1e-3),
+            period: 1e-3,
+            plant_lost_after: 5,
+            record_poses: true,
+            mode: 0,
+            rt_active: false,
+        },
+        commands: Some(loop_ends),
+        recorder: Some(producer),
+        shared: shared.clone(),
+        instance,
+        mode,
+        cpu: -1,
+        priority: 10,
+        mlockall: false,
+        strict_rt: false,
+        fast_sample_timeout: Duration::from_secs(2),
+        duration: Some(duration),
+        observer: Some(Box::new(Steady { from: 500, cycles: cycles.clone() })),
+    };
+    let daemon = std::thread::spawn(move || run_loop(setup));
+    // While the loop runs: a controller switch and a trajectory through the command ring,
+    // so that command handling and trajectory sampling are part of the counted cycles.
+    while shared.status.read().cycles < 700 {
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let q = shared.status.read().q;
+    let q0 = armd_core::model::JVec::<6>::from_column_slice(&q[..6]);
+    let mut q1 = q0;
+    q1[0] += 0.2;
+    let traj = armd_core::trajectory::Trajectory::from_joint_points(1, &[(0.0, q0), (0.5, q1), (1.0, q0)]).unwrap();
+    assert!(server.send(LoopCommand::Execute(Box::new(traj))).is_ok());
+    assert!(server.send(LoopCommand::SwitchController(hold)).is_ok());
+    assert!(server.send(LoopCommand::SwitchController(joint)).is_ok());
+    let summary = daemon.join().unwrap().unwrap();
+    server.collect_returns();
+    plant.join().unwrap().unwrap();
+    assert!(summary.cycles > 1000, "{summary:?}");
+    assert!(shared.recorder_drops.load(Ordering::Relaxed) > 0, "the undrained recorder ring never overflowed");
+    (STEADY_ALLOCATIONS.swap(0, Ordering::Relaxed), cycles.load(Ordering::Relaxed), loop_pool::pool_allocations() - pool_before)
+}
+
+#[test]
+fn zero_allocations_per_cycle_in_steady_state() {
+    // One test function: the counter is global, so the two modes run one after the other.
+    let (allocs, cycles, pool) = run(LoopMode::Fast, "fast", 2.0);
+    println!("fast mode: {allocs} system allocations in {cycles} steady-state cycles; {pool} loop-pool allocations in the whole run");
+    assert!(cycles > 1000);
+    assert_eq!(allocs, 0, "the loop allocated {allocs} times in {cycles} steady-state cycles (fast mode)");
+
+    let (allocs, cycles, pool) = run(LoopMode::Realtime, "rt", 1.5);
+    println!("realtime mode: {allocs} system allocations in {cycles} steady-state cycles; {pool} loop-pool allocations in the whole run");
+    assert!(cycles > 500);
+    assert_eq!(allocs, 0, "the loop allocated {allocs} times in {cycles} steady-state cycles (realtime mode)");
+}
