@@ -12,7 +12,7 @@ use std::time::Duration;
 use anyhow::{anyhow, Context, Result};
 use armd_core::model::{JVec, RobotModel};
 use armd_core::record::CycleRecord;
-use armd_plant::robots::{with_robot, Robot};
+use armd_plant::robots::{robot, Robot};
 
 use crate::cli::DaemonArgs;
 use crate::commands::{command_channel, ServerEnds};
@@ -61,9 +61,10 @@ pub fn run(args: &DaemonArgs) -> Result<Option<LoopSummary>> {
         tracing::warn!("config: unknown top-level key {key:?} ignored");
     }
     let opts = RunOptions { duration: args.duration, ..Default::default() };
-    with_robot(&cfg.robot, |robot| match robot {
+    match robot(&cfg.robot)? {
+        Robot::N2(model, _) => run_robot::<2>(Arc::from(model), &cfg, args, opts).map(Some),
         Robot::N6(model, _) => run_robot::<6>(Arc::from(model), &cfg, args, opts).map(Some),
-    })
+    }
 }
 
 fn jvec<const N: usize>(field: &str, v: &[f64]) -> Result<JVec<N>> {
@@ -89,10 +90,11 @@ pub fn run_robot<const N: usize>(model: Arc<dyn RobotModel<N>>, cfg: &DaemonConf
     let (server_ends, loop_ends) = command_channel::<N>(cfg.cycle.command_ring);
     let (producer, consumer) = rtrb::RingBuffer::<CycleRecord>::new(cfg.cycle.recorder_ring);
 
-    // Seam (b): the recorder consumes `consumer`. Until it is wired in, nobody records and
-    // the loop gets no ring (so it neither fills nor counts drops).
+    // Seam (b): the recorder thread consumes `consumer`; it runs for the daemon's lifetime so
+    // that StartRecording works at any time, and records from start with --record DIR.
     let recorder = RecorderContext { consumer, drops: shared.recorder_drops.clone(), record_dir: args.record.clone(), config: cfg.clone() };
-    let recorder_running = start_recorder(recorder)?;
+    let recorder = start_recorder(recorder, N, &names)?;
+    let recorder_running = recorder.is_some();
 
     let status = status_thread::spawn(StatusThreadSetup {
         instance: cfg.instance.clone(),
@@ -133,7 +135,7 @@ pub fn run_robot<const N: usize>(model: Arc<dyn RobotModel<N>>, cfg: &DaemonConf
     // Seam (a): the control server takes `server_ends`. Until it exists, the main thread keeps
     // them and frees whatever the loop hands back.
     let ctx = ControlContext { instance: cfg.instance.clone(), model, controller_names: names, ends: server_ends, shared: shared.clone(), config: cfg.clone() };
-    let mut kept_ends = start_control_server(ctx)?;
+    let mut kept_ends = start_control_server(ctx, recorder.as_ref().map(|r| r.handle()))?;
 
     tracing::info!(instance = %cfg.instance, mode = ?cfg.mode, controller = %cfg.controller, "armd started");
     while !loop_thread.is_finished() {
@@ -147,6 +149,12 @@ pub fn run_robot<const N: usize>(model: Arc<dyn RobotModel<N>>, cfg: &DaemonConf
         std::thread::sleep(Duration::from_millis(5));
     }
     let summary = loop_thread.join().map_err(|_| anyhow!("the loop thread panicked"))?;
+    // The loop has dropped its end of the ring: drain it and finish the file (summary, index).
+    if let Some(r) = recorder {
+        if let Some(fault) = r.shutdown().fault {
+            tracing::warn!("recorder: {fault}");
+        }
+    }
     // The status thread exits after publishing the final state.
     shared.loop_done.store(true, Ordering::Release);
     match status.join() {
@@ -160,17 +168,14 @@ pub fn run_robot<const N: usize>(model: Arc<dyn RobotModel<N>>, cfg: &DaemonConf
 }
 
 /// Seam (b): start the recorder thread on `ctx.consumer`; returns whether one runs.
-fn start_recorder(ctx: RecorderContext) -> Result<bool> {
-    if let Some(dir) = &ctx.record_dir {
-        return Err(anyhow!("--record {}: recording is not wired into the daemon yet", dir.display()));
-    }
-    Ok(false)
+fn start_recorder(ctx: RecorderContext, dof: usize, controller_names: &[&str]) -> Result<Option<crate::recorder::Recorder>> {
+    crate::recorder::spawn_daemon_recorder(ctx, dof, controller_names).map(Some)
 }
 
 /// Seam (a): start the control server on `ctx.ends`; returns the ends if nobody took them.
-fn start_control_server<const N: usize>(ctx: ControlContext<N>) -> Result<Option<ServerEnds<N>>> {
+fn start_control_server<const N: usize>(ctx: ControlContext<N>, recorder: Option<crate::recorder::RecorderHandle>) -> Result<Option<ServerEnds<N>>> {
     // The server thread owns the ends from here on and exits once the loop is done.
-    crate::control_server::spawn(ctx, None)?;
+    crate::control_server::spawn(ctx, recorder)?;
     Ok(None)
 }
 
