@@ -27,6 +27,8 @@ enum Command {
     /// Offline (or live) runs of the Tan, Xi & Wang 2004 experiments, with metrics and plots.
     #[command(subcommand)]
     Scenario(cmd::scenario::ScenarioCommand),
+    /// The README's first command: the Tan 2004 boundary-singularity experiment, live.
+    Demo(cmd::demo::DemoArgs),
     /// Submit a trajectory file (CSV or JSON); --wait follows it to the end.
     Send(cmd::send::SendArgs),
     /// Decelerate along the path and wait there.
@@ -48,6 +50,7 @@ fn main() -> ExitCode {
         Command::Bench(args) => cmd::bench::run(args),
         Command::Scenario(args) => cmd::scenario::run(args, &cli.instance),
         Command::Status(args) => cmd::status::run(args, &cli.instance),
+        Command::Demo(args) => cmd::demo::run(args, &cli.instance),
         Command::Send(args) => cmd::send::run(args, &cli.instance),
         Command::Hold(args) => cmd::hold::run(args, &cli.instance),
         Command::Resume(args) => cmd::resume::run(args, &cli.instance),

@@ -9,5 +9,6 @@ pub mod hold;
 pub mod resume;
 pub mod send;
 pub mod switch;
+pub mod demo;
 pub mod replay;
 pub mod scenario;
