@@ -17,7 +17,8 @@ pub mod guard;
 pub mod histogram;
 pub mod loop_pool;
 pub mod motion;
-pub mod notify;
+/// sd_notify lives in the plant crate (both processes use it).
+pub use armd_plant::notify;
 pub mod plant_link;
 pub mod recorder;
 pub mod rt;

@@ -174,6 +174,16 @@ mod tests {
     }
 
     #[test]
+    fn shipped_example_config_matches_the_defaults() {
+        let c = PlantConfig::from_toml(include_str!("../../systemd/plant.toml")).unwrap();
+        c.validate().unwrap();
+        let d = PlantConfig::default();
+        assert_eq!((c.period, c.substep, c.brake_after), (d.period, d.substep, d.brake_after));
+        assert_eq!(c.brake_damping, d.brake_damping);
+        assert_eq!(c.mode, d.mode);
+    }
+
+    #[test]
     fn environment_parses() {
         let c = PlantConfig::from_toml(
             "[environment]\nwrench = [0, 0, -10, 0, 0, 0]\nwrench_profile = [[0, 0,0,0,0,0,0], [1, 5,0,0,0,0,0]]\n\

@@ -11,6 +11,7 @@ pub mod config;
 pub mod environment;
 pub mod link;
 pub mod noise;
+pub mod notify;
 pub mod robots;
 pub mod run;
 pub mod signals;

@@ -64,6 +64,12 @@ impl Publication {
 /// Run the plant until SIGTERM/SIGINT or `faults.exit_after`.
 pub fn run<const N: usize>(mut plant: SimPlant<N>, cfg: &PlantConfig) -> Result<()> {
     let link = PlantLink::open(&cfg.instance)?;
+    // systemd: ready once the services are open; the watchdog is petted from this loop, so a
+    // stuck plant stops petting.
+    let notifier = crate::notify::Notifier::from_env();
+    notifier.send("READY=1");
+    let watchdog_ns = crate::notify::Notifier::watchdog_interval().map(|w| w.as_nanos() as u64 / 2);
+    let mut last_pet = monotonic_ns();
     let period_ns = (cfg.period * 1e9).round() as u64;
     let exit_after_ns = cfg.faults.exit_after.map(|t| (t * 1e9) as u64);
     let mut publication = Publication {
@@ -90,6 +96,12 @@ pub fn run<const N: usize>(mut plant: SimPlant<N>, cfg: &PlantConfig) -> Result<
             }
         }
         let now = monotonic_ns();
+        if let Some(w) = watchdog_ns {
+            if now - last_pet >= w {
+                notifier.send("WATCHDOG=1");
+                last_pet = now;
+            }
+        }
         if freerun {
             sleep_until(next_tick);
             next_tick += period_ns;
@@ -154,6 +166,7 @@ pub fn run<const N: usize>(mut plant: SimPlant<N>, cfg: &PlantConfig) -> Result<
             None => {}
         }
     }
+    notifier.send("STOPPING=1");
     tracing::info!(reason = exit_reason, "plant stopping");
     Ok(())
 }
