@@ -274,7 +274,11 @@ fn note_decode_error(report: &mut ReadReport, e: String) {
 
 fn describe_stop(e: &mcap::McapError) -> String {
     match e {
-        mcap::McapError::UnexpectedEof => {
+        // The file ends inside a record, or inside a chunk whose header promised more bytes:
+        // what a killed recorder leaves.
+        mcap::McapError::UnexpectedEof
+        | mcap::McapError::UnexpectedEoc
+        | mcap::McapError::BadChunkLength { .. } => {
             "file ends before its summary (the recorder did not finish it, e.g. it was \
              killed); read up to the last complete chunk"
                 .into()

@@ -551,27 +551,17 @@ impl State {
                 detail,
             ));
         }
-        for (flag, name) in [
-            (CycleRecord::FLAG_FAULT_HOLD, "fault_hold"),
-            (CycleRecord::FLAG_STALE_STATE, "stale_state"),
-        ] {
-            let was = prev.flags & flag != 0;
-            let is = rec.flags & flag != 0;
-            if is && !was {
-                self.write_event(&RecordEvent::new(
-                    rec.t_ns,
-                    rec.cycle,
-                    event_kind::FAULT,
-                    name,
-                ));
-            } else if was && !is {
-                self.write_event(&RecordEvent::new(
-                    rec.t_ns,
-                    rec.cycle,
-                    event_kind::FAULT_CLEARED,
-                    name,
-                ));
-            }
+        // Stale samples (late or missing) are counted per cycle in /timing, not evented: a
+        // realtime run against a stepped plant has many.
+        let was = prev.flags & CycleRecord::FLAG_FAULT_HOLD != 0;
+        let is = rec.flags & CycleRecord::FLAG_FAULT_HOLD != 0;
+        if is != was {
+            let kind = if is {
+                event_kind::FAULT
+            } else {
+                event_kind::FAULT_CLEARED
+            };
+            self.write_event(&RecordEvent::new(rec.t_ns, rec.cycle, kind, "fault_hold"));
         }
         if prev.trajectory_id != rec.trajectory_id
             && prev.trajectory_id != 0

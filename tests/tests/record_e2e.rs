@@ -1,0 +1,125 @@
+//! Recording as processes: `armd --record DIR` in fast mode then `armctl replay --summary` and
+//! `--verify`; SIGKILL of a recording realtime daemon, then replay of what survived.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Duration;
+
+use armd_tests::{bin, run_fast, spawn_daemon, spawn_plant, unique_instance, wait_status};
+use serde_json::Value;
+
+const Q0_ARG: &str = "0.3,0.5,-2.6,0.4,0.7,-0.5";
+
+fn temp_dir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("armd-record-e2e-{}-{tag}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn mcap_files(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .map(|rd| {
+            rd.filter_map(|e| e.ok())
+                .map(|e| e.path())
+                .filter(|p| p.extension().is_some_and(|x| x == "mcap"))
+                .map(|p| p.to_string_lossy().into_owned())
+                .collect()
+        })
+        .unwrap_or_default();
+    v.sort();
+    v
+}
+
+fn replay(args: &[&str], files: &[String]) -> (i32, Value, String) {
+    let out = Command::new(bin("armctl"))
+        .arg("replay")
+        .args(args)
+        .args(files)
+        .output()
+        .expect("running armctl");
+    let stdout = String::from_utf8_lossy(&out.stdout).to_string();
+    let all = format!("{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+    let json = serde_json::from_str(stdout.lines().next().unwrap_or("")).unwrap_or(Value::Null);
+    (out.status.code().unwrap_or(-1), json, all)
+}
+
+#[test]
+fn fast_mode_recording_has_every_cycle_and_verifies_bit_exactly() {
+    let dir = temp_dir("fast");
+    let d = dir.to_string_lossy().into_owned();
+    // A push on the end effector that the controller's model does not know: the arm moves.
+    let s = run_fast(
+        "recfast",
+        2.0,
+        "[environment]\nwrench = [20.0, -10.0, 5.0, 0.0, 0.5, 0.0]",
+        &["--q0", Q0_ARG],
+        &["--controller", "joint", "--record", d.as_str()],
+    );
+    let cycles = s["cycles"].as_u64().unwrap();
+    let files = mcap_files(&dir);
+    assert_eq!(files.len(), 1, "{files:?}");
+
+    let (code, sum, all) = replay(&["--summary", "--json"], &files);
+    assert_eq!(code, 0, "{all}");
+    assert_eq!(sum["cycles"].as_u64(), Some(cycles), "{all}");
+    assert_eq!(sum["first_cycle"], 0, "{all}");
+    assert_eq!(sum["drops"]["missing_cycles"], 0, "{all}");
+    assert_eq!(sum["drops"]["recorder_drops_reported"], 0, "{all}");
+    assert_eq!(sum["timing_mode"], "fast", "{all}");
+    assert_eq!(sum["files"][0]["finished"], true, "{all}");
+
+    let (code, v, all) = replay(&["--verify", "--json"], &files);
+    assert_eq!(code, 0, "{all}");
+    assert_eq!(v["ok"], true, "{all}");
+    let checked = v["checked_cycles"].as_u64().unwrap();
+    let stale = v["stale_cycles_skipped"].as_u64().unwrap();
+    assert_eq!(checked + stale, cycles, "{all}");
+    assert!(checked > cycles / 2, "{all}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn sigkill_mid_recording_leaves_a_readable_file_up_to_the_last_chunk() {
+    let dir = temp_dir("kill");
+    let d = dir.to_string_lossy().into_owned();
+    let instance = unique_instance("reckill");
+    let _plant = spawn_plant(&instance, &["--q0", Q0_ARG]);
+    let mut daemon = spawn_daemon(&instance, &["--controller", "hold", "--record", d.as_str()]);
+    let s = wait_status(&instance, Duration::from_secs(60), |s| {
+        s["cycles"].as_u64().unwrap_or(0) > 2500
+    });
+    assert!(
+        s.is_some(),
+        "the daemon did not run 2500 cycles: {}",
+        daemon.stderr_text()
+    );
+    daemon.kill9();
+    let files = mcap_files(&dir);
+    assert_eq!(files.len(), 1, "{files:?}");
+
+    let (code, sum, all) = replay(&["--summary", "--json"], &files);
+    assert_eq!(
+        code, 0,
+        "a truncated file is a warning, not an error: {all}"
+    );
+    assert_eq!(sum["files"][0]["finished"], false, "{all}");
+    assert!(
+        sum["files"][0]["warning"]
+            .as_str()
+            .unwrap_or("")
+            .contains("last complete chunk"),
+        "{all}"
+    );
+    assert!(all.contains("armctl: warning: "), "{all}");
+    // Chunks close every 500 ms: of > 2.5 s recorded at most about one chunk interval is lost.
+    let cycles = sum["cycles"].as_u64().unwrap();
+    assert!(cycles >= 1500, "only {cycles} cycles survived: {all}");
+    assert_eq!(sum["first_cycle"], 0, "{all}");
+    assert_eq!(
+        sum["last_cycle"].as_u64(),
+        Some(cycles - 1),
+        "cycles contiguous: {all}"
+    );
+    assert_eq!(sum["drops"]["missing_cycles"], 0, "{all}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
