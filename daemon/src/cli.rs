@@ -8,7 +8,11 @@ use clap::Parser;
 use crate::config::{DaemonConfig, LoopMode};
 
 #[derive(Parser, Debug, Clone, Default)]
-#[command(name = "armd", version, about = "armd: real-time motion-control daemon (1 kHz loop over iceoryx2)")]
+#[command(
+    name = "armd",
+    version,
+    about = "armd: real-time motion-control daemon (1 kHz loop over iceoryx2)"
+)]
 pub struct DaemonArgs {
     /// TOML configuration file (every key optional; defaults are built in).
     #[arg(long)]
@@ -47,8 +51,10 @@ impl DaemonArgs {
     pub fn config(&self) -> Result<DaemonConfig> {
         let mut cfg = match &self.config {
             Some(path) => {
-                let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-                DaemonConfig::from_toml(&text).with_context(|| format!("parsing {}", path.display()))?
+                let text = std::fs::read_to_string(path)
+                    .with_context(|| format!("reading {}", path.display()))?;
+                DaemonConfig::from_toml(&text)
+                    .with_context(|| format!("parsing {}", path.display()))?
             }
             None => DaemonConfig::default(),
         };

@@ -38,7 +38,9 @@ pub struct ServerEnds<const N: usize> {
 impl<const N: usize> ServerEnds<N> {
     /// Send a command; gives it back when the ring is full.
     pub fn send(&mut self, cmd: LoopCommand<N>) -> Result<(), LoopCommand<N>> {
-        self.commands.push(cmd).map_err(|rtrb::PushError::Full(c)| c)
+        self.commands
+            .push(cmd)
+            .map_err(|rtrb::PushError::Full(c)| c)
     }
 
     /// Free whatever the loop handed back. Call regularly (every request and on a timer).
@@ -60,14 +62,14 @@ pub struct LoopEnds<const N: usize> {
 
 impl<const N: usize> LoopEnds<N> {
     /// The next command, if any, and only while a returned box is guaranteed to fit.
-    pub fn next(&mut self) -> Option<LoopCommand<N>> {
+    pub fn next_command(&mut self) -> Option<LoopCommand<N>> {
         if self.returns.slots() == 0 {
             return None;
         }
         self.commands.pop().ok()
     }
 
-    /// Hand a box back. `next` guaranteed room; should the server have vanished the box is
+    /// Hand a box back. `next_command` guaranteed room; should the server have vanished the box is
     /// leaked rather than freed inside the loop.
     pub fn give_back(&mut self, r: Returned<N>) {
         if let Err(rtrb::PushError::Full(r)) = self.returns.push(r) {
@@ -80,5 +82,14 @@ impl<const N: usize> LoopEnds<N> {
 pub fn command_channel<const N: usize>(capacity: usize) -> (ServerEnds<N>, LoopEnds<N>) {
     let (cp, cc) = rtrb::RingBuffer::new(capacity);
     let (rp, rc) = rtrb::RingBuffer::new(capacity);
-    (ServerEnds { commands: cp, returns: rc }, LoopEnds { commands: cc, returns: rp })
+    (
+        ServerEnds {
+            commands: cp,
+            returns: rc,
+        },
+        LoopEnds {
+            commands: cc,
+            returns: rp,
+        },
+    )
 }

@@ -77,7 +77,13 @@ pub struct LoopConfig {
 
 impl Default for LoopConfig {
     fn default() -> Self {
-        Self { period: 1e-3, plant_lost_after: 5, fast_sample_timeout: 0.1, recorder_ring: 4096, command_ring: 64 }
+        Self {
+            period: 1e-3,
+            plant_lost_after: 5,
+            fast_sample_timeout: 0.1,
+            recorder_ring: 4096,
+            command_ring: 64,
+        }
     }
 }
 
@@ -98,7 +104,13 @@ pub struct RtConfig {
 
 impl Default for RtConfig {
     fn default() -> Self {
-        Self { cpu: 1, priority: 80, mlockall: true, strict: false, housekeeping_cpu: 0 }
+        Self {
+            cpu: 1,
+            priority: 80,
+            mlockall: true,
+            strict: false,
+            housekeeping_cpu: 0,
+        }
     }
 }
 
@@ -114,7 +126,10 @@ pub struct GuardConfig {
 
 impl Default for GuardConfig {
     fn default() -> Self {
-        Self { tau_max: Vec::new(), tau_rate_max: vec![20_000.0] }
+        Self {
+            tau_max: Vec::new(),
+            tau_rate_max: vec![20_000.0],
+        }
     }
 }
 
@@ -129,7 +144,10 @@ pub struct StatusConfig {
 
 impl Default for StatusConfig {
     fn default() -> Self {
-        Self { rate: 50.0, watchdog_fraction: 0.5 }
+        Self {
+            rate: 50.0,
+            watchdog_fraction: 0.5,
+        }
     }
 }
 
@@ -146,7 +164,11 @@ pub struct ControllersConfig {
 
 impl Default for ControllersConfig {
     fn default() -> Self {
-        Self { hold: HoldConfig::default(), joint: JointConfig::default(), extra: toml::Table::new() }
+        Self {
+            hold: HoldConfig::default(),
+            joint: JointConfig::default(),
+            extra: toml::Table::new(),
+        }
     }
 }
 
@@ -162,7 +184,10 @@ pub struct HoldConfig {
 
 impl Default for HoldConfig {
     fn default() -> Self {
-        Self { kp: vec![400.0, 600.0, 400.0, 40.0, 40.0, 40.0], kd: vec![40.0, 60.0, 40.0, 4.0, 4.0, 4.0] }
+        Self {
+            kp: vec![400.0, 600.0, 400.0, 40.0, 40.0, 40.0],
+            kd: vec![40.0, 60.0, 40.0, 4.0, 4.0, 4.0],
+        }
     }
 }
 
@@ -179,7 +204,10 @@ pub struct JointConfig {
 impl Default for JointConfig {
     fn default() -> Self {
         // Tan, Xi & Wang (2004), Section 5: KPq and KVq for the PUMA 560.
-        Self { kp: vec![2400.0, 2400.0, 2400.0, 1100.0, 1100.0, 1100.0], kv: vec![50.2, 50.5, 50.1, 36.0, 36.0, 36.0] }
+        Self {
+            kp: vec![2400.0, 2400.0, 2400.0, 1100.0, 1100.0, 1100.0],
+            kv: vec![50.2, 50.5, 50.1, 36.0, 36.0, 36.0],
+        }
     }
 }
 
@@ -188,7 +216,9 @@ pub fn per_joint(field: &str, values: &[f64], n: usize) -> Result<Vec<f64>, Stri
     match values.len() {
         1 => Ok(vec![values[0]; n]),
         l if l == n => Ok(values.to_vec()),
-        l => Err(format!("{field}: {l} values given, the robot has {n} joints (give 1 or {n})")),
+        l => Err(format!(
+            "{field}: {l} values given, the robot has {n} joints (give 1 or {n})"
+        )),
     }
 }
 
@@ -198,7 +228,11 @@ pub const KNOWN_EXTRA_SECTIONS: &[&str] = &["recording", "trajectory", "control"
 impl DaemonConfig {
     /// Unknown top-level keys (probably typos), for a warning.
     pub fn unknown_keys(&self) -> Vec<&str> {
-        self.extra.keys().map(String::as_str).filter(|k| !KNOWN_EXTRA_SECTIONS.contains(k)).collect()
+        self.extra
+            .keys()
+            .map(String::as_str)
+            .filter(|k| !KNOWN_EXTRA_SECTIONS.contains(k))
+            .collect()
     }
 
     /// The embedded defaults, overridden by `text`.
@@ -209,24 +243,42 @@ impl DaemonConfig {
     pub fn validate(&self) -> Result<(), String> {
         let c = &self.cycle;
         if !(c.period.is_finite() && c.period >= 1e-4 && c.period <= 0.1) {
-            return Err(format!("loop.period: must be in [0.0001, 0.1] s, got {}", c.period));
+            return Err(format!(
+                "loop.period: must be in [0.0001, 0.1] s, got {}",
+                c.period
+            ));
         }
         if c.plant_lost_after == 0 {
             return Err("loop.plant_lost_after: must be >= 1".into());
         }
         if !(c.fast_sample_timeout.is_finite() && c.fast_sample_timeout > 0.0) {
-            return Err(format!("loop.fast_sample_timeout: must be > 0 s, got {}", c.fast_sample_timeout));
+            return Err(format!(
+                "loop.fast_sample_timeout: must be > 0 s, got {}",
+                c.fast_sample_timeout
+            ));
         }
         if c.recorder_ring < 2 || c.command_ring < 2 {
             return Err("loop.recorder_ring and loop.command_ring: must be >= 2".into());
         }
         if !(1..=99).contains(&self.rt.priority) {
-            return Err(format!("rt.priority: must be in 1..=99, got {}", self.rt.priority));
+            return Err(format!(
+                "rt.priority: must be in 1..=99, got {}",
+                self.rt.priority
+            ));
         }
         if !(self.status.rate > 0.0 && self.status.rate <= 1000.0) {
-            return Err(format!("status.rate: must be in (0, 1000] Hz, got {}", self.status.rate));
+            return Err(format!(
+                "status.rate: must be in (0, 1000] Hz, got {}",
+                self.status.rate
+            ));
         }
-        if self.guard.tau_max.iter().chain(&self.guard.tau_rate_max).any(|v| !(v.is_finite() && *v > 0.0)) {
+        if self
+            .guard
+            .tau_max
+            .iter()
+            .chain(&self.guard.tau_rate_max)
+            .any(|v| !(v.is_finite() && *v > 0.0))
+        {
             return Err("guard: tau_max and tau_rate_max must be finite and > 0".into());
         }
         Ok(())
@@ -253,7 +305,9 @@ mod tests {
 
     #[test]
     fn empty_file_is_fine_and_other_sections_are_kept() {
-        let c = DaemonConfig::from_toml("[recording]\ndir = \"/tmp\"\n[controllers.hybrid]\nx = 1\n").unwrap();
+        let c =
+            DaemonConfig::from_toml("[recording]\ndir = \"/tmp\"\n[controllers.hybrid]\nx = 1\n")
+                .unwrap();
         assert!(c.extra.contains_key("recording"));
         assert!(c.controllers.extra.contains_key("hybrid"));
     }
@@ -261,9 +315,17 @@ mod tests {
     #[test]
     fn bad_values_are_named() {
         let c = DaemonConfig::from_toml("[loop]\nperiod = 2.0\n").unwrap();
-        assert_eq!(c.validate().unwrap_err(), "loop.period: must be in [0.0001, 0.1] s, got 2");
-        let e = DaemonConfig::from_toml("[loop]\nperiodd = 1\n").unwrap_err().to_string();
+        assert_eq!(
+            c.validate().unwrap_err(),
+            "loop.period: must be in [0.0001, 0.1] s, got 2"
+        );
+        let e = DaemonConfig::from_toml("[loop]\nperiodd = 1\n")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("periodd"), "{e}");
-        assert_eq!(per_joint("guard.tau_max", &[1.0, 2.0], 6).unwrap_err(), "guard.tau_max: 2 values given, the robot has 6 joints (give 1 or 6)");
+        assert_eq!(
+            per_joint("guard.tau_max", &[1.0, 2.0], 6).unwrap_err(),
+            "guard.tau_max: 2 values given, the robot has 6 joints (give 1 or 6)"
+        );
     }
 }

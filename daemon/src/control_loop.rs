@@ -8,8 +8,8 @@ use armd_core::control::{ControlDiagnostics, ControlInput, ControllerTable, Refe
 use armd_core::model::{JVec, RobotModel};
 use armd_core::record::CycleRecord;
 use armd_core::wire::{
-    to_wire_array, to_wire_name, DaemonState, Fault, Faults, JointState, Status, TimingStats, TorqueCommand,
-    TrajectoryState, PROTOCOL_VERSION,
+    to_wire_array, to_wire_name, DaemonState, Fault, Faults, JointState, Status, TimingStats,
+    TorqueCommand, TrajectoryState, PROTOCOL_VERSION,
 };
 use armd_core::MAX_DOF;
 use nalgebra::{Isometry3, Vector6};
@@ -83,7 +83,10 @@ pub struct ControlLoop<const N: usize> {
 
 impl<const N: usize> ControlLoop<N> {
     pub fn new(setup: LoopSetup<N>, commands: Option<LoopEnds<N>>) -> Self {
-        assert!(N <= MAX_DOF, "robots with more than MAX_DOF joints cannot be sent on the wire");
+        assert!(
+            N <= MAX_DOF,
+            "robots with more than MAX_DOF joints cannot be sent on the wire"
+        );
         let mut names = [[0u8; 16]; 32];
         for (i, name) in setup.controllers.names().enumerate().take(32) {
             names[i] = to_wire_name(name);
@@ -183,7 +186,9 @@ impl<const N: usize> ControlLoop<N> {
     /// Re-anchor: hold at the measured position with the active controller reset there.
     fn reanchor(&mut self) {
         let (q, qd) = (self.q(), self.qd());
-        let old = self.motion.hold_at(q, TrajectoryState::Aborted, abort_reason::PLANT_LOST);
+        let old = self
+            .motion
+            .hold_at(q, TrajectoryState::Aborted, abort_reason::PLANT_LOST);
         self.give_back(old);
         if let Some(c) = self.controllers.get_mut(self.active) {
             c.reset(self.model.as_ref(), &q, &qd);
@@ -200,7 +205,8 @@ impl<const N: usize> ControlLoop<N> {
             c.reset(self.model.as_ref(), &q, &qd);
         }
         let name = armd_core::wire::from_wire_name(&self.controller_names[index.min(31)]);
-        self.motion.set_task_references(!matches!(name, "hold" | "joint"));
+        self.motion
+            .set_task_references(!matches!(name, "hold" | "joint"));
         // Bumpless: the reference restarts at the measured state (and blends back into a
         // running trajectory); idle, the new controller holds where the robot is.
         self.motion.reanchor(t, &q, &qd);
@@ -211,8 +217,7 @@ impl<const N: usize> ControlLoop<N> {
         if !self.have_plant {
             return;
         }
-        loop {
-            let Some(cmd) = self.commands.as_mut().and_then(|e| e.next()) else { break };
+        while let Some(cmd) = self.commands.as_mut().and_then(|e| e.next_command()) {
             match cmd {
                 LoopCommand::Execute(traj) => {
                     if self.faults.contains(Fault::PlantLost) {
@@ -225,7 +230,10 @@ impl<const N: usize> ControlLoop<N> {
                 }
                 LoopCommand::Hold => self.motion.hold(t),
                 LoopCommand::Cancel => self.motion.cancel(t),
-                LoopCommand::Resume if !self.faults.contains(Fault::NonFiniteTorque) && !self.faults.contains(Fault::BadState) => {
+                LoopCommand::Resume
+                    if !self.faults.contains(Fault::NonFiniteTorque)
+                        && !self.faults.contains(Fault::BadState) =>
+                {
                     self.motion.resume(t)
                 }
                 LoopCommand::Resume => {
@@ -247,14 +255,20 @@ impl<const N: usize> ControlLoop<N> {
     /// Ask for a hold (shutdown): the next cycle holds at the current desired position.
     pub fn begin_stop(&mut self) {
         self.stopping = true;
-        let old = self.motion.hold_here(TrajectoryState::Aborted, abort_reason::SHUTDOWN);
+        let old = self
+            .motion
+            .hold_here(TrajectoryState::Aborted, abort_reason::SHUTDOWN);
         self.give_back(old);
     }
 
     /// Run one cycle. `fresh` is the newest joint state received since the previous cycle
     /// (None: nothing new). Returns the command to publish, or None while no plant has ever
     /// answered (there is nothing safe to command).
-    pub fn cycle(&mut self, fresh: Option<&JointState>, timing: CycleTiming) -> Option<&TorqueCommand> {
+    pub fn cycle(
+        &mut self,
+        fresh: Option<&JointState>,
+        timing: CycleTiming,
+    ) -> Option<&TorqueCommand> {
         // 1. Bookkeeping of the plant sample.
         let mut got_state = false;
         if let Some(s) = fresh {
@@ -262,7 +276,11 @@ impl<const N: usize> ControlLoop<N> {
                 Err(_) => {
                     self.faults.insert(Fault::BadState);
                 }
-                Ok(()) if self.have_plant && s.seq == self.last.seq && !self.faults.contains(Fault::PlantLost) => {
+                Ok(())
+                    if self.have_plant
+                        && s.seq == self.last.seq
+                        && !self.faults.contains(Fault::PlantLost) =>
+                {
                     self.stats.duplicate_samples += 1;
                 }
                 Ok(()) => {
@@ -295,10 +313,14 @@ impl<const N: usize> ControlLoop<N> {
         if !got_state {
             self.stats.missing_samples += 1;
             self.consecutive_missing = self.consecutive_missing.saturating_add(1);
-            if self.consecutive_missing >= self.plant_lost_after && !self.faults.contains(Fault::PlantLost) {
+            if self.consecutive_missing >= self.plant_lost_after
+                && !self.faults.contains(Fault::PlantLost)
+            {
                 self.faults.insert(Fault::PlantLost);
                 self.plant_lost_cycle = self.cycle;
-                let old = self.motion.hold_here(TrajectoryState::Aborted, abort_reason::PLANT_LOST);
+                let old = self
+                    .motion
+                    .hold_here(TrajectoryState::Aborted, abort_reason::PLANT_LOST);
                 self.give_back(old);
             }
         }
@@ -328,21 +350,35 @@ impl<const N: usize> ControlLoop<N> {
             let model = self.model.as_ref();
             let out = match self.controllers.get_mut(self.active) {
                 Some(c) => c.step(model, &input),
-                None => armd_core::control::ControlOutput { tau: JVec::repeat(f64::NAN), diagnostics: ControlDiagnostics::default() },
+                None => armd_core::control::ControlOutput {
+                    tau: JVec::repeat(f64::NAN),
+                    diagnostics: ControlDiagnostics::default(),
+                },
             };
             let (mut tau, mut report) = self.guard.apply(&out.tau);
             let mut diagnostics = out.diagnostics;
             if report.non_finite {
                 // Fault hold: the hold controller at the measured position, this very cycle.
                 self.faults.insert(Fault::NonFiniteTorque);
-                let old = self.motion.hold_at(q, TrajectoryState::Aborted, abort_reason::NONFINITE_TORQUE);
+                let old = self.motion.hold_at(
+                    q,
+                    TrajectoryState::Aborted,
+                    abort_reason::NONFINITE_TORQUE,
+                );
                 self.give_back(old);
                 self.active = self.hold_controller;
                 let model = self.model.as_ref();
                 if let Some(c) = self.controllers.get_mut(self.active) {
                     c.reset(model, &q, &qd);
                     let (r, g) = self.motion.sample(t, &q);
-                    let out = c.step(model, &ControlInput { reference: r, goal: g, ..input });
+                    let out = c.step(
+                        model,
+                        &ControlInput {
+                            reference: r,
+                            goal: g,
+                            ..input
+                        },
+                    );
                     diagnostics = out.diagnostics;
                     (tau, report) = self.guard.apply(&out.tau);
                 }
@@ -389,7 +425,16 @@ impl<const N: usize> ControlLoop<N> {
         };
 
         // 5. The record.
-        self.fill_record(&q, &qd, &reference, &tau_controller, &tau, diagnostics, timing, record_flags);
+        self.fill_record(
+            &q,
+            &qd,
+            &reference,
+            &tau_controller,
+            &tau,
+            diagnostics,
+            timing,
+            record_flags,
+        );
         self.cycle += 1;
         Some(&self.command)
     }
@@ -455,7 +500,9 @@ impl<const N: usize> ControlLoop<N> {
             DaemonState::Stopping
         } else if !self.have_plant {
             DaemonState::WaitingForPlant
-        } else if self.faults.contains(Fault::PlantLost) || self.faults.contains(Fault::NonFiniteTorque) {
+        } else if self.faults.contains(Fault::PlantLost)
+            || self.faults.contains(Fault::NonFiniteTorque)
+        {
             DaemonState::FaultHold
         } else {
             DaemonState::Running
@@ -464,7 +511,11 @@ impl<const N: usize> ControlLoop<N> {
         s.controller_index = self.active as u8;
         s.rt_active = self.rt_active as u8;
         s.faults = self.faults.0;
-        s.controller = self.controller_names.get(self.active).copied().unwrap_or([0; 16]);
+        s.controller = self
+            .controller_names
+            .get(self.active)
+            .copied()
+            .unwrap_or([0; 16]);
         s.robot = to_wire_name_static(self.model.name());
         s.cycles = self.cycle;
         s.t_ns = self.t_ns;

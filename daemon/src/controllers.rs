@@ -3,7 +3,9 @@
 //! `joint`; `hold` must stay in the table (it is the fault hold).
 
 use anyhow::{anyhow, Result};
-use armd_core::control::{ControllerTable, Hold, HoldGains, JointComputedTorque, JointGains, Tan2004Params};
+use armd_core::control::{
+    ControllerTable, Hold, HoldGains, JointComputedTorque, JointGains, Tan2004Params,
+};
 use armd_core::model::JVec;
 
 use crate::config::{per_joint, ControllersConfig};
@@ -29,10 +31,15 @@ pub fn build_table<const N: usize>(cfg: &ControllersConfig) -> Result<Controller
     // Tan, Xi & Wang (2004): `hybrid`, `task` (u_t) and `dls` (u_d), parameters from
     // [controllers.hybrid] (the paper's values by default). Meant for the PUMA 560.
     let hybrid: Tan2004Params = match cfg.extra.get("hybrid") {
-        Some(v) => v.clone().try_into().map_err(|e| anyhow!("config: [controllers.hybrid]: {e}"))?,
+        Some(v) => v
+            .clone()
+            .try_into()
+            .map_err(|e| anyhow!("config: [controllers.hybrid]: {e}"))?,
         None => Tan2004Params::default(),
     };
-    hybrid.validate().map_err(|e| anyhow!("config: [controllers.hybrid]: {e}"))?;
+    hybrid
+        .validate()
+        .map_err(|e| anyhow!("config: [controllers.hybrid]: {e}"))?;
     armd_core::control::tan2004::register(&mut table, &hybrid);
     Ok(table)
 }

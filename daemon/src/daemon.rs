@@ -60,7 +60,10 @@ pub fn run(args: &DaemonArgs) -> Result<Option<LoopSummary>> {
     for key in cfg.unknown_keys() {
         tracing::warn!("config: unknown top-level key {key:?} ignored");
     }
-    let opts = RunOptions { duration: args.duration, ..Default::default() };
+    let opts = RunOptions {
+        duration: args.duration,
+        ..Default::default()
+    };
     match robot(&cfg.robot)? {
         Robot::N2(model, _) => run_robot::<2>(Arc::from(model), &cfg, args, opts).map(Some),
         Robot::N6(model, _) => run_robot::<6>(Arc::from(model), &cfg, args, opts).map(Some),
@@ -68,20 +71,40 @@ pub fn run(args: &DaemonArgs) -> Result<Option<LoopSummary>> {
 }
 
 fn jvec<const N: usize>(field: &str, v: &[f64]) -> Result<JVec<N>> {
-    Ok(JVec::<N>::from_column_slice(&per_joint(field, v, N).map_err(|e| anyhow!("config: {e}"))?))
+    Ok(JVec::<N>::from_column_slice(
+        &per_joint(field, v, N).map_err(|e| anyhow!("config: {e}"))?,
+    ))
 }
 
 /// Build the loop for robot `model` and run it to the end.
-pub fn run_robot<const N: usize>(model: Arc<dyn RobotModel<N>>, cfg: &DaemonConfig, args: &DaemonArgs, opts: RunOptions) -> Result<LoopSummary> {
+pub fn run_robot<const N: usize>(
+    model: Arc<dyn RobotModel<N>>,
+    cfg: &DaemonConfig,
+    args: &DaemonArgs,
+    opts: RunOptions,
+) -> Result<LoopSummary> {
     let controllers = build_table::<N>(&cfg.controllers)?;
     let names: Vec<&'static str> = controllers.names().collect();
-    let initial = controllers
-        .index_of(&cfg.controller)
-        .ok_or_else(|| anyhow!("controller: unknown controller {:?} (available: {})", cfg.controller, names.join(", ")))?;
-    let hold = controllers.index_of("hold").ok_or_else(|| anyhow!("the hold controller is missing from the table"))?;
-    let tau_max = if cfg.guard.tau_max.is_empty() { model.limits().tau_max } else { jvec::<N>("guard.tau_max", &cfg.guard.tau_max)? };
+    let initial = controllers.index_of(&cfg.controller).ok_or_else(|| {
+        anyhow!(
+            "controller: unknown controller {:?} (available: {})",
+            cfg.controller,
+            names.join(", ")
+        )
+    })?;
+    let hold = controllers
+        .index_of("hold")
+        .ok_or_else(|| anyhow!("the hold controller is missing from the table"))?;
+    let tau_max = if cfg.guard.tau_max.is_empty() {
+        model.limits().tau_max
+    } else {
+        jvec::<N>("guard.tau_max", &cfg.guard.tau_max)?
+    };
     if tau_max.iter().any(|t| !t.is_finite()) {
-        return Err(anyhow!("guard.tau_max: robot {} has no torque limits; set guard.tau_max", model.name()));
+        return Err(anyhow!(
+            "guard.tau_max: robot {} has no torque limits; set guard.tau_max",
+            model.name()
+        ));
     }
     let tau_rate = jvec::<N>("guard.tau_rate_max", &cfg.guard.tau_rate_max)?;
     let period = cfg.cycle.period;
@@ -92,7 +115,12 @@ pub fn run_robot<const N: usize>(model: Arc<dyn RobotModel<N>>, cfg: &DaemonConf
 
     // Seam (b): the recorder thread consumes `consumer`; it runs for the daemon's lifetime so
     // that StartRecording works at any time, and records from start with --record DIR.
-    let recorder = RecorderContext { consumer, drops: shared.recorder_drops.clone(), record_dir: args.record.clone(), config: cfg.clone() };
+    let recorder = RecorderContext {
+        consumer,
+        drops: shared.recorder_drops.clone(),
+        record_dir: args.record.clone(),
+        config: cfg.clone(),
+    };
     let recorder = start_recorder(recorder, N, &names)?;
     let recorder_running = recorder.is_some();
 
@@ -118,7 +146,11 @@ pub fn run_robot<const N: usize>(model: Arc<dyn RobotModel<N>>, cfg: &DaemonConf
             rt_active: false,
         },
         commands: Some(loop_ends),
-        recorder: if recorder_running { Some(producer) } else { None },
+        recorder: if recorder_running {
+            Some(producer)
+        } else {
+            None
+        },
         shared: shared.clone(),
         instance: cfg.instance.clone(),
         mode: cfg.mode,
@@ -130,11 +162,21 @@ pub fn run_robot<const N: usize>(model: Arc<dyn RobotModel<N>>, cfg: &DaemonConf
         duration: opts.duration,
         observer: opts.observer,
     };
-    let loop_thread = std::thread::Builder::new().name("armd-loop".into()).spawn(move || run_loop(setup)).context("spawning the loop thread")?;
+    let loop_thread = std::thread::Builder::new()
+        .name("armd-loop".into())
+        .spawn(move || run_loop(setup))
+        .context("spawning the loop thread")?;
 
     // Seam (a): the control server takes `server_ends`. Until it exists, the main thread keeps
     // them and frees whatever the loop hands back.
-    let ctx = ControlContext { instance: cfg.instance.clone(), model, controller_names: names, ends: server_ends, shared: shared.clone(), config: cfg.clone() };
+    let ctx = ControlContext {
+        instance: cfg.instance.clone(),
+        model,
+        controller_names: names,
+        ends: server_ends,
+        shared: shared.clone(),
+        config: cfg.clone(),
+    };
     let mut kept_ends = start_control_server(ctx, recorder.as_ref().map(|r| r.handle()))?;
 
     tracing::info!(instance = %cfg.instance, mode = ?cfg.mode, controller = %cfg.controller, "armd started");
@@ -148,7 +190,9 @@ pub fn run_robot<const N: usize>(model: Arc<dyn RobotModel<N>>, cfg: &DaemonConf
         }
         std::thread::sleep(Duration::from_millis(5));
     }
-    let summary = loop_thread.join().map_err(|_| anyhow!("the loop thread panicked"))?;
+    let summary = loop_thread
+        .join()
+        .map_err(|_| anyhow!("the loop thread panicked"))?;
     // The loop has dropped its end of the ring: drain it and finish the file (summary, index).
     if let Some(r) = recorder {
         if let Some(fault) = r.shutdown().fault {
@@ -168,12 +212,19 @@ pub fn run_robot<const N: usize>(model: Arc<dyn RobotModel<N>>, cfg: &DaemonConf
 }
 
 /// Seam (b): start the recorder thread on `ctx.consumer`; returns whether one runs.
-fn start_recorder(ctx: RecorderContext, dof: usize, controller_names: &[&str]) -> Result<Option<crate::recorder::Recorder>> {
+fn start_recorder(
+    ctx: RecorderContext,
+    dof: usize,
+    controller_names: &[&str],
+) -> Result<Option<crate::recorder::Recorder>> {
     crate::recorder::spawn_daemon_recorder(ctx, dof, controller_names).map(Some)
 }
 
 /// Seam (a): start the control server on `ctx.ends`; returns the ends if nobody took them.
-fn start_control_server<const N: usize>(ctx: ControlContext<N>, recorder: Option<crate::recorder::RecorderHandle>) -> Result<Option<ServerEnds<N>>> {
+fn start_control_server<const N: usize>(
+    ctx: ControlContext<N>,
+    recorder: Option<crate::recorder::RecorderHandle>,
+) -> Result<Option<ServerEnds<N>>> {
     // The server thread owns the ends from here on and exits once the loop is done.
     crate::control_server::spawn(ctx, recorder)?;
     Ok(None)

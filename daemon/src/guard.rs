@@ -28,7 +28,12 @@ pub struct TorqueGuard<const N: usize> {
 
 impl<const N: usize> TorqueGuard<N> {
     pub fn new(tau_max: JVec<N>, tau_rate_max: JVec<N>, period: f64) -> Self {
-        Self { tau_max, step_max: tau_rate_max * period, previous: JVec::zeros(), primed: false }
+        Self {
+            tau_max,
+            step_max: tau_rate_max * period,
+            previous: JVec::zeros(),
+            primed: false,
+        }
     }
 
     /// The previous torque sent.
@@ -83,7 +88,11 @@ mod tests {
     use super::*;
 
     fn guard() -> TorqueGuard<2> {
-        TorqueGuard::new(JVec::<2>::new(10.0, 5.0), JVec::<2>::new(1000.0, 1000.0), 1e-3)
+        TorqueGuard::new(
+            JVec::<2>::new(10.0, 5.0),
+            JVec::<2>::new(1000.0, 1000.0),
+            1e-3,
+        )
     }
 
     #[test]

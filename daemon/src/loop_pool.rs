@@ -60,7 +60,10 @@ pub fn try_alloc(layout: Layout) -> Option<*mut u8> {
         return None;
     }
     for (i, used) in USED.iter().enumerate() {
-        if used.compare_exchange(false, true, Ordering::Acquire, Ordering::Relaxed).is_ok() {
+        if used
+            .compare_exchange(false, true, Ordering::Acquire, Ordering::Relaxed)
+            .is_ok()
+        {
             POOL_ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
             return Some((base() + i * BLOCK) as *mut u8);
         }

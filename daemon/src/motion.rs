@@ -12,7 +12,7 @@ use std::sync::Arc;
 
 use armd_core::control::Reference;
 use armd_core::model::{JVec, RobotModel};
-use armd_core::trajectory::{AbortReason, ExecutorConfig, Executor, Trajectory};
+use armd_core::trajectory::{AbortReason, Executor, ExecutorConfig, Trajectory};
 use armd_core::wire::{TrajectoryProgress, TrajectoryState};
 
 /// Abort reasons reported in `TrajectoryProgress::abort_reason` by the runtime (the same
@@ -51,7 +51,12 @@ impl<const N: usize> Motion<N> {
     pub fn new(model: Arc<dyn RobotModel<N>>, config: ExecutorConfig, q: JVec<N>) -> Self {
         let exec = Executor::new(config, model.limits().qdd_max, q);
         let progress = progress_bytes(&exec.progress());
-        Self { exec, model, progress, retired: None }
+        Self {
+            exec,
+            model,
+            progress,
+            retired: None,
+        }
     }
 
     /// Holding at `q` with the default executor settings.
@@ -107,7 +112,12 @@ impl<const N: usize> Motion<N> {
 
     /// Stop at once and hold at `q`; a running trajectory ends in `end_state` (aborted with
     /// `reason`, or dropped). Returns it.
-    pub fn hold_at(&mut self, q: JVec<N>, end_state: TrajectoryState, reason: u8) -> Option<Box<Trajectory<N>>> {
+    pub fn hold_at(
+        &mut self,
+        q: JVec<N>,
+        end_state: TrajectoryState,
+        reason: u8,
+    ) -> Option<Box<Trajectory<N>>> {
         let was_executing = self.executing();
         let old = self.exec.abort(AbortReason::from_u8(reason), &q);
         if was_executing {
@@ -120,7 +130,11 @@ impl<const N: usize> Motion<N> {
 
     /// Stop at once and hold where the reference currently is (desired, not measured: no jump
     /// in the error).
-    pub fn hold_here(&mut self, end_state: TrajectoryState, reason: u8) -> Option<Box<Trajectory<N>>> {
+    pub fn hold_here(
+        &mut self,
+        end_state: TrajectoryState,
+        reason: u8,
+    ) -> Option<Box<Trajectory<N>>> {
         let q = self.exec.desired_q();
         self.hold_at(q, end_state, reason)
     }
@@ -128,7 +142,9 @@ impl<const N: usize> Motion<N> {
     /// The reference and goal for loop time `t`, and the measured `q` for the tracking error
     /// and tolerances. A trajectory that ends here is kept for [`Motion::take_retired`].
     pub fn sample(&mut self, t: f64, q: &JVec<N>) -> (Reference<N>, Reference<N>) {
-        let (out, finished) = self.exec.reference(self.model.as_ref(), t, q, &JVec::zeros());
+        let (out, finished) = self
+            .exec
+            .reference(self.model.as_ref(), t, q, &JVec::zeros());
         if finished.is_some() {
             // One trajectory can end per cycle and the loop takes it the same cycle.
             debug_assert!(self.retired.is_none());
@@ -167,13 +183,17 @@ mod tests {
         let traj = Box::new(Trajectory::from_joint_points(5, &[(0.0, q0), (1.0, q1)]).unwrap());
         assert!(m.execute(traj, 10.0).is_none());
         // Measured on the path (a 0.5 rad error would exceed the path tolerance and abort).
-        let (Reference::Joint(r), _) = m.sample(10.5, &JVec::<2>::new(0.5, -0.5)) else { panic!() };
+        let (Reference::Joint(r), _) = m.sample(10.5, &JVec::<2>::new(0.5, -0.5)) else {
+            panic!()
+        };
         assert!((r.q[0] - 0.5).abs() < 1e-9);
         assert!(m.executing());
         m.sample(11.0, &q1);
         assert_eq!(m.progress().state, TrajectoryState::Succeeded as u8);
         assert!(m.take_retired().is_some());
-        let (Reference::Joint(r), _) = m.sample(12.0, &q1) else { panic!() };
+        let (Reference::Joint(r), _) = m.sample(12.0, &q1) else {
+            panic!()
+        };
         assert_eq!(r, JointReference::at_rest(q1));
         assert_eq!(m.progress().fraction, 1.0);
     }
@@ -183,13 +203,18 @@ mod tests {
         let q0 = JVec::<2>::new(0.0, 0.0);
         let q1 = JVec::<2>::new(1.0, 1.0);
         let mut m = Motion::holding(model(), q0);
-        m.execute(Box::new(Trajectory::from_joint_points(1, &[(0.0, q0), (1.0, q1)]).unwrap()), 0.0);
+        m.execute(
+            Box::new(Trajectory::from_joint_points(1, &[(0.0, q0), (1.0, q1)]).unwrap()),
+            0.0,
+        );
         m.sample(0.5, &JVec::<2>::new(0.5, 0.5));
         let old = m.hold_here(TrajectoryState::Aborted, abort_reason::PLANT_LOST);
         assert!(old.is_some());
         assert_eq!(m.progress().state, TrajectoryState::Aborted as u8);
         assert_eq!(m.progress().abort_reason, abort_reason::PLANT_LOST);
-        let (Reference::Joint(r), _) = m.sample(0.6, &q0) else { panic!() };
+        let (Reference::Joint(r), _) = m.sample(0.6, &q0) else {
+            panic!()
+        };
         assert!((r.q[0] - 0.5).abs() < 1e-9);
     }
 }

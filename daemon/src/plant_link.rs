@@ -30,7 +30,8 @@ pub struct DaemonLink {
 }
 
 pub fn node(name: &str) -> Result<Node<ipc::Service>> {
-    let node_name = NodeName::new(name).map_err(|e| anyhow::anyhow!("node name {name:?}: {e:?}"))?;
+    let node_name =
+        NodeName::new(name).map_err(|e| anyhow::anyhow!("node name {name:?}: {e:?}"))?;
     NodeBuilder::new()
         .name(&node_name)
         .signal_handling_mode(SignalHandlingMode::Disabled)
@@ -50,9 +51,15 @@ impl DaemonLink {
         let state_name = service_name(instance, ServiceKind::State)?;
         let command_name = service_name(instance, ServiceKind::Command)?;
         let state = open_state_service(&node, &state_name, &verifier)?;
-        let state_sub = state.subscriber_builder().create().context("creating the state subscriber")?;
+        let state_sub = state
+            .subscriber_builder()
+            .create()
+            .context("creating the state subscriber")?;
         let state_event = open_event(&node, &state_name, &verifier)?;
-        let state_listener = state_event.listener_builder().create().context("creating the state listener")?;
+        let state_listener = state_event
+            .listener_builder()
+            .create()
+            .context("creating the state listener")?;
         let command = open_command_service(&node, &command_name, &verifier)?;
         let command_pub = command
             .publisher_builder()
@@ -60,8 +67,17 @@ impl DaemonLink {
             .create()
             .context("creating the command publisher")?;
         let command_event = open_event(&node, &command_name, &verifier)?;
-        let command_notifier = command_event.notifier_builder().create().context("creating the command notifier")?;
-        Ok(Self { command_pub, command_notifier, state_sub, state_listener, node })
+        let command_notifier = command_event
+            .notifier_builder()
+            .create()
+            .context("creating the command notifier")?;
+        Ok(Self {
+            command_pub,
+            command_notifier,
+            state_sub,
+            state_listener,
+            node,
+        })
     }
 
     /// Everything received since the last drain; keeps the newest. Receive errors count as
@@ -80,7 +96,12 @@ impl DaemonLink {
     /// Fast mode: wait up to `timeout` for the sample answering command `seq` (older samples,
     /// e.g. published by a plant on its own clock, are skipped). Returns the newest sample seen
     /// if the answer does not come.
-    pub fn wait_for_answer(&self, seq: Option<u64>, timeout: Duration, now_ns: impl Fn() -> u64) -> Drain {
+    pub fn wait_for_answer(
+        &self,
+        seq: Option<u64>,
+        timeout: Duration,
+        now_ns: impl Fn() -> u64,
+    ) -> Drain {
         let start = now_ns();
         let deadline = start + timeout.as_nanos() as u64;
         let mut total = Drain::default();
@@ -102,7 +123,10 @@ impl DaemonLink {
             if now >= deadline {
                 // No answer: report nothing fresh (a sample not answering our command is not
                 // the state after our command).
-                return Drain { newest: None, count: total.count };
+                return Drain {
+                    newest: None,
+                    count: total.count,
+                };
             }
             // SAFETY: the descriptor belongs to the listener, which outlives this call.
             let fd = unsafe { self.state_listener.file_descriptor().native_handle() };
@@ -112,7 +136,9 @@ impl DaemonLink {
 
     /// Publish a command and wake the plant. Never blocks (DiscardData, safe overflow).
     pub fn publish(&self, cmd: &TorqueCommand) -> bool {
-        let Ok(sample) = self.command_pub.loan_uninit() else { return false };
+        let Ok(sample) = self.command_pub.loan_uninit() else {
+            return false;
+        };
         let ok = sample.write_payload(*cmd).send().is_ok();
         let _ = self.command_notifier.notify();
         ok

@@ -39,7 +39,9 @@ pub fn pin_current_thread(cpu: i32) -> Result<(), String> {
     if cpu < 0 {
         return Ok(());
     }
-    let ncpu = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+    let ncpu = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1);
     if cpu as usize >= ncpu {
         return Err(format!("cpu {cpu} does not exist ({ncpu} CPUs)"));
     }
@@ -57,7 +59,9 @@ pub fn pin_current_thread(cpu: i32) -> Result<(), String> {
 
 /// SCHED_FIFO at `priority` for the calling thread.
 pub fn set_fifo(priority: i32) -> Result<(), String> {
-    let param = libc::sched_param { sched_priority: priority };
+    let param = libc::sched_param {
+        sched_priority: priority,
+    };
     // SAFETY: valid pointer to a sched_param for the calling thread.
     let rc = unsafe { libc::pthread_setschedparam(libc::pthread_self(), libc::SCHED_FIFO, &param) };
     if rc != 0 {
@@ -90,8 +94,16 @@ pub fn prefault_stack() {
 /// Full real-time setup for the loop thread (realtime mode).
 pub fn setup_realtime(cpu: i32, priority: i32, mlock: bool) -> RtReport {
     let pinned = pin_current_thread(cpu);
-    let mlocked = if mlock { lock_memory() } else { Err("disabled in config".into()) };
+    let mlocked = if mlock {
+        lock_memory()
+    } else {
+        Err("disabled in config".into())
+    };
     let fifo = set_fifo(priority);
     prefault_stack();
-    RtReport { pinned, fifo, mlocked }
+    RtReport {
+        pinned,
+        fifo,
+        mlocked,
+    }
 }

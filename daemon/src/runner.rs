@@ -87,7 +87,12 @@ impl Digest {
     /// idle publications before the first command and so depends on start-up timing).
     pub fn state(&mut self, s: &JointState) {
         let n = s.dof as usize;
-        for v in s.q[..n].iter().chain(&s.qd[..n]).chain(&s.tau[..n]).chain(&s.wrench) {
+        for v in s.q[..n]
+            .iter()
+            .chain(&s.qd[..n])
+            .chain(&s.tau[..n])
+            .chain(&s.wrench)
+        {
             self.word(v.to_bits());
         }
     }
@@ -111,7 +116,13 @@ struct Cycle<'a, const N: usize> {
 
 impl<const N: usize> Cycle<'_, N> {
     /// One cycle after the wake-up at `wake_ns`: control, publish, record, share.
-    fn run(&mut self, fresh: Option<&JointState>, received: u32, timing: CycleTiming, wake_ns: u64) {
+    fn run(
+        &mut self,
+        fresh: Option<&JointState>,
+        received: u32,
+        timing: CycleTiming,
+        wake_ns: u64,
+    ) {
         if received > 1 {
             self.ctl.stats_mut().skipped_samples += (received - 1) as u64;
         }
@@ -156,7 +167,11 @@ impl<const N: usize> Cycle<'_, N> {
 /// Run the loop on the calling thread until stopped. Call on a dedicated thread.
 pub fn run_loop<const N: usize>(mut setup: RunnerSetup<N>) -> Result<LoopSummary> {
     let rt_report = match setup.mode {
-        LoopMode::Realtime => Some(rt::setup_realtime(setup.cpu, setup.priority, setup.mlockall)),
+        LoopMode::Realtime => Some(rt::setup_realtime(
+            setup.cpu,
+            setup.priority,
+            setup.mlockall,
+        )),
         // Fast mode never runs SCHED_FIFO: it does not sleep, and a FIFO thread that does not
         // sleep starves the plant.
         LoopMode::Fast => None,
@@ -165,11 +180,21 @@ pub fn run_loop<const N: usize>(mut setup: RunnerSetup<N>) -> Result<LoopSummary
     if let Some(r) = &rt_report {
         if !rt_active || r.pinned.is_err() {
             if setup.strict_rt {
-                bail!("real-time scheduling not available ({}); refusing to run (--strict-rt)", r.problems());
+                bail!(
+                    "real-time scheduling not available ({}); refusing to run (--strict-rt)",
+                    r.problems()
+                );
             }
-            tracing::warn!("running without full real-time scheduling: {}", r.problems());
+            tracing::warn!(
+                "running without full real-time scheduling: {}",
+                r.problems()
+            );
         } else {
-            tracing::info!(cpu = setup.cpu, priority = setup.priority, "loop thread: SCHED_FIFO, pinned, memory locked");
+            tracing::info!(
+                cpu = setup.cpu,
+                priority = setup.priority,
+                "loop thread: SCHED_FIFO, pinned, memory locked"
+            );
         }
     }
     let link = DaemonLink::open(&setup.instance)?;
@@ -214,12 +239,18 @@ pub fn run_loop<const N: usize>(mut setup: RunnerSetup<N>) -> Result<LoopSummary
                 }
                 let t_ns = t0.map_or(0, |t0| next - t0);
                 loop_t_ns = t_ns;
-                let timing = CycleTiming { t_ns, wake_latency_ns: wake.saturating_sub(next), missed_deadlines: missed };
+                let timing = CycleTiming {
+                    t_ns,
+                    wake_latency_ns: wake.saturating_sub(next),
+                    missed_deadlines: missed,
+                };
                 c.run(d.newest.as_ref(), d.count, timing, wake);
                 if stopping {
                     break;
                 }
-                if setup.shared.stop_requested() || duration_ns.is_some_and(|d| t0.is_some() && t_ns >= d) {
+                if setup.shared.stop_requested()
+                    || duration_ns.is_some_and(|d| t0.is_some() && t_ns >= d)
+                {
                     c.ctl.begin_stop();
                     stopping = true;
                 }
@@ -247,7 +278,11 @@ pub fn run_loop<const N: usize>(mut setup: RunnerSetup<N>) -> Result<LoopSummary
                     wall_start = Some(wake);
                 }
                 let had_plant = c.ctl.have_plant();
-                let timing = CycleTiming { t_ns: sim_t, wake_latency_ns: 0, missed_deadlines: 0 };
+                let timing = CycleTiming {
+                    t_ns: sim_t,
+                    wake_latency_ns: 0,
+                    missed_deadlines: 0,
+                };
                 loop_t_ns = sim_t;
                 c.run(d.newest.as_ref(), d.count, timing, wake);
                 if c.ctl.have_plant() {
@@ -259,7 +294,9 @@ pub fn run_loop<const N: usize>(mut setup: RunnerSetup<N>) -> Result<LoopSummary
                 if stopping {
                     break;
                 }
-                if setup.shared.stop_requested() || duration_ns.is_some_and(|d| c.ctl.have_plant() && sim_t >= d) {
+                if setup.shared.stop_requested()
+                    || duration_ns.is_some_and(|d| c.ctl.have_plant() && sim_t >= d)
+                {
                     c.ctl.begin_stop();
                     stopping = true;
                 }

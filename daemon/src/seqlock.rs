@@ -15,7 +15,10 @@ unsafe impl<T: Copy + Send> Sync for SeqLock<T> {}
 
 impl<T: Copy> SeqLock<T> {
     pub fn new(value: T) -> Self {
-        Self { seq: AtomicU64::new(0), value: UnsafeCell::new(value) }
+        Self {
+            seq: AtomicU64::new(0),
+            value: UnsafeCell::new(value),
+        }
     }
 
     /// Publish a new value. Must only be called from one thread (the loop).

@@ -49,7 +49,8 @@ impl Shared {
 
     pub fn note_torque_step(&self, step: f64) {
         if step.is_finite() && step > 0.0 {
-            self.torque_step_max_bits.fetch_max(step.to_bits(), Ordering::Relaxed);
+            self.torque_step_max_bits
+                .fetch_max(step.to_bits(), Ordering::Relaxed);
         }
     }
 

@@ -28,7 +28,10 @@ pub struct StatusThreadSetup {
 /// Open the status service and spawn the thread; it ends once the loop is done (after
 /// publishing the final status).
 pub fn spawn(setup: StatusThreadSetup) -> Result<std::thread::JoinHandle<Result<()>>> {
-    let handle = std::thread::Builder::new().name("armd-status".into()).spawn(move || run(setup)).context("spawning the status thread")?;
+    let handle = std::thread::Builder::new()
+        .name("armd-status".into())
+        .spawn(move || run(setup))
+        .context("spawning the status thread")?;
     Ok(handle)
 }
 
@@ -47,11 +50,18 @@ fn run(setup: StatusThreadSetup) -> Result<()> {
         .subscriber_max_buffer_size(4)
         .enable_safe_overflow(true)
         .open_or_create_with_attributes(&protocol_verifier()?)
-        .with_context(|| format!("opening service {name} (is another armd running as this instance?)"))?;
-    let publisher = service.publisher_builder().backpressure_strategy(BackpressureStrategy::DiscardData).create().context("creating the status publisher")?;
+        .with_context(|| {
+            format!("opening service {name} (is another armd running as this instance?)")
+        })?;
+    let publisher = service
+        .publisher_builder()
+        .backpressure_strategy(BackpressureStrategy::DiscardData)
+        .create()
+        .context("creating the status publisher")?;
 
     let notifier = Notifier::from_env();
-    let watchdog = Notifier::watchdog_interval().map(|w| w.mul_f64(setup.watchdog_fraction.clamp(0.05, 0.9)));
+    let watchdog =
+        Notifier::watchdog_interval().map(|w| w.mul_f64(setup.watchdog_fraction.clamp(0.05, 0.9)));
     let mut last_pet = Instant::now();
     let mut last_heartbeat = u64::MAX;
     let mut ready_sent = false;

@@ -39,8 +39,14 @@ fn note() {
     if COUNT_HERE.with(|c| c.get()) {
         let n = STEADY_ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
         // Show where the first few come from (the backtrace itself allocates: guarded).
-        if n < 3 && std::env::var_os("ARMD_ALLOC_BACKTRACE").is_some() && !REENTRANT.with(|r| r.replace(true)) {
-            eprintln!("allocation {n} on the loop thread:\n{}", std::backtrace::Backtrace::force_capture());
+        if n < 3
+            && std::env::var_os("ARMD_ALLOC_BACKTRACE").is_some()
+            && !REENTRANT.with(|r| r.replace(true))
+        {
+            eprintln!(
+                "allocation {n} on the loop thread:\n{}",
+                std::backtrace::Backtrace::force_capture()
+            );
             REENTRANT.with(|r| r.set(false));
         }
     }
@@ -93,13 +99,18 @@ impl CycleObserver for Steady {
 fn run(mode: LoopMode, tag: &str, duration: f64) -> (u64, u64, u64) {
     let pool_before = loop_pool::pool_allocations();
     let instance = format!("alloc-{tag}-{}", std::process::id());
-    let mut plant_cfg = PlantConfig { instance: instance.clone(), ..PlantConfig::default() };
+    let mut plant_cfg = PlantConfig {
+        instance: instance.clone(),
+        ..PlantConfig::default()
+    };
     plant_cfg.brake_after = 5.0;
     plant_cfg.faults.exit_after = Some(duration + 1.0);
     let model = puma560();
     let q0 = armd_plant::robots::puma560_default_pose();
     let plant_model: Box<dyn RobotModel<6>> = Box::new(model.clone());
-    let plant = std::thread::spawn(move || armd_plant::run::run(SimPlant::new(plant_model, q0, &plant_cfg), &plant_cfg));
+    let plant = std::thread::spawn(move || {
+        armd_plant::run::run(SimPlant::new(plant_model, q0, &plant_cfg), &plant_cfg)
+    });
     std::thread::sleep(Duration::from_millis(100));
 
     let model: Arc<dyn RobotModel<6>> = Arc::new(model);
@@ -118,7 +129,11 @@ fn run(mode: LoopMode, tag: &str, duration: f64) -> (u64, u64, u64) {
             controllers,
             initial_controller: joint,
             hold_controller: hold,
-            guard: TorqueGuard::new(model.limits().tau_max, armd_core::model::JVec::<6>::repeat(20_000.0), 1e-3),
+            guard: TorqueGuard::new(
+                model.limits().tau_max,
+                armd_core::model::JVec::<6>::repeat(20_000.0),
+                1e-3,
+            ),
             period: 1e-3,
             plant_lost_after: 5,
             record_poses: true,
@@ -136,7 +151,10 @@ fn run(mode: LoopMode, tag: &str, duration: f64) -> (u64, u64, u64) {
         strict_rt: false,
         fast_sample_timeout: Duration::from_secs(2),
         duration: Some(duration),
-        observer: Some(Box::new(Steady { from: 500, cycles: cycles.clone() })),
+        observer: Some(Box::new(Steady {
+            from: 500,
+            cycles: cycles.clone(),
+        })),
     };
     let daemon = std::thread::spawn(move || run_loop(setup));
     // While the loop runs: a controller switch and a trajectory through the command ring,
@@ -148,7 +166,9 @@ fn run(mode: LoopMode, tag: &str, duration: f64) -> (u64, u64, u64) {
     let q0 = armd_core::model::JVec::<6>::from_column_slice(&q[..6]);
     let mut q1 = q0;
     q1[0] += 0.2;
-    let traj = armd_core::trajectory::Trajectory::from_joint_points(1, &[(0.0, q0), (0.5, q1), (1.0, q0)]).unwrap();
+    let traj =
+        armd_core::trajectory::Trajectory::from_joint_points(1, &[(0.0, q0), (0.5, q1), (1.0, q0)])
+            .unwrap();
     assert!(server.send(LoopCommand::Execute(Box::new(traj))).is_ok());
     assert!(server.send(LoopCommand::SwitchController(hold)).is_ok());
     assert!(server.send(LoopCommand::SwitchController(joint)).is_ok());
@@ -156,8 +176,15 @@ fn run(mode: LoopMode, tag: &str, duration: f64) -> (u64, u64, u64) {
     server.collect_returns();
     plant.join().unwrap().unwrap();
     assert!(summary.cycles > 1000, "{summary:?}");
-    assert!(shared.recorder_drops.load(Ordering::Relaxed) > 0, "the undrained recorder ring never overflowed");
-    (STEADY_ALLOCATIONS.swap(0, Ordering::Relaxed), cycles.load(Ordering::Relaxed), loop_pool::pool_allocations() - pool_before)
+    assert!(
+        shared.recorder_drops.load(Ordering::Relaxed) > 0,
+        "the undrained recorder ring never overflowed"
+    );
+    (
+        STEADY_ALLOCATIONS.swap(0, Ordering::Relaxed),
+        cycles.load(Ordering::Relaxed),
+        loop_pool::pool_allocations() - pool_before,
+    )
 }
 
 #[test]
@@ -166,10 +193,16 @@ fn zero_allocations_per_cycle_in_steady_state() {
     let (allocs, cycles, pool) = run(LoopMode::Fast, "fast", 2.0);
     println!("fast mode: {allocs} system allocations in {cycles} steady-state cycles; {pool} loop-pool allocations in the whole run");
     assert!(cycles > 1000);
-    assert_eq!(allocs, 0, "the loop allocated {allocs} times in {cycles} steady-state cycles (fast mode)");
+    assert_eq!(
+        allocs, 0,
+        "the loop allocated {allocs} times in {cycles} steady-state cycles (fast mode)"
+    );
 
     let (allocs, cycles, pool) = run(LoopMode::Realtime, "rt", 1.5);
     println!("realtime mode: {allocs} system allocations in {cycles} steady-state cycles; {pool} loop-pool allocations in the whole run");
     assert!(cycles > 500);
-    assert_eq!(allocs, 0, "the loop allocated {allocs} times in {cycles} steady-state cycles (realtime mode)");
+    assert_eq!(
+        allocs, 0,
+        "the loop allocated {allocs} times in {cycles} steady-state cycles (realtime mode)"
+    );
 }

@@ -50,13 +50,22 @@ fn joint_sweep_is_tracked_by_the_joint_controller() {
     let mut executing_seen = false;
     for k in 0..5500u64 {
         if k == 100 {
-            assert!(server.send(LoopCommand::Execute(Box::new(traj.clone()))).is_ok());
+            assert!(server
+                .send(LoopCommand::Execute(Box::new(traj.clone())))
+                .is_ok());
         }
         let state = plant.sample(false);
-        let timing = CycleTiming { t_ns: k * 1_000_000, wake_latency_ns: 0, missed_deadlines: 0 };
-        let cmd = *ctl.cycle(Some(&state), timing).expect("a command every cycle");
+        let timing = CycleTiming {
+            t_ns: k * 1_000_000,
+            wake_latency_ns: 0,
+            missed_deadlines: 0,
+        };
+        let cmd = *ctl
+            .cycle(Some(&state), timing)
+            .expect("a command every cycle");
         let rec = *ctl.record();
-        if rec.trajectory_id == 7 && rec.trajectory_progress > 0.0 && rec.trajectory_progress < 1.0 {
+        if rec.trajectory_id == 7 && rec.trajectory_progress > 0.0 && rec.trajectory_progress < 1.0
+        {
             executing_seen = true;
             for i in 0..6 {
                 let e = rec.q_des[i] - rec.q[i];
@@ -71,10 +80,15 @@ fn joint_sweep_is_tracked_by_the_joint_controller() {
     }
     assert!(executing_seen);
     let rms = (sq / n as f64).sqrt();
-    println!("joint sweep (+-0.4 rad, 4.5 s): RMS tracking error {rms:.3e} rad, worst {worst:.3e} rad");
+    println!(
+        "joint sweep (+-0.4 rad, 4.5 s): RMS tracking error {rms:.3e} rad, worst {worst:.3e} rad"
+    );
     let mut s = armd_core::wire::Status::zeroed();
     ctl.fill_status(&mut s);
-    assert_eq!(s.trajectory.state, armd_core::wire::TrajectoryState::Succeeded as u8);
+    assert_eq!(
+        s.trajectory.state,
+        armd_core::wire::TrajectoryState::Succeeded as u8
+    );
     let end = JVec::<6>::from_column_slice(&plant.state().q.as_slice()[..6]);
     let end_error = (end - q0).amax();
     println!("final error at the goal: {end_error:.3e} rad");
@@ -83,5 +97,8 @@ fn joint_sweep_is_tracked_by_the_joint_controller() {
     // friction mismatch filtered by Kp = 2400 / 1100 s^-2.
     assert!(rms < 1e-4, "RMS tracking error {rms:.3e} rad");
     assert!(end_error < 1e-3, "goal error {end_error:.3e} rad");
-    assert_eq!(s.timing.clamped_cycles, 0, "torques clamped during the sweep");
+    assert_eq!(
+        s.timing.clamped_cycles, 0,
+        "torques clamped during the sweep"
+    );
 }

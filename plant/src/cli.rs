@@ -8,7 +8,11 @@ use clap::Parser;
 use crate::config::{PlantConfig, PlantMode};
 
 #[derive(Parser, Debug)]
-#[command(name = "armd-plant", version, about = "Simulated robot for armd: integrates the plant model and exchanges joint states and torques over iceoryx2")]
+#[command(
+    name = "armd-plant",
+    version,
+    about = "Simulated robot for armd: integrates the plant model and exchanges joint states and torques over iceoryx2"
+)]
 pub struct PlantArgs {
     /// TOML configuration file (every field optional; defaults are built in).
     #[arg(long)]
@@ -32,8 +36,10 @@ impl PlantArgs {
     pub fn config(&self) -> Result<PlantConfig> {
         let mut cfg = match &self.config {
             Some(path) => {
-                let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-                PlantConfig::from_toml(&text).with_context(|| format!("parsing {}", path.display()))?
+                let text = std::fs::read_to_string(path)
+                    .with_context(|| format!("reading {}", path.display()))?;
+                PlantConfig::from_toml(&text)
+                    .with_context(|| format!("parsing {}", path.display()))?
             }
             None => PlantConfig::default(),
         };

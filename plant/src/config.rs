@@ -120,12 +120,23 @@ impl PlantConfig {
             return Err(format!("period: must be > 0 s, got {}", self.period));
         }
         if !(self.substep.is_finite() && self.substep > 0.0 && self.substep <= self.period) {
-            return Err(format!("substep: must be in (0, period], got {}", self.substep));
+            return Err(format!(
+                "substep: must be in (0, period], got {}",
+                self.substep
+            ));
         }
         if !(self.brake_after.is_finite() && self.brake_after > 0.0) {
-            return Err(format!("brake_after: must be > 0 s, got {}", self.brake_after));
+            return Err(format!(
+                "brake_after: must be > 0 s, got {}",
+                self.brake_after
+            ));
         }
-        if self.brake_damping.is_empty() || self.brake_damping.iter().any(|d| !d.is_finite() || *d < 0.0) {
+        if self.brake_damping.is_empty()
+            || self
+                .brake_damping
+                .iter()
+                .any(|d| !d.is_finite() || *d < 0.0)
+        {
             return Err("brake_damping: needs one or more finite values >= 0".into());
         }
         if let Some(w) = &self.environment.wall {
@@ -140,7 +151,9 @@ impl PlantConfig {
         let p = &self.environment.wrench_profile;
         for i in 1..p.len() {
             if p[i][0] <= p[i - 1][0] {
-                return Err(format!("environment.wrench_profile: row {i}: times must increase"));
+                return Err(format!(
+                    "environment.wrench_profile: row {i}: times must increase"
+                ));
             }
         }
         if self.faults.noise_q < 0.0 || self.faults.noise_qd < 0.0 || self.faults.delay < 0.0 {
@@ -178,7 +191,10 @@ mod tests {
         let c = PlantConfig::from_toml(include_str!("../../systemd/plant.toml")).unwrap();
         c.validate().unwrap();
         let d = PlantConfig::default();
-        assert_eq!((c.period, c.substep, c.brake_after), (d.period, d.substep, d.brake_after));
+        assert_eq!(
+            (c.period, c.substep, c.brake_after),
+            (d.period, d.substep, d.brake_after)
+        );
         assert_eq!(c.brake_damping, d.brake_damping);
         assert_eq!(c.mode, d.mode);
     }
@@ -197,7 +213,13 @@ mod tests {
     #[test]
     fn bad_values_are_named() {
         let c = PlantConfig::from_toml("substep = 0.002").unwrap();
-        assert_eq!(c.validate().unwrap_err(), "substep: must be in (0, period], got 0.002");
-        assert!(PlantConfig::from_toml("bogus = 1").unwrap_err().to_string().contains("bogus"));
+        assert_eq!(
+            c.validate().unwrap_err(),
+            "substep: must be in (0, period], got 0.002"
+        );
+        assert!(PlantConfig::from_toml("bogus = 1")
+            .unwrap_err()
+            .to_string()
+            .contains("bogus"));
     }
 }

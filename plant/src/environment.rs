@@ -75,8 +75,15 @@ impl PlantEnvironment {
     }
 
     /// Whether any wall contact force acts at `(q, qd)`.
-    pub fn wall_force<const N: usize>(&self, model: &dyn RobotModel<N>, q: &JVec<N>, qd: &JVec<N>) -> Vector3<f64> {
-        let Some(wall) = &self.wall else { return Vector3::zeros() };
+    pub fn wall_force<const N: usize>(
+        &self,
+        model: &dyn RobotModel<N>,
+        q: &JVec<N>,
+        qd: &JVec<N>,
+    ) -> Vector3<f64> {
+        let Some(wall) = &self.wall else {
+            return Vector3::zeros();
+        };
         let p = model.fk(q).translation.vector;
         let v = (model.jacobian(q) * qd).fixed_rows::<3>(0).into_owned();
         wall.force(&p, &v)
@@ -102,19 +109,36 @@ mod tests {
 
     #[test]
     fn wall_pushes_only_when_penetrated() {
-        let wall = Wall { point: Vector3::new(1.0, 0.0, 0.0), normal: Vector3::new(-1.0, 0.0, 0.0), stiffness: 1e4, damping: 0.0 };
-        assert_eq!(wall.force(&Vector3::new(0.9, 0.0, 0.0), &Vector3::zeros()), Vector3::zeros());
+        let wall = Wall {
+            point: Vector3::new(1.0, 0.0, 0.0),
+            normal: Vector3::new(-1.0, 0.0, 0.0),
+            stiffness: 1e4,
+            damping: 0.0,
+        };
+        assert_eq!(
+            wall.force(&Vector3::new(0.9, 0.0, 0.0), &Vector3::zeros()),
+            Vector3::zeros()
+        );
         let f = wall.force(&Vector3::new(1.01, 0.0, 0.0), &Vector3::zeros());
         assert!((f - Vector3::new(-100.0, 0.0, 0.0)).norm() < 1e-9);
         // Moving out fast: damping would pull; clamped to zero.
-        let wall = Wall { damping: 1e4, ..wall };
-        assert_eq!(wall.force(&Vector3::new(1.01, 0.0, 0.0), &Vector3::new(-1.0, 0.0, 0.0)), Vector3::zeros());
+        let wall = Wall {
+            damping: 1e4,
+            ..wall
+        };
+        assert_eq!(
+            wall.force(&Vector3::new(1.01, 0.0, 0.0), &Vector3::new(-1.0, 0.0, 0.0)),
+            Vector3::zeros()
+        );
     }
 
     #[test]
     fn profile_interpolates_and_holds() {
         let env = PlantEnvironment {
-            profile: vec![[1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [3.0, 10.0, 0.0, 0.0, 0.0, 0.0, 2.0]],
+            profile: vec![
+                [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                [3.0, 10.0, 0.0, 0.0, 0.0, 0.0, 2.0],
+            ],
             ..Default::default()
         };
         assert_eq!(env.profiled(0.0)[0], 0.0);

@@ -4,7 +4,9 @@
 use std::time::Duration;
 
 use anyhow::{Context, Result};
-use armd_core::wire::{self, JointState, ServiceKind, TorqueCommand, PROTOCOL_ATTRIBUTE_KEY, PROTOCOL_VERSION};
+use armd_core::wire::{
+    self, JointState, ServiceKind, TorqueCommand, PROTOCOL_ATTRIBUTE_KEY, PROTOCOL_VERSION,
+};
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
@@ -14,10 +16,14 @@ use iceoryx2::service::attribute::{AttributeKey, AttributeValue, AttributeVerifi
 
 /// The attribute requirement every armd service is created and opened with.
 pub fn protocol_verifier() -> Result<AttributeVerifier> {
-    let key = AttributeKey::try_from(PROTOCOL_ATTRIBUTE_KEY).map_err(|e| anyhow::anyhow!("attribute key: {e:?}"))?;
+    let key = AttributeKey::try_from(PROTOCOL_ATTRIBUTE_KEY)
+        .map_err(|e| anyhow::anyhow!("attribute key: {e:?}"))?;
     let version = PROTOCOL_VERSION.to_string();
-    let value = AttributeValue::try_from(version.as_str()).map_err(|e| anyhow::anyhow!("attribute value: {e:?}"))?;
-    AttributeVerifier::new().require(&key, &value).map_err(|e| anyhow::anyhow!("attribute: {e:?}"))
+    let value = AttributeValue::try_from(version.as_str())
+        .map_err(|e| anyhow::anyhow!("attribute value: {e:?}"))?;
+    AttributeVerifier::new()
+        .require(&key, &value)
+        .map_err(|e| anyhow::anyhow!("attribute: {e:?}"))
 }
 
 pub struct PlantLink {
@@ -31,7 +37,8 @@ pub struct PlantLink {
 
 impl PlantLink {
     pub fn open(instance: &str) -> Result<Self> {
-        let node_name = NodeName::new(&format!("armd-plant-{instance}")).map_err(|e| anyhow::anyhow!("node name: {e:?}"))?;
+        let node_name = NodeName::new(&format!("armd-plant-{instance}"))
+            .map_err(|e| anyhow::anyhow!("node name: {e:?}"))?;
         // Our own SIGTERM/SIGINT handling (crate::signals) decides when to stop.
         let node = NodeBuilder::new()
             .name(&node_name)
@@ -43,22 +50,47 @@ impl PlantLink {
         let command_name = service_name(instance, ServiceKind::Command)?;
 
         let state = open_state_service(&node, &state_name, &verifier)?;
-        let state_pub = state.publisher_builder().backpressure_strategy(BackpressureStrategy::DiscardData).create().context("creating the state publisher")?;
+        let state_pub = state
+            .publisher_builder()
+            .backpressure_strategy(BackpressureStrategy::DiscardData)
+            .create()
+            .context("creating the state publisher")?;
         let state_event = open_event(&node, &state_name, &verifier)?;
-        let state_notifier = state_event.notifier_builder().create().context("creating the state notifier")?;
+        let state_notifier = state_event
+            .notifier_builder()
+            .create()
+            .context("creating the state notifier")?;
 
         let command = open_command_service(&node, &command_name, &verifier)?;
-        let command_sub = command.subscriber_builder().create().context("creating the command subscriber")?;
+        let command_sub = command
+            .subscriber_builder()
+            .create()
+            .context("creating the command subscriber")?;
         let command_event = open_event(&node, &command_name, &verifier)?;
-        let command_listener = command_event.listener_builder().create().context("creating the command listener")?;
-        Ok(Self { state_pub, state_notifier, command_sub, command_listener, _node: node })
+        let command_listener = command_event
+            .listener_builder()
+            .create()
+            .context("creating the command listener")?;
+        Ok(Self {
+            state_pub,
+            state_notifier,
+            command_sub,
+            command_listener,
+            _node: node,
+        })
     }
 
     /// Publish a sample and wake the daemon. Never blocks: a full subscriber buffer overwrites
     /// its oldest sample.
     pub fn publish(&self, s: &JointState) -> Result<()> {
-        let sample = self.state_pub.loan_uninit().context("loaning a state sample")?;
-        sample.write_payload(*s).send().context("sending a state sample")?;
+        let sample = self
+            .state_pub
+            .loan_uninit()
+            .context("loaning a state sample")?;
+        sample
+            .write_payload(*s)
+            .send()
+            .context("sending a state sample")?;
         // A missing listener (no daemon yet) is not an error.
         let _ = self.state_notifier.notify();
         Ok(())
@@ -69,7 +101,9 @@ impl PlantLink {
         // SAFETY: the descriptor belongs to the listener, which outlives this call.
         let fd = unsafe { self.command_listener.file_descriptor().native_handle() };
         if crate::clock::wait_readable(fd, timeout.as_nanos() as u64) {
-            self.command_listener.try_wait(|_| {}).context("consuming a command event")?;
+            self.command_listener
+                .try_wait(|_| {})
+                .context("consuming a command event")?;
         }
         Ok(())
     }
@@ -95,7 +129,9 @@ pub fn open_state_service(
     node: &Node<ipc::Service>,
     name: &ServiceName,
     verifier: &AttributeVerifier,
-) -> Result<iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, JointState, ()>> {
+) -> Result<
+    iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, JointState, ()>,
+> {
     node.service_builder(name)
         .publish_subscribe::<JointState>()
         .max_publishers(wire::services::STATE_MAX_PUBLISHERS)
@@ -104,14 +140,22 @@ pub fn open_state_service(
         .history_size(0)
         .enable_safe_overflow(true)
         .open_or_create_with_attributes(verifier)
-        .with_context(|| format!("opening service {name} (another armd protocol version or robot running?)"))
+        .with_context(|| {
+            format!("opening service {name} (another armd protocol version or robot running?)")
+        })
 }
 
 pub fn open_command_service(
     node: &Node<ipc::Service>,
     name: &ServiceName,
     verifier: &AttributeVerifier,
-) -> Result<iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, TorqueCommand, ()>> {
+) -> Result<
+    iceoryx2::service::port_factory::publish_subscribe::PortFactory<
+        ipc::Service,
+        TorqueCommand,
+        (),
+    >,
+> {
     node.service_builder(name)
         .publish_subscribe::<TorqueCommand>()
         .max_publishers(wire::services::COMMAND_MAX_PUBLISHERS)

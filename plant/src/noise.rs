@@ -10,7 +10,10 @@ pub struct Noise {
 impl Noise {
     pub fn new(seed: u64) -> Self {
         // Zero is a fixed point of xorshift; mix the seed so every seed works.
-        Self { state: seed ^ 0x9E37_79B9_7F4A_7C15 | 1, spare: None }
+        Self {
+            state: seed ^ 0x9E37_79B9_7F4A_7C15 | 1,
+            spare: None,
+        }
     }
 
     fn next_u64(&mut self) -> u64 {

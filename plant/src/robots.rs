@@ -33,18 +33,20 @@ fn pose6(model: &dyn RobotModel<6>) -> JVec<6> {
 
 /// The robot registered under `name`.
 pub fn robot(name: &str) -> Result<Robot> {
-    Ok(match robot_by_name(name).map_err(|e| anyhow::anyhow!("robot: {e}"))? {
-        AnyRobot::Serial2(m) => {
-            let q = inside_limits(&m);
-            Robot::N2(Box::new(m), q)
-        }
-        AnyRobot::Serial6(m) => {
-            let q = pose6(&m);
-            Robot::N6(Box::new(m), q)
-        }
-        AnyRobot::Hyriso(m) => {
-            let q = inside_limits(m.as_ref());
-            Robot::N6(m, q)
-        }
-    })
+    Ok(
+        match robot_by_name(name).map_err(|e| anyhow::anyhow!("robot: {e}"))? {
+            AnyRobot::Serial2(m) => {
+                let q = inside_limits(&m);
+                Robot::N2(Box::new(m), q)
+            }
+            AnyRobot::Serial6(m) => {
+                let q = pose6(&m);
+                Robot::N6(Box::new(m), q)
+            }
+            AnyRobot::Hyriso(m) => {
+                let q = inside_limits(m.as_ref());
+                Robot::N6(m, q)
+            }
+        },
+    )
 }

@@ -13,18 +13,32 @@ use crate::signals::terminate_requested;
 use crate::sim_plant::{IdleOutcome, SimPlant};
 
 /// Turns the configured initial pose into a joint vector, checking its length and limits.
-pub fn initial_pose<const N: usize>(model: &dyn RobotModel<N>, q0: &[f64], default: JVec<N>) -> Result<JVec<N>> {
+pub fn initial_pose<const N: usize>(
+    model: &dyn RobotModel<N>,
+    q0: &[f64],
+    default: JVec<N>,
+) -> Result<JVec<N>> {
     if q0.is_empty() {
         return Ok(default);
     }
     if q0.len() != N {
-        bail!("q0: {} values given, robot {} has {N} joints", q0.len(), model.name());
+        bail!(
+            "q0: {} values given, robot {} has {N} joints",
+            q0.len(),
+            model.name()
+        );
     }
     let q = JVec::<N>::from_column_slice(q0);
     let l = model.limits();
     for i in 0..N {
         if !q[i].is_finite() || q[i] < l.q_min[i] || q[i] > l.q_max[i] {
-            bail!("q0: joint {}: {:.3} rad outside the limits [{:.3}, {:.3}]", i + 1, q[i], l.q_min[i], l.q_max[i]);
+            bail!(
+                "q0: joint {}: {:.3} rad outside the limits [{:.3}, {:.3}]",
+                i + 1,
+                q[i],
+                l.q_min[i],
+                l.q_max[i]
+            );
         }
     }
     Ok(q)

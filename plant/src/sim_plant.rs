@@ -54,9 +54,21 @@ impl<const N: usize> SimPlant<N> {
     pub fn new(model: Box<dyn RobotModel<N>>, q0: JVec<N>, cfg: &PlantConfig) -> Self {
         let env = PlantEnvironment::from_config(&cfg.environment);
         let d = &cfg.brake_damping;
-        let brake_damping = JVec::<N>::from_fn(|i, _| if d.len() == 1 { d[0] } else { d.get(i).copied().unwrap_or(0.0) });
+        let brake_damping = JVec::<N>::from_fn(|i, _| {
+            if d.len() == 1 {
+                d[0]
+            } else {
+                d.get(i).copied().unwrap_or(0.0)
+            }
+        });
         let mut state = PlantState::at_rest(q0);
-        state.wrench = armd_core::sim::Environment::<N>::wrench(&env, model.as_ref(), 0.0, &state.q, &state.qd);
+        state.wrench = armd_core::sim::Environment::<N>::wrench(
+            &env,
+            model.as_ref(),
+            0.0,
+            &state.q,
+            &state.qd,
+        );
         let f = &cfg.faults;
         Self {
             model,
@@ -78,7 +90,10 @@ impl<const N: usize> SimPlant<N> {
             steps: 0,
             noise_q: f.noise_q,
             noise_qd: f.noise_qd,
-            fault_injection: f.noise_q > 0.0 || f.noise_qd > 0.0 || f.delay > 0.0 || f.drop_every > 0,
+            fault_injection: f.noise_q > 0.0
+                || f.noise_qd > 0.0
+                || f.delay > 0.0
+                || f.drop_every > 0,
         }
     }
 
@@ -111,8 +126,19 @@ impl<const N: usize> SimPlant<N> {
 
     /// Integrate one period under the held torque (or the brake, while braking).
     pub fn advance(&mut self) {
-        self.tau_applied = if self.braking { -self.brake_damping.component_mul(&self.state.qd) } else { self.tau };
-        integrate_period(self.model.as_ref(), &self.env, &mut self.state, &self.tau_applied, self.period, self.substeps);
+        self.tau_applied = if self.braking {
+            -self.brake_damping.component_mul(&self.state.qd)
+        } else {
+            self.tau
+        };
+        integrate_period(
+            self.model.as_ref(),
+            &self.env,
+            &mut self.state,
+            &self.tau_applied,
+            self.period,
+            self.substeps,
+        );
         self.steps += 1;
     }
 
@@ -155,7 +181,8 @@ impl<const N: usize> SimPlant<N> {
             // Noise drawn from (seed, integrated periods), not from the publication count: the
             // number of samples published before the first command depends on start-up timing,
             // and a reproducible run must not.
-            self.noise = Noise::new(self.noise_seed ^ self.steps.wrapping_mul(0x9E37_79B9_7F4A_7C15));
+            self.noise =
+                Noise::new(self.noise_seed ^ self.steps.wrapping_mul(0x9E37_79B9_7F4A_7C15));
             for i in 0..N.min(MAX_DOF) {
                 s.q[i] += self.noise_q * self.noise.gaussian();
                 s.qd[i] += self.noise_qd * self.noise.gaussian();
@@ -168,7 +195,9 @@ impl<const N: usize> SimPlant<N> {
             s.flags |= JointState::FLAG_FREERUN;
         }
         if self.state.wrench.fixed_rows::<3>(0).norm() > 0.0 && self.env.wall.is_some() {
-            let f = self.env.wall_force(self.model.as_ref(), &self.state.q, &self.state.qd);
+            let f = self
+                .env
+                .wall_force(self.model.as_ref(), &self.state.q, &self.state.qd);
             if f.norm() > 0.0 {
                 s.flags |= JointState::FLAG_CONTACT;
             }
@@ -245,6 +274,10 @@ mod tests {
             p.accept(&cmd).unwrap();
             p.advance();
         }
-        assert!((p.state().q - q0).norm() < 1e-9, "drift {}", (p.state().q - q0).norm());
+        assert!(
+            (p.state().q - q0).norm() < 1e-9,
+            "drift {}",
+            (p.state().q - q0).norm()
+        );
     }
 }

@@ -33,7 +33,12 @@ pub fn bin(name: &str) -> PathBuf {
 /// An instance name no other test (or test run) uses.
 pub fn unique_instance(tag: &str) -> String {
     static N: AtomicU32 = AtomicU32::new(0);
-    format!("t{}-{}-{}", tag, std::process::id(), N.fetch_add(1, Ordering::Relaxed))
+    format!(
+        "t{}-{}-{}",
+        tag,
+        std::process::id(),
+        N.fetch_add(1, Ordering::Relaxed)
+    )
 }
 
 fn log_dir() -> PathBuf {
@@ -62,7 +67,12 @@ impl Proc {
             .env("RUST_LOG", "info")
             .spawn()
             .unwrap_or_else(|e| panic!("starting {binary}: {e}"));
-        Proc { name: binary.into(), child, log, stdout }
+        Proc {
+            name: binary.into(),
+            child,
+            log,
+            stdout,
+        }
     }
 
     pub fn pid(&self) -> u32 {
@@ -130,20 +140,47 @@ fn strings(v: &[&str]) -> Vec<String> {
 pub fn spawn_plant(instance: &str, args: &[&str]) -> Proc {
     let mut a = strings(&["--instance", instance]);
     a.extend(strings(args));
-    Proc::spawn("armd-plant", &a, &format!("{instance}-{}", std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_nanos()))
+    Proc::spawn(
+        "armd-plant",
+        &a,
+        &format!(
+            "{instance}-{}",
+            std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .unwrap()
+                .as_nanos()
+        ),
+    )
 }
 
 /// `armd --instance NAME ARGS...`
 pub fn spawn_daemon(instance: &str, args: &[&str]) -> Proc {
     let mut a = strings(&["--instance", instance]);
     a.extend(strings(args));
-    Proc::spawn("armd", &a, &format!("{instance}-{}", std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_nanos()))
+    Proc::spawn(
+        "armd",
+        &a,
+        &format!(
+            "{instance}-{}",
+            std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .unwrap()
+                .as_nanos()
+        ),
+    )
 }
 
 /// `armctl --instance NAME status --json`, parsed; None when no daemon answers.
 pub fn status(instance: &str) -> Option<Value> {
     let out = Command::new(bin("armctl"))
-        .args(["--instance", instance, "status", "--json", "--timeout", "0.5"])
+        .args([
+            "--instance",
+            instance,
+            "status",
+            "--json",
+            "--timeout",
+            "0.5",
+        ])
         .stdin(Stdio::null())
         .output()
         .expect("running armctl");
@@ -154,7 +191,11 @@ pub fn status(instance: &str) -> Option<Value> {
 }
 
 /// Poll the status until `pred` holds (None: not within `timeout`, a hang guard).
-pub fn wait_status(instance: &str, timeout: Duration, pred: impl Fn(&Value) -> bool) -> Option<Value> {
+pub fn wait_status(
+    instance: &str,
+    timeout: Duration,
+    pred: impl Fn(&Value) -> bool,
+) -> Option<Value> {
     let start = Instant::now();
     while start.elapsed() < timeout {
         if let Some(s) = status(instance) {
@@ -181,16 +222,31 @@ pub fn wait_log(p: &Proc, needle: &str, timeout: Duration) -> Option<String> {
 }
 
 pub fn faults(s: &Value) -> Vec<String> {
-    s["faults"].as_array().map(|a| a.iter().filter_map(|f| f.as_str().map(String::from)).collect()).unwrap_or_default()
+    s["faults"]
+        .as_array()
+        .map(|a| {
+            a.iter()
+                .filter_map(|f| f.as_str().map(String::from))
+                .collect()
+        })
+        .unwrap_or_default()
 }
 
 pub fn f64s(v: &Value) -> Vec<f64> {
-    v.as_array().map(|a| a.iter().filter_map(Value::as_f64).collect()).unwrap_or_default()
+    v.as_array()
+        .map(|a| a.iter().filter_map(Value::as_f64).collect())
+        .unwrap_or_default()
 }
 
 /// Run a stepped plant (extra config `plant_toml`, TOML) and a fast-mode daemon for `duration`
 /// s of simulated time; returns the daemon's `--summary`.
-pub fn run_fast(tag: &str, duration: f64, plant_toml: &str, plant_args: &[&str], daemon_args: &[&str]) -> Value {
+pub fn run_fast(
+    tag: &str,
+    duration: f64,
+    plant_toml: &str,
+    plant_args: &[&str],
+    daemon_args: &[&str],
+) -> Value {
     let instance = unique_instance(tag);
     // A long brake timeout: on a loaded machine a scheduling stall must not engage the brake
     // mid-run (the plant counts its own wall-clock periods).
@@ -204,12 +260,30 @@ pub fn run_fast(tag: &str, duration: f64, plant_toml: &str, plant_args: &[&str],
     let dcfg = log_dir().join(format!("{instance}.armd.toml"));
     std::fs::write(&dcfg, "[loop]\nfast_sample_timeout = 5.0\n").unwrap();
     let dcfg = dcfg.to_string_lossy().into_owned();
-    let mut da = vec!["--mode", "fast", "--duration", d.as_str(), "--summary", "--config", dcfg.as_str()];
+    let mut da = vec![
+        "--mode",
+        "fast",
+        "--duration",
+        d.as_str(),
+        "--summary",
+        "--config",
+        dcfg.as_str(),
+    ];
     da.extend_from_slice(daemon_args);
     let mut daemon = spawn_daemon(&instance, &da);
-    let status = daemon.wait_exit(Duration::from_secs(120)).expect("fast run did not finish (hang guard)");
-    assert!(status.success(), "armd failed: {}\n{}", status, daemon.stderr_text());
+    let status = daemon
+        .wait_exit(Duration::from_secs(120))
+        .expect("fast run did not finish (hang guard)");
+    assert!(
+        status.success(),
+        "armd failed: {}\n{}",
+        status,
+        daemon.stderr_text()
+    );
     let out = daemon.stdout_text();
-    let line = out.lines().last().unwrap_or_else(|| panic!("no summary on stdout; stderr:\n{}", daemon.stderr_text()));
+    let line = out
+        .lines()
+        .last()
+        .unwrap_or_else(|| panic!("no summary on stdout; stderr:\n{}", daemon.stderr_text()));
     serde_json::from_str(line).expect("summary is JSON")
 }

@@ -4,7 +4,9 @@
 
 use std::time::Duration;
 
-use armd_tests::{f64s, faults, spawn_daemon, spawn_plant, status, unique_instance, wait_log, wait_status};
+use armd_tests::{
+    f64s, faults, spawn_daemon, spawn_plant, status, unique_instance, wait_log, wait_status,
+};
 
 const GUARD: Duration = Duration::from_secs(20);
 
@@ -22,14 +24,27 @@ fn plant_sigkill_raises_plant_lost_then_a_new_plant_is_reanchored_without_a_torq
     let tau_before = f64s(&before["tau"]);
 
     plant.kill9();
-    let lost = wait_status(&instance, GUARD, |s| faults(s).iter().any(|f| f == "plant_lost")).expect("plant_lost never reported");
+    let lost = wait_status(&instance, GUARD, |s| {
+        faults(s).iter().any(|f| f == "plant_lost")
+    })
+    .expect("plant_lost never reported");
     let last = lost["last_state_cycle"].as_u64().unwrap();
     let at = lost["plant_lost_cycle"].as_u64().unwrap();
-    println!("plant_lost raised {} cycles after the last sample", at - last);
-    assert!(at > last && at - last <= 10, "plant_lost after {} cycles (last sample at cycle {last}, fault at {at})", at - last);
+    println!(
+        "plant_lost raised {} cycles after the last sample",
+        at - last
+    );
+    assert!(
+        at > last && at - last <= 10,
+        "plant_lost after {} cycles (last sample at cycle {last}, fault at {at})",
+        at - last
+    );
     assert_eq!(lost["state"], "fault_hold");
     // The daemon keeps cycling without a plant.
-    let later = wait_status(&instance, GUARD, |s| s["cycles"].as_u64().unwrap() > lost["cycles"].as_u64().unwrap() + 100).expect("loop stopped");
+    let later = wait_status(&instance, GUARD, |s| {
+        s["cycles"].as_u64().unwrap() > lost["cycles"].as_u64().unwrap() + 100
+    })
+    .expect("loop stopped");
     assert!(daemon.alive());
     assert!(faults(&later).iter().any(|f| f == "plant_lost"));
 
@@ -37,7 +52,10 @@ fn plant_sigkill_raises_plant_lost_then_a_new_plant_is_reanchored_without_a_torq
     let q: Vec<String> = f64s(&lost["q"]).iter().map(|v| format!("{v}")).collect();
     let q_arg = q.join(",");
     let _plant2 = spawn_plant(&instance, &["--q0", &q_arg]);
-    let back = wait_status(&instance, GUARD, |s| s["reanchors"] == 1 && faults(s).is_empty() && s["state"] == "running").expect("never re-anchored");
+    let back = wait_status(&instance, GUARD, |s| {
+        s["reanchors"] == 1 && faults(s).is_empty() && s["state"] == "running"
+    })
+    .expect("never re-anchored");
     assert!(daemon.alive());
     // No torque jump: every per-cycle torque change in the status windows after the return is
     // small, and the hold torque matches the one before the loss (same pose, gravity).
@@ -49,11 +67,24 @@ fn plant_sigkill_raises_plant_lost_then_a_new_plant_is_reanchored_without_a_torq
     }
     let after = status(&instance).unwrap();
     let tau_after = f64s(&after["tau"]);
-    let diff = tau_before.iter().zip(&tau_after).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    let diff = tau_before
+        .iter()
+        .zip(&tau_after)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
     println!("after re-anchoring: largest per-cycle torque step {worst_step:.3e} N m, |tau_after - tau_before| {diff:.3e} N m");
-    assert!(worst_step < 1.0, "torque jump of {worst_step} N m after re-anchoring");
-    assert!(diff < 1.0, "hold torque changed by {diff} N m: {tau_before:?} -> {tau_after:?}");
-    assert_eq!(after["timing"]["rate_limited_cycles"], 0, "the guard had to rate-limit: {after}");
+    assert!(
+        worst_step < 1.0,
+        "torque jump of {worst_step} N m after re-anchoring"
+    );
+    assert!(
+        diff < 1.0,
+        "hold torque changed by {diff} N m: {tau_before:?} -> {tau_after:?}"
+    );
+    assert_eq!(
+        after["timing"]["rate_limited_cycles"], 0,
+        "the guard had to rate-limit: {after}"
+    );
 }
 
 #[test]
@@ -65,9 +96,17 @@ fn daemon_sigkill_makes_the_plant_brake() {
     daemon.kill9();
     let line = wait_log(&plant, "braking: no command for", GUARD).expect("the plant never braked");
     // "braking: no command for 20 periods (20.0 ms), last command seq N"
-    let periods: u32 = line.split("no command for ").nth(1).and_then(|r| r.split_whitespace().next()).and_then(|n| n.parse().ok()).expect("period count in the log line");
+    let periods: u32 = line
+        .split("no command for ")
+        .nth(1)
+        .and_then(|r| r.split_whitespace().next())
+        .and_then(|n| n.parse().ok())
+        .expect("period count in the log line");
     println!("{line}");
-    assert!(periods <= 25, "braked after {periods} periods (> 25 ms at 1 kHz)");
+    assert!(
+        periods <= 25,
+        "braked after {periods} periods (> 25 ms at 1 kHz)"
+    );
     assert!(plant.alive(), "the plant must keep running while braking");
 
     // A new daemon takes over; the plant releases the brake.
@@ -83,7 +122,11 @@ fn sigterm_holds_and_exits_zero() {
     let mut daemon = spawn_daemon(&instance, &["--mode", "realtime"]);
     wait_status(&instance, GUARD, running).expect("daemon never ran");
     daemon.terminate();
-    let status = daemon.wait_exit(GUARD).expect("armd did not exit after SIGTERM");
+    let status = daemon
+        .wait_exit(GUARD)
+        .expect("armd did not exit after SIGTERM");
     assert!(status.success(), "exit status {status}");
-    assert!(daemon.stderr_text().contains("termination requested: holding and stopping"));
+    assert!(daemon
+        .stderr_text()
+        .contains("termination requested: holding and stopping"));
 }

@@ -7,7 +7,10 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use anyhow::{anyhow, Context, Result};
-use armd_core::wire::{self, from_wire_name, DaemonState, Faults, ServiceKind, Status, TrajectoryState, PROTOCOL_ATTRIBUTE_KEY, PROTOCOL_VERSION};
+use armd_core::wire::{
+    self, from_wire_name, DaemonState, Faults, ServiceKind, Status, TrajectoryState,
+    PROTOCOL_ATTRIBUTE_KEY, PROTOCOL_VERSION,
+};
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use iceoryx2::service::attribute::{AttributeKey, AttributeValue, AttributeVerifier};
@@ -46,10 +49,14 @@ impl StatusReader {
             .create::<ipc::Service>()
             .context("creating the iceoryx2 node")?;
         let name = wire::service_name(instance, ServiceKind::Status);
-        let service_name = ServiceName::new(&name).map_err(|e| anyhow!("service name {name:?}: {e:?}"))?;
+        let service_name =
+            ServiceName::new(&name).map_err(|e| anyhow!("service name {name:?}: {e:?}"))?;
         let key = AttributeKey::try_from(PROTOCOL_ATTRIBUTE_KEY).map_err(|e| anyhow!("{e:?}"))?;
-        let value = AttributeValue::try_from(PROTOCOL_VERSION.to_string().as_str()).map_err(|e| anyhow!("{e:?}"))?;
-        let verifier = AttributeVerifier::new().require(&key, &value).map_err(|e| anyhow!("{e:?}"))?;
+        let value = AttributeValue::try_from(PROTOCOL_VERSION.to_string().as_str())
+            .map_err(|e| anyhow!("{e:?}"))?;
+        let verifier = AttributeVerifier::new()
+            .require(&key, &value)
+            .map_err(|e| anyhow!("{e:?}"))?;
         use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenError as E;
         let service = match node.service_builder(&service_name).publish_subscribe::<Status>().open_with_attributes(&verifier) {
             Ok(s) => s,
@@ -59,8 +66,14 @@ impl StatusReader {
             }
             Err(e) => return Err(anyhow!("opening {name}: {e}")),
         };
-        let subscriber = service.subscriber_builder().create().context("creating the status subscriber")?;
-        Ok(Self { subscriber, _node: node })
+        let subscriber = service
+            .subscriber_builder()
+            .create()
+            .context("creating the status subscriber")?;
+        Ok(Self {
+            subscriber,
+            _node: node,
+        })
     }
 
     /// The newest status received within `timeout`.
@@ -73,7 +86,10 @@ impl StatusReader {
             }
             if let Some(s) = newest {
                 if s.protocol != PROTOCOL_VERSION {
-                    return Err(anyhow!("status speaks protocol {}, this armctl {PROTOCOL_VERSION}", s.protocol));
+                    return Err(anyhow!(
+                        "status speaks protocol {}, this armctl {PROTOCOL_VERSION}",
+                        s.protocol
+                    ));
                 }
                 return Ok(Some(s));
             }
@@ -89,7 +105,12 @@ impl StatusReader {
 pub fn read_status(instance: &str, timeout: Duration) -> Result<Status> {
     let reader = StatusReader::open(instance)?;
     reader.next(timeout)?.ok_or_else(|| {
-        NoDaemon { instance: instance.into(), service: wire::service_name(instance, ServiceKind::Status), why: "is silent" }.into()
+        NoDaemon {
+            instance: instance.into(),
+            service: wire::service_name(instance, ServiceKind::Status),
+            why: "is silent",
+        }
+        .into()
     })
 }
 
@@ -146,7 +167,12 @@ pub fn status_text(s: &Status) -> String {
     let n = (s.dof as usize).min(armd_core::MAX_DOF);
     let faults: Vec<_> = Faults(s.faults).names().collect();
     let t = &s.timing;
-    let fmt = |v: &[f64]| v.iter().map(|x| format!("{x:+.4}")).collect::<Vec<_>>().join(" ");
+    let fmt = |v: &[f64]| {
+        v.iter()
+            .map(|x| format!("{x:+.4}"))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
     let tr = &s.trajectory;
     format!(
         "{} {} | {} | controller {} | cycles {} | t {:.3} s{}\n\
@@ -198,8 +224,20 @@ pub fn run(args: &StatusArgs, instance: &str) -> Result<ExitCode> {
     };
     let mut first = true;
     loop {
-        let Some(s) = reader.next(if first { timeout } else { Duration::from_secs(1) })? else {
-            eprintln!("armctl: {}", NoDaemon { instance: instance.into(), service: wire::service_name(instance, ServiceKind::Status), why: "is silent" });
+        let Some(s) = reader.next(if first {
+            timeout
+        } else {
+            Duration::from_secs(1)
+        })?
+        else {
+            eprintln!(
+                "armctl: {}",
+                NoDaemon {
+                    instance: instance.into(),
+                    service: wire::service_name(instance, ServiceKind::Status),
+                    why: "is silent"
+                }
+            );
             return Ok(ExitCode::from(2));
         };
         let mut out = std::io::stdout().lock();
@@ -207,7 +245,7 @@ pub fn run(args: &StatusArgs, instance: &str) -> Result<ExitCode> {
             writeln!(out, "{}", status_json(&s))?;
         } else if args.watch {
             // Clear screen and home the cursor: a live view.
-            write!(out, "\x1b[2J\x1b[H{}\n", status_text(&s))?;
+            writeln!(out, "\x1b[2J\x1b[H{}", status_text(&s))?;
         } else {
             writeln!(out, "{}", status_text(&s))?;
         }

@@ -64,7 +64,10 @@ impl Faults {
     }
     /// Names of the faults present, in bit order.
     pub fn names(self) -> impl Iterator<Item = &'static str> {
-        Fault::ALL.into_iter().filter(move |f| self.contains(*f)).map(Fault::name)
+        Fault::ALL
+            .into_iter()
+            .filter(move |f| self.contains(*f))
+            .map(Fault::name)
     }
 }
 
@@ -77,7 +80,10 @@ mod tests {
         let mut f = Faults::default();
         f.insert(Fault::PlantLost);
         f.insert(Fault::RecorderError);
-        assert_eq!(f.names().collect::<Vec<_>>(), ["plant_lost", "recorder_error"]);
+        assert_eq!(
+            f.names().collect::<Vec<_>>(),
+            ["plant_lost", "recorder_error"]
+        );
         f.remove(Fault::PlantLost);
         assert!(!f.contains(Fault::PlantLost));
     }

@@ -71,7 +71,12 @@ impl JointState {
     pub fn validate(&self, expected_dof: usize) -> Result<(), WireError> {
         check_header(self.protocol, self.dof, expected_dof)?;
         let n = self.dof as usize;
-        let finite = self.q[..n].iter().chain(&self.qd[..n]).chain(&self.tau[..n]).chain(&self.wrench).all(|v| v.is_finite());
+        let finite = self.q[..n]
+            .iter()
+            .chain(&self.qd[..n])
+            .chain(&self.tau[..n])
+            .chain(&self.wrench)
+            .all(|v| v.is_finite());
         if finite {
             Ok(())
         } else {
@@ -99,6 +104,9 @@ mod tests {
         s.q[7] = f64::INFINITY;
         assert_eq!(s.validate(6), Ok(()));
         s.protocol = PROTOCOL_VERSION + 1;
-        assert!(matches!(s.validate(6), Err(WireError::ProtocolMismatch { .. })));
+        assert!(matches!(
+            s.validate(6),
+            Err(WireError::ProtocolMismatch { .. })
+        ));
     }
 }

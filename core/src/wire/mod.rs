@@ -18,12 +18,15 @@ mod status;
 mod torque_command;
 
 pub use control::{
-    decode_trajectory, encode_trajectory, ControlPoint, ControlRequestHeader, ControlResponseHeader, RequestKind,
+    decode_trajectory, encode_trajectory, ControlPoint, ControlRequestHeader,
+    ControlResponseHeader, RequestKind,
 };
 pub use faults::{Fault, Faults};
 pub use joint_state::JointState;
 pub use services::{service_name, ServiceKind, PROTOCOL_ATTRIBUTE_KEY};
-pub use status::{DaemonState, Percentiles, Status, TimingStats, TrajectoryProgress, TrajectoryState};
+pub use status::{
+    DaemonState, Percentiles, Status, TimingStats, TrajectoryProgress, TrajectoryState,
+};
 pub use torque_command::TorqueCommand;
 
 use crate::MAX_DOF;
@@ -47,13 +50,22 @@ pub enum WireError {
 /// Checks the protocol version and joint count shared by every payload.
 pub(crate) fn check_header(protocol: u32, dof: u32, expected_dof: usize) -> Result<(), WireError> {
     if protocol != PROTOCOL_VERSION {
-        return Err(WireError::ProtocolMismatch { got: protocol, expected: PROTOCOL_VERSION });
+        return Err(WireError::ProtocolMismatch {
+            got: protocol,
+            expected: PROTOCOL_VERSION,
+        });
     }
     if dof as usize > MAX_DOF {
-        return Err(WireError::DofTooLarge { got: dof, max: MAX_DOF as u32 });
+        return Err(WireError::DofTooLarge {
+            got: dof,
+            max: MAX_DOF as u32,
+        });
     }
     if dof as usize != expected_dof {
-        return Err(WireError::DofMismatch { got: dof, expected: expected_dof as u32 });
+        return Err(WireError::DofMismatch {
+            got: dof,
+            expected: expected_dof as u32,
+        });
     }
     Ok(())
 }
@@ -101,7 +113,16 @@ mod tests {
             check_header(99, 6, 6).unwrap_err().to_string(),
             format!("peer speaks armd protocol version 99, this build speaks {PROTOCOL_VERSION}")
         );
-        assert_eq!(check_header(PROTOCOL_VERSION, 2, 6), Err(WireError::DofMismatch { got: 2, expected: 6 }));
-        assert_eq!(check_header(PROTOCOL_VERSION, 9, 9), Err(WireError::DofTooLarge { got: 9, max: 8 }));
+        assert_eq!(
+            check_header(PROTOCOL_VERSION, 2, 6),
+            Err(WireError::DofMismatch {
+                got: 2,
+                expected: 6
+            })
+        );
+        assert_eq!(
+            check_header(PROTOCOL_VERSION, 9, 9),
+            Err(WireError::DofTooLarge { got: 9, max: 8 })
+        );
     }
 }
