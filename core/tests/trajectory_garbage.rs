@@ -35,8 +35,10 @@ fn maybe_values(n: usize) -> impl Strategy<Value = Option<[f64; 8]>> {
     ]
 }
 
-fn joint_point() -> impl Strategy<Value = (f64, usize, Vec<f64>, Option<[f64; 8]>, Option<[f64; 8]>)>
-{
+/// Time step, joint count, positions, velocities, accelerations of one raw point.
+type RawPoint = (f64, usize, Vec<f64>, Option<[f64; 8]>, Option<[f64; 8]>);
+
+fn joint_point() -> impl Strategy<Value = RawPoint> {
     (
         prop_oneof![30 => 0.3f64..1.5, 1 => any::<f64>(), 1 => Just(0.0)],
         prop_oneof![30 => Just(6usize), 1 => 0usize..9],

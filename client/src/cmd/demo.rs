@@ -78,6 +78,9 @@ fn sibling(name: &str) -> Result<PathBuf> {
         .ok_or_else(|| anyhow!("armctl has no parent directory"))?;
     let p = dir.join(name);
     if !p.exists() {
+        build_siblings(dir);
+    }
+    if !p.exists() {
         bail!(
             "{name} not found next to armctl (in {}): build all binaries first, e.g. `cargo build --release --workspace --bins` \
              (then `cargo run --release --bin armctl -- demo`)",
@@ -85,6 +88,27 @@ fn sibling(name: &str) -> Result<PathBuf> {
         );
     }
     Ok(p)
+}
+
+/// Under `cargo run` (the README's `cargo run --release --bin armctl -- demo` builds only
+/// armctl), build the daemon and plant binaries of the same profile next to it.
+fn build_siblings(dir: &Path) {
+    let Ok(cargo) = std::env::var("CARGO") else {
+        return;
+    };
+    let workspace = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let release = dir.file_name().is_some_and(|n| n == "release");
+    let mut cmd = Command::new(cargo);
+    cmd.current_dir(&workspace)
+        .args(["build", "--bin", "armd", "--bin", "armd-plant"]);
+    if release {
+        cmd.arg("--release");
+    }
+    println!(
+        "building armd and armd-plant ({}) ...",
+        if release { "release" } else { "debug" }
+    );
+    let _ = cmd.status();
 }
 
 /// Children started by the demo, stopped with SIGTERM (then SIGKILL) on drop.
@@ -223,11 +247,19 @@ pub fn run(args: &DemoArgs, instance: &str) -> Result<ExitCode> {
             &out.join("armd-plant.log"),
         )?;
         std::fs::create_dir_all(&recordings)?;
+        // On a small VM the stepped plant occasionally misses 5 consecutive 1 ms periods (the
+        // default `plant_lost_after`) while the recorder compresses a chunk on the same core;
+        // the demo tolerates 50 ms before declaring the plant lost (missing samples are still
+        // counted and printed in the summary).
+        let config = out.join("armd-demo.toml");
+        std::fs::write(&config, "[loop]\nplant_lost_after = 50\n")?;
         let mut armd = vec![
             "--instance".to_string(),
             instance.into(),
             "--mode".into(),
             "realtime".into(),
+            "--config".into(),
+            config.display().to_string(),
         ];
         let with_record = {
             let mut a = armd.clone();
@@ -240,7 +272,7 @@ pub fn run(args: &DemoArgs, instance: &str) -> Result<ExitCode> {
             if let Ok(Some(_)) = c.try_wait() {
                 // This build's daemon cannot record from the command line: run without.
                 children.0.pop();
-                armd.truncate(4);
+                armd.truncate(6);
                 children.spawn("armd", &armd, &out.join("armd.log"))?;
             }
         }
@@ -269,12 +301,15 @@ pub fn run(args: &DemoArgs, instance: &str) -> Result<ExitCode> {
         bail!("switching to {controller}: {message}");
     }
     let recording = match client.start_recording(Some(&recordings.display().to_string()))? {
-        Reply::Accepted { message, .. } => Some(message),
-        Reply::Rejected { message, .. } => {
-            // Already recording from the command line, or no recorder in this build.
-            println!("recording: {message}");
-            None
-        }
+        Reply::Accepted { message, .. } => Some((message, true)),
+        Reply::Rejected { message, .. } => match message.split_once("already recording to ") {
+            // The daemon records already (started with --record): that file has the run.
+            Some((_, file)) => Some((file.to_string(), false)),
+            None => {
+                println!("recording: {message}");
+                None
+            }
+        },
     };
 
     println!(
@@ -323,13 +358,14 @@ pub fn run(args: &DemoArgs, instance: &str) -> Result<ExitCode> {
     eprintln!();
     // Let the hold settle a moment so the recording holds the end, then stop recording.
     std::thread::sleep(Duration::from_millis(300));
-    let recorded = if recording.is_some() {
-        match client.stop_recording()? {
+    // Stop only a recording the demo started itself; one from --record ends with the daemon.
+    let recorded = match recording {
+        Some((file, true)) => match client.stop_recording()? {
             Reply::Accepted { message, .. } => Some(message),
-            Reply::Rejected { .. } => None,
-        }
-    } else {
-        None
+            Reply::Rejected { .. } => Some(file),
+        },
+        Some((file, false)) => Some(file),
+        None => None,
     };
     let last = last.ok_or_else(|| anyhow!("no status of trajectory {id} was seen"))?;
 
