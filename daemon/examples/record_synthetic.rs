@@ -81,6 +81,7 @@ fn main() -> Result<()> {
         consumer,
         drops: Arc::new(AtomicU64::new(0)),
         files: Box::new(CreateNew),
+        cpu: -1,
     })?;
     let file = recorder
         .handle()

@@ -125,6 +125,7 @@ fn main() -> Result<()> {
         consumer,
         drops: drops.clone(),
         files: Box::new(CreateNew),
+        cpu: 0,
     })?;
     let handle = recorder.handle();
 

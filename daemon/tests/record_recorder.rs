@@ -151,6 +151,7 @@ fn spawn(
         consumer,
         drops: drops.clone(),
         files,
+        cpu: -1,
     })
     .unwrap();
     (rec, producer, drops)

@@ -57,6 +57,7 @@ pub fn spawn_daemon_recorder(
         consumer: ctx.consumer,
         drops: ctx.drops,
         files: Box::new(CreateNew),
+        cpu: ctx.config.rt.housekeeping_cpu,
     })?;
     Ok(recorder)
 }

@@ -51,6 +51,8 @@ pub struct RecorderSetup {
     /// Records the loop dropped because the ring was full (the loop increments it).
     pub drops: Arc<AtomicU64>,
     pub files: Box<dyn FileFactory>,
+    /// CPU the recorder thread is pinned to (the housekeeping core; -1 = no pinning).
+    pub cpu: i32,
 }
 
 /// An event sent to the recorder by a non-real-time thread.
@@ -187,10 +189,16 @@ impl Recorder {
             status: status.clone(),
         };
         let initial_dir = setup.config.dir.clone();
+        let cpu = setup.cpu;
         let mut state = State::new(setup, status);
         let join = std::thread::Builder::new()
             .name("armd-recorder".into())
-            .spawn(move || state.run(cmd_rx, ev_rx))
+            .spawn(move || {
+                if let Err(e) = crate::rt::pin_current_thread(cpu) {
+                    tracing::warn!("recorder thread: not pinned: {e}");
+                }
+                state.run(cmd_rx, ev_rx)
+            })
             .map_err(|source| RecorderError::CreateFile {
                 path: "<thread>".into(),
                 source,
