@@ -66,7 +66,9 @@ print(f"| cyclictest (FIFO 80, CPU 1) | {ct['p50']} | {ct['p99']} | {ct['p999']}
 print(f"| armd loop, realtime + plant | {w['p50']:.0f} | {w['p99']:.0f} | {w['p999']:.0f} | {w['max']:.0f} | {st['cycles']} |")
 print()
 print(f"armd p99 / cyclictest p99 = {w['p99'] / max(ct['p99'], 1):.2f}")
-print(f"compute per cycle (joint controller, wake-up to command published), us: p50 {c['p50']:.1f}, p99 {c['p99']:.1f}, max {c['max']:.1f}")
+y = st["timing"]["cycle_us"]
+print(f"compute per cycle (joint controller: checks, controller, guard, record), us: p50 {c['p50']:.1f}, p99 {c['p99']:.1f}, max {c['max']:.1f}")
+print(f"whole cycle (wake-up to command published, with iceoryx2 receive/publish/notify), us: p50 {y['p50']:.1f}, p99 {y['p99']:.1f}, max {y['max']:.1f}")
 print(f"deadline misses {t['deadline_misses']}, missing samples {t['missing_samples']}, skipped {t['skipped_samples']}, rt_active {st['rt_active']}")
 print(f"fast mode: {fast['loop_time_s']:.1f} s simulated in {fast['wall_time_s']:.3f} s wall = {fast['real_time_factor']:.0f}x real time ({fast['cycles']} cycles)")
 PY

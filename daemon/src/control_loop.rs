@@ -526,9 +526,17 @@ impl<const N: usize> ControlLoop<N> {
         s.qd = self.last.qd;
         s.tau = self.command.tau;
         s.trajectory = *self.motion.progress();
-        let p = (s.timing.wake_latency_ns, s.timing.compute_ns);
+        let p = (
+            s.timing.wake_latency_ns,
+            s.timing.compute_ns,
+            s.timing.cycle_ns,
+        );
         s.timing = self.stats;
-        (s.timing.wake_latency_ns, s.timing.compute_ns) = p;
+        (
+            s.timing.wake_latency_ns,
+            s.timing.compute_ns,
+            s.timing.cycle_ns,
+        ) = p;
     }
 }
 

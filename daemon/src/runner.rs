@@ -129,17 +129,20 @@ impl<const N: usize> Cycle<'_, N> {
         if let Some(s) = fresh {
             self.digest.state(s);
         }
+        let control_start = monotonic_ns();
         let sent = match self.ctl.cycle(fresh, timing) {
             Some(cmd) => {
+                let control_end = monotonic_ns();
                 self.link.publish(cmd);
-                true
+                Some(control_end - control_start)
             }
-            None => false,
+            None => None,
         };
-        if sent {
-            let compute = monotonic_ns().saturating_sub(wake_ns);
+        if let Some(compute) = sent {
+            let cycle = monotonic_ns().saturating_sub(wake_ns);
             self.ctl.record_mut().compute_ns = compute.min(u32::MAX as u64) as u32;
             self.shared.compute.record(compute);
+            self.shared.cycle.record(cycle);
             if timing.wake_latency_ns > 0 || timing.t_ns > 0 {
                 self.shared.wake_latency.record(timing.wake_latency_ns);
             }

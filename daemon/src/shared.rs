@@ -16,6 +16,7 @@ pub struct Shared {
     pub status: SeqLock<Status>,
     pub wake_latency: Histogram,
     pub compute: Histogram,
+    pub cycle: Histogram,
     /// Largest per-cycle torque change since the status thread last took it, as `f64` bits
     /// (non-negative floats order like their bit patterns, so `fetch_max` works).
     torque_step_max_bits: AtomicU64,
@@ -38,6 +39,7 @@ impl Shared {
             status: SeqLock::new(Status::zeroed()),
             wake_latency: Histogram::new(),
             compute: Histogram::new(),
+            cycle: Histogram::new(),
             torque_step_max_bits: AtomicU64::new(0),
             heartbeat: AtomicU64::new(0),
             ready: AtomicBool::new(false),

@@ -75,6 +75,7 @@ fn run(setup: StatusThreadSetup) -> Result<()> {
         let mut s = setup.shared.status.read();
         s.timing.wake_latency_ns = setup.shared.wake_latency.percentiles(&mut scratch);
         s.timing.compute_ns = setup.shared.compute.percentiles(&mut scratch);
+        s.timing.cycle_ns = setup.shared.cycle.percentiles(&mut scratch);
         s.torque_step_max = setup.shared.take_torque_step_max();
         if let Ok(sample) = publisher.loan_uninit() {
             let _ = sample.write_payload(s).send();

@@ -57,6 +57,10 @@ pub struct Proc {
 
 impl Proc {
     pub fn spawn(binary: &str, args: &[String], tag: &str) -> Proc {
+        Self::spawn_with_env(binary, args, tag, &[])
+    }
+
+    pub fn spawn_with_env(binary: &str, args: &[String], tag: &str, env: &[(&str, &str)]) -> Proc {
         let log = log_dir().join(format!("{tag}.{binary}.stderr"));
         let stdout = log_dir().join(format!("{tag}.{binary}.stdout"));
         let child = Command::new(bin(binary))
@@ -65,6 +69,7 @@ impl Proc {
             .stdout(std::fs::File::create(&stdout).expect("stdout log"))
             .stderr(std::fs::File::create(&log).expect("stderr log"))
             .env("RUST_LOG", "info")
+            .envs(env.iter().copied())
             .spawn()
             .unwrap_or_else(|e| panic!("starting {binary}: {e}"));
         Proc {

@@ -151,6 +151,7 @@ pub fn status_json(s: &Status) -> serde_json::Value {
         "timing": {
             "wake_latency_us": {"p50": us(t.wake_latency_ns.p50), "p99": us(t.wake_latency_ns.p99), "p999": us(t.wake_latency_ns.p999), "max": us(t.wake_latency_ns.max)},
             "compute_us": {"p50": us(t.compute_ns.p50), "p99": us(t.compute_ns.p99), "p999": us(t.compute_ns.p999), "max": us(t.compute_ns.max)},
+            "cycle_us": {"p50": us(t.cycle_ns.p50), "p99": us(t.cycle_ns.p99), "p999": us(t.cycle_ns.p999), "max": us(t.cycle_ns.max)},
             "deadline_misses": t.deadline_misses,
             "missing_samples": t.missing_samples,
             "skipped_samples": t.skipped_samples,
@@ -181,7 +182,7 @@ pub fn status_text(s: &Status) -> String {
          qd  [{}] rad/s\n\
          tau [{}] N m\n\
          trajectory {}: {} {:.0}% err {:.2e}\n\
-         wake latency us p50 {:.1} p99 {:.1} p99.9 {:.1} max {:.1} | compute us p50 {:.1} p99 {:.1} max {:.1}\n\
+         wake latency us p50 {:.1} p99 {:.1} p99.9 {:.1} max {:.1} | compute us p50 {:.1} p99 {:.1} max {:.1} | cycle us p50 {:.1} p99 {:.1}\n\
          deadline misses {} | missing samples {} | skipped {} | recorder drops {}",
         from_wire_name(&s.robot),
         if s.mode == 1 { "fast" } else { "realtime" },
@@ -205,6 +206,8 @@ pub fn status_text(s: &Status) -> String {
         us(t.compute_ns.p50),
         us(t.compute_ns.p99),
         us(t.compute_ns.max),
+        us(t.cycle_ns.p50),
+        us(t.cycle_ns.p99),
         t.deadline_misses,
         t.missing_samples,
         t.skipped_samples,

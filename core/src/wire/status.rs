@@ -111,8 +111,12 @@ pub struct Percentiles {
 pub struct TimingStats {
     /// Wake-up latency: actual wake time minus the absolute deadline, ns.
     pub wake_latency_ns: Percentiles,
-    /// Compute time per cycle: from wake-up to the command being published, ns.
+    /// Compute time per cycle: the control computation (sample checks, commands, trajectory
+    /// sampling, controller, torque guard, cycle record), ns.
     pub compute_ns: Percentiles,
+    /// Whole cycle: from wake-up to the command published (adds receiving the state and
+    /// publishing the command over iceoryx2), ns.
+    pub cycle_ns: Percentiles,
     /// Cycles whose wake-up came later than one full period after the deadline (the schedule
     /// skipped at least one period).
     pub deadline_misses: u64,
@@ -129,7 +133,7 @@ pub struct TimingStats {
     pub rate_limited_cycles: u64,
 }
 
-const _: () = assert!(core::mem::size_of::<TimingStats>() == 88);
+const _: () = assert!(core::mem::size_of::<TimingStats>() == 104);
 
 /// The daemon's status.
 #[repr(C)]
@@ -176,7 +180,7 @@ pub struct Status {
     pub timing: TimingStats,
 }
 
-const _: () = assert!(core::mem::size_of::<Status>() == 408);
+const _: () = assert!(core::mem::size_of::<Status>() == 424);
 
 impl Status {
     pub fn zeroed() -> Self {
