@@ -335,3 +335,53 @@ fn disk_full_stops_recording_with_a_fault_and_the_ring_keeps_draining() {
     drop(rec);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn trajectory_life_cycle_events_are_derived_from_the_records() {
+    let dir = temp_dir("traj");
+    let config = RecordingConfig {
+        dir: Some(dir.clone()),
+        ..Default::default()
+    };
+    let (rec, mut producer, _) = spawn(config, Box::new(CreateNew));
+    for c in 0..400u64 {
+        let mut r = record(c);
+        r.controller = 0;
+        // 0..100 idle; 100..200 trajectory 7 runs to completion; 200..250 idle at its end;
+        // 250..300 trajectory 8 runs to 40 %, then trajectory 9 preempts it and finishes.
+        (r.trajectory_id, r.trajectory_progress) = match c {
+            0..=99 => (0, 0.0),
+            100..=199 => (7, ((c - 100) as f64 / 99.0).min(1.0)),
+            200..=249 => (7, 1.0),
+            250..=299 => (8, (c - 250) as f64 / 125.0),
+            _ => (9, ((c - 300) as f64 / 50.0).min(1.0)),
+        };
+        while producer.push(r).is_err() {
+            std::thread::yield_now();
+        }
+    }
+    let path = rec.handle().stop().unwrap().unwrap();
+    drop(rec);
+    let bytes = std::fs::read(&path).unwrap();
+    let events: Vec<(u64, String, String)> = mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .map(|m| m.unwrap())
+        .filter(|m| m.channel.topic == "/events")
+        .map(|m| RecordEvent::decode(&m.data).unwrap())
+        .filter(|e| e.kind.starts_with("trajectory"))
+        .map(|e| (e.cycle, e.kind, e.detail))
+        .collect();
+    let want: Vec<(u64, String, String)> = [
+        (100, "trajectory_accepted", "trajectory 7 started"),
+        (199, "trajectory_finished", "trajectory 7"),
+        (250, "trajectory_accepted", "trajectory 8 started"),
+        (300, "trajectory_aborted", "trajectory 8 at 39.2 %"),
+        (300, "trajectory_accepted", "trajectory 9 started"),
+        (350, "trajectory_finished", "trajectory 9"),
+    ]
+    .iter()
+    .map(|(c, k, d)| (*c, k.to_string(), d.to_string()))
+    .collect();
+    assert_eq!(events, want);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

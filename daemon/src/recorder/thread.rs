@@ -571,17 +571,34 @@ impl State {
             };
             self.write_event(&RecordEvent::new(rec.t_ns, rec.cycle, kind, "fault_hold"));
         }
-        if prev.trajectory_id != rec.trajectory_id
-            && prev.trajectory_id != 0
-            && prev.trajectory_progress >= 1.0
-        {
-            let detail = format!("trajectory {}", prev.trajectory_id);
-            self.write_event(&RecordEvent::new(
-                rec.t_ns,
-                rec.cycle,
-                event_kind::TRAJECTORY_FINISHED,
-                detail,
+        // Trajectory life cycle from the record's id and progress: a new non-zero id started
+        // executing; progress reaching 1 finished it; an id replaced before reaching 1 was
+        // aborted (preempted, cancelled, or the plant was lost).
+        let (pid, id) = (prev.trajectory_id, rec.trajectory_id);
+        let mut events = Vec::new();
+        if pid != id && pid != 0 && prev.trajectory_progress < 1.0 {
+            events.push((
+                event_kind::TRAJECTORY_ABORTED,
+                format!(
+                    "trajectory {pid} at {:.1} %",
+                    100.0 * prev.trajectory_progress
+                ),
             ));
+        }
+        if pid != id && id != 0 {
+            events.push((
+                event_kind::TRAJECTORY_ACCEPTED,
+                format!("trajectory {id} started"),
+            ));
+        }
+        if id != 0
+            && rec.trajectory_progress >= 1.0
+            && (pid != id || prev.trajectory_progress < 1.0)
+        {
+            events.push((event_kind::TRAJECTORY_FINISHED, format!("trajectory {id}")));
+        }
+        for (kind, detail) in events {
+            self.write_event(&RecordEvent::new(rec.t_ns, rec.cycle, kind, detail));
         }
     }
 
