@@ -354,6 +354,7 @@ impl<const N: usize> Server<N> {
             Err(reply) => return reply,
         };
         let id = self.next_id;
+        let started = std::time::Instant::now();
         let validator = Validator::new(self.model.as_ref(), self.limits, self.validation);
         let traj = match validator.validate(id, &waypoints, &q_now) {
             Ok(t) => Box::new(t),
@@ -367,7 +368,14 @@ impl<const N: usize> Server<N> {
         match self.ends.send(LoopCommand::Execute(traj)) {
             Ok(()) => {
                 self.next_id += 1;
-                tracing::info!(id, points = points.len(), duration, "trajectory accepted");
+                let validation_ms = started.elapsed().as_secs_f64() * 1e3;
+                tracing::info!(
+                    id,
+                    points = points.len(),
+                    duration,
+                    validation_ms,
+                    "trajectory accepted"
+                );
                 Reply::accepted(
                     id,
                     format!(

@@ -15,15 +15,22 @@ use armd_tests::{
 };
 use serde_json::Value;
 
+/// One rig at a time: a fast-mode daemon and its plant keep two cores busy, and several at
+/// once on this 2-core VM starve each other's status thread.
+static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 struct Rig {
     instance: String,
     dir: PathBuf,
-    _plant: Proc,
+    // Daemon first: it stops commanding before its plant goes; the lock is released last.
     daemon: Proc,
+    _plant: Proc,
+    _serial: std::sync::MutexGuard<'static, ()>,
 }
 
 impl Rig {
     fn start(tag: &str) -> Rig {
+        let serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
         let instance = unique_instance(tag);
         let dir = std::env::temp_dir().join("armd-tests").join(&instance);
         std::fs::create_dir_all(&dir).unwrap();
@@ -46,8 +53,9 @@ impl Rig {
         let rig = Rig {
             instance,
             dir,
-            _plant: plant,
             daemon,
+            _plant: plant,
+            _serial: serial,
         };
         rig.wait_running();
         rig
@@ -361,6 +369,39 @@ fn a_hundred_thousand_point_trajectory_travels_in_one_request() {
             .unwrap()
             .contains("100000 points"),
         "{out:?}"
+    );
+    rig.assert_alive();
+}
+
+#[test]
+fn task_space_file_executes_under_the_joint_controller() {
+    use armd_core::model::{puma560, JVec, RobotModel};
+    let mut rig = Rig::start("ptask");
+    let q = rig.q();
+    let model = puma560();
+    // Poses along a joint sweep (so every one is reachable on the current IK branch).
+    let mut text = String::from("t,x,y,z,qw,qx,qy,qz\n");
+    for i in 0..=200 {
+        let t = 0.02 * i as f64;
+        let s = 0.5 * (1.0 - (std::f64::consts::PI * t / 4.0).cos());
+        let mut qi = JVec::<6>::from_column_slice(&q);
+        qi[0] += 0.3 * s;
+        qi[2] += 0.2 * s;
+        let pose = model.fk(&qi);
+        let (p, r) = (pose.translation.vector, pose.rotation);
+        text.push_str(&format!(
+            "{t},{},{},{},{},{},{},{}\n",
+            p.x, p.y, p.z, r.w, r.i, r.j, r.k
+        ));
+    }
+    let file = rig.write("task.csv", text.as_bytes());
+    let (code, out) = rig.json(&["send", &file, "--space", "task", "--wait", "--json"]);
+    assert_eq!(code, 0, "{out:?}");
+    assert_eq!(out[1]["state"], "succeeded", "{out:?}");
+    let end = f64s(&status(&rig.instance).unwrap()["q"]);
+    assert!(
+        (end[0] - (q[0] + 0.3)).abs() < 0.02 && (end[2] - (q[2] + 0.2)).abs() < 0.02,
+        "ended at {end:?}"
     );
     rig.assert_alive();
 }
