@@ -14,11 +14,13 @@ pub enum LoopCommand<const N: usize> {
     /// Execute this trajectory now, preempting any running one. `t = 0` of the trajectory is
     /// the cycle that takes the command.
     Execute(Box<Trajectory<N>>),
-    /// Stop at once: hold at the current desired position (measured when idle).
+    /// Pause the running trajectory: decelerate along the path and wait on it (see
+    /// `armd_core::trajectory::Executor`).
     Hold,
-    /// Cancel the running trajectory: hold at the current desired position.
+    /// Cancel the running trajectory: decelerate along the path, stop, hold there.
     Cancel,
-    /// Leave a hold or fault hold: clear latched faults, re-anchor at the measured position.
+    /// Continue a paused trajectory; after a fault hold: clear latched faults, re-anchor at the
+    /// measured position.
     Resume,
     /// Make controller `index` (in the daemon's table) active, bumplessly.
     SwitchController(usize),
