@@ -149,6 +149,19 @@ fn submit_execute_succeed() {
     assert_eq!(s["trajectory"]["state"], "succeeded");
     let end = f64s(&s["q"]);
     assert!((end[0] - (q[0] + 0.4)).abs() < 0.02, "ended at {end:?}");
+    // Controller switches, both ways, while holding.
+    for name in ["hold", "joint"] {
+        let (code, out) = rig.json(&["switch", name, "--json"]);
+        assert_eq!(
+            (code, out[0]["accepted"].clone()),
+            (0, Value::Bool(true)),
+            "{out:?}"
+        );
+        wait_status(&rig.instance, Duration::from_secs(30), |s| {
+            s["controller"] == name
+        })
+        .unwrap_or_else(|| panic!("controller did not become {name}"));
+    }
     rig.assert_alive();
 }
 
