@@ -22,6 +22,9 @@ pub enum LoopCommand<const N: usize> {
     /// Continue a paused trajectory; after a fault hold: clear latched faults, re-anchor at the
     /// measured position.
     Resume,
+    /// New trajectory-executor settings (`[executor]` of the config; sent once by the control
+    /// server at start). `Copy` data, nothing to free.
+    ConfigureExecutor(armd_core::trajectory::ExecutorConfig),
     /// Make controller `index` (in the daemon's table) active, bumplessly.
     SwitchController(usize),
 }

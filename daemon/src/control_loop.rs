@@ -248,6 +248,7 @@ impl<const N: usize> ControlLoop<N> {
                     }
                 }
                 LoopCommand::SwitchController(i) => self.switch_controller(i, t),
+                LoopCommand::ConfigureExecutor(config) => self.motion.configure(config),
             }
         }
     }

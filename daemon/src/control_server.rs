@@ -193,6 +193,13 @@ fn run<const N: usize>(
         config_json,
         next_id: 1,
     };
+    // The loop starts with the executor defaults; hand it the configured ones.
+    if s.ends
+        .send(LoopCommand::ConfigureExecutor(executor))
+        .is_err()
+    {
+        tracing::warn!("control: command ring full, [executor] settings not applied");
+    }
     tracing::info!(service = %name, "control server ready");
     while !s
         .shared

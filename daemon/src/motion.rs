@@ -76,6 +76,11 @@ impl<const N: usize> Motion<N> {
         self.progress.id
     }
 
+    /// New executor settings (take effect for the next ramp, blend and tolerance check).
+    pub fn configure(&mut self, config: ExecutorConfig) {
+        self.exec.set_config(config);
+    }
+
     /// Whether the active controller takes task-space references (else task trajectories
     /// are followed through their joint-space companion).
     pub fn set_task_references(&mut self, on: bool) {

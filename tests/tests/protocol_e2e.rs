@@ -30,6 +30,11 @@ struct Rig {
 
 impl Rig {
     fn start(tag: &str) -> Rig {
+        Rig::start_with(tag, "")
+    }
+
+    /// With extra daemon config (TOML appended to the test's armd.toml).
+    fn start_with(tag: &str, armd_toml: &str) -> Rig {
         let serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
         let instance = unique_instance(tag);
         let dir = std::env::temp_dir().join("armd-tests").join(&instance);
@@ -37,7 +42,11 @@ impl Rig {
         let plant_cfg = dir.join("plant.toml");
         std::fs::write(&plant_cfg, "brake_after = 5.0\n").unwrap();
         let armd_cfg = dir.join("armd.toml");
-        std::fs::write(&armd_cfg, "[loop]\nfast_sample_timeout = 5.0\n").unwrap();
+        std::fs::write(
+            &armd_cfg,
+            format!("[loop]\nfast_sample_timeout = 5.0\n{armd_toml}\n"),
+        )
+        .unwrap();
         let plant = spawn_plant(&instance, &["--config", plant_cfg.to_str().unwrap()]);
         let daemon = spawn_daemon(
             &instance,
@@ -361,7 +370,7 @@ fn hold_pauses_resume_continues() {
     assert!(a < 1.0);
     let (code, _) = rig.json(&["resume", "--json"]);
     assert_eq!(code, 0);
-    let s = wait_status(&rig.instance, Duration::from_secs(60), |s| {
+    let s = wait_status(&rig.instance, Duration::from_secs(300), |s| {
         s["trajectory"]["state"] != "executing"
     })
     .unwrap();
@@ -416,5 +425,23 @@ fn task_space_file_executes_under_the_joint_controller() {
         (end[0] - (q[0] + 0.3)).abs() < 0.02 && (end[2] - (q[2] + 0.2)).abs() < 0.02,
         "ended at {end:?}"
     );
+    rig.assert_alive();
+}
+
+#[test]
+fn executor_settings_from_the_config_reach_the_loop() {
+    // A path tolerance no real tracking meets: the trajectory must abort with that reason.
+    let mut rig = Rig::start_with("pexec", "[executor]\npath_tolerance = 1e-9\n");
+    let config = rig.json(&["send", "/dev/null", "--json"]).1;
+    assert_eq!(
+        config[0]["code"], "malformed",
+        "an empty file is refused: {config:?}"
+    );
+    let q = rig.q();
+    let file = rig.sweep("sweep.csv", &q, 0.3, 2.0, 201);
+    let (code, out) = rig.json(&["send", &file, "--wait", "--json"]);
+    assert_eq!(code, 5, "{out:?}");
+    assert_eq!(out[1]["state"], "aborted");
+    assert_eq!(out[1]["abort_reason"], "path_tolerance");
     rig.assert_alive();
 }

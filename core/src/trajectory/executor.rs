@@ -280,6 +280,11 @@ impl<const N: usize> Executor<N> {
         &self.config
     }
 
+    /// Replaces the settings (used from the next ramp, blend and tolerance check on).
+    pub fn set_config(&mut self, config: ExecutorConfig) {
+        self.config = config;
+    }
+
     /// The id of the executing trajectory, if any.
     pub fn active_id(&self) -> Option<u64> {
         self.active.as_ref().map(|t| t.id())
