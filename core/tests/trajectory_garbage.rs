@@ -9,6 +9,7 @@ use armd_core::trajectory::{
     parse_trajectory, JointWaypoint, StartPolicy, TaskWaypoint, Trajectory, ValidationConfig,
     Validator, Waypoints,
 };
+use armd_core::wire::{decode_trajectory, ControlPoint, ControlRequestHeader};
 use proptest::prelude::*;
 
 const Q_NOW: [f64; 6] = [0.0, 0.7, -2.0, 0.0, 0.6, 0.0];
@@ -212,6 +213,33 @@ proptest! {
             text.push('\n');
         }
         if let Ok(w) = parse_trajectory(text.as_bytes(), None) {
+            if let Ok(traj) = v.validate(1, &w, &JVec::from_column_slice(&Q_NOW)) {
+                assert_valid(&model, &traj, v.config());
+            }
+        }
+    }
+
+    #[test]
+    fn wire_garbage_never_panics(dof in any::<u32>(), space in any::<u8>(), first in any::<u8>(), second in any::<u8>(),
+                                 values in prop::collection::vec(any::<f64>(), 0..(25 * 6))) {
+        let model = puma560();
+        let v = Validator::new(&model, *model.limits(), ValidationConfig::default());
+        let h = ControlRequestHeader { dof: dof % 12, space: space % 3, has_first: first % 2, has_second: second % 2, ..Default::default() };
+        let points: Vec<ControlPoint> = values
+            .chunks(25)
+            .map(|c| {
+                let mut p = ControlPoint { t: c[0], ..Default::default() };
+                for (k, x) in c[1..].iter().enumerate() {
+                    match k / 8 {
+                        0 => p.values[k % 8] = *x,
+                        1 => p.first[k % 8] = *x,
+                        _ => p.second[k % 8] = *x,
+                    }
+                }
+                p
+            })
+            .collect();
+        if let Ok(w) = decode_trajectory(&h, &points) {
             if let Ok(traj) = v.validate(1, &w, &JVec::from_column_slice(&Q_NOW)) {
                 assert_valid(&model, &traj, v.config());
             }
