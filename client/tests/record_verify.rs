@@ -190,3 +190,55 @@ fn summary_reports_the_switch_and_every_cycle() {
     assert!((json["duration_s"].as_f64().unwrap() - 3.0).abs() < 1e-12);
     std::fs::remove_file(&path).unwrap();
 }
+
+#[test]
+fn a_rotated_recording_replays_and_verifies_across_its_files() {
+    use armd_daemon::recorder::{CreateNew, Recorder, RecorderSetup, RecordingConfig};
+    let cfg = config();
+    let records = fast_run(&cfg);
+    let dir =
+        std::env::temp_dir().join(format!("armctl-verify-test-{}-rotated", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let table = build_table::<6>(&cfg.controllers).unwrap();
+    let names: Vec<&str> = table.names().collect();
+    let (mut producer, consumer) = rtrb::RingBuffer::new(4096);
+    let recorder = Recorder::spawn(RecorderSetup {
+        config: RecordingConfig {
+            dir: Some(dir.clone()),
+            rotate_seconds: 1,
+            ..Default::default()
+        },
+        metadata: daemon_metadata(&cfg, 6, &names).unwrap(),
+        consumer,
+        drops: Default::default(),
+        files: Box::new(CreateNew),
+        cpu: -1,
+    })
+    .unwrap();
+    for r in &records {
+        let mut r = *r;
+        while let Err(rtrb::PushError::Full(back)) = producer.push(r) {
+            r = back;
+            std::thread::yield_now();
+        }
+    }
+    assert_eq!(recorder.shutdown().files_finished, 3);
+    let mut files: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path().to_string_lossy().into_owned())
+        .collect();
+    files.sort();
+    assert_eq!(files.len(), 3, "{files:?}");
+    let mut args = vec!["--summary", "--json"];
+    args.extend(files.iter().map(String::as_str));
+    let (code, json, all) = replay(&args);
+    assert_eq!(code, 0, "{all}");
+    assert_eq!(json["cycles"], CYCLES, "{all}");
+    assert_eq!(json["drops"]["missing_cycles"], 0, "{all}");
+    let mut args = vec!["--verify", "--json"];
+    args.extend(files.iter().map(String::as_str));
+    let (code, json, all) = replay(&args);
+    assert_eq!(code, 0, "{all}");
+    assert_eq!(json["checked_cycles"], CYCLES, "{all}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
