@@ -83,13 +83,16 @@ impl DaemonLink {
     /// Everything received since the last drain; keeps the newest. Receive errors count as
     /// nothing received (the cycle then runs on stale data and says so).
     pub fn drain(&self) -> Drain {
+        // Consume pending wake-ups *before* receiving: the plant publishes a sample and then
+        // notifies, so every wake-up consumed here belongs to a sample the receive below sees.
+        // (Consuming after receiving loses the wake-up of a sample published in between, and
+        // fast mode then sleeps until its timeout.)
+        let _ = self.state_listener.try_wait(|_| {});
         let mut d = Drain::default();
         while let Ok(Some(sample)) = self.state_sub.receive() {
             d.newest = Some(*sample.payload());
             d.count += 1;
         }
-        // Consume the wake-ups that came with the samples (non-blocking).
-        let _ = self.state_listener.try_wait(|_| {});
         d
     }
 

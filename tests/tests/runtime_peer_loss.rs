@@ -53,7 +53,9 @@ fn plant_sigkill_raises_plant_lost_then_a_new_plant_is_reanchored_without_a_torq
     let q_arg = q.join(",");
     let _plant2 = spawn_plant(&instance, &["--q0", &q_arg]);
     let back = wait_status(&instance, GUARD, |s| {
-        s["reanchors"] == 1 && faults(s).is_empty() && s["state"] == "running"
+        // >= 1: on a loaded machine the normal-priority plant can be late five times in a row
+        // and be "lost" and re-anchored again; every re-anchor must be bumpless.
+        s["reanchors"].as_u64().unwrap_or(0) >= 1 && faults(s).is_empty() && s["state"] == "running"
     })
     .expect("never re-anchored");
     assert!(daemon.alive());
