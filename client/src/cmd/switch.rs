@@ -11,7 +11,7 @@ use crate::cmd::send::{connect, report};
 
 #[derive(clap::Args, Debug)]
 pub struct SwitchArgs {
-    /// Controller registry name (`hold`, `joint`, `hybrid`, ...; a rejection lists the available ones).
+    /// Controller registry name (`hold`, `joint`, `hybrid`, ...; a rejection lists them all).
     pub controller: String,
     /// Print the reply as JSON.
     #[arg(long)]
