@@ -83,6 +83,14 @@ pub fn run_robot<const N: usize>(
     args: &DaemonArgs,
     opts: RunOptions,
 ) -> Result<LoopSummary> {
+    // Before any service is touched: a second daemon on the same instance would fight the
+    // first one for the robot (and publish a confusing status).
+    if let Some(pid) = crate::plant_link::live_node_pid(&format!("armd-{}-loop", cfg.instance)) {
+        return Err(anyhow!(
+            "another armd is already running as instance {:?} (pid {pid})",
+            cfg.instance
+        ));
+    }
     let controllers = build_table::<N>(&cfg.controllers)?;
     let names: Vec<&'static str> = controllers.names().collect();
     let initial = controllers.index_of(&cfg.controller).ok_or_else(|| {

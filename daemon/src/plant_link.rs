@@ -44,9 +44,33 @@ pub fn service_name(instance: &str, kind: ServiceKind) -> Result<ServiceName> {
     ServiceName::new(&name).map_err(|e| anyhow::anyhow!("service name {name:?}: {e:?}"))
 }
 
+/// The pid of a live process holding an iceoryx2 node named `name`, if any.
+pub fn live_node_pid(name: &str) -> Option<u32> {
+    use iceoryx2::node::NodeView;
+    let mut found = None;
+    let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
+        if let NodeState::Alive(view) = &state {
+            if let Some(d) = view.details() {
+                if d.name().as_str() == name && d.process_id().value() as u32 != std::process::id()
+                {
+                    found = Some(d.process_id().value() as u32);
+                    return CallbackProgression::Stop;
+                }
+            }
+        }
+        CallbackProgression::Continue
+    });
+    found
+}
+
 impl DaemonLink {
     pub fn open(instance: &str) -> Result<Self> {
-        let node = node(&format!("armd-{instance}-loop"))?;
+        let name = format!("armd-{instance}-loop");
+        // Two daemons commanding one robot would fight: refuse to be the second.
+        if let Some(pid) = live_node_pid(&name) {
+            anyhow::bail!("another armd is already running as instance {instance:?} (pid {pid})");
+        }
+        let node = node(&name)?;
         let verifier = protocol_verifier()?;
         let state_name = service_name(instance, ServiceKind::State)?;
         let command_name = service_name(instance, ServiceKind::Command)?;

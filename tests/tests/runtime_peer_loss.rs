@@ -132,3 +132,27 @@ fn sigterm_holds_and_exits_zero() {
         .stderr_text()
         .contains("termination requested: holding and stopping"));
 }
+
+#[test]
+fn a_second_daemon_on_the_same_instance_refuses_to_start() {
+    let instance = unique_instance("twice");
+    let _plant = spawn_plant(&instance, &[]);
+    let mut first = spawn_daemon(&instance, &["--mode", "realtime"]);
+    wait_status(&instance, GUARD, running).expect("first daemon never ran");
+    let mut second = spawn_daemon(&instance, &["--mode", "realtime"]);
+    let status = second
+        .wait_exit(GUARD)
+        .expect("the second daemon did not exit");
+    assert_eq!(status.code(), Some(1));
+    let err = second.stderr_text();
+    assert!(
+        err.contains(&format!(
+            "armd: another armd is already running as instance \"{instance}\" (pid {})",
+            first.pid()
+        )),
+        "{err}"
+    );
+    assert!(first.alive());
+    let s = wait_status(&instance, GUARD, running).expect("first daemon stopped running");
+    assert!(faults(&s).is_empty(), "{s}");
+}
