@@ -6,7 +6,11 @@ use armctl::cmd;
 use clap::{Parser, Subcommand};
 
 #[derive(Parser)]
-#[command(name = "armctl", version, about = "Command-line client for the armd motion-control service")]
+#[command(
+    name = "armctl",
+    version,
+    about = "Command-line client for the armd motion-control service"
+)]
 struct Cli {
     /// Daemon instance to talk to (iceoryx2 service prefix armd/<instance>/...).
     #[arg(long, global = true, default_value = "arm0")]

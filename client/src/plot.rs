@@ -18,11 +18,19 @@ pub struct Series {
 
 impl Series {
     pub fn solid(label: impl Into<String>, values: Vec<f64>) -> Self {
-        Self { label: label.into(), values, dashed: false }
+        Self {
+            label: label.into(),
+            values,
+            dashed: false,
+        }
     }
 
     pub fn dashed(label: impl Into<String>, values: Vec<f64>) -> Self {
-        Self { label: label.into(), values, dashed: true }
+        Self {
+            label: label.into(),
+            values,
+            dashed: true,
+        }
     }
 }
 
@@ -40,7 +48,11 @@ pub struct Panel {
 
 impl Panel {
     pub fn new(title: impl Into<String>, y_label: impl Into<String>) -> Self {
-        Self { title: title.into(), y_label: y_label.into(), ..Default::default() }
+        Self {
+            title: title.into(),
+            y_label: y_label.into(),
+            ..Default::default()
+        }
     }
 
     pub fn with(mut self, series: Series) -> Self {
@@ -63,15 +75,24 @@ impl Panel {
 #[derive(Debug, thiserror::Error)]
 pub enum PlotError {
     #[error("plot {file}: series {series:?} of panel {panel:?} has {got} values for {expected} time samples")]
-    Length { file: String, panel: String, series: String, got: usize, expected: usize },
+    Length {
+        file: String,
+        panel: String,
+        series: String,
+        got: usize,
+        expected: usize,
+    },
     #[error("plot {file}: no time samples")]
     Empty { file: String },
     #[error("plot {file}: {message}")]
     Draw { file: String, message: String },
 }
 
-const THRESHOLD_COLORS: [RGBColor; 3] =
-    [RGBColor(110, 110, 110), RGBColor(200, 80, 80), RGBColor(230, 150, 40)];
+const THRESHOLD_COLORS: [RGBColor; 3] = [
+    RGBColor(110, 110, 110),
+    RGBColor(200, 80, 80),
+    RGBColor(230, 150, 40),
+];
 
 const COLORS: [RGBColor; 8] = [
     RGBColor(31, 119, 180),
@@ -111,12 +132,16 @@ pub fn plot_panels(
             }
         }
     }
-    let draw_err =
-        |e: &dyn std::fmt::Display| PlotError::Draw { file: file.clone(), message: e.to_string() };
+    let draw_err = |e: &dyn std::fmt::Display| PlotError::Draw {
+        file: file.clone(),
+        message: e.to_string(),
+    };
     let height = 40 + panel_height * panels.len().max(1) as u32;
     let root = BitMapBackend::new(path, (width, height)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| draw_err(&e))?;
-    let root = root.titled(title, ("sans-serif", 22)).map_err(|e| draw_err(&e))?;
+    let root = root
+        .titled(title, ("sans-serif", 22))
+        .map_err(|e| draw_err(&e))?;
     let areas = root.split_evenly((panels.len().max(1), 1));
     let (t0, t1) = (t[0], *t.last().unwrap());
     let t1 = if t1 > t0 { t1 } else { t0 + 1.0 };
@@ -145,7 +170,12 @@ pub fn plot_panels(
             let color = THRESHOLD_COLORS[color_index % THRESHOLD_COLORS.len()];
             let style = ShapeStyle::from(&color).stroke_width(1);
             let anno = chart
-                .draw_series(DashedLineSeries::new([(t0, *value), (t1, *value)], 6, 4, style))
+                .draw_series(DashedLineSeries::new(
+                    [(t0, *value), (t1, *value)],
+                    6,
+                    4,
+                    style,
+                ))
                 .map_err(|e| draw_err(&e))?;
             if !label.is_empty() {
                 anno.label(label.as_str())
@@ -163,7 +193,9 @@ pub fn plot_panels(
                         .draw_series(DashedLineSeries::new(run, 5, 4, style))
                         .map_err(|e| draw_err(&e))?
                 } else {
-                    chart.draw_series(LineSeries::new(run, style)).map_err(|e| draw_err(&e))?
+                    chart
+                        .draw_series(LineSeries::new(run, style))
+                        .map_err(|e| draw_err(&e))?
                 };
                 if first {
                     anno.label(s.label.as_str()).legend(move |(x, y)| {
@@ -191,7 +223,10 @@ fn auto_range(panel: &Panel) -> (f64, f64) {
     let mut lo = f64::INFINITY;
     let mut hi = f64::NEG_INFINITY;
     let values = panel.series.iter().flat_map(|s| s.values.iter().copied());
-    for v in values.chain(panel.thresholds.iter().map(|(_, v)| *v)).filter(|v| v.is_finite()) {
+    for v in values
+        .chain(panel.thresholds.iter().map(|(_, v)| *v))
+        .filter(|v| v.is_finite())
+    {
         lo = lo.min(v);
         hi = hi.max(v);
     }

@@ -3,7 +3,10 @@
 use std::process::Command;
 
 fn armctl(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_armctl")).args(args).output().expect("run armctl");
+    let out = Command::new(env!("CARGO_BIN_EXE_armctl"))
+        .args(args)
+        .output()
+        .expect("run armctl");
     (
         out.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&out.stdout).into_owned(),
@@ -15,8 +18,14 @@ fn armctl(args: &[&str]) -> (i32, String, String) {
 fn run_writes_metrics_and_plots_and_prints_the_metrics_as_json() {
     let dir = std::env::temp_dir().join(format!("armctl-scenario-cli-{}", std::process::id()));
     let out = dir.to_str().unwrap();
-    let (code, stdout, stderr) =
-        armctl(&["scenario", "run", "tan2004-boundary", "--out", out, "--json"]);
+    let (code, stdout, stderr) = armctl(&[
+        "scenario",
+        "run",
+        "tan2004-boundary",
+        "--out",
+        out,
+        "--json",
+    ]);
     assert_eq!(code, 0, "{stderr}");
     let m: serde_json::Value = serde_json::from_str(&stdout).expect("JSON on stdout");
     for key in [
@@ -41,7 +50,13 @@ fn run_writes_metrics_and_plots_and_prints_the_metrics_as_json() {
     let file: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("metrics.json")).unwrap()).unwrap();
     assert_eq!(file, m);
-    for png in ["tracking.png", "error.png", "singular.png", "modes.png", "torques.png"] {
+    for png in [
+        "tracking.png",
+        "error.png",
+        "singular.png",
+        "modes.png",
+        "torques.png",
+    ] {
         let bytes = std::fs::read(dir.join(png)).unwrap_or_else(|e| panic!("{png}: {e}"));
         assert_eq!(&bytes[1..4], b"PNG", "{png}");
     }

@@ -38,7 +38,9 @@ fn bench_hybrid(c: &mut Criterion) {
         ctl.reset(&m, &q, &JVec::zeros());
         let inp = input(&m, q, goal);
         ctl.step(&m, &inp);
-        group.bench_function(name, |b| b.iter(|| black_box(ctl.step(&m, black_box(&inp)))));
+        group.bench_function(name, |b| {
+            b.iter(|| black_box(ctl.step(&m, black_box(&inp))))
+        });
     }
     // A switching step: Ω1 -> Ω2 every iteration (reset puts the memory back in Ω1).
     let q_before = JVec::from([0.0, 0.3, -1.9, 0.0, -0.7, 0.0]);

@@ -7,11 +7,11 @@
 
 pub mod control;
 pub mod model;
+pub mod record;
+pub mod scenario;
+pub mod sim;
 pub mod trajectory;
 pub mod wire;
-pub mod record;
-pub mod sim;
-pub mod scenario;
 
 /// Largest joint count any payload or model carries.
 pub const MAX_DOF: usize = 8;

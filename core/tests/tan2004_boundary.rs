@@ -17,7 +17,12 @@ fn run(kind: ScenarioController) -> (SerialChain<6>, ScenarioRun) {
 /// smallest residual any controller can achieve (the end point is beyond full stretch).
 fn geometric_residual(m: &SerialChain<6>) -> f64 {
     let sc = scenario("tan2004-boundary", m).unwrap();
-    let goal = sc.path.task_reference(m, sc.path.end_time()).pose.translation.vector;
+    let goal = sc
+        .path
+        .task_reference(m, sc.path.end_time())
+        .pose
+        .translation
+        .vector;
     // Shoulder: origin of link frame 1 (on the joint-2 axis); full stretch: gamma_b = 0.
     let mut frames = [nalgebra::Isometry3::identity(); 8];
     m.frames_to(&JVec::<6>::zeros(), &mut frames[..m.frame_count()]);
@@ -36,7 +41,11 @@ fn hybrid_reaches_and_stays_at_the_boundary_singularity_within_torque_limits() {
     assert!(x.completed && !x.diverged, "{:?}", x.abort_reason);
     assert!(x.reached_singular, "never got below mu_b");
     // Reaches: ends with the elbow within ~0.7 degrees of straight (|gamma_b| = d4 sin(angle)).
-    assert!(x.final_abs_gamma[0] < 0.005, "final |gamma_b| = {}", x.final_abs_gamma[0]);
+    assert!(
+        x.final_abs_gamma[0] < 0.005,
+        "final |gamma_b| = {}",
+        x.final_abs_gamma[0]
+    );
     // Stays: one switch into joint level and none back out.
     assert_eq!(x.joint_level_switches, 1);
     let last = run.trace.last().unwrap();
@@ -67,10 +76,22 @@ fn task_level_control_saturates_near_the_boundary_singularity() {
     let t_hit = x.torque_limit_hit_at_s.unwrap();
     let at_hit = run.trace.iter().find(|s| s.t >= t_hit).unwrap();
     // The saturation happens near the singularity (inside the outer threshold eps_b) ...
-    assert!(at_hit.gamma[0].abs() < 0.25, "gamma_b at first saturation {:?}", at_hit.gamma);
+    assert!(
+        at_hit.gamma[0].abs() < 0.25,
+        "gamma_b at first saturation {:?}",
+        at_hit.gamma
+    );
     // ... with torque demands orders of magnitude above the limits, and the arm is lost.
-    assert!(x.max_abs_torque.iter().zip(&x.torque_limits).any(|(t, l)| *t > 100.0 * l));
-    assert!(x.diverged || x.max_position_error_m > 0.2, "max error {}", x.max_position_error_m);
+    assert!(x
+        .max_abs_torque
+        .iter()
+        .zip(&x.torque_limits)
+        .any(|(t, l)| *t > 100.0 * l));
+    assert!(
+        x.diverged || x.max_position_error_m > 0.2,
+        "max error {}",
+        x.max_position_error_m
+    );
 }
 
 #[test]
@@ -81,7 +102,10 @@ fn damped_least_squares_alone_does_not_reach_the_stretched_arm() {
     assert!(x.completed && !x.torque_limit_hit);
     let g_dls = x.final_abs_gamma[0];
     let g_hybrid = hybrid.metrics.final_abs_gamma[0];
-    assert!(g_dls > 0.02 && g_dls > 2.5 * g_hybrid, "dls |gamma_b| {g_dls} vs hybrid {g_hybrid}");
+    assert!(
+        g_dls > 0.02 && g_dls > 2.5 * g_hybrid,
+        "dls |gamma_b| {g_dls} vs hybrid {g_hybrid}"
+    );
     // The approach has stalled (it creeps, it does not converge): over the last 2 s |gamma_b|
     // moved by less than 0.002 while still 0.02 away.
     let n = dls.trace.len();

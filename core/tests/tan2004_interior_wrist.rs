@@ -26,11 +26,22 @@ fn hybrid_passes_through_the_double_interior_and_wrist_singularity() {
     // ... at the same time, while the reference rests there (8 s to 11 s).
     let at_rest = run.trace.iter().find(|s| s.t >= 10.0).unwrap();
     let g = at_rest.gamma;
-    assert!(g[1].abs() < 0.08 && g[2].abs() < 0.03, "gamma at t = 10 s: {g:?}");
+    assert!(
+        g[1].abs() < 0.08 && g[2].abs() < 0.03,
+        "gamma at t = 10 s: {g:?}"
+    );
     // ... and left again: every condition outside its outer threshold at the end.
     let eps = [0.25, 0.15, 0.15];
-    assert!((0..3).all(|i| x.final_abs_gamma[i] > eps[i]), "final |gamma| {:?}", x.final_abs_gamma);
-    assert!(x.final_position_error_m < 1e-3, "final error {}", x.final_position_error_m);
+    assert!(
+        (0..3).all(|i| x.final_abs_gamma[i] > eps[i]),
+        "final |gamma| {:?}",
+        x.final_abs_gamma
+    );
+    assert!(
+        x.final_position_error_m < 1e-3,
+        "final error {}",
+        x.final_position_error_m
+    );
     // Torques inside the PUMA's limits throughout.
     assert!(!x.torque_limit_hit, "max torques {:?}", x.max_abs_torque);
     // One crossing: into joint level once and out once (the dwell band prevents chattering).
@@ -41,7 +52,10 @@ fn hybrid_passes_through_the_double_interior_and_wrist_singularity() {
         .filter(|w| w[0].diagnostics.ms2 != w[1].diagnostics.ms2)
         .map(|w| w[1].t)
         .collect();
-    assert!(entries[0] < 8.0 && entries[1] > 11.0 && entries[1] < 13.0, "switch times {entries:?}");
+    assert!(
+        entries[0] < 8.0 && entries[1] > 11.0 && entries[1] < 13.0,
+        "switch times {entries:?}"
+    );
 }
 
 #[test]
@@ -62,6 +76,13 @@ fn task_level_control_saturates_at_the_double_singularity() {
         let saturated = (0..6).any(|i| s.tau_cmd[i].abs() > x.torque_limits[i]);
         saturated && (0..3).all(|i| g[i].abs() > eps[i])
     });
-    assert!(!saturated_far, "u_t also saturated away from every singularity");
-    assert!(x.max_abs_torque.iter().zip(&x.torque_limits).any(|(t, l)| *t > 10.0 * l));
+    assert!(
+        !saturated_far,
+        "u_t also saturated away from every singularity"
+    );
+    assert!(x
+        .max_abs_torque
+        .iter()
+        .zip(&x.torque_limits)
+        .any(|(t, l)| *t > 10.0 * l));
 }

@@ -42,7 +42,10 @@ fn replanned_joint_paths_start_at_the_measured_state_and_respect_the_limits() {
         for (path, q0, qd0) in &paths {
             let start = path.sample(path.t0);
             for i in 0..6 {
-                assert!((start.q[i] - q0[i]).abs() < 1e-12, "{name}: path starts away from q");
+                assert!(
+                    (start.q[i] - q0[i]).abs() < 1e-12,
+                    "{name}: path starts away from q"
+                );
                 assert!(
                     (start.qd[i] - qd0[i]).abs() < 1e-12,
                     "{name}: path does not start at the held qd"
@@ -83,7 +86,10 @@ fn replanned_joint_paths_start_at_the_measured_state_and_respect_the_limits() {
         // Back at task level the reference continues from h(q_d): the error against it is
         // the small joint-level tracking error, not a jump to the trajectory's reference.
         for e in &return_errors {
-            assert!(*e < 5e-3, "{name}: task error {e} m at the return to task level");
+            assert!(
+                *e < 5e-3,
+                "{name}: task error {e} m at the return to task level"
+            );
         }
     }
 }

@@ -13,15 +13,25 @@ fn hybrid_with_singular_value_damping_reaches_the_boundary_singularity() {
     sc.params.damping_source = DampingSource::SingularValue;
     let mut c = HybridController::<6>::new(&sc.params);
     let mut max_lambda: f64 = 0.0;
-    let run =
-        run_with(&sc, &mut c, ScenarioController::Hybrid, &m, &m, &RunConfig::default(), |_, s| {
+    let run = run_with(
+        &sc,
+        &mut c,
+        ScenarioController::Hybrid,
+        &m,
+        &m,
+        &RunConfig::default(),
+        |_, s| {
             max_lambda = max_lambda.max(s.diagnostics.lambda);
-        });
+        },
+    );
     let x = &run.metrics;
     assert!(x.completed && !x.torque_limit_hit, "{x:?}");
     assert!(x.final_abs_gamma[0] < 0.005, "{:?}", x.final_abs_gamma);
     assert_eq!(x.joint_level_switches, 1);
     // The damping was active (σ fell below σ_min before the switch to joint level) and
     // bounded by λ_max = 1.
-    assert!(max_lambda > 0.0 && max_lambda <= 1.0, "max lambda {max_lambda}");
+    assert!(
+        max_lambda > 0.0 && max_lambda <= 1.0,
+        "max lambda {max_lambda}"
+    );
 }

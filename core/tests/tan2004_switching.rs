@@ -95,6 +95,13 @@ fn dwell_region_keeps_switches_to_two_per_crossing() {
     // Jitter of ±0.015 around mu_b = 0.08 with the paper's dwell delta = 0.04: in once, out once.
     assert_eq!(switches(&p, 0.015), 2);
     // Without the dwell band the same signal chatters.
-    let no_dwell = Tan2004Params { delta: [1e-9; 3], ..p };
-    assert!(switches(&no_dwell, 0.015) > 10, "{}", switches(&no_dwell, 0.015));
+    let no_dwell = Tan2004Params {
+        delta: [1e-9; 3],
+        ..p
+    };
+    assert!(
+        switches(&no_dwell, 0.015) > 10,
+        "{}",
+        switches(&no_dwell, 0.015)
+    );
 }

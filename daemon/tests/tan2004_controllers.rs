@@ -18,18 +18,26 @@ fn hybrid_section_overrides_the_papers_values_and_is_validated() {
     assert!(build_table::<6>(&cfg.controllers).is_ok());
 
     let cfg = DaemonConfig::from_toml("[controllers.hybrid]\nmu = [0.05, 0.05]\n").unwrap();
-    let err = build_table::<6>(&cfg.controllers).err().expect("short array rejected").to_string();
+    let err = build_table::<6>(&cfg.controllers)
+        .err()
+        .expect("short array rejected")
+        .to_string();
     assert!(err.starts_with("config: [controllers.hybrid]:"), "{err}");
 
     let cfg = DaemonConfig::from_toml("[controllers.hybrid]\ndelta = [0.04, 0.2, 0.04]\n").unwrap();
-    let err =
-        build_table::<6>(&cfg.controllers).err().expect("bad thresholds rejected").to_string();
+    let err = build_table::<6>(&cfg.controllers)
+        .err()
+        .expect("bad thresholds rejected")
+        .to_string();
     assert_eq!(
         err,
         "config: [controllers.hybrid]: tan2004 thresholds for condition 1: need 0 < mu (0.08) < mu + delta (0.28) <= eps (0.15)"
     );
 
     let cfg = DaemonConfig::from_toml("[controllers.hybrid]\nepsilon = 1\n").unwrap();
-    let err = build_table::<6>(&cfg.controllers).err().expect("unknown key rejected").to_string();
+    let err = build_table::<6>(&cfg.controllers)
+        .err()
+        .expect("unknown key rejected")
+        .to_string();
     assert!(err.contains("epsilon"), "{err}");
 }

@@ -2,13 +2,13 @@
 //! returning the process exit code.
 
 pub mod bench;
-pub mod model;
-pub mod status;
 pub mod cancel;
-pub mod hold;
-pub mod resume;
-pub mod send;
-pub mod switch;
 pub mod demo;
+pub mod hold;
+pub mod model;
 pub mod replay;
+pub mod resume;
 pub mod scenario;
+pub mod send;
+pub mod status;
+pub mod switch;

@@ -86,7 +86,10 @@ fn run_one(args: &ScenarioRunArgs) -> anyhow::Result<ExitCode> {
     }
     let model = puma560();
     let sc = scenario(&args.name, &model)?;
-    let config = RunConfig { duration: args.duration, ..RunConfig::default() };
+    let config = RunConfig {
+        duration: args.duration,
+        ..RunConfig::default()
+    };
     let run = run_scenario(&sc, kind, &model, &model, &config);
     if let Some(dir) = &args.out {
         std::fs::create_dir_all(dir)
@@ -102,7 +105,11 @@ fn run_one(args: &ScenarioRunArgs) -> anyhow::Result<ExitCode> {
     } else {
         print_summary(&run.metrics, args.out.as_deref());
     }
-    Ok(if run.metrics.completed { ExitCode::SUCCESS } else { ExitCode::from(1) })
+    Ok(if run.metrics.completed {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
 }
 
 fn print_summary(m: &ScenarioMetrics, out: Option<&Path>) {
@@ -117,7 +124,8 @@ fn print_summary(m: &ScenarioMetrics, out: Option<&Path>) {
     println!(
         "  singular reached: {} (first at {}), min |gamma| (b, i, w) = {:.4?}",
         m.reached_singular,
-        m.reached_singular_at_s.map_or("-".to_string(), |t| format!("{t:.3} s")),
+        m.reached_singular_at_s
+            .map_or("-".to_string(), |t| format!("{t:.3} s")),
         m.min_abs_gamma
     );
     println!(
@@ -177,17 +185,30 @@ pub fn write_plots(dir: &Path, run: &ScenarioRun) -> anyhow::Result<()> {
         Panel::new("orientation error |rotvec(R_d R^T)|", "rad")
             .with(Series::solid("orientation", col(&|s| s.orientation_error))),
     ];
-    plot_panels(&dir.join("error.png"), &format!("{title}: tracking error"), &t, &error, w, h)?;
+    plot_panels(
+        &dir.join("error.png"),
+        &format!("{title}: tracking error"),
+        &t,
+        &error,
+        w,
+        h,
+    )?;
 
-    let names = ["gamma_b (boundary)", "gamma_i (interior)", "gamma_w (wrist)"];
+    let names = [
+        "gamma_b (boundary)",
+        "gamma_i (interior)",
+        "gamma_w (wrist)",
+    ];
     let units = ["m", "m", "1"];
     let singular: Vec<Panel> = (0..3)
         .map(|k| {
             let mut p =
                 Panel::new(names[k], units[k]).with(Series::solid(names[k], col(&|s| s.gamma[k])));
-            for (label, v) in
-                [("eps", run.eps[k]), ("mu", run.mu[k]), ("mu+delta", run.mu_delta[k])]
-            {
+            for (label, v) in [
+                ("eps", run.eps[k]),
+                ("mu", run.mu[k]),
+                ("mu+delta", run.mu_delta[k]),
+            ] {
                 p = p.threshold(format!("±{label} = {v}"), v).threshold("", -v);
             }
             p
@@ -216,7 +237,10 @@ pub fn write_plots(dir: &Path, run: &ScenarioRun) -> anyhow::Result<()> {
     };
     let modes = [
         Panel::new("region (0 = Omega0, 1 = Omega1, 2 = Omega2)", "region")
-            .with(Series::solid("region", col(&|s| region(s.diagnostics.region))))
+            .with(Series::solid(
+                "region",
+                col(&|s| region(s.diagnostics.region)),
+            ))
             .range(-0.2, 2.2),
         Panel::new("mode (0 hold, 1 task u_t, 2 DLS u_d, 3 joint u_j)", "mode")
             .with(Series::solid("mode", col(&|s| mode(s.diagnostics.mode))))
@@ -226,17 +250,27 @@ pub fn write_plots(dir: &Path, run: &ScenarioRun) -> anyhow::Result<()> {
             .with(Series::solid("ms2", col(&|s| s.diagnostics.ms2)))
             .with(Series::solid("lambda", col(&|s| s.diagnostics.lambda))),
     ];
-    plot_panels(&dir.join("modes.png"), &format!("{title}: regions and modes"), &t, &modes, w, h)?;
+    plot_panels(
+        &dir.join("modes.png"),
+        &format!("{title}: regions and modes"),
+        &t,
+        &modes,
+        w,
+        h,
+    )?;
 
     let limits = &run.metrics.torque_limits;
     let torques: Vec<Panel> = (0..6)
         .map(|i| {
             let l = limits[i];
-            Panel::new(format!("joint {} torque (commanded; clipped to ±3 x limit)", i + 1), "N m")
-                .with(Series::solid("tau", col(&|s| s.tau_cmd[i])))
-                .threshold(format!("±limit {l}"), l)
-                .threshold("", -l)
-                .range(-3.0 * l, 3.0 * l)
+            Panel::new(
+                format!("joint {} torque (commanded; clipped to ±3 x limit)", i + 1),
+                "N m",
+            )
+            .with(Series::solid("tau", col(&|s| s.tau_cmd[i])))
+            .threshold(format!("±limit {l}"), l)
+            .threshold("", -l)
+            .range(-3.0 * l, 3.0 * l)
         })
         .collect();
     plot_panels(

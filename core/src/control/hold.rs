@@ -14,7 +14,10 @@ pub struct HoldGains<const N: usize> {
 
 impl<const N: usize> HoldGains<N> {
     pub fn uniform(kp: f64, kd: f64) -> Self {
-        Self { kp: JVec::repeat(kp), kd: JVec::repeat(kd) }
+        Self {
+            kp: JVec::repeat(kp),
+            kd: JVec::repeat(kd),
+        }
     }
 }
 
@@ -32,7 +35,10 @@ pub struct Hold<const N: usize> {
 
 impl<const N: usize> Hold<N> {
     pub fn new(gains: HoldGains<N>) -> Self {
-        Self { gains, anchor: JVec::zeros() }
+        Self {
+            gains,
+            anchor: JVec::zeros(),
+        }
     }
 }
 

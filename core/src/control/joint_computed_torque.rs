@@ -15,7 +15,10 @@ pub struct JointGains<const N: usize> {
 
 impl<const N: usize> JointGains<N> {
     pub fn uniform(kp: f64, kv: f64) -> Self {
-        Self { kp: JVec::repeat(kp), kv: JVec::repeat(kv) }
+        Self {
+            kp: JVec::repeat(kp),
+            kv: JVec::repeat(kv),
+        }
     }
 }
 
@@ -43,7 +46,10 @@ pub struct JointComputedTorque<const N: usize> {
 
 impl<const N: usize> JointComputedTorque<N> {
     pub fn new(gains: JointGains<N>) -> Self {
-        Self { gains, anchor: JVec::zeros() }
+        Self {
+            gains,
+            anchor: JVec::zeros(),
+        }
     }
 
     /// The control law for an explicit joint reference (shared with the hybrid controller).

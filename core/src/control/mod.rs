@@ -17,7 +17,7 @@ pub use hold::{Hold, HoldGains};
 pub use joint_computed_torque::{JointComputedTorque, JointGains};
 pub use reference::{JointReference, Reference, TaskReference};
 pub use registry::ControllerTable;
-pub use tan2004::{DampedLeastSquares, HybridController, TaskComputedTorque, Tan2004Params};
+pub use tan2004::{DampedLeastSquares, HybridController, Tan2004Params, TaskComputedTorque};
 
 use crate::model::{JVec, RobotModel};
 use nalgebra::Vector6;

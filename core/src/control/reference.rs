@@ -14,7 +14,11 @@ pub struct JointReference<const N: usize> {
 impl<const N: usize> JointReference<N> {
     /// Standing still at `q`.
     pub fn at_rest(q: JVec<N>) -> Self {
-        Self { q, qd: JVec::zeros(), qdd: JVec::zeros() }
+        Self {
+            q,
+            qd: JVec::zeros(),
+            qdd: JVec::zeros(),
+        }
     }
 }
 
@@ -32,7 +36,11 @@ pub struct TaskReference {
 impl TaskReference {
     /// Standing still at `pose`.
     pub fn at_rest(pose: Isometry3<f64>) -> Self {
-        Self { pose, twist: Vector6::zeros(), accel: Vector6::zeros() }
+        Self {
+            pose,
+            twist: Vector6::zeros(),
+            accel: Vector6::zeros(),
+        }
     }
 }
 

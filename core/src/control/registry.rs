@@ -18,7 +18,9 @@ pub struct ControllerTable<const N: usize> {
 
 impl<const N: usize> Default for ControllerTable<N> {
     fn default() -> Self {
-        Self { entries: Vec::new() }
+        Self {
+            entries: Vec::new(),
+        }
     }
 }
 
@@ -45,6 +47,8 @@ impl<const N: usize> ControllerTable<N> {
     }
 
     pub fn get_mut(&mut self, index: usize) -> Option<&mut dyn Controller<N>> {
-        self.entries.get_mut(index).map(|e| e.controller.as_mut() as &mut dyn Controller<N>)
+        self.entries
+            .get_mut(index)
+            .map(|e| e.controller.as_mut() as &mut dyn Controller<N>)
     }
 }

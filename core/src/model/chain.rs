@@ -23,7 +23,11 @@ pub struct Inertial {
 
 impl Inertial {
     pub fn massless() -> Self {
-        Self { m: 0.0, r: Vector3::zeros(), i: Matrix3::zeros() }
+        Self {
+            m: 0.0,
+            r: Vector3::zeros(),
+            i: Matrix3::zeros(),
+        }
     }
 
     /// From the `[Ixx, Iyy, Izz, Ixy, Iyz, Ixz]` layout of the robot files.
@@ -51,7 +55,12 @@ pub struct Drive {
 }
 
 impl Drive {
-    pub const NONE: Drive = Drive { jm: 0.0, g: 1.0, b: 0.0, tc: [0.0, 0.0] };
+    pub const NONE: Drive = Drive {
+        jm: 0.0,
+        g: 1.0,
+        b: 0.0,
+        tc: [0.0, 0.0],
+    };
 
     /// Reflected motor inertia at the joint, `Jm G^2`.
     pub fn armature(&self) -> f64 {
@@ -120,7 +129,12 @@ impl Joint {
     }
 
     /// A joint moving about/along `axis` (frame `i-1`), followed by `fixed`.
-    pub fn new(kind: JointKind, axis: Vector3<f64>, fixed: Isometry3<f64>, inertial: Inertial) -> Self {
+    pub fn new(
+        kind: JointKind,
+        axis: Vector3<f64>,
+        fixed: Isometry3<f64>,
+        inertial: Inertial,
+    ) -> Self {
         Self {
             kind,
             axis: axis.normalize(),
@@ -259,6 +273,12 @@ impl<const N: usize> SerialChain<N> {
 
     /// Reflected motor inertia per joint (zero when rigid).
     pub fn armature(&self) -> JVec<N> {
-        JVec::from_fn(|i, _| if self.rigid { 0.0 } else { self.joints[i].drive.armature() })
+        JVec::from_fn(|i, _| {
+            if self.rigid {
+                0.0
+            } else {
+                self.joints[i].drive.armature()
+            }
+        })
     }
 }

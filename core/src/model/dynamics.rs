@@ -11,8 +11,8 @@
 
 use super::chain::SerialChain;
 use super::kinematics::KinematicState;
-use super::spatial::{cross_force, cross_motion, join, SpatialInertia};
 pub(crate) use super::linalg::solve_spd;
+use super::spatial::{cross_force, cross_motion, join, SpatialInertia};
 use super::{CycleTerms, JMat, JVec, JointLimits, RobotModel, SingularConditions, TaskSpace};
 use nalgebra::{Isometry3, Vector3, Vector6};
 
@@ -46,7 +46,11 @@ impl<const N: usize> SerialChain<N> {
     ) -> JVec<N> {
         let mut f = [Vector6::zeros(); N];
         let mut v = Vector6::zeros();
-        let mut a = if gravity { join(&Vector3::zeros(), &(-self.gravity)) } else { Vector6::zeros() };
+        let mut a = if gravity {
+            join(&Vector3::zeros(), &(-self.gravity))
+        } else {
+            Vector6::zeros()
+        };
         for i in 0..N {
             let s = &ks.axes[i];
             v += s * qd[i];
@@ -176,7 +180,8 @@ impl<const N: usize> RobotModel<N> for SerialChain<N> {
         let mut c = JMat::<N>::zeros();
         for m in (0..N).rev() {
             for l in 0..=m {
-                let b = inertias[m].apply(&sdot[l]) + cross_force(&v[m], &inertias[m].apply(&ks.axes[l]));
+                let b = inertias[m].apply(&sdot[l])
+                    + cross_force(&v[m], &inertias[m].apply(&ks.axes[l]));
                 suffix[l] += b;
             }
             // Row m, columns l <= m use max(m, l) = m; column m, rows k < m also use m.
@@ -251,9 +256,13 @@ mod tests {
 
     fn state(seed: u64) -> (JVec<6>, JVec<6>, JVec<6>) {
         // Small deterministic pseudo-random generator (no dev-dependency needed here).
-        let mut x = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        let mut x = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         let mut next = || {
-            x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             ((x >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
         };
         let q = JVec::<6>::from_fn(|_, _| 3.0 * next());
@@ -285,7 +294,11 @@ mod tests {
             let mdot: JMat<6> =
                 (robot.mass_matrix(&(q + qd * h)) - robot.mass_matrix(&(q - qd * h))) / (2.0 * h);
             let n = mdot - robot.coriolis_matrix(&q, &qd) * 2.0;
-            assert!((n + n.transpose()).norm() < 1e-7, "{}", (n + n.transpose()).norm());
+            assert!(
+                (n + n.transpose()).norm() < 1e-7,
+                "{}",
+                (n + n.transpose()).norm()
+            );
         }
     }
 

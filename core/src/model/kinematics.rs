@@ -20,17 +20,26 @@ pub(crate) struct Frame {
 
 impl Frame {
     fn from_isometry(iso: &Isometry3<f64>) -> Self {
-        Self { r: iso.rotation.to_rotation_matrix().into_inner(), p: iso.translation.vector }
+        Self {
+            r: iso.rotation.to_rotation_matrix().into_inner(),
+            p: iso.translation.vector,
+        }
     }
 
     #[inline(always)]
     fn compose(&self, r: &Matrix3<f64>, p: &Vector3<f64>) -> Frame {
-        Frame { r: self.r * r, p: self.p + self.r * p }
+        Frame {
+            r: self.r * r,
+            p: self.p + self.r * p,
+        }
     }
 
     pub fn to_isometry(self) -> Isometry3<f64> {
         let rot = Rotation3::from_matrix_unchecked(self.r);
-        Isometry3::from_parts(self.p.into(), nalgebra::UnitQuaternion::from_rotation_matrix(&rot))
+        Isometry3::from_parts(
+            self.p.into(),
+            nalgebra::UnitQuaternion::from_rotation_matrix(&rot),
+        )
     }
 }
 
@@ -47,7 +56,10 @@ pub(crate) struct KinematicState<const N: usize> {
 
 impl<const N: usize> SerialChain<N> {
     pub(crate) fn kinematic_state(&self, q: &JVec<N>) -> KinematicState<N> {
-        let identity = Frame { r: Matrix3::identity(), p: Vector3::zeros() };
+        let identity = Frame {
+            r: Matrix3::identity(),
+            p: Vector3::zeros(),
+        };
         let mut frames = [identity; N];
         let mut axes = [Vector6::zeros(); N];
         let mut parent = Frame::from_isometry(&self.base);

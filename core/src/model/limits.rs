@@ -16,7 +16,13 @@ impl<const N: usize> JointLimits<N> {
     /// No limits at all (infinite bounds).
     pub fn unlimited() -> Self {
         let inf = JVec::<N>::repeat(f64::INFINITY);
-        Self { q_min: -inf, q_max: inf, qd_max: inf, qdd_max: inf, tau_max: inf }
+        Self {
+            q_min: -inf,
+            q_max: inf,
+            qd_max: inf,
+            qdd_max: inf,
+            tau_max: inf,
+        }
     }
 
     /// Whether `q` lies inside the position limits.

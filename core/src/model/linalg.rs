@@ -16,7 +16,10 @@ pub fn solve_spd<const N: usize>(m: SMatrix<f64, N, N>, b: SVector<f64, N>) -> S
 
 /// Solve `A x = b` by Gaussian elimination with partial pivoting. Returns `None` when `A` is
 /// singular to working precision (a pivot below `1e-300` in magnitude or not finite).
-pub fn solve_lu<const N: usize>(mut a: SMatrix<f64, N, N>, mut b: SVector<f64, N>) -> Option<SVector<f64, N>> {
+pub fn solve_lu<const N: usize>(
+    mut a: SMatrix<f64, N, N>,
+    mut b: SVector<f64, N>,
+) -> Option<SVector<f64, N>> {
     for k in 0..N {
         let mut p = k;
         for i in k + 1..N {

@@ -12,37 +12,40 @@
 //!   built rigid ([`RobotModel::rigid`]).
 
 mod chain;
-mod kinematics;
+mod ddarm;
 mod dynamics;
+mod elbow2;
+mod hyriso;
+mod kinematics;
 mod limits;
 mod linalg;
+mod puma560;
+mod registry;
 mod robot_file;
 mod singular;
-mod spatial;
-mod puma560;
 mod soft_segment;
-mod hyriso;
-mod elbow2;
-mod ddarm;
-mod registry;
+mod spatial;
 
 pub use chain::{Dh, Drive, Inertial, Joint, JointKind, SerialChain, SingularFn};
-pub use limits::JointLimits;
-pub use linalg::{solve_lu, solve_spd};
-pub use robot_file::{RobotFile, RobotFileError};
-pub use singular::SingularConditions;
-pub use spatial::SpatialInertia;
-pub use puma560::{puma560, puma560_file, puma560_singular_conditions, PUMA560_TOML};
-pub use soft_segment::{half_chord, tip_position, HalfChord};
+pub use ddarm::{ddarm, ddarm_file, DDARM_TOML};
+pub use elbow2::{
+    elbow2, elbow2_estimated, elbow2_file, Elbow2Disturbance, ELBOW2_ESTIMATE_GAIN, ELBOW2_TOML,
+};
 pub use hyriso::{
     hyriso, hyriso_from, AugmentedCoordinate, AugmentedState, HybridRobot, Hyriso, HyrisoFile,
     HyrisoFileError, HyrisoParams, HYRISO_COORDINATES, HYRISO_TOML,
 };
-pub use elbow2::{elbow2, elbow2_estimated, elbow2_file, Elbow2Disturbance, ELBOW2_ESTIMATE_GAIN, ELBOW2_TOML};
-pub use ddarm::{ddarm, ddarm_file, DDARM_TOML};
+pub use limits::JointLimits;
+pub use linalg::{solve_lu, solve_spd};
+pub use puma560::{puma560, puma560_file, puma560_singular_conditions, PUMA560_TOML};
 pub use registry::{
-    joint_vector, robot_by_name, AnyRobot, AnyRobotFileError, RobotVisitor, UnknownRobotError, ROBOT_NAMES,
+    joint_vector, robot_by_name, AnyRobot, AnyRobotFileError, RobotVisitor, UnknownRobotError,
+    ROBOT_NAMES,
 };
+pub use robot_file::{RobotFile, RobotFileError};
+pub use singular::SingularConditions;
+pub use soft_segment::{half_chord, tip_position, HalfChord};
+pub use spatial::SpatialInertia;
 
 use nalgebra::{Isometry3, SMatrix, SVector, Vector6};
 

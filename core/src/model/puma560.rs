@@ -28,13 +28,20 @@ pub fn puma560_file() -> RobotFile {
 pub fn puma560_singular_conditions(chain: &SerialChain<6>, q: &JVec<6>) -> SingularConditions {
     let dh = |i: usize| chain.joints[i].dh.expect("puma560 joints are DH");
     let (a2, a3, d4) = (dh(1).a, dh(2).a, dh(3).d);
-    let (q2, q3, q5) = (q[1] + dh(1).offset, q[2] + dh(2).offset, q[4] + dh(4).offset);
+    let (q2, q3, q5) = (
+        q[1] + dh(1).offset,
+        q[2] + dh(2).offset,
+        q[4] + dh(4).offset,
+    );
     let (s3, c3) = q3.sin_cos();
     let (s23, c23) = (q2 + q3).sin_cos();
     let gamma_b = d4 * c3 + a3 * s3;
     let gamma_i = a2 * q2.cos() + a3 * c23 - d4 * s23;
     let gamma_w = q5.sin();
-    SingularConditions { names: &["boundary", "interior", "wrist"], values: [gamma_b, gamma_i, gamma_w] }
+    SingularConditions {
+        names: &["boundary", "interior", "wrist"],
+        values: [gamma_b, gamma_i, gamma_w],
+    }
 }
 
 #[cfg(test)]
@@ -50,19 +57,30 @@ mod tests {
         let g = robot.gravity(&qn);
         let expected = [0.0, 31.6399, 6.0351, 0.0, 0.0283, 0.0];
         for i in 0..6 {
-            assert!((g[i] - expected[i]).abs() < 5e-4, "joint {i}: {} vs {}", g[i], expected[i]);
+            assert!(
+                (g[i] - expected[i]).abs() < 5e-4,
+                "joint {i}: {} vs {}",
+                g[i],
+                expected[i]
+            );
         }
     }
 
     #[test]
     fn det_jacobian_factors_into_the_singular_conditions() {
         let robot = puma560();
-        for q in [[0.1, 0.7, -1.2, 0.3, 0.9, -0.4], [1.0, -0.3, 0.4, 2.0, -1.1, 0.5]] {
+        for q in [
+            [0.1, 0.7, -1.2, 0.3, 0.9, -0.4],
+            [1.0, -0.3, 0.4, 2.0, -1.1, 0.5],
+        ] {
             let q = JVec::<6>::from(q);
             let det = robot.jacobian(&q).determinant();
             let s = robot.singular_conditions(&q).values;
             let product = 0.4318 * s[0] * s[1] * s[2];
-            assert!((det.abs() - product.abs()).abs() < 1e-12, "{det} vs {product}");
+            assert!(
+                (det.abs() - product.abs()).abs() < 1e-12,
+                "{det} vs {product}"
+            );
         }
     }
 }

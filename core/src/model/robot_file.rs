@@ -19,11 +19,24 @@ pub enum RobotFileError {
     #[error("robot file: {0}")]
     Parse(String),
     #[error("robot file '{name}': has {found} links, this model needs {expected}")]
-    JointCount { name: String, expected: usize, found: usize },
+    JointCount {
+        name: String,
+        expected: usize,
+        found: usize,
+    },
     #[error("robot file '{name}': [limits] {field} has {found} values, expected {expected}")]
-    LimitCount { name: String, field: &'static str, expected: usize, found: usize },
+    LimitCount {
+        name: String,
+        field: &'static str,
+        expected: usize,
+        found: usize,
+    },
     #[error("robot file '{name}': link {link}: {what}")]
-    Invalid { name: String, link: usize, what: String },
+    Invalid {
+        name: String,
+        link: usize,
+        what: String,
+    },
     #[error("robot file: unknown task_space '{0}' (expected spatial, planar or planar_xy)")]
     TaskSpace(String),
 }
@@ -114,9 +127,19 @@ impl RobotFile {
         let joints: [Joint; N] = std::array::from_fn(|i| {
             let l = &self.links[i];
             Joint::revolute_dh(
-                Dh { a: l.a, d: l.d, alpha: l.alpha, offset: l.offset },
+                Dh {
+                    a: l.a,
+                    d: l.d,
+                    alpha: l.alpha,
+                    offset: l.offset,
+                },
                 Inertial::from_parts(l.m, l.r, l.inertia),
-                Drive { jm: l.jm, g: l.g, b: l.b, tc: l.tc },
+                Drive {
+                    jm: l.jm,
+                    g: l.g,
+                    b: l.b,
+                    tc: l.tc,
+                },
             )
         });
         for (i, l) in self.links.iter().enumerate() {
@@ -133,7 +156,7 @@ impl RobotFile {
                 return Err(self.invalid(i, "negative mass"));
             }
             if let Some([lo, hi]) = l.qlim {
-                if !(lo < hi) {
+                if lo.is_nan() || hi.is_nan() || lo >= hi {
                     return Err(self.invalid(i, "qlim must be [low, high] with low < high"));
                 }
                 limits.q_min[i] = lo;
@@ -154,7 +177,7 @@ impl RobotFile {
                         found: v.len(),
                     });
                 }
-                if let Some(i) = v.iter().position(|x| !(*x > 0.0)) {
+                if let Some(i) = v.iter().position(|x| x.is_nan() || *x <= 0.0) {
                     return Err(self.invalid(i, &format!("[limits] {field} must be positive")));
                 }
                 target.copy_from_slice(v);
@@ -166,12 +189,18 @@ impl RobotFile {
             Some("planar_xy") => TaskSpace::Planar { orientation: false },
             Some(other) => return Err(RobotFileError::TaskSpace(other.to_string())),
         };
-        Ok(SerialChain::new(self.name.clone(), joints, Vector3::from(self.gravity))
-            .with_limits(limits)
-            .with_task_space(task_space))
+        Ok(
+            SerialChain::new(self.name.clone(), joints, Vector3::from(self.gravity))
+                .with_limits(limits)
+                .with_task_space(task_space),
+        )
     }
 
     fn invalid(&self, link: usize, what: &str) -> RobotFileError {
-        RobotFileError::Invalid { name: self.name.clone(), link, what: what.to_string() }
+        RobotFileError::Invalid {
+            name: self.name.clone(),
+            link,
+            what: what.to_string(),
+        }
     }
 }

@@ -10,7 +10,10 @@ pub struct SingularConditions {
 }
 
 impl SingularConditions {
-    pub const NONE: SingularConditions = SingularConditions { names: &[], values: [f64::NAN; 3] };
+    pub const NONE: SingularConditions = SingularConditions {
+        names: &[],
+        values: [f64::NAN; 3],
+    };
 
     /// Number of conditions defined.
     pub fn len(&self) -> usize {

@@ -56,7 +56,11 @@ pub struct SpatialInertia {
 
 impl SpatialInertia {
     pub fn zero() -> Self {
-        Self { m: 0.0, h: Vector3::zeros(), i_o: Matrix3::zeros() }
+        Self {
+            m: 0.0,
+            h: Vector3::zeros(),
+            i_o: Matrix3::zeros(),
+        }
     }
 
     /// A body of mass `m` with centre of mass `c` and inertia `i_c` about its centre of mass,

@@ -47,15 +47,23 @@ pub fn tool_down() -> UnitQuaternion<f64> {
 /// Build a scenario by name for `model` (the PUMA 560).
 pub fn scenario(name: &str, model: &SerialChain<6>) -> Result<Scenario, ScenarioError> {
     if model.name() != "puma560" {
-        let name = SCENARIO_NAMES.iter().find(|n| **n == name).copied().unwrap_or("?");
-        return Err(ScenarioError::WrongModel { name, model: model.name().to_string() });
+        let name = SCENARIO_NAMES
+            .iter()
+            .find(|n| **n == name)
+            .copied()
+            .unwrap_or("?");
+        return Err(ScenarioError::WrongModel {
+            name,
+            model: model.name().to_string(),
+        });
     }
     match name {
         "tan2004-boundary" => boundary(model),
         "tan2004-interior-wrist" => Ok(interior_wrist()),
-        _ => {
-            Err(ScenarioError::Unknown { name: name.to_string(), known: SCENARIO_NAMES.join(", ") })
-        }
+        _ => Err(ScenarioError::Unknown {
+            name: name.to_string(),
+            known: SCENARIO_NAMES.join(", "),
+        }),
     }
 }
 
@@ -77,7 +85,10 @@ fn boundary(model: &SerialChain<6>) -> Result<Scenario, ScenarioError> {
     let q0 = dls_inverse_kinematics(model, &seed, &start, 1.0, 1e-3, 5000, 1e-14);
     let residual = pose_error(&start, &model.fk(&q0)).norm();
     if residual > 1e-8 {
-        return Err(ScenarioError::StartUnreachable { name: "tan2004-boundary", residual });
+        return Err(ScenarioError::StartUnreachable {
+            name: "tan2004-boundary",
+            residual,
+        });
     }
     Ok(Scenario {
         name: "tan2004-boundary",
@@ -86,7 +97,12 @@ fn boundary(model: &SerialChain<6>) -> Result<Scenario, ScenarioError> {
                       paper Fig. 4",
         duration: 7.0,
         q0,
-        path: ScenarioPath::new(&[Segment::Line { start, end, t0: 0.5, t1: 4.5 }]),
+        path: ScenarioPath::new(&[Segment::Line {
+            start,
+            end,
+            t0: 0.5,
+            t1: 4.5,
+        }]),
         params: Tan2004Params::default(),
     })
 }
@@ -113,8 +129,18 @@ fn interior_wrist() -> Scenario {
         duration: 15.0,
         q0: qa,
         path: ScenarioPath::new(&[
-            Segment::JointLine { qa, qb: q_star, t0: 0.0, t1: 8.0 },
-            Segment::JointLine { qa: q_star, qb, t0: 11.0, t1: 13.6 },
+            Segment::JointLine {
+                qa,
+                qb: q_star,
+                t0: 0.0,
+                t1: 8.0,
+            },
+            Segment::JointLine {
+                qa: q_star,
+                qb,
+                t0: 11.0,
+                t1: 13.6,
+            },
         ]),
         params: Tan2004Params::default(),
     }

@@ -25,10 +25,20 @@ pub fn quintic(t: f64, t0: f64, t1: f64) -> (f64, f64, f64) {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Segment {
     /// Straight line from `start` to `end` position at the constant orientation of `start`.
-    Line { start: Isometry3<f64>, end: Isometry3<f64>, t0: f64, t1: f64 },
+    Line {
+        start: Isometry3<f64>,
+        end: Isometry3<f64>,
+        t0: f64,
+        t1: f64,
+    },
     /// The task path traced by a straight joint-space line `qa -> qb`: `x_d = h(q(s(t)))`.
     /// Lets a scenario put a singular configuration on the path at a chosen time.
-    JointLine { qa: JVec<6>, qb: JVec<6>, t0: f64, t1: f64 },
+    JointLine {
+        qa: JVec<6>,
+        qb: JVec<6>,
+        t0: f64,
+        t1: f64,
+    },
 }
 
 impl Segment {
@@ -52,7 +62,11 @@ impl Segment {
                 let mut pose = *start;
                 pose.translation.vector += d * s;
                 let lin = |k: f64| Vector6::new(d.x * k, d.y * k, d.z * k, 0.0, 0.0, 0.0);
-                TaskReference { pose, twist: lin(ds), accel: lin(dds) }
+                TaskReference {
+                    pose,
+                    twist: lin(ds),
+                    accel: lin(dds),
+                }
             }
             Segment::JointLine { .. } => {
                 let r = self.joint_line_reference(t).expect("joint line");
@@ -66,7 +80,11 @@ impl Segment {
             Segment::JointLine { qa, qb, t0, t1 } => {
                 let (s, ds, dds) = quintic(t, *t0, *t1);
                 let d = qb - qa;
-                Some(JointReference { q: qa + d * s, qd: d * ds, qdd: d * dds })
+                Some(JointReference {
+                    q: qa + d * s,
+                    qd: d * ds,
+                    qdd: d * dds,
+                })
             }
             Segment::Line { .. } => None,
         }
@@ -94,7 +112,10 @@ impl ScenarioPath {
         );
         let mut all = [segments[0]; MAX_SEGMENTS];
         all[..segments.len()].copy_from_slice(segments);
-        Self { segments: all, count: segments.len() }
+        Self {
+            segments: all,
+            count: segments.len(),
+        }
     }
 
     pub fn segments(&self) -> &[Segment] {
@@ -103,7 +124,11 @@ impl ScenarioPath {
 
     /// The segment in force at `t`: the last one that has started (the first before any).
     pub fn active(&self, t: f64) -> &Segment {
-        self.segments().iter().rev().find(|s| s.t0() <= t).unwrap_or(&self.segments[0])
+        self.segments()
+            .iter()
+            .rev()
+            .find(|s| s.t0() <= t)
+            .unwrap_or(&self.segments[0])
     }
 
     /// End time of the whole motion, s.
@@ -133,8 +158,9 @@ impl ScenarioPath {
         let q = dls_inverse_kinematics(model, warm, &x.pose, 1.0, 1e-4, 50, 1e-12);
         *warm = q;
         let jac = model.jacobian(&q);
-        let damped =
-            (jac.transpose() * jac + JMat::<6>::identity() * 1e-4).cholesky().expect("SPD");
+        let damped = (jac.transpose() * jac + JMat::<6>::identity() * 1e-4)
+            .cholesky()
+            .expect("SPD");
         let qd = damped.solve(&(jac.transpose() * x.twist));
         let qdd = damped.solve(&(jac.transpose() * (x.accel - model.jdot_qd(&q, &qd))));
         JointReference { q, qd, qdd }
@@ -145,7 +171,9 @@ impl ScenarioPath {
         let seg = self.active(t);
         match (seg, joint_level) {
             (Segment::JointLine { qb, .. }, true) => Reference::Joint(JointReference::at_rest(*qb)),
-            _ => Reference::Task(TaskReference::at_rest(seg.task_reference(model, seg.t1()).pose)),
+            _ => Reference::Task(TaskReference::at_rest(
+                seg.task_reference(model, seg.t1()).pose,
+            )),
         }
     }
 }

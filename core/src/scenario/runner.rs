@@ -143,7 +143,10 @@ pub fn run_scenario<M: RobotModel<6>>(
             |_, _| {},
         ),
         ScenarioController::Joint => {
-            let gains = JointGains { kp: JVec::from(p.kp_q), kv: JVec::from(p.kv_q) };
+            let gains = JointGains {
+                kp: JVec::from(p.kp_q),
+                kv: JVec::from(p.kv_q),
+            };
             run_with(
                 scenario,
                 &mut JointComputedTorque::new(gains),
@@ -174,8 +177,12 @@ pub fn run_with<C: Controller<6>, M: RobotModel<6>>(
     let cycles = (duration / dt).round() as usize;
     let limits = *plant.limits();
     let joint_level = kind == ScenarioController::Joint;
-    let goal_position =
-        scenario.path.task_reference(nominal, scenario.path.end_time()).pose.translation.vector;
+    let goal_position = scenario
+        .path
+        .task_reference(nominal, scenario.path.end_time())
+        .pose
+        .translation
+        .vector;
 
     let mut state = PlantState::at_rest(scenario.q0);
     controller.reset(nominal, &state.q, &state.qd);
@@ -205,7 +212,9 @@ pub fn run_with<C: Controller<6>, M: RobotModel<6>>(
         let desired = scenario.path.task_reference(nominal, t).pose;
         let actual = plant.fk(&state.q);
         let (position_error, orientation_error) = error_norms(&desired, &actual);
-        let tau_applied = out.tau.zip_map(&limits.tau_max, |tau, max| tau.clamp(-max, max));
+        let tau_applied = out
+            .tau
+            .zip_map(&limits.tau_max, |tau, max| tau.clamp(-max, max));
         let sample = TraceSample {
             t,
             q: state.q.into(),
@@ -244,13 +253,33 @@ pub fn run_with<C: Controller<6>, M: RobotModel<6>>(
             ));
             break;
         }
-        integrate_period(plant, &FreeSpace, &mut state, &tau_applied, dt, config.substeps);
+        integrate_period(
+            plant,
+            &FreeSpace,
+            &mut state,
+            &tau_applied,
+            dt,
+            config.substeps,
+        );
     }
 
-    let metrics =
-        summarize(scenario, kind, duration, &trace, &limits.tau_max, goal_position, abort_reason);
+    let metrics = summarize(
+        scenario,
+        kind,
+        duration,
+        &trace,
+        &limits.tau_max,
+        goal_position,
+        abort_reason,
+    );
     let mu_delta = std::array::from_fn(|i| params.mu[i] + params.delta[i]);
-    ScenarioRun { metrics, trace, eps: params.eps, mu: params.mu, mu_delta }
+    ScenarioRun {
+        metrics,
+        trace,
+        eps: params.eps,
+        mu: params.mu,
+        mu_delta,
+    }
 }
 
 fn summarize(
@@ -333,8 +362,11 @@ fn summarize(
         m.max_orientation_error_rad = m.max_orientation_error_rad.max(s.orientation_error);
         sum_sq += s.position_error * s.position_error;
         let would_be = automaton.update(&gamma).region;
-        let region =
-            if s.diagnostics.region == Region::None { would_be } else { s.diagnostics.region };
+        let region = if s.diagnostics.region == Region::None {
+            would_be
+        } else {
+            s.diagnostics.region
+        };
         match region {
             Region::Omega2 => m.time_in_region_s.omega2 += dt,
             Region::Omega1 => m.time_in_region_s.omega1 += dt,
@@ -360,7 +392,10 @@ fn summarize(
     // Oscillation indicator: sign reversals of the velocity along the path direction in the
     // last second.
     let direction = {
-        let first = trace.first().map(|s| Vector3::from(s.x_des)).unwrap_or_default();
+        let first = trace
+            .first()
+            .map(|s| Vector3::from(s.x_des))
+            .unwrap_or_default();
         let d = goal_position - first;
         if d.norm() > 1e-9 {
             d.normalize()

@@ -19,7 +19,13 @@ pub struct PlantState<const N: usize> {
 
 impl<const N: usize> PlantState<N> {
     pub fn at_rest(q: JVec<N>) -> Self {
-        Self { t: 0.0, q, qd: JVec::zeros(), qdd: JVec::zeros(), wrench: Vector6::zeros() }
+        Self {
+            t: 0.0,
+            q,
+            qd: JVec::zeros(),
+            qdd: JVec::zeros(),
+            wrench: Vector6::zeros(),
+        }
     }
 }
 

@@ -45,7 +45,10 @@ pub fn damped_solve_pair<const N: usize>(
     }
     let normal = jac.transpose() * jac + JMat::<N>::identity() * lambda;
     match normal.cholesky() {
-        Some(chol) => (chol.solve(&(jac.transpose() * a)), chol.solve(&(jac.transpose() * b))),
+        Some(chol) => (
+            chol.solve(&(jac.transpose() * a)),
+            chol.solve(&(jac.transpose() * b)),
+        ),
         None => nan(),
     }
 }
@@ -151,8 +154,11 @@ impl<const N: usize> Controller<N> for DampedLeastSquares {
             &input.qd,
             &reference,
         );
-        let mode =
-            if decision.ms1 > 0.5 { ControlMode::DampedLeastSquares } else { ControlMode::Task };
+        let mode = if decision.ms1 > 0.5 {
+            ControlMode::DampedLeastSquares
+        } else {
+            ControlMode::Task
+        };
         ControlOutput {
             tau,
             diagnostics: ControlDiagnostics {

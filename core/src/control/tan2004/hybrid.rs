@@ -66,8 +66,10 @@ fn gains_vector<const N: usize>(values: &[f64; 6]) -> JVec<N> {
 
 impl<const N: usize> HybridController<N> {
     pub fn new(params: &Tan2004Params) -> Self {
-        let joint_gains =
-            JointGains { kp: gains_vector(&params.kp_q), kv: gains_vector(&params.kv_q) };
+        let joint_gains = JointGains {
+            kp: gains_vector(&params.kp_q),
+            kv: gains_vector(&params.kv_q),
+        };
         Self {
             params: *params,
             task_gains: TaskGains::from_params(params),
@@ -159,7 +161,9 @@ impl<const N: usize> Controller<N> for HybridController<N> {
                 self.replan_pending = false;
             }
             let r = self.replan.sample(input.t);
-            let tau = self.joint.torque(model, &input.q, &input.qd, &r.q, &r.qd, &r.qdd);
+            let tau = self
+                .joint
+                .torque(model, &input.q, &input.qd, &r.q, &r.qd, &r.qdd);
             return ControlOutput {
                 tau,
                 diagnostics: ControlDiagnostics {

@@ -85,7 +85,10 @@ mod tests {
     #[test]
     fn oplus_all_of_nothing_is_zero() {
         assert_eq!(MaxPlus::oplus_all([]), MaxPlus::ZERO);
-        assert_eq!(MaxPlus::oplus_all([MaxPlus(-1.0), MaxPlus(0.0), MaxPlus(1.0)]), MaxPlus(1.0));
+        assert_eq!(
+            MaxPlus::oplus_all([MaxPlus(-1.0), MaxPlus(0.0), MaxPlus(1.0)]),
+            MaxPlus(1.0)
+        );
     }
 
     #[test]

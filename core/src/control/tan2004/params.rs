@@ -104,9 +104,18 @@ impl Default for Tan2004Params {
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
 pub enum Tan2004ParamsError {
     #[error("tan2004 parameter {field}[{index}] = {value} must be finite and > 0")]
-    NotPositive { field: &'static str, index: usize, value: f64 },
+    NotPositive {
+        field: &'static str,
+        index: usize,
+        value: f64,
+    },
     #[error("tan2004 thresholds for condition {index}: need 0 < mu ({mu}) < mu + delta ({mu_delta}) <= eps ({eps})")]
-    ThresholdOrder { index: usize, mu: f64, mu_delta: f64, eps: f64 },
+    ThresholdOrder {
+        index: usize,
+        mu: f64,
+        mu_delta: f64,
+        eps: f64,
+    },
     #[error("tan2004 parameter {field} = {value} must lie in (0, 1]")]
     NotFraction { field: &'static str, value: f64 },
 }
@@ -117,7 +126,11 @@ impl Tan2004Params {
         let positive = |field: &'static str, values: &[f64]| {
             for (index, &value) in values.iter().enumerate() {
                 if !(value.is_finite() && value > 0.0) {
-                    return Err(Tan2004ParamsError::NotPositive { field, index, value });
+                    return Err(Tan2004ParamsError::NotPositive {
+                        field,
+                        index,
+                        value,
+                    });
                 }
             }
             Ok(())
@@ -137,19 +150,31 @@ impl Tan2004Params {
         positive("return_blend_time", &[self.return_blend_time])?;
         for (index, &value) in self.lambda_max.iter().enumerate() {
             if !(value.is_finite() && value >= 0.0) {
-                return Err(Tan2004ParamsError::NotPositive { field: "lambda_max", index, value });
+                return Err(Tan2004ParamsError::NotPositive {
+                    field: "lambda_max",
+                    index,
+                    value,
+                });
             }
         }
         for index in 0..3 {
             let (mu, eps) = (self.mu[index], self.eps[index]);
             let mu_delta = mu + self.delta[index];
             if mu_delta > eps {
-                return Err(Tan2004ParamsError::ThresholdOrder { index, mu, mu_delta, eps });
+                return Err(Tan2004ParamsError::ThresholdOrder {
+                    index,
+                    mu,
+                    mu_delta,
+                    eps,
+                });
             }
         }
         for (field, value) in [
             ("replan_velocity_fraction", self.replan_velocity_fraction),
-            ("replan_acceleration_fraction", self.replan_acceleration_fraction),
+            (
+                "replan_acceleration_fraction",
+                self.replan_acceleration_fraction,
+            ),
         ] {
             if !(value > 0.0 && value <= 1.0) {
                 return Err(Tan2004ParamsError::NotFraction { field, value });
@@ -177,7 +202,10 @@ mod tests {
 
     #[test]
     fn overlapping_dwell_region_is_rejected_by_name() {
-        let p = Tan2004Params { delta: [0.04, 0.1, 0.04], ..Default::default() };
+        let p = Tan2004Params {
+            delta: [0.04, 0.1, 0.04],
+            ..Default::default()
+        };
         let err = p.validate().unwrap_err();
         assert_eq!(
             err.to_string(),

@@ -117,10 +117,25 @@ impl JointProfile {
         let d1 = (peak * peak - v0n * v0n) / (2.0 * a1);
         let d3 = peak * peak / (2.0 * a_max);
         // Cruise time; a vanishing peak means the motion is a pure stop (no cruise).
-        let cruise = if peak > 1e-12 { ((d - d1 - d3) / peak).max(0.0) } else { 0.0 };
+        let cruise = if peak > 1e-12 {
+            ((d - d1 - d3) / peak).max(0.0)
+        } else {
+            0.0
+        };
         let t2 = t1 + cruise;
         let t3 = t2 + peak / a_max;
-        Self { start: p0, dir, v0: v0n, a1, peak, a_max, t1, t2, t3, target: p1 }
+        Self {
+            start: p0,
+            dir,
+            v0: v0n,
+            a1,
+            peak,
+            a_max,
+            t1,
+            t2,
+            t3,
+            target: p1,
+        }
     }
 
     /// Duration of the motion, s.
@@ -132,7 +147,11 @@ impl JointProfile {
     pub fn sample(&self, t: f64) -> (f64, f64, f64) {
         let t = t.max(0.0);
         let (p, v, a) = if t <= self.t1 {
-            (self.v0 * t + 0.5 * self.a1 * t * t, self.v0 + self.a1 * t, self.a1)
+            (
+                self.v0 * t + 0.5 * self.a1 * t * t,
+                self.v0 + self.a1 * t,
+                self.a1,
+            )
         } else {
             let p1 = self.v0 * self.t1 + 0.5 * self.a1 * self.t1 * self.t1;
             if t <= self.t2 {
@@ -168,7 +187,11 @@ impl<const N: usize> JointReplan<N> {
         for i in 0..N {
             profiles[i] = JointProfile::plan(q[i], 0.0, q[i], 1.0, 1.0);
         }
-        Self { t0, target: *q, profiles }
+        Self {
+            t0,
+            target: *q,
+            profiles,
+        }
     }
 
     /// Plan from `(q0, qd0)` at `t0` to rest at `target` under the given fractions of the
@@ -214,12 +237,21 @@ impl<const N: usize> JointReplan<N> {
             }
             profiles[i] = JointProfile::plan(q0[i], qd0[i], target[i], hi, a_max[i]);
         }
-        Self { t0, target: *target, profiles }
+        Self {
+            t0,
+            target: *target,
+            profiles,
+        }
     }
 
     /// Time at which the last joint comes to rest.
     pub fn end_time(&self) -> f64 {
-        self.t0 + self.profiles.iter().map(JointProfile::duration).fold(0.0, f64::max)
+        self.t0
+            + self
+                .profiles
+                .iter()
+                .map(JointProfile::duration)
+                .fold(0.0, f64::max)
     }
 
     /// The joint reference at absolute time `t`.
@@ -300,8 +332,11 @@ impl TaskReturn {
         let off = self.offset * h00 + self.rate * (big_t * h10);
         let off_d = self.offset * dh00 + self.rate * dh10;
         let off_dd = self.offset * ddh00 + self.rate * ddh10;
-        let (off_d, off_dd) =
-            if tau >= 1.0 { (Vector6::zeros(), Vector6::zeros()) } else { (off_d, off_dd) };
+        let (off_d, off_dd) = if tau >= 1.0 {
+            (Vector6::zeros(), Vector6::zeros())
+        } else {
+            (off_d, off_dd)
+        };
         let position = reference.pose.translation.vector + off.fixed_rows::<3>(0);
         let rotation = UnitQuaternion::from_scaled_axis(Vector3::new(off[3], off[4], off[5]))
             * reference.pose.rotation;
@@ -320,15 +355,24 @@ mod tests {
     fn check_profile(p0: f64, v0: f64, p1: f64, v_max: f64, a_max: f64) {
         let prof = JointProfile::plan(p0, v0, p1, v_max, a_max);
         let (p, v, _) = prof.sample(0.0);
-        assert!((p - p0).abs() < 1e-12 && (v - v0).abs() < 1e-12, "start of {prof:?}");
+        assert!(
+            (p - p0).abs() < 1e-12 && (v - v0).abs() < 1e-12,
+            "start of {prof:?}"
+        );
         let (p, v, a) = prof.sample(prof.duration() + 1e-9);
-        assert!((p - p1).abs() < 1e-9 && v == 0.0 && a == 0.0, "end of {prof:?}");
+        assert!(
+            (p - p1).abs() < 1e-9 && v == 0.0 && a == 0.0,
+            "end of {prof:?}"
+        );
         let dt = 1e-4;
         let steps = (prof.duration() / dt).ceil() as usize + 2;
         let mut prev = prof.sample(0.0);
         for k in 1..steps {
             let s = prof.sample(k as f64 * dt);
-            assert!(s.1.abs() <= v_max.max(v0.abs()) + 1e-9, "velocity {s:?} in {prof:?}");
+            assert!(
+                s.1.abs() <= v_max.max(v0.abs()) + 1e-9,
+                "velocity {s:?} in {prof:?}"
+            );
             assert!(s.2.abs() <= a_max + 1e-9);
             // Position and velocity are continuous (velocity integrates acceleration).
             assert!((s.0 - prev.0).abs() <= v_max.max(v0.abs()) * dt + 1e-9);

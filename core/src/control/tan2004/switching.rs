@@ -87,9 +87,15 @@ impl Switching {
         let mut lambda = zero;
         for k in 0..3 {
             // A missing condition (NaN) never selects a singular region.
-            let g = if gamma[k].is_nan() { f64::INFINITY } else { gamma[k].abs() };
+            let g = if gamma[k].is_nan() {
+                f64::INFINITY
+            } else {
+                gamma[k].abs()
+            };
             ms1 = ms1.oplus(MaxPlus::sgn(self.eps[k] - g)).oplus(zero);
-            let stay = prev.times(MaxPlus::sgn(self.mu[k] + self.delta[k] - g)).oplus(zero);
+            let stay = prev
+                .times(MaxPlus::sgn(self.mu[k] + self.delta[k] - g))
+                .oplus(zero);
             let enter = MaxPlus::sgn(self.mu[k] - g).oplus(zero);
             ms2 = ms2.oplus(stay).oplus(enter);
             let lambda_k = self.lambda_max[k] * (1.0 - g / self.gamma_min[k]);
@@ -103,7 +109,12 @@ impl Switching {
         } else {
             Region::Omega0
         };
-        SwitchDecision { ms1, ms2, lambda: lambda.value() * ms1, region }
+        SwitchDecision {
+            ms1,
+            ms2,
+            lambda: lambda.value() * ms1,
+            region,
+        }
     }
 
     /// Evaluate and remember ms2 for the next period.

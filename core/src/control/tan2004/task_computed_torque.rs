@@ -31,7 +31,10 @@ pub struct TaskGains {
 impl TaskGains {
     /// KPx and KVx of the paper (from the parameters).
     pub fn from_params(params: &Tan2004Params) -> Self {
-        Self { kp: Vector6::from(params.kp_x), kv: Vector6::from(params.kv_x) }
+        Self {
+            kp: Vector6::from(params.kp_x),
+            kv: Vector6::from(params.kv_x),
+        }
     }
 }
 
@@ -82,9 +85,13 @@ pub fn solve_jacobian<const N: usize>(jac: &Jacobian<N>, a: &Vector6<f64>) -> Op
     if N == 6 {
         let square = Matrix6::from_fn(|r, c| jac[(r, c)]);
         let x = square.lu().solve(a)?;
-        x.iter().all(|v| v.is_finite()).then(|| JVec::<N>::from_fn(|r, _| x[r]))
+        x.iter()
+            .all(|v| v.is_finite())
+            .then(|| JVec::<N>::from_fn(|r, _| x[r]))
     } else {
-        (jac.transpose() * jac).cholesky().map(|c| c.solve(&(jac.transpose() * a)))
+        (jac.transpose() * jac)
+            .cholesky()
+            .map(|c| c.solve(&(jac.transpose() * a)))
     }
 }
 
@@ -98,10 +105,18 @@ pub fn solve_jacobian_pair<const N: usize>(
         let lu = Matrix6::from_fn(|r, c| jac[(r, c)]).lu();
         let (x, y) = (lu.solve(a)?, lu.solve(b)?);
         let finite = x.iter().chain(y.iter()).all(|v| v.is_finite());
-        finite.then(|| (JVec::<N>::from_fn(|r, _| x[r]), JVec::<N>::from_fn(|r, _| y[r])))
+        finite.then(|| {
+            (
+                JVec::<N>::from_fn(|r, _| x[r]),
+                JVec::<N>::from_fn(|r, _| y[r]),
+            )
+        })
     } else {
         let chol = (jac.transpose() * jac).cholesky()?;
-        Some((chol.solve(&(jac.transpose() * a)), chol.solve(&(jac.transpose() * b))))
+        Some((
+            chol.solve(&(jac.transpose() * a)),
+            chol.solve(&(jac.transpose() * b)),
+        ))
     }
 }
 
@@ -114,7 +129,9 @@ pub struct TaskComputedTorque {
 
 impl TaskComputedTorque {
     pub fn new(params: &Tan2004Params) -> Self {
-        Self { gains: TaskGains::from_params(params) }
+        Self {
+            gains: TaskGains::from_params(params),
+        }
     }
 }
 
@@ -175,8 +192,13 @@ mod tests {
 
     #[test]
     fn square_solve_inverts_the_jacobian() {
-        let jac =
-            Jacobian::<6>::from_fn(|r, c| if r == c { 2.0 } else { 0.1 * (r as f64 - c as f64) });
+        let jac = Jacobian::<6>::from_fn(|r, c| {
+            if r == c {
+                2.0
+            } else {
+                0.1 * (r as f64 - c as f64)
+            }
+        });
         let x = JVec::<6>::from_fn(|r, _| r as f64 - 2.5);
         let a = jac * x;
         let y = solve_jacobian(&jac, &a).unwrap();
