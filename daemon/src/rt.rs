@@ -107,3 +107,19 @@ pub fn setup_realtime(cpu: i32, priority: i32, mlock: bool) -> RtReport {
         mlocked,
     }
 }
+
+/// Nice value for the calling thread (Linux keeps nice per thread). Background threads that
+/// share the housekeeping core with the plant (the recorder compressing a chunk) run at a
+/// positive nice so that the plant's 1 ms answer is not delayed behind them.
+pub fn set_current_thread_nice(nice: i32) -> Result<(), String> {
+    // SAFETY: gettid has no preconditions; setpriority with PRIO_PROCESS and a thread id
+    // changes only that thread's nice value.
+    let rc = unsafe {
+        let tid = libc::syscall(libc::SYS_gettid) as libc::id_t;
+        libc::setpriority(libc::PRIO_PROCESS, tid, nice)
+    };
+    if rc != 0 {
+        return Err(errno_text());
+    }
+    Ok(())
+}

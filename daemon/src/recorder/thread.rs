@@ -29,6 +29,11 @@ pub trait FileFactory: Send {
     fn create(&mut self, path: &Path) -> io::Result<Box<dyn RecordingSink>>;
 }
 
+/// Nice value of the recorder thread: it shares the housekeeping core with the plant and
+/// compresses a chunk every 500 ms; at nice 0 that burst delayed plant answers by several
+/// periods on a 2-core machine (seen as spurious `plant_lost`).
+const RECORDER_NICE: i32 = 10;
+
 /// Creates each file new (never overwrites).
 pub struct CreateNew;
 
@@ -196,6 +201,9 @@ impl Recorder {
             .spawn(move || {
                 if let Err(e) = crate::rt::pin_current_thread(cpu) {
                     tracing::warn!("recorder thread: not pinned: {e}");
+                }
+                if let Err(e) = crate::rt::set_current_thread_nice(RECORDER_NICE) {
+                    tracing::warn!("recorder thread: nice {RECORDER_NICE} not applied: {e}");
                 }
                 state.run(cmd_rx, ev_rx)
             })
