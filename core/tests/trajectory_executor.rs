@@ -1,13 +1,13 @@
 //! The executor's behaviour in closed loop: PUMA 560 plant (RK4, armature and friction) under
 //! the joint computed-torque controller with the Tan 2004 gains, 1 kHz, as in the daemon.
 //!
-//! Torque steps are measured on the torque *without* the controller's Coulomb-friction
-//! feedforward `F(qd_d)`: that term flips by `2 Tc` (24.7 N m on PUMA joint 1) whenever the
-//! desired velocity changes sign or leaves zero, by design of the controller and whatever the
-//! reference; everything else in the torque follows the reference continuously.
+//! Torque steps are measured on the full command torque. (Until the controllers ramped their
+//! Coulomb feedforward through zero velocity, `control::friction_at_reference`, these tests
+//! had to subtract it: it flipped by `2 Tc`, 24.7 N m on PUMA joint 1, whenever the desired
+//! velocity changed sign.)
 //!
 //! Bounds stated here (and in docs/protocol.md):
-//! - preemption: the largest change of any joint torque (less friction feedforward) between
+//! - preemption: the largest change of any joint torque between
 //!   consecutive cycles around the preemption stays below 1 N m (without the blend, the same
 //!   preemption steps it by tens of N m, shown by the naive run);
 //! - cancel and hold: the reference decelerates within `stop_limit_fraction` of the
@@ -75,12 +75,7 @@ impl Rig {
             goal: out.goal,
         };
         let tau_command = self.controller.step(&self.model, &input).tau;
-        let qd_desired = match out.reference {
-            Reference::Joint(j) => j.qd,
-            Reference::Task(_) => JVec::zeros(),
-        };
-        // The command less its Coulomb-friction feedforward (see the module docs).
-        let tau = tau_command + self.model.friction(&self.plant.q, &qd_desired);
+        let tau = tau_command;
         if let Some(prev) = self.last_tau {
             self.max_step = self.max_step.max((tau - prev).amax());
         }

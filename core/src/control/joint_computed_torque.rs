@@ -36,7 +36,8 @@ impl JointGains<6> {
 ///
 /// Friction is compensated at the *desired* velocity, not the measured one: the PUMA's
 /// Coulomb friction reflected through the gears is up to 25 N m, and switching it on the sign
-/// of a noisy measured velocity chatters at rest. With a task-space reference (this controller
+/// of a noisy measured velocity chatters at rest; the Coulomb step is also ramped over
+/// +-[`super::FRICTION_BLEND_VELOCITY`] ([`super::friction_at_reference`]). With a task-space reference (this controller
 /// only tracks joint references) it holds the position captured at [`Controller::reset`].
 #[derive(Clone, Copy, Debug)]
 pub struct JointComputedTorque<const N: usize> {
@@ -66,7 +67,8 @@ impl<const N: usize> JointComputedTorque<N> {
         let ed = qd_d - qd;
         let qdd_cmd = qdd_d + self.gains.kv.component_mul(&ed) + self.gains.kp.component_mul(&e);
         let terms_mass = model.mass_matrix(q);
-        terms_mass * qdd_cmd + model.coriolis(q, qd) + model.gravity(q) - model.friction(q, qd_d)
+        terms_mass * qdd_cmd + model.coriolis(q, qd) + model.gravity(q)
+            - super::friction_at_reference(model, q, qd_d)
     }
 }
 

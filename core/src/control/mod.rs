@@ -6,6 +6,7 @@
 //! controller value can run against the nominal model live and a perturbed one in tests.
 
 mod diagnostics;
+mod friction_compensation;
 mod hold;
 mod joint_computed_torque;
 mod reference;
@@ -13,6 +14,7 @@ pub mod registry;
 pub mod tan2004;
 
 pub use diagnostics::{ControlDiagnostics, ControlMode, Region};
+pub use friction_compensation::{friction_at_reference, FRICTION_BLEND_VELOCITY};
 pub use hold::{Hold, HoldGains};
 pub use joint_computed_torque::{JointComputedTorque, JointGains};
 pub use reference::{JointReference, Reference, TaskReference};

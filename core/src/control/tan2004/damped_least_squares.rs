@@ -105,7 +105,8 @@ pub fn dls_torque<const N: usize>(
     let (a, e1) = task_acceleration(terms, qd, reference, gains);
     let lambda = damping(params, decision, &terms.jacobian) * decision.ms1;
     let (qdd, qd_des) = damped_solve_pair(&terms.jacobian, lambda, &a, &reference.twist);
-    let tau = terms.mass * qdd + terms.coriolis + terms.gravity - model.friction(q, &qd_des);
+    let tau = terms.mass * qdd + terms.coriolis + terms.gravity
+        - crate::control::friction_at_reference(model, q, &qd_des);
     (tau, lambda, e1.fixed_rows::<3>(0).norm())
 }
 

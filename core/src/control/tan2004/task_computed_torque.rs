@@ -152,8 +152,8 @@ impl<const N: usize> Controller<N> for TaskComputedTorque {
         let nan = JVec::repeat(f64::NAN);
         let (qdd, qd_des) =
             solve_jacobian_pair(&terms.jacobian, &a, &reference.twist).unwrap_or((nan, nan));
-        let tau =
-            terms.mass * qdd + terms.coriolis + terms.gravity - model.friction(&input.q, &qd_des);
+        let tau = terms.mass * qdd + terms.coriolis + terms.gravity
+            - crate::control::friction_at_reference(model, &input.q, &qd_des);
         let sc = model.singular_conditions(&input.q);
         ControlOutput {
             tau,
