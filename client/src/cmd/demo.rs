@@ -247,12 +247,19 @@ pub fn run(args: &DemoArgs, instance: &str) -> Result<ExitCode> {
             &out.join("armd-plant.log"),
         )?;
         std::fs::create_dir_all(&recordings)?;
-        // On a small VM the stepped plant occasionally misses 5 consecutive 1 ms periods (the
-        // default `plant_lost_after`) while the recorder compresses a chunk on the same core;
-        // the demo tolerates 50 ms before declaring the plant lost (missing samples are still
-        // counted and printed in the summary).
+        // Two settings differ from the daemon's defaults, both for this demonstration:
+        // - plant_lost_after = 20 (default 5): on a small shared VM the plant's core is
+        //   occasionally stalled for 5-10 ms (cyclictest shows multi-millisecond maxima there);
+        //   20 ms matches the plant's own brake timeout. Missing samples are still counted and
+        //   printed in the summary.
+        // - goal_tolerance_m = 0.025 (default 0.01): the line ends 3.5 mm short of full stretch,
+        //   inside the damped-least-squares region, where the hybrid controller tracks only
+        //   approximately by design (Tan 2004, Section 3); the final error is printed.
         let config = out.join("armd-demo.toml");
-        std::fs::write(&config, "[loop]\nplant_lost_after = 50\n")?;
+        std::fs::write(
+            &config,
+            "[loop]\nplant_lost_after = 20\n\n[executor]\ngoal_tolerance_m = 0.025\n",
+        )?;
         let mut armd = vec![
             "--instance".to_string(),
             instance.into(),
@@ -261,21 +268,8 @@ pub fn run(args: &DemoArgs, instance: &str) -> Result<ExitCode> {
             "--config".into(),
             config.display().to_string(),
         ];
-        let with_record = {
-            let mut a = armd.clone();
-            a.extend(["--record".to_string(), recordings.display().to_string()]);
-            a
-        };
-        children.spawn("armd", &with_record, &out.join("armd.log"))?;
-        std::thread::sleep(Duration::from_millis(500));
-        if let Some((_, c)) = children.0.last_mut() {
-            if let Ok(Some(_)) = c.try_wait() {
-                // This build's daemon cannot record from the command line: run without.
-                children.0.pop();
-                armd.truncate(6);
-                children.spawn("armd", &armd, &out.join("armd.log"))?;
-            }
-        }
+        armd.extend(["--record".to_string(), recordings.display().to_string()]);
+        children.spawn("armd", &armd, &out.join("armd.log"))?;
         if running_status(instance, Duration::from_secs(15)).is_none() {
             let log = std::fs::read_to_string(out.join("armd.log")).unwrap_or_default();
             bail!("armd did not start controlling the plant within 15 s; its log:\n{log}");
