@@ -63,6 +63,9 @@ pub fn live_node_pid(name: &str) -> Option<u32> {
     found
 }
 
+/// Fast mode spins this long for the plant's answer before blocking on its event.
+const FAST_SPIN_NS: u64 = 200_000;
+
 impl DaemonLink {
     pub fn open(instance: &str) -> Result<Self> {
         let name = format!("armd-{instance}-loop");
@@ -154,6 +157,15 @@ impl DaemonLink {
                     newest: None,
                     count: total.count,
                 };
+            }
+            if now - start < FAST_SPIN_NS {
+                // Spin before blocking: the plant answers within tens of microseconds, and a
+                // blocking wait adds a scheduler wake-up per simulated period (fast mode ran
+                // at ~11x real time with blocking waits alone on an idle 2-core VM).
+                if !self.state_sub.has_samples().unwrap_or(true) {
+                    std::hint::spin_loop();
+                }
+                continue;
             }
             // SAFETY: the descriptor belongs to the listener, which outlives this call.
             let fd = unsafe { self.state_listener.file_descriptor().native_handle() };

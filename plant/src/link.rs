@@ -97,10 +97,26 @@ impl PlantLink {
     }
 
     /// Wait up to `timeout` for a command event (consumed).
-    pub fn wait_for_command(&self, timeout: Duration) -> Result<()> {
+    pub fn wait_for_command(&self, timeout: Duration, spin: Duration) -> Result<()> {
+        // Spin first when the daemon answers fast (fast mode): a blocking wait costs two
+        // scheduler wake-ups per simulated period, which bounded fast mode at ~11x real time on
+        // an idle 2-core VM. The spin is bounded, and the caller only asks for it when the
+        // previous command came within the spin window.
+        let spin_ns = spin.min(timeout).as_nanos() as u64;
+        if spin_ns > 0 {
+            let start = crate::clock::monotonic_ns();
+            while crate::clock::monotonic_ns() - start < spin_ns {
+                if self.command_sub.has_samples().unwrap_or(false) {
+                    let _ = self.command_listener.try_wait(|_| {});
+                    return Ok(());
+                }
+                std::hint::spin_loop();
+            }
+        }
+        let rest = timeout.as_nanos() as u64 - spin_ns;
         // SAFETY: the descriptor belongs to the listener, which outlives this call.
         let fd = unsafe { self.command_listener.file_descriptor().native_handle() };
-        if crate::clock::wait_readable(fd, timeout.as_nanos() as u64) {
+        if crate::clock::wait_readable(fd, rest) {
             self.command_listener
                 .try_wait(|_| {})
                 .context("consuming a command event")?;

@@ -102,6 +102,10 @@ pub fn run<const N: usize>(mut plant: SimPlant<N>, cfg: &PlantConfig) -> Result<
     let mut exit_reason = "signal";
     // Wall time of the last accepted command, for the brake log line.
     let mut last_command_wall = monotonic_ns();
+    // Time from publishing a state to receiving the next command: short in fast mode (the
+    // daemon answers at once), about a period in realtime mode. Decides whether to spin.
+    let mut last_published_ns = monotonic_ns();
+    let mut last_answer_gap_ns = u64::MAX;
     while !terminate_requested() {
         if let Some(limit) = exit_after_ns {
             if (plant.state().t * 1e9) as u64 >= limit {
@@ -143,7 +147,12 @@ pub fn run<const N: usize>(mut plant: SimPlant<N>, cfg: &PlantConfig) -> Result<
         }
         // Stepped: wait for a command, but no longer than the next tick of our own clock.
         if now < next_tick {
-            link.wait_for_command(Duration::from_nanos(next_tick - now))?;
+            let spin = if last_answer_gap_ns < SPIN_WINDOW_NS {
+                Duration::from_nanos(SPIN_WINDOW_NS)
+            } else {
+                Duration::ZERO
+            };
+            link.wait_for_command(Duration::from_nanos(next_tick - now), spin)?;
         }
         match link.newest_command()? {
             Some(cmd) => {
@@ -154,8 +163,10 @@ pub fn run<const N: usize>(mut plant: SimPlant<N>, cfg: &PlantConfig) -> Result<
                         if was_braking {
                             tracing::info!(seq = cmd.seq, "commands resumed: brake released");
                         }
+                        last_answer_gap_ns = monotonic_ns().saturating_sub(last_published_ns);
                         plant.advance();
                         publication.publish(&link, &plant.sample(false))?;
+                        last_published_ns = monotonic_ns();
                     }
                     Err(e) => tracing::warn!("refused command {}: {e}", cmd.seq),
                 }
@@ -184,6 +195,10 @@ pub fn run<const N: usize>(mut plant: SimPlant<N>, cfg: &PlantConfig) -> Result<
     tracing::info!(reason = exit_reason, "plant stopping");
     Ok(())
 }
+
+/// A daemon that answers a published state within this window is driving the plant faster
+/// than real time; the plant then spins up to this long for the next command before blocking.
+const SPIN_WINDOW_NS: u64 = 200_000;
 
 fn log_brake<const N: usize>(plant: &SimPlant<N>, cfg: &PlantConfig, last_command_wall_ns: u64) {
     tracing::warn!(
