@@ -76,6 +76,8 @@ pub struct ControlLoop<const N: usize> {
     last_torque_step: f64,
     command: TorqueCommand,
     record: CycleRecord,
+    /// The active controller was reset this cycle before its step (`FLAG_CONTROLLER_RESET`).
+    reset_this_cycle: bool,
     stopping: bool,
     mode: u8,
     rt_active: bool,
@@ -120,6 +122,7 @@ impl<const N: usize> ControlLoop<N> {
             last_torque_step: 0.0,
             command: TorqueCommand::zeroed(N),
             record: CycleRecord::default(),
+            reset_this_cycle: false,
             stopping: false,
             mode: setup.mode,
             rt_active: setup.rt_active,
@@ -192,6 +195,7 @@ impl<const N: usize> ControlLoop<N> {
         self.give_back(old);
         if let Some(c) = self.controllers.get_mut(self.active) {
             c.reset(self.model.as_ref(), &q, &qd);
+            self.reset_this_cycle = true;
         }
     }
 
@@ -203,6 +207,7 @@ impl<const N: usize> ControlLoop<N> {
         self.active = index;
         if let Some(c) = self.controllers.get_mut(index) {
             c.reset(self.model.as_ref(), &q, &qd);
+            self.reset_this_cycle = true;
         }
         let name = armd_core::wire::from_wire_name(&self.controller_names[index.min(31)]);
         self.motion
@@ -245,6 +250,7 @@ impl<const N: usize> ControlLoop<N> {
                     let qd = self.qd();
                     if let Some(c) = self.controllers.get_mut(self.active) {
                         c.reset(self.model.as_ref(), &q, &qd);
+                        self.reset_this_cycle = true;
                     }
                 }
                 LoopCommand::SwitchController(i) => self.switch_controller(i, t),
@@ -272,6 +278,7 @@ impl<const N: usize> ControlLoop<N> {
     ) -> Option<&TorqueCommand> {
         // 1. Bookkeeping of the plant sample.
         let mut got_state = false;
+        self.reset_this_cycle = false;
         if let Some(s) = fresh {
             match s.validate(N) {
                 Err(_) => {
@@ -334,7 +341,7 @@ impl<const N: usize> ControlLoop<N> {
         let (q, qd) = (self.q(), self.qd());
         let mut flags = 0u32;
         let mut record_flags = 0u32;
-        let (tau_controller, tau, reference, diagnostics) = if got_state {
+        let (tau_controller, tau, reference, goal, diagnostics) = if got_state {
             let (reference, goal) = self.motion.sample(t, &q);
             let retired = self.motion.take_retired();
             self.give_back(retired);
@@ -393,14 +400,17 @@ impl<const N: usize> ControlLoop<N> {
                 self.stats.rate_limited_cycles += 1;
                 record_flags |= CycleRecord::FLAG_TORQUE_RATE_LIMITED;
             }
-            (out.tau, tau, reference, diagnostics)
+            (out.tau, tau, reference, goal, diagnostics)
         } else {
             flags |= TorqueCommand::FLAG_STALE;
             record_flags |= CycleRecord::FLAG_STALE_STATE;
             let tau = *self.guard.previous();
-            let (reference, _) = self.motion.sample(t, &q);
-            (tau, tau, reference, ControlDiagnostics::default())
+            let (reference, goal) = self.motion.sample(t, &q);
+            (tau, tau, reference, goal, ControlDiagnostics::default())
         };
+        if self.reset_this_cycle {
+            record_flags |= CycleRecord::FLAG_CONTROLLER_RESET;
+        }
         if self.faults.contains(Fault::PlantLost) || self.faults.contains(Fault::NonFiniteTorque) {
             flags |= TorqueCommand::FLAG_FAULT_HOLD;
             record_flags |= CycleRecord::FLAG_FAULT_HOLD;
@@ -430,6 +440,7 @@ impl<const N: usize> ControlLoop<N> {
             &q,
             &qd,
             &reference,
+            &goal,
             &tau_controller,
             &tau,
             diagnostics,
@@ -445,6 +456,7 @@ impl<const N: usize> ControlLoop<N> {
         q: &JVec<N>,
         qd: &JVec<N>,
         reference: &Reference<N>,
+        goal: &Reference<N>,
         tau_controller: &JVec<N>,
         tau: &JVec<N>,
         diagnostics: ControlDiagnostics,
@@ -464,11 +476,38 @@ impl<const N: usize> ControlLoop<N> {
                 r.q_des = to_wire_array(j.q.as_slice());
                 r.qd_des = to_wire_array(j.qd.as_slice());
                 r.qdd_des = to_wire_array(j.qdd.as_slice());
+                r.task_twist_des = [f64::NAN; 6];
+                r.task_accel_des = [f64::NAN; 6];
             }
-            Reference::Task(_) => {
+            Reference::Task(t) => {
                 r.q_des = [f64::NAN; MAX_DOF];
                 r.qd_des = [f64::NAN; MAX_DOF];
                 r.qdd_des = [f64::NAN; MAX_DOF];
+                r.task_twist_des = vec6(&t.twist);
+                r.task_accel_des = vec6(&t.accel);
+                // The task pose is a controller input: recorded even without FK poses.
+                write_pose(&t.pose, &mut r.ee_position_des, &mut r.ee_orientation_des);
+            }
+        }
+        match goal {
+            Reference::Joint(j) => {
+                r.goal_kind = CycleRecord::GOAL_JOINT;
+                r.goal_q = to_wire_array(j.q.as_slice());
+                r.goal_qd = to_wire_array(j.qd.as_slice());
+                r.goal_qdd = to_wire_array(j.qdd.as_slice());
+                r.goal_position = [f64::NAN; 3];
+                r.goal_orientation = [f64::NAN; 4];
+                r.goal_twist = [f64::NAN; 6];
+                r.goal_accel = [f64::NAN; 6];
+            }
+            Reference::Task(t) => {
+                r.goal_kind = CycleRecord::GOAL_TASK;
+                r.goal_q = [f64::NAN; MAX_DOF];
+                r.goal_qd = [f64::NAN; MAX_DOF];
+                r.goal_qdd = [f64::NAN; MAX_DOF];
+                write_pose(&t.pose, &mut r.goal_position, &mut r.goal_orientation);
+                r.goal_twist = vec6(&t.twist);
+                r.goal_accel = vec6(&t.accel);
             }
         }
         r.tau_controller = to_wire_array(tau_controller.as_slice());
@@ -476,11 +515,10 @@ impl<const N: usize> ControlLoop<N> {
         if self.record_poses {
             let pose = self.model.fk(q);
             write_pose(&pose, &mut r.ee_position, &mut r.ee_orientation);
-            let desired = match reference {
-                Reference::Joint(j) => self.model.fk(&j.q),
-                Reference::Task(t) => t.pose,
-            };
-            write_pose(&desired, &mut r.ee_position_des, &mut r.ee_orientation_des);
+            if let Reference::Joint(j) = reference {
+                let desired = self.model.fk(&j.q);
+                write_pose(&desired, &mut r.ee_position_des, &mut r.ee_orientation_des);
+            }
         }
         let _ = qd;
         r.wrench = self.last.wrench;
@@ -544,6 +582,10 @@ impl<const N: usize> ControlLoop<N> {
 /// `to_wire_name` without a heap: names are short ASCII.
 fn to_wire_name_static(name: &str) -> [u8; 16] {
     to_wire_name(name)
+}
+
+fn vec6(v: &Vector6<f64>) -> [f64; 6] {
+    [v[0], v[1], v[2], v[3], v[4], v[5]]
 }
 
 fn write_pose(pose: &Isometry3<f64>, p: &mut [f64; 3], o: &mut [f64; 4]) {

@@ -278,4 +278,9 @@ impl<'a> CdrReader<'a> {
     pub fn position(&self) -> usize {
         self.pos
     }
+
+    /// Whether every byte has been read (messages from older schemas end early).
+    pub fn at_end(&self) -> bool {
+        self.pos >= self.data.len()
+    }
 }

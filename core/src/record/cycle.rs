@@ -22,6 +22,22 @@ pub struct CycleRecord {
     pub q_des: [f64; MAX_DOF],
     pub qd_des: [f64; MAX_DOF],
     pub qdd_des: [f64; MAX_DOF],
+    /// Desired task twist `[v; omega]` (m/s, rad/s) and acceleration `[a; alpha]` (m/s^2,
+    /// rad/s^2) of a task-space reference (NaN for joint-space references). The desired
+    /// pose is `ee_position_des`/`ee_orientation_des`.
+    pub task_twist_des: [f64; 6],
+    pub task_accel_des: [f64; 6],
+    /// The goal handed to the controller (`ControlInput::goal`): `GOAL_*` kind, then the
+    /// joint goal (NaN for a task goal) or the task goal (NaN for a joint goal); pose as
+    /// position (m) and unit quaternion (w, x, y, z).
+    pub goal_kind: u8,
+    pub goal_q: [f64; MAX_DOF],
+    pub goal_qd: [f64; MAX_DOF],
+    pub goal_qdd: [f64; MAX_DOF],
+    pub goal_position: [f64; 3],
+    pub goal_orientation: [f64; 4],
+    pub goal_twist: [f64; 6],
+    pub goal_accel: [f64; 6],
     /// Torque the controller asked for, and the torque sent after the guard.
     pub tau_controller: [f64; MAX_DOF],
     pub tau_command: [f64; MAX_DOF],
@@ -43,7 +59,8 @@ pub struct CycleRecord {
     pub wake_latency_ns: u32,
     pub compute_ns: u32,
     /// Flags: bit 0 deadline missed, bit 1 state sample missing (stale), bit 2 torque
-    /// clamped, bit 3 torque rate-limited, bit 4 fault hold.
+    /// clamped, bit 3 torque rate-limited, bit 4 fault hold, bit 5 the active controller was
+    /// reset (`Controller::reset`) before this cycle's step.
     pub flags: u32,
 }
 
@@ -53,4 +70,16 @@ impl CycleRecord {
     pub const FLAG_TORQUE_CLAMPED: u32 = 1 << 2;
     pub const FLAG_TORQUE_RATE_LIMITED: u32 = 1 << 3;
     pub const FLAG_FAULT_HOLD: u32 = 1 << 4;
+    /// The loop reset the active controller at the measured state this cycle, before its
+    /// step (first cycle, plant return, switch, Resume after a fault). Not set for the reset
+    /// of the fault-hold controller after a non-finite torque (that happens after the step).
+    pub const FLAG_CONTROLLER_RESET: u32 = 1 << 5;
+
+    /// `goal_kind`: no goal recorded (recordings made before the goal was recorded).
+    pub const GOAL_NOT_RECORDED: u8 = 0;
+    /// `goal_kind`: joint-space goal in `goal_q`, `goal_qd`, `goal_qdd`.
+    pub const GOAL_JOINT: u8 = 1;
+    /// `goal_kind`: task-space goal in `goal_position`, `goal_orientation`, `goal_twist`,
+    /// `goal_accel`.
+    pub const GOAL_TASK: u8 = 2;
 }

@@ -113,6 +113,17 @@ impl CycleEncoder {
                 w.f64_seq(&rec.q_des[..dof]);
                 w.f64_seq(&rec.qd_des[..dof]);
                 w.f64_seq(&rec.qdd_des[..dof]);
+                w.f64_array(&rec.task_twist_des);
+                w.f64_array(&rec.task_accel_des);
+                w.u8(rec.goal_kind);
+                w.f64_seq(&rec.goal_q[..dof]);
+                w.f64_seq(&rec.goal_qd[..dof]);
+                w.f64_seq(&rec.goal_qdd[..dof]);
+                w.f64_array(&rec.goal_position);
+                let o = &rec.goal_orientation;
+                w.f64_array(&[o[1], o[2], o[3], o[0]]);
+                w.f64_array(&rec.goal_twist);
+                w.f64_array(&rec.goal_accel);
             }
             Topic::JointCommand => {
                 write_header(&mut w, rec.t_ns, "");
@@ -261,6 +272,41 @@ pub fn decode_into_record(
                 r.f64_seq_into("acceleration", &mut rec.qdd_des)
                     .map_err(&e)?,
             )?;
+            if r.at_end() {
+                // Written before the task reference and the goal were recorded.
+                rec.task_twist_des = [f64::NAN; 6];
+                rec.task_accel_des = [f64::NAN; 6];
+                rec.goal_kind = CycleRecord::GOAL_NOT_RECORDED;
+                return Ok(());
+            }
+            r.f64_array("task_twist", &mut rec.task_twist_des)
+                .map_err(&e)?;
+            r.f64_array("task_accel", &mut rec.task_accel_des)
+                .map_err(&e)?;
+            rec.goal_kind = r.u8("goal_kind").map_err(&e)?;
+            check(
+                "goal_position",
+                r.f64_seq_into("goal_position", &mut rec.goal_q)
+                    .map_err(&e)?,
+            )?;
+            check(
+                "goal_velocity",
+                r.f64_seq_into("goal_velocity", &mut rec.goal_qd)
+                    .map_err(&e)?,
+            )?;
+            check(
+                "goal_acceleration",
+                r.f64_seq_into("goal_acceleration", &mut rec.goal_qdd)
+                    .map_err(&e)?,
+            )?;
+            r.f64_array("goal_pose.position", &mut rec.goal_position)
+                .map_err(&e)?;
+            let mut xyzw = [0.0; 4];
+            r.f64_array("goal_pose.orientation", &mut xyzw)
+                .map_err(&e)?;
+            rec.goal_orientation = [xyzw[3], xyzw[0], xyzw[1], xyzw[2]];
+            r.f64_array("goal_twist", &mut rec.goal_twist).map_err(&e)?;
+            r.f64_array("goal_accel", &mut rec.goal_accel).map_err(&e)?;
         }
         Topic::JointCommand => {
             r.string_seq("name").map_err(&e)?;
