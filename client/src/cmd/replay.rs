@@ -12,14 +12,14 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::{bail, Context, Result};
-use armd_core::control::{ControlInput, ControllerTable, JointReference, Reference};
+use armd_core::control::{ControlInput, ControllerTable, JointReference, Reference, TaskReference};
 use armd_core::model::{JVec, RobotModel};
 use armd_core::record::{event_kind, CycleRecord, RecordEvent, RecordingMetadata};
 use armd_daemon::config::DaemonConfig;
 use armd_daemon::controllers::build_table;
 use armd_plant::robots::{robot, Robot};
 use clap::Args;
-use nalgebra::Vector6;
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector6};
 use serde_json::json;
 
 use crate::plot::{plot_panels, Panel, Series};
@@ -451,6 +451,23 @@ impl CsvExport {
             h.push_str(",ee_des_qw,ee_des_qx,ee_des_qy,ee_des_qz,fx,fy,fz,nx,ny,nz");
             h.push_str(",ms1,ms2,gamma1,gamma2,gamma3,lambda,task_error,joint_error");
             h.push_str(",trajectory_id,trajectory_progress,wake_latency_us,compute_us");
+            for name in ["task_twist_des", "task_accel_des"] {
+                for i in 1..=6 {
+                    let _ = write!(h, ",{name}{i}");
+                }
+            }
+            h.push_str(",goal_kind");
+            for name in ["goal_q", "goal_qd", "goal_qdd"] {
+                for i in 1..=n {
+                    let _ = write!(h, ",{name}{i}");
+                }
+            }
+            h.push_str(",goal_x,goal_y,goal_z,goal_qw,goal_qx,goal_qy,goal_qz");
+            for name in ["goal_twist", "goal_accel"] {
+                for i in 1..=6 {
+                    let _ = write!(h, ",{name}{i}");
+                }
+            }
             writeln!(w, "{h}")?;
         }
         let mut line = format!(
@@ -499,6 +516,24 @@ impl CsvExport {
             r.wake_latency_ns as f64 * 1e-3,
             r.compute_ns as f64 * 1e-3
         );
+        for v in r.task_twist_des.iter().chain(&r.task_accel_des) {
+            let _ = write!(line, ",{v}");
+        }
+        let _ = write!(line, ",{}", r.goal_kind);
+        for arr in [&r.goal_q, &r.goal_qd, &r.goal_qdd] {
+            for v in &arr[..n] {
+                let _ = write!(line, ",{v}");
+            }
+        }
+        for v in r
+            .goal_position
+            .iter()
+            .chain(&r.goal_orientation)
+            .chain(&r.goal_twist)
+            .chain(&r.goal_accel)
+        {
+            let _ = write!(line, ",{v}");
+        }
         writeln!(w, "{line}")?;
         Ok(())
     }
@@ -714,13 +749,67 @@ fn jvec<const N: usize>(v: &[f64]) -> JVec<N> {
     JVec::<N>::from_column_slice(&v[..N])
 }
 
+fn pose(p: &[f64; 3], o: &[f64; 4]) -> Isometry3<f64> {
+    // The record's quaternion was a unit quaternion's (w, x, y, z): rebuilding it unchecked
+    // gives back the same bits (normalising again could round differently).
+    Isometry3::from_parts(
+        Translation3::new(p[0], p[1], p[2]),
+        UnitQuaternion::new_unchecked(Quaternion::new(o[0], o[1], o[2], o[3])),
+    )
+}
+
+/// The reference the loop handed the controller in cycle `r`, or why it cannot be rebuilt.
+fn recorded_reference<const N: usize>(r: &CycleRecord) -> Result<Reference<N>, &'static str> {
+    if r.q_des[..N].iter().all(|v| v.is_finite()) {
+        return Ok(Reference::Joint(JointReference {
+            q: jvec(&r.q_des),
+            qd: jvec(&r.qd_des),
+            qdd: jvec(&r.qdd_des),
+        }));
+    }
+    if r.task_twist_des
+        .iter()
+        .chain(&r.task_accel_des)
+        .any(|v| !v.is_finite())
+    {
+        return Err(
+            "task-space reference without its twist and acceleration (a recording \
+                    made before they were recorded)",
+        );
+    }
+    Ok(Reference::Task(TaskReference {
+        pose: pose(&r.ee_position_des, &r.ee_orientation_des),
+        twist: Vector6::from_column_slice(&r.task_twist_des),
+        accel: Vector6::from_column_slice(&r.task_accel_des),
+    }))
+}
+
+/// The goal the loop handed the controller in cycle `r` (`None`: not recorded).
+fn recorded_goal<const N: usize>(r: &CycleRecord) -> Option<Reference<N>> {
+    match r.goal_kind {
+        CycleRecord::GOAL_JOINT => Some(Reference::Joint(JointReference {
+            q: jvec(&r.goal_q),
+            qd: jvec(&r.goal_qd),
+            qdd: jvec(&r.goal_qdd),
+        })),
+        CycleRecord::GOAL_TASK => Some(Reference::Task(TaskReference {
+            pose: pose(&r.goal_position, &r.goal_orientation),
+            twist: Vector6::from_column_slice(&r.goal_twist),
+            accel: Vector6::from_column_slice(&r.goal_accel),
+        })),
+        _ => None,
+    }
+}
+
 /// Re-runs the controller table on the recorded inputs.
 ///
-/// Per recorded cycle: the controller recorded as active is reset at the measured state when
-/// it becomes active (first cycle, switches), as the loop does; then stepped with the
-/// recorded time, measured state, measured torque and wrench, and the recorded joint
-/// reference (also passed as the goal, which `hold` and `joint` do not use). Stale-state
-/// cycles are skipped (the loop repeats the previous torque without stepping).
+/// Per recorded cycle: the controller recorded as active is reset at the measured state
+/// where the loop reset it (`FLAG_CONTROLLER_RESET`: first cycle, plant return, switch,
+/// Resume after a fault; also at the first cycle of the file and wherever the recorded
+/// controller changes, for recordings made before the flag existed), stale cycles included;
+/// then, on cycles with a fresh state, stepped with the recorded time, measured state,
+/// measured torque and wrench, the recorded joint or task reference and the recorded goal.
+/// Stale-state cycles are not stepped (the loop repeats the previous torque).
 fn verify_n<const N: usize>(
     files: &[PathBuf],
     model: &dyn RobotModel<N>,
@@ -754,6 +843,7 @@ fn verify_n<const N: usize>(
     }
     let period = cfg.cycle.period;
     let mut active: Option<u8> = None;
+    let mut warned_no_goal = false;
     let mut stats = Stats::default();
     stream(files, &mut stats, |r, _| {
         if out.first_cycle.is_none() {
@@ -770,6 +860,18 @@ fn verify_n<const N: usize>(
             out.unsupported = Some((r.cycle, format!("{} joints recorded, robot has {N}", r.dof)));
             return ControlFlow::Break(());
         }
+        let (q, qd) = (jvec::<N>(&r.q), jvec::<N>(&r.qd));
+        let Some(c) = table.get_mut(r.controller as usize) else {
+            out.unsupported = Some((
+                r.cycle,
+                format!("controller index {} is not in the table", r.controller),
+            ));
+            return ControlFlow::Break(());
+        };
+        if active != Some(r.controller) || r.flags & CycleRecord::FLAG_CONTROLLER_RESET != 0 {
+            c.reset(model, &q, &qd);
+            active = Some(r.controller);
+        }
         if r.flags & CycleRecord::FLAG_STALE_STATE != 0 {
             out.skipped_stale += 1;
             return ControlFlow::Continue(());
@@ -783,29 +885,24 @@ fn verify_n<const N: usize>(
             ));
             return ControlFlow::Break(());
         }
-        if r.q_des[..N].iter().any(|v| !v.is_finite()) {
-            out.unsupported = Some((
-                r.cycle,
-                "task-space reference: the recording carries its pose but not its twist and acceleration".into(),
-            ));
-            return ControlFlow::Break(());
-        }
-        let (q, qd) = (jvec::<N>(&r.q), jvec::<N>(&r.qd));
-        let Some(c) = table.get_mut(r.controller as usize) else {
-            out.unsupported = Some((
-                r.cycle,
-                format!("controller index {} is not in the table", r.controller),
-            ));
-            return ControlFlow::Break(());
+        let reference = match recorded_reference::<N>(r) {
+            Ok(reference) => reference,
+            Err(why) => {
+                out.unsupported = Some((r.cycle, why.into()));
+                return ControlFlow::Break(());
+            }
         };
-        if active != Some(r.controller) {
-            c.reset(model, &q, &qd);
-            active = Some(r.controller);
-        }
-        let reference = Reference::Joint(JointReference {
-            q: jvec(&r.q_des),
-            qd: jvec(&r.qd_des),
-            qdd: jvec(&r.qdd_des),
+        let goal = recorded_goal::<N>(r).unwrap_or_else(|| {
+            if !warned_no_goal {
+                warned_no_goal = true;
+                out.warnings.push(format!(
+                    "cycle {}: no goal and no reset flags recorded (an older recording): the \
+                     reference is passed as the goal, and controllers are reset only at the \
+                     first cycle and at switches",
+                    r.cycle
+                ));
+            }
+            reference
         });
         let input = ControlInput {
             t: r.t_ns as f64 * 1e-9,
@@ -815,7 +912,7 @@ fn verify_n<const N: usize>(
             tau_measured: jvec(&r.tau_measured),
             wrench: Vector6::from_column_slice(&r.wrench),
             reference,
-            goal: reference,
+            goal,
         };
         let tau = c.step(model, &input).tau;
         for j in 0..N {
