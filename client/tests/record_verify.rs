@@ -35,6 +35,24 @@ fn puma() -> (Box<dyn armd_core::model::RobotModel<6>>, JVec<6>) {
 
 /// Runs the loop against the simulator in fast mode; returns every cycle record.
 fn fast_run(cfg: &DaemonConfig) -> Vec<CycleRecord> {
+    fast_run_script(cfg, CYCLES, &mut |k| {
+        let cmds = if k == SWITCH_AT {
+            vec![LoopCommand::SwitchController(1)]
+        } else {
+            vec![]
+        };
+        (cmds, true)
+    })
+}
+
+/// Runs the loop for `cycles` cycles; `script(k)` gives the commands sent before cycle `k`
+/// and whether the plant's sample reaches the loop in that cycle (false: a lost sample; the
+/// plant still applies the loop's command).
+fn fast_run_script(
+    cfg: &DaemonConfig,
+    cycles: u64,
+    script: &mut dyn FnMut(u64) -> (Vec<LoopCommand<6>>, bool),
+) -> Vec<CycleRecord> {
     let (model, q0) = puma();
     let (plant_model, _) = puma();
     // A constant push on the end effector that the controllers' model does not know about:
@@ -62,19 +80,19 @@ fn fast_run(cfg: &DaemonConfig) -> Vec<CycleRecord> {
     let (mut server, ends) = command_channel::<6>(16);
     let mut ctl = ControlLoop::new(setup, Some(ends));
     let mut out = Vec::new();
-    for k in 0..CYCLES {
-        if k == SWITCH_AT {
-            assert!(server.send(LoopCommand::SwitchController(1)).is_ok());
+    for k in 0..cycles {
+        let (cmds, deliver) = script(k);
+        for c in cmds {
+            assert!(server.send(c).is_ok());
         }
         let sample = plant.sample(false);
+        let sample = deliver.then_some(&sample);
         let timing = CycleTiming {
             t_ns: k * 1_000_000,
             wake_latency_ns: 0,
             missed_deadlines: 0,
         };
-        let cmd = *ctl
-            .cycle(Some(&sample), timing)
-            .expect("the plant answered");
+        let cmd = *ctl.cycle(sample, timing).expect("the plant answered");
         plant.accept(&cmd).unwrap();
         plant.advance();
         out.push(*ctl.record());
@@ -241,4 +259,145 @@ fn a_rotated_recording_replays_and_verifies_across_its_files() {
     assert_eq!(code, 0, "{all}");
     assert_eq!(json["checked_cycles"], CYCLES, "{all}");
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Index of `hybrid` in the default controller table (hold, joint, hybrid, task, dls).
+const HYBRID: usize = 2;
+const HYBRID_CYCLES: u64 = 3500;
+const HYBRID_SWITCH_AT: u64 = 100;
+const TASK_TRAJECTORY_AT: u64 = 300;
+/// The plant's samples are lost for these cycles (plant_lost, then re-anchor on return).
+const LOST: std::ops::Range<u64> = 3000..3010;
+
+/// A task-space trajectory from the default pose through the PUMA's wrist singularity
+/// (q5 = 0) and out the other side, so the hybrid controller enters Omega2 and replans
+/// towards the goal.
+fn through_the_wrist_singularity() -> armd_core::trajectory::Trajectory<6> {
+    use nalgebra::Vector3;
+    let (model, q0) = puma();
+    let mut qm = q0;
+    qm[4] = 0.0;
+    let mut qb = q0;
+    qb[4] = -q0[4];
+    let joints = vec![q0, qm, qb];
+    let poses: Vec<_> = joints.iter().map(|q| model.fk(q)).collect();
+    let position: Vec<Vector3<f64>> = poses.iter().map(|p| p.translation.vector).collect();
+    let orientation: Vec<_> = poses.iter().map(|p| p.rotation).collect();
+    armd_core::trajectory::Trajectory::from_task_knots(
+        7,
+        vec![0.0, 1.0, 2.0],
+        position,
+        None,
+        None,
+        &orientation,
+        joints,
+    )
+    .unwrap()
+}
+
+fn hybrid_run(cfg: &DaemonConfig) -> Vec<CycleRecord> {
+    let mut traj = Some(Box::new(through_the_wrist_singularity()));
+    fast_run_script(cfg, HYBRID_CYCLES, &mut |k| {
+        let cmds = match k {
+            HYBRID_SWITCH_AT => vec![LoopCommand::SwitchController(HYBRID)],
+            TASK_TRAJECTORY_AT => vec![LoopCommand::Execute(traj.take().unwrap())],
+            _ => vec![],
+        };
+        (cmds, !LOST.contains(&k))
+    })
+}
+
+#[test]
+fn verify_re_runs_the_hybrid_controller_on_a_task_space_trajectory_bit_exactly() {
+    let cfg = config();
+    let records = hybrid_run(&cfg);
+    // What the run must exercise for this test to mean anything: task references with a
+    // moving twist, a task goal, the hybrid controller at joint level (ms2 = 1, where it
+    // replans from the goal), and resets at the first cycle, the switch and the re-anchor
+    // after the plant came back.
+    let during = &records[TASK_TRAJECTORY_AT as usize + 500];
+    assert_eq!(during.controller as usize, HYBRID);
+    assert!(during.q_des[0].is_nan(), "{during:?}");
+    assert!(
+        during.task_twist_des.iter().any(|v| v.abs() > 1e-3),
+        "{during:?}"
+    );
+    assert_eq!(during.goal_kind, CycleRecord::GOAL_TASK);
+    assert!(
+        records.iter().any(|r| r.diagnostics.ms2 > 0.5),
+        "the hybrid controller never reached joint level"
+    );
+    let resets: Vec<u64> = records
+        .iter()
+        .filter(|r| r.flags & CycleRecord::FLAG_CONTROLLER_RESET != 0)
+        .map(|r| r.cycle)
+        .collect();
+    assert_eq!(resets, vec![0, HYBRID_SWITCH_AT, LOST.end], "{resets:?}");
+    assert!(records
+        .iter()
+        .all(|r| r.tau_controller[..6].iter().all(|v| v.is_finite())));
+    let path = temp("hybrid-untouched");
+    write(&path, &cfg, &records);
+    let (code, json, all) = replay(&["--verify", "--json", path.to_str().unwrap()]);
+    assert_eq!(code, 0, "{all}");
+    assert_eq!(json["ok"], true, "{all}");
+    let stale = records
+        .iter()
+        .filter(|r| r.flags & CycleRecord::FLAG_STALE_STATE != 0)
+        .count() as u64;
+    assert_eq!(stale, LOST.end - LOST.start);
+    assert_eq!(json["checked_cycles"], HYBRID_CYCLES - stale, "{all}");
+    assert_eq!(json["stale_cycles_skipped"], stale, "{all}");
+    std::fs::remove_file(&path).unwrap();
+}
+
+#[test]
+fn verify_of_a_task_space_recording_fails_at_the_cycle_whose_input_was_altered() {
+    let cfg = config();
+    let clean = hybrid_run(&cfg);
+    let first_joint_level = clean
+        .iter()
+        .position(|r| r.diagnostics.ms2 > 0.5)
+        .expect("the hybrid controller reaches joint level");
+    type Alter = fn(&mut CycleRecord);
+    // (what, cycle altered, cycle where the command first differs)
+    let cases: [(&str, usize, usize, Alter); 4] = [
+        ("twist", TASK_TRAJECTORY_AT as usize + 400, 0, |r| {
+            r.task_twist_des[1] *= 1.0 + 1e-12
+        }),
+        ("accel", TASK_TRAJECTORY_AT as usize + 450, 0, |r| {
+            r.task_accel_des[2] += 1e-9
+        }),
+        ("pose", TASK_TRAJECTORY_AT as usize + 500, 0, |r| {
+            r.ee_position_des[0] += 1e-12
+        }),
+        // The goal is read when the controller replans, on entering joint level; the joint
+        // path planned towards it starts at the measured state, so its first sample (and
+        // torque) does not depend on the goal: the difference shows one cycle later.
+        ("goal", first_joint_level, 1, |r| r.goal_position[2] += 1e-6),
+    ];
+    for (what, altered, delay, alter) in cases {
+        let mut records = clean.clone();
+        alter(&mut records[altered]);
+        let path = temp(&format!("hybrid-altered-{what}"));
+        write(&path, &cfg, &records);
+        let (code, json, all) = replay(&["--verify", "--json", path.to_str().unwrap()]);
+        assert_eq!(code, 2, "{what}: {all}");
+        assert_eq!(
+            json["mismatch"]["cycle"],
+            (altered + delay) as u64,
+            "{what}: {all}"
+        );
+        std::fs::remove_file(&path).unwrap();
+    }
+    // The reset at the re-anchor after the plant came back is what verify re-runs: without
+    // the flag, verify does not reset there and the controller state differs.
+    let mut records = clean.clone();
+    records[LOST.end as usize].flags &= !CycleRecord::FLAG_CONTROLLER_RESET;
+    let path = temp("hybrid-no-reset-flag");
+    write(&path, &cfg, &records);
+    let (code, json, all) = replay(&["--verify", "--json", path.to_str().unwrap()]);
+    assert_eq!(code, 2, "{all}");
+    assert_eq!(json["mismatch"]["cycle"], LOST.end, "{all}");
+    std::fs::remove_file(&path).unwrap();
 }
