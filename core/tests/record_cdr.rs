@@ -47,7 +47,31 @@ fn sample_record(cycle: u64) -> CycleRecord {
     r.trajectory_progress = 0.25;
     r.wake_latency_ns = 45_000;
     r.compute_ns = 12_000;
-    r.flags = CycleRecord::FLAG_DEADLINE_MISS | CycleRecord::FLAG_TORQUE_CLAMPED;
+    r.flags = CycleRecord::FLAG_DEADLINE_MISS
+        | CycleRecord::FLAG_TORQUE_CLAMPED
+        | CycleRecord::FLAG_CONTROLLER_RESET;
+    // Odd cycles: a task reference and a task goal; even cycles: joint ones (the other half
+    // NaN, as the loop writes them).
+    let task = cycle % 2 == 1;
+    for i in 0..6 {
+        let x = cycle as f64 * 0.001 + i as f64;
+        r.task_twist_des[i] = if task { 0.1 * x } else { f64::NAN };
+        r.task_accel_des[i] = if task { -0.2 * x } else { f64::NAN };
+        r.goal_q[i] = if task { f64::NAN } else { x.cos() - 1e-3 };
+        r.goal_qd[i] = if task { f64::NAN } else { 1e-300 * x };
+        r.goal_qdd[i] = if task { f64::NAN } else { -0.0 };
+        r.goal_twist[i] = if task { x / 3.0 } else { f64::NAN };
+        r.goal_accel[i] = if task { -x / 7.0 } else { f64::NAN };
+    }
+    if task {
+        r.goal_kind = CycleRecord::GOAL_TASK;
+        r.goal_position = [0.4, 0.05, -0.3];
+        r.goal_orientation = [0.0, 0.6, 0.0, 0.8];
+    } else {
+        r.goal_kind = CycleRecord::GOAL_JOINT;
+        r.goal_position = [f64::NAN; 3];
+        r.goal_orientation = [f64::NAN; 4];
+    }
     r
 }
 
@@ -160,6 +184,61 @@ fn bits_equal(a: &CycleRecord, b: &CycleRecord) -> bool {
         && a.wake_latency_ns == b.wake_latency_ns
         && a.compute_ns == b.compute_ns
         && a.flags == b.flags
+        && f(&a.task_twist_des) == f(&b.task_twist_des)
+        && f(&a.task_accel_des) == f(&b.task_accel_des)
+        && a.goal_kind == b.goal_kind
+        && f(&a.goal_q) == f(&b.goal_q)
+        && f(&a.goal_qd) == f(&b.goal_qd)
+        && f(&a.goal_qdd) == f(&b.goal_qdd)
+        && f(&a.goal_position) == f(&b.goal_position)
+        && f(&a.goal_orientation) == f(&b.goal_orientation)
+        && f(&a.goal_twist) == f(&b.goal_twist)
+        && f(&a.goal_accel) == f(&b.goal_accel)
+}
+
+#[test]
+fn a_joint_desired_message_without_task_reference_and_goal_still_decodes() {
+    // The /joint_desired layout before the task twist/accel and the goal were added.
+    let mut buf = Vec::new();
+    let mut w = CdrWriter::new(&mut buf);
+    w.i32(3);
+    w.u32(500);
+    w.string("");
+    w.string_seq(&["joint1", "joint2"]);
+    w.f64_seq(&[0.1, 0.2]);
+    w.f64_seq(&[0.3, 0.4]);
+    w.f64_seq(&[0.5, 0.6]);
+    let mut rec = CycleRecord {
+        dof: 2,
+        goal_kind: CycleRecord::GOAL_JOINT,
+        ..Default::default()
+    };
+    decode_into_record(Topic::JointDesired, &buf, &mut rec).unwrap();
+    assert_eq!(rec.t_ns, 3_000_000_500);
+    assert_eq!(&rec.qdd_des[..2], &[0.5, 0.6]);
+    assert_eq!(rec.goal_kind, CycleRecord::GOAL_NOT_RECORDED);
+    assert!(rec
+        .task_twist_des
+        .iter()
+        .chain(&rec.task_accel_des)
+        .all(|v| v.is_nan()));
+}
+
+#[test]
+fn the_goal_and_task_reference_fields_are_in_the_joint_desired_schema() {
+    let text = Topic::JointDesired.message_type().schema_text();
+    for line in [
+        "float64[6] task_twist\n",
+        "float64[6] task_accel\n",
+        "uint8 goal_kind\n",
+        "float64[] goal_position\n",
+        "geometry_msgs/Pose goal_pose\n",
+        "float64[6] goal_twist\n",
+        "float64[6] goal_accel\n",
+        "MSG: geometry_msgs/Quaternion\n",
+    ] {
+        assert!(text.contains(line), "{line:?} missing from\n{text}");
+    }
 }
 
 #[test]
