@@ -88,6 +88,13 @@ def test_every_per_cycle_topic_has_every_cycle_and_metadata_is_present(synthetic
     msgs = decoded(synthetic_recording, PER_CYCLE)
     for topic in PER_CYCLE:
         assert len(msgs[topic]) == CYCLES, topic
+    # The task reference and goal fields of /joint_desired decode with their declared shapes.
+    jd = msgs["/joint_desired"][0][2]
+    assert len(jd.task_twist) == 6 and len(jd.task_accel) == 6
+    assert jd.goal_kind in (0, 1, 2)
+    assert len(jd.goal_position) == 6 and len(jd.goal_acceleration) == 6
+    assert len(jd.goal_twist) == 6 and len(jd.goal_accel) == 6
+    assert hasattr(jd.goal_pose.orientation, "w")
     pose = msgs["/ee_pose"][0][2]
     assert pose.header.frame_id == "base"
     assert (pose.pose.orientation.w, pose.pose.orientation.x) == (1.0, 0.0)
