@@ -2,5 +2,6 @@
 
 pub mod client;
 pub mod cmd;
+pub mod live_run;
 pub mod plot;
 pub mod recording;

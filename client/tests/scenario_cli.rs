@@ -81,9 +81,11 @@ fn bad_names_and_live_are_errors_with_exit_code_1() {
         ),
         "{stderr}"
     );
-    let (code, _, stderr) = armctl(&["scenario", "run", "tan2004-boundary", "--live"]);
+    // --live checks its arguments before starting any process (the live run itself is the
+    // process test tests/tests/scenario_live.rs).
+    let (code, _, stderr) = armctl(&["scenario", "run", "nope", "--live"]);
     assert_eq!(code, 1);
-    assert!(stderr.contains("--live is not available yet"), "{stderr}");
+    assert!(stderr.contains("unknown scenario \"nope\""), "{stderr}");
 }
 
 #[test]

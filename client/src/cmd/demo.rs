@@ -16,7 +16,7 @@
 //! Exit codes: 0 the trajectory succeeded; 1 error; 4 rejected; 5 it ended otherwise.
 
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, ExitCode, Stdio};
+use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use anyhow::{anyhow, bail, Context, Result};
@@ -26,9 +26,9 @@ use armd_core::trajectory::{TaskWaypoint, Trajectory, Waypoints};
 use armd_core::wire::{from_wire_name, Status, TrajectoryState};
 use nalgebra::{Isometry3, Translation3};
 
-use crate::client::{ArmClient, Reply};
+use crate::client::Reply;
 use crate::cmd::send::{progress_bar, EXIT_NOT_SUCCEEDED, EXIT_REJECTED};
-use crate::cmd::status::StatusReader;
+use crate::live_run::{connect, running_status, start_plant_and_daemon, Children, LiveSetup};
 use crate::plot::{plot_panels, Panel, Series};
 
 #[derive(clap::Args, Debug)]
@@ -70,138 +70,6 @@ pub fn boundary_waypoints(sc: &Scenario, x_end: f64) -> Result<Vec<TaskWaypoint>
         .collect())
 }
 
-/// A sibling binary of the running armctl.
-fn sibling(name: &str) -> Result<PathBuf> {
-    let exe = std::env::current_exe().context("locating armctl")?;
-    let dir = exe
-        .parent()
-        .ok_or_else(|| anyhow!("armctl has no parent directory"))?;
-    let p = dir.join(name);
-    if !p.exists() {
-        build_siblings(dir);
-    }
-    if !p.exists() {
-        bail!(
-            "{name} not found next to armctl (in {}): build all binaries first, e.g. `cargo build --release --workspace --bins` \
-             (then `cargo run --release --bin armctl -- demo`)",
-            dir.display()
-        );
-    }
-    Ok(p)
-}
-
-/// Under `cargo run` (the README's `cargo run --release --bin armctl -- demo` builds only
-/// armctl), build the daemon and plant binaries of the same profile next to it.
-fn build_siblings(dir: &Path) {
-    let Ok(cargo) = std::env::var("CARGO") else {
-        return;
-    };
-    let workspace = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    let release = dir.file_name().is_some_and(|n| n == "release");
-    let mut cmd = Command::new(cargo);
-    cmd.current_dir(&workspace)
-        .args(["build", "--bin", "armd", "--bin", "armd-plant"]);
-    if release {
-        cmd.arg("--release");
-    }
-    println!(
-        "building armd and armd-plant ({}) ...",
-        if release { "release" } else { "debug" }
-    );
-    let _ = cmd.status();
-}
-
-/// Children started by the demo, stopped with SIGTERM (then SIGKILL) on drop.
-struct Children(Vec<(String, Child)>);
-
-impl Children {
-    fn spawn(&mut self, name: &str, args: &[String], log: &Path) -> Result<()> {
-        let file =
-            std::fs::File::create(log).with_context(|| format!("creating {}", log.display()))?;
-        let child = Command::new(sibling(name)?)
-            .args(args)
-            .stdin(Stdio::null())
-            .stdout(file.try_clone()?)
-            .stderr(file)
-            .spawn()
-            .with_context(|| format!("starting {name}"))?;
-        self.0.push((name.to_string(), child));
-        Ok(())
-    }
-
-    fn stop(&mut self) -> Vec<String> {
-        let mut report = Vec::new();
-        // Daemon first (it holds and flushes the recording), then the plant.
-        for (name, child) in self.0.iter_mut().rev() {
-            // SAFETY: kill(2) with a pid we own; no memory is involved.
-            unsafe {
-                libc::kill(child.id() as libc::pid_t, libc::SIGTERM);
-            }
-            let start = Instant::now();
-            let status = loop {
-                match child.try_wait() {
-                    Ok(Some(s)) => break Some(s),
-                    Ok(None) if start.elapsed() < Duration::from_secs(5) => {
-                        std::thread::sleep(Duration::from_millis(20))
-                    }
-                    _ => break None,
-                }
-            };
-            match status {
-                Some(s) => report.push(format!("{name}: exited ({s})")),
-                None => {
-                    let _ = child.kill();
-                    let _ = child.wait();
-                    report.push(format!(
-                        "{name}: did not stop within 5 s after SIGTERM, killed"
-                    ));
-                }
-            }
-        }
-        self.0.clear();
-        report
-    }
-}
-
-impl Drop for Children {
-    fn drop(&mut self) {
-        self.stop();
-    }
-}
-
-/// The first status saying `running` within `timeout` (the service may not exist yet).
-fn running_status(instance: &str, timeout: Duration) -> Option<Status> {
-    let start = Instant::now();
-    let mut reader = None;
-    while start.elapsed() < timeout {
-        if reader.is_none() {
-            reader = StatusReader::open(instance).ok();
-        }
-        match &reader {
-            Some(r) => {
-                if let Ok(Some(s)) = r.next(Duration::from_millis(200)) {
-                    if s.state == armd_core::wire::DaemonState::Running as u8 {
-                        return Some(s);
-                    }
-                }
-            }
-            None => std::thread::sleep(Duration::from_millis(100)),
-        }
-    }
-    None
-}
-
-fn connect(instance: &str) -> Result<ArmClient> {
-    let start = Instant::now();
-    loop {
-        match ArmClient::connect(instance) {
-            Ok(c) => return Ok(c),
-            Err(e) if start.elapsed() > Duration::from_secs(5) => return Err(e),
-            Err(_) => std::thread::sleep(Duration::from_millis(100)),
-        }
-    }
-}
-
 /// One status sample kept for the summary and the plot.
 struct Sample {
     t: f64,
@@ -229,52 +97,23 @@ pub fn run(args: &DemoArgs, instance: &str) -> Result<ExitCode> {
         .with_context(|| format!("creating {}", args.out.display()))?;
     let out = args.out.canonicalize().unwrap_or_else(|_| args.out.clone());
 
-    let mut children = Children(Vec::new());
+    let mut children = Children::default();
     let already = running_status(instance, Duration::from_millis(600)).is_some();
-    let recordings = out.join("recordings");
-    if already {
+    let recordings = if already {
         println!("armd instance {instance:?} is running: using it");
+        out.join("recordings")
     } else {
-        let q0: Vec<String> = sc.q0.iter().map(|v| format!("{v}")).collect();
-        let q0 = q0.join(",");
-        println!(
-            "starting armd-plant and armd (instance {instance:?}, realtime, puma560); logs in {}",
-            out.display()
-        );
-        children.spawn(
-            "armd-plant",
-            &["--instance".into(), instance.into(), "--q0".into(), q0],
-            &out.join("armd-plant.log"),
-        )?;
-        std::fs::create_dir_all(&recordings)?;
-        // Two settings differ from the daemon's defaults, both for this demonstration:
-        // - plant_lost_after = 20 (default 5): on a small shared VM the plant's core is
-        //   occasionally stalled for 5-10 ms (cyclictest shows multi-millisecond maxima there);
-        //   20 ms matches the plant's own brake timeout. Missing samples are still counted and
-        //   printed in the summary.
-        // - goal_tolerance_m = 0.025 (default 0.01): the line ends 3.5 mm short of full stretch,
-        //   inside the damped-least-squares region, where the hybrid controller tracks only
-        //   approximately by design (Tan 2004, Section 3); the final error is printed.
-        let config = out.join("armd-demo.toml");
-        std::fs::write(
-            &config,
-            "[loop]\nplant_lost_after = 20\n\n[executor]\ngoal_tolerance_m = 0.025\n",
-        )?;
-        let mut armd = vec![
-            "--instance".to_string(),
-            instance.into(),
-            "--mode".into(),
-            "realtime".into(),
-            "--config".into(),
-            config.display().to_string(),
-        ];
-        armd.extend(["--record".to_string(), recordings.display().to_string()]);
-        children.spawn("armd", &armd, &out.join("armd.log"))?;
-        if running_status(instance, Duration::from_secs(15)).is_none() {
-            let log = std::fs::read_to_string(out.join("armd.log")).unwrap_or_default();
-            bail!("armd did not start controlling the plant within 15 s; its log:\n{log}");
-        }
-    }
+        start_plant_and_daemon(
+            &mut children,
+            &LiveSetup {
+                instance,
+                q0: &sc.q0,
+                out: &out,
+                controller: None,
+                config_name: "armd-demo.toml",
+            },
+        )?
+    };
 
     let client = connect(instance)?;
     let config = client.config()?;

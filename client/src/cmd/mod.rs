@@ -9,6 +9,7 @@ pub mod model;
 pub mod replay;
 pub mod resume;
 pub mod scenario;
+pub mod scenario_live;
 pub mod send;
 pub mod status;
 pub mod switch;

@@ -51,7 +51,7 @@ pub struct ScenarioRunArgs {
     pub duration: Option<f64>,
 }
 
-pub fn run(command: &ScenarioCommand, _instance: &str) -> anyhow::Result<ExitCode> {
+pub fn run(command: &ScenarioCommand, instance: &str) -> anyhow::Result<ExitCode> {
     match command {
         ScenarioCommand::List => {
             let m = puma560();
@@ -61,11 +61,11 @@ pub fn run(command: &ScenarioCommand, _instance: &str) -> anyhow::Result<ExitCod
             }
             Ok(ExitCode::SUCCESS)
         }
-        ScenarioCommand::Run(args) => run_one(args),
+        ScenarioCommand::Run(args) => run_one(args, instance),
     }
 }
 
-fn run_one(args: &ScenarioRunArgs) -> anyhow::Result<ExitCode> {
+fn run_one(args: &ScenarioRunArgs, instance: &str) -> anyhow::Result<ExitCode> {
     let Some(kind) = ScenarioController::from_name(&args.controller) else {
         bail!(
             "unknown controller {:?} for --controller (known: {})",
@@ -73,16 +73,13 @@ fn run_one(args: &ScenarioRunArgs) -> anyhow::Result<ExitCode> {
             ScenarioController::NAMES.join(", ")
         );
     };
-    if args.live {
-        bail!(
-            "scenario run --live is not available yet: it needs the daemon's trajectory and \
-             controller-switch services; run offline (without --live)"
-        );
-    }
     if let Some(d) = args.duration {
         if !(d.is_finite() && d > 0.0) {
             bail!("--duration must be a positive number of seconds, got {d}");
         }
+    }
+    if args.live {
+        return crate::cmd::scenario_live::run(args, kind, instance);
     }
     let model = puma560();
     let sc = scenario(&args.name, &model)?;
@@ -112,7 +109,7 @@ fn run_one(args: &ScenarioRunArgs) -> anyhow::Result<ExitCode> {
     })
 }
 
-fn print_summary(m: &ScenarioMetrics, out: Option<&Path>) {
+pub fn print_summary(m: &ScenarioMetrics, out: Option<&Path>) {
     let status = if m.completed { "completed" } else { "ABORTED" };
     println!(
         "{} with {}: {status} after {:.3} s of {:.3} s",

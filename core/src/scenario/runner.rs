@@ -282,7 +282,9 @@ pub fn run_with<C: Controller<6>, M: RobotModel<6>>(
     }
 }
 
-fn summarize(
+/// Metrics of a trace (one sample per control period of `scenario.params.period`); also used
+/// by `armctl scenario run --live` on the cycles a daemon recorded.
+pub fn summarize(
     scenario: &Scenario,
     kind: ScenarioController,
     duration: f64,

@@ -1,0 +1,369 @@
+//! `armctl scenario run NAME --live`: a Tan 2004 scenario through `armd` and `armd-plant`.
+//!
+//! Starts the plant at the scenario's start pose and the daemon (realtime, the requested
+//! controller, recording to MCAP) as child processes, sends the scenario's reference as one
+//! trajectory, follows it in the status, keeps the daemon holding until the scenario's
+//! duration has passed since the trajectory started (the offline run's length), stops the
+//! children with SIGTERM (the daemon flushes its recording), and computes the offline
+//! runner's [`ScenarioMetrics`] from the recorded cycles.
+//!
+//! Differences from the offline run, by design:
+//! - `tan2004-boundary`: the paper's line ends at x = 0.9 m, beyond reach; the trajectory
+//!   validator rejects unreachable points, so the live line stops at x = 0.808 m, as in
+//!   `armctl demo` (the stretched arm reaches 0.8115 m; |γ_b| ends inside Ω2).
+//! - Errors are measured against the reference the daemon executed (the recorded desired
+//!   pose), not the scenario's unreachable line; the goal is the sent trajectory's end.
+//! - A trajectory that does not succeed (aborted, preempted, lost) is reported in
+//!   `abort_reason`, which makes `completed` false and `diverged` true.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use anyhow::{anyhow, bail, Context, Result};
+use armd_core::model::{puma560, JVec, RobotModel, SerialChain};
+use armd_core::record::CycleRecord;
+use armd_core::scenario::{
+    error_norms, scenario, summarize, Scenario, ScenarioController, ScenarioRun, Segment,
+    TraceSample,
+};
+use armd_core::trajectory::{AbortReason, JointWaypoint, Waypoints};
+use armd_core::wire::{Status, TrajectoryState};
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
+
+use crate::client::Reply;
+use crate::cmd::demo::boundary_waypoints;
+use crate::cmd::scenario::{print_summary, write_plots, ScenarioRunArgs};
+use crate::cmd::send::progress_bar;
+use crate::live_run::{connect, running_status, start_plant_and_daemon, Children, LiveSetup};
+use crate::recording::load_recording;
+
+/// End of the live boundary line along base x, m: the paper's 0.9 m is unreachable and the
+/// validator rejects it; 0.808 m is 3.5 mm short of full stretch (same as `armctl demo`).
+pub const LIVE_BOUNDARY_X_END: f64 = 0.808;
+
+/// Spacing of the joint waypoints sent for joint-line scenarios, s.
+const JOINT_WAYPOINT_SPACING: f64 = 0.02;
+
+/// One trajectory of a live run: sent `start_s` after the first one started.
+struct LivePiece {
+    start_s: f64,
+    waypoints: Waypoints,
+}
+
+/// The trajectories sent for a scenario (one per path segment, as the offline runner's goal
+/// switches per segment), and the position of the last one's end (base frame, m).
+fn live_pieces(sc: &Scenario, model: &SerialChain<6>) -> Result<(Vec<LivePiece>, Vector3<f64>)> {
+    let segments = sc.path.segments();
+    if let [Segment::Line { .. }] = segments {
+        let points = boundary_waypoints(sc, LIVE_BOUNDARY_X_END)?;
+        let end = points.last().ok_or_else(|| anyhow!("no waypoints"))?;
+        let goal = Vector3::from(end.position);
+        let piece = LivePiece {
+            start_s: 0.0,
+            waypoints: Waypoints::Task(points),
+        };
+        return Ok((vec![piece], goal));
+    }
+    let mut pieces = Vec::new();
+    let mut goal = Vector3::zeros();
+    for (k, seg) in segments.iter().enumerate() {
+        let Segment::JointLine { qb, t0, t1, .. } = *seg else {
+            bail!(
+                "scenario {}: live runs send one task-space line or joint-space lines only",
+                sc.name
+            );
+        };
+        // The exact joint reference (positions, rates, accelerations) every 20 ms. The first
+        // trajectory starts at t = 0 (the plant rests at q0 until the segment's t0).
+        let from = if k == 0 { 0.0 } else { t0 };
+        let n = ((t1 - from) / JOINT_WAYPOINT_SPACING).round().max(1.0) as usize;
+        let mut warm = sc.q0;
+        let points: Vec<JointWaypoint> = (0..=n)
+            .map(|i| {
+                let t = from + (t1 - from) * i as f64 / n as f64;
+                let r = sc.path.joint_reference(model, t, &mut warm);
+                let mut w = JointWaypoint::new(t - from, r.q.as_slice());
+                let mut qd = [0.0; armd_core::MAX_DOF];
+                let mut qdd = [0.0; armd_core::MAX_DOF];
+                qd[..6].copy_from_slice(r.qd.as_slice());
+                qdd[..6].copy_from_slice(r.qdd.as_slice());
+                w.qd = Some(qd);
+                w.qdd = Some(qdd);
+                w
+            })
+            .collect();
+        goal = model.fk(&qb).translation.vector;
+        pieces.push(LivePiece {
+            start_s: from,
+            waypoints: Waypoints::Joint(points),
+        });
+    }
+    Ok((pieces, goal))
+}
+
+pub fn run(args: &ScenarioRunArgs, kind: ScenarioController, instance: &str) -> Result<ExitCode> {
+    let model: SerialChain<6> = puma560();
+    let sc = scenario(&args.name, &model)?;
+    let duration = args.duration.unwrap_or(sc.duration);
+    let (pieces, goal_position) = live_pieces(&sc, &model)?;
+    if sc
+        .path
+        .segments()
+        .iter()
+        .any(|s| matches!(s, Segment::Line { .. }))
+    {
+        eprintln!(
+            "note: {} live: the line ends at x = {LIVE_BOUNDARY_X_END} m instead of the paper's \
+             0.9 m (unreachable points are rejected by the trajectory validator)",
+            sc.name
+        );
+    }
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("out/scenario-live/{}-{}", sc.name, kind.name())));
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let out = out.canonicalize().unwrap_or(out);
+    if running_status(instance, Duration::from_millis(600)).is_some() {
+        bail!(
+            "armd instance {instance:?} is already running: scenario run --live starts its own \
+             plant and daemon; pick another --instance or stop that one"
+        );
+    }
+
+    let mut children = Children::default();
+    let recordings = start_plant_and_daemon(
+        &mut children,
+        &LiveSetup {
+            instance,
+            q0: &sc.q0,
+            out: &out,
+            controller: Some(kind.name()),
+            config_name: "armd-scenario.toml",
+        },
+    )?;
+    let client = connect(instance)?;
+    if let Reply::Rejected { message, .. } = client.switch_controller(kind.name())? {
+        bail!("switching to {}: {message}", kind.name());
+    }
+    // Send the pieces in turn (each at its start time, after the previous one succeeded),
+    // follow them, then keep holding until the scenario's duration has passed.
+    let mut started = None;
+    let mut first_id = None;
+    let mut abort_reason = None;
+    for (k, piece) in pieces.iter().enumerate() {
+        if let Some(t0) = started {
+            let wait = piece.start_s - Instant::now().duration_since(t0).as_secs_f64();
+            if wait > 0.0 {
+                std::thread::sleep(Duration::from_secs_f64(wait));
+            }
+        }
+        eprintln!(
+            "sending trajectory {}/{} of {}: {} {} waypoints, controller {}",
+            k + 1,
+            pieces.len(),
+            sc.name,
+            piece.waypoints.len(),
+            if matches!(piece.waypoints, Waypoints::Task(_)) {
+                "task-space"
+            } else {
+                "joint-space"
+            },
+            kind.name()
+        );
+        let reply = client.submit(&piece.waypoints)?;
+        let id = match &reply {
+            Reply::Accepted { id, .. } => *id,
+            Reply::Rejected { message, .. } => bail!(
+                "the daemon rejected the scenario's trajectory {} ({}): {message}",
+                k + 1,
+                reply.code_name().unwrap_or("?")
+            ),
+        };
+        if started.is_none() {
+            started = Some(Instant::now());
+            first_id = Some(id);
+        }
+        let (state, last) = follow(&client, id, duration + 30.0)?;
+        eprintln!();
+        abort_reason = match state {
+            TrajectoryState::Succeeded => None,
+            TrajectoryState::Aborted => {
+                let reason = last
+                    .map(|s| AbortReason::from_u8(s.trajectory.abort_reason).name())
+                    .unwrap_or("?");
+                Some(format!("trajectory {id} aborted by the daemon: {reason}"))
+            }
+            TrajectoryState::None => Some(format!("trajectory {id} did not finish in time")),
+            other => Some(format!("trajectory {id} ended {}", other.name())),
+        };
+        if abort_reason.is_some() {
+            break;
+        }
+    }
+    let (Some(started), Some(id)) = (started, first_id) else {
+        bail!("scenario {} has no trajectory to send", sc.name);
+    };
+    let remaining = duration + 0.3 - started.elapsed().as_secs_f64();
+    if abort_reason.is_none() && remaining > 0.0 {
+        std::thread::sleep(Duration::from_secs_f64(remaining));
+    }
+    drop(client);
+    for line in children.stop() {
+        eprintln!("{line}");
+    }
+
+    let file = newest_mcap(&recordings)?;
+    let loaded = load_recording(&file).map_err(|e| anyhow!("{e}"))?;
+    if let Some(w) = &loaded.report.truncated {
+        eprintln!("warning: recording {}: {w}", file.display());
+    }
+    let cycles = (duration / sc.params.period).round() as usize;
+    let trace = trace_from_cycles(&model, &loaded.cycles, id, cycles);
+    if trace.is_empty() {
+        bail!(
+            "recording {} has no cycle of trajectory {id}",
+            file.display()
+        );
+    }
+    let metrics = summarize(
+        &sc,
+        kind,
+        duration,
+        &trace,
+        &model.limits().tau_max,
+        goal_position,
+        abort_reason,
+    );
+    let p = &sc.params;
+    let run = ScenarioRun {
+        metrics,
+        trace,
+        eps: p.eps,
+        mu: p.mu,
+        mu_delta: std::array::from_fn(|i| p.mu[i] + p.delta[i]),
+    };
+    let path = out.join("metrics.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&run.metrics)? + "\n")
+        .with_context(|| format!("writing {}", path.display()))?;
+    write_plots(&out, &run)?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&run.metrics)?);
+    } else {
+        print_summary(&run.metrics, Some(&out));
+        println!("  recording: {}", file.display());
+    }
+    Ok(if run.metrics.completed {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}
+
+/// Follow trajectory `id` in the status until it stops executing (or `timeout_s` passes):
+/// its final state and last status.
+fn follow(
+    client: &crate::client::ArmClient,
+    id: u64,
+    timeout_s: f64,
+) -> Result<(TrajectoryState, Option<Status>)> {
+    let start = Instant::now();
+    let mut last = None;
+    loop {
+        let s = client.status(Duration::from_secs(2))?;
+        let p = s.trajectory;
+        if p.id == id {
+            progress_bar(p.fraction, p.tracking_error);
+            let st = TrajectoryState::from_u8(p.state).unwrap_or(TrajectoryState::None);
+            last = Some(s);
+            if st != TrajectoryState::Executing {
+                return Ok((st, last));
+            }
+        } else if p.id > id {
+            return Ok((TrajectoryState::Preempted, last));
+        }
+        if start.elapsed() > Duration::from_secs_f64(timeout_s) {
+            return Ok((TrajectoryState::None, last));
+        }
+    }
+}
+
+/// The most recently modified `.mcap` file in `dir`.
+fn newest_mcap(dir: &Path) -> Result<PathBuf> {
+    let mut best: Option<(std::time::SystemTime, PathBuf)> = None;
+    for entry in std::fs::read_dir(dir).with_context(|| format!("reading {}", dir.display()))? {
+        let path = entry?.path();
+        if path.extension().is_some_and(|e| e == "mcap") {
+            let modified = std::fs::metadata(&path)?.modified()?;
+            if best.as_ref().is_none_or(|(m, _)| modified > *m) {
+                best = Some((modified, path));
+            }
+        }
+    }
+    best.map(|(_, p)| p)
+        .ok_or_else(|| anyhow!("the daemon wrote no recording into {}", dir.display()))
+}
+
+/// Trace samples (the offline runner's format) of up to `cycles` recorded cycles from the
+/// first cycle of trajectory `id` (the first one sent) on, whatever runs then, timed by the cycle counter from that cycle.
+fn trace_from_cycles(
+    model: &SerialChain<6>,
+    records: &[CycleRecord],
+    id: u64,
+    cycles: usize,
+) -> Vec<TraceSample> {
+    let Some(first) = records.iter().position(|r| r.trajectory_id == id) else {
+        return Vec::new();
+    };
+    let c0 = records[first].cycle;
+    let period = model_period(records, first);
+    records[first..]
+        .iter()
+        .take(cycles)
+        .map(|r| {
+            let q = JVec::<6>::from_column_slice(&r.q[..6]);
+            let actual = model.fk(&q);
+            let desired = recorded_desired(model, r);
+            let (position_error, orientation_error) = error_norms(&desired, &actual);
+            let s6 = |a: &[f64]| -> [f64; 6] { std::array::from_fn(|i| a[i]) };
+            TraceSample {
+                t: (r.cycle - c0) as f64 * period,
+                q: s6(&r.q),
+                qd: s6(&r.qd),
+                x_des: desired.translation.vector.into(),
+                x: actual.translation.vector.into(),
+                position_error,
+                orientation_error,
+                gamma: model.singular_conditions(&q).values,
+                tau_cmd: s6(&r.tau_controller),
+                tau_applied: s6(&r.tau_command),
+                diagnostics: r.diagnostics,
+            }
+        })
+        .collect()
+}
+
+/// Cycle period from the recorded timestamps (1 ms unless the daemon says otherwise).
+fn model_period(records: &[CycleRecord], first: usize) -> f64 {
+    let tail = &records[first..];
+    match (tail.first(), tail.last()) {
+        (Some(a), Some(b)) if b.cycle > a.cycle && b.t_ns > a.t_ns => {
+            (b.t_ns - a.t_ns) as f64 * 1e-9 / (b.cycle - a.cycle) as f64
+        }
+        _ => 1e-3,
+    }
+}
+
+/// The desired pose of a recorded cycle: FK of the joint reference, else the task reference.
+fn recorded_desired(model: &SerialChain<6>, r: &CycleRecord) -> Isometry3<f64> {
+    if r.q_des[..6].iter().all(|v| v.is_finite()) {
+        return model.fk(&JVec::<6>::from_column_slice(&r.q_des[..6]));
+    }
+    let [w, i, j, k] = r.ee_orientation_des;
+    let p = r.ee_position_des;
+    Isometry3::from_parts(
+        Translation3::new(p[0], p[1], p[2]),
+        UnitQuaternion::from_quaternion(Quaternion::new(w, i, j, k)),
+    )
+}
