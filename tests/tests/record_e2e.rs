@@ -79,6 +79,63 @@ fn fast_mode_recording_has_every_cycle_and_verifies_bit_exactly() {
 }
 
 #[test]
+fn fast_mode_hybrid_recording_verifies_bit_exactly_and_carries_goal_and_reset_flag() {
+    let dir = temp_dir("hybrid");
+    let d = dir.to_string_lossy().into_owned();
+    // The hybrid controller holds against an unmodelled push on the end effector. (Idle, the
+    // daemon's reference is the joint hold; task-space trajectories through the daemon's
+    // loop are verified in client/tests/record_verify.rs.)
+    let s = run_fast(
+        "rechybrid",
+        2.0,
+        "[environment]\nwrench = [20.0, -10.0, 5.0, 0.0, 0.5, 0.0]",
+        &["--q0", Q0_ARG],
+        &["--controller", "hybrid", "--record", d.as_str()],
+    );
+    let cycles = s["cycles"].as_u64().unwrap();
+    let files = mcap_files(&dir);
+    assert_eq!(files.len(), 1, "{files:?}");
+
+    let (code, v, all) = replay(&["--verify", "--json"], &files);
+    assert_eq!(code, 0, "{all}");
+    assert_eq!(v["ok"], true, "{all}");
+    let checked = v["checked_cycles"].as_u64().unwrap();
+    let stale = v["stale_cycles_skipped"].as_u64().unwrap();
+    assert_eq!(checked + stale, cycles, "{all}");
+    assert!(checked > cycles / 2, "{all}");
+
+    // The recorded goal (the hold point: a joint goal) and the reset flag of the first cycle
+    // (bit 5), where the loop reset the controller at the plant's first sample.
+    let csv_dir = dir.join("csv");
+    let (code, _, all) = replay(&["--export", "csv", csv_dir.to_str().unwrap()], &files);
+    assert_eq!(code, 0, "{all}");
+    let csv = std::fs::read_to_string(csv_dir.join("cycles.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (flags, q_des1, goal_q1, twist1, goal_kind) = (
+        col("flags"),
+        col("q_des1"),
+        col("goal_q1"),
+        col("task_twist_des1"),
+        col("goal_kind"),
+    );
+    let first: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(first[0], "0", "{first:?}");
+    assert_ne!(
+        first[flags].parse::<u32>().unwrap() & (1 << 5),
+        0,
+        "{first:?}"
+    );
+    let row: Vec<&str> = lines.nth(100).unwrap().split(',').collect();
+    assert_eq!(row[flags].parse::<u32>().unwrap() & (1 << 5), 0, "{row:?}");
+    assert_eq!(row[goal_kind], "1", "{row:?}");
+    assert_eq!(row[goal_q1], row[q_des1], "{row:?}");
+    assert_eq!(row[twist1], "NaN", "{row:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn sigkill_mid_recording_leaves_a_readable_file_up_to_the_last_chunk() {
     let dir = temp_dir("kill");
     let d = dir.to_string_lossy().into_owned();
