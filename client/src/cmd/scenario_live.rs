@@ -318,10 +318,21 @@ fn trace_from_cycles(
     };
     let c0 = records[first].cycle;
     let period = model_period(records, first);
+    // On a stale-state cycle (no fresh plant sample) the loop re-sends the last torque without
+    // stepping the controller, so the record carries no controller diagnostics; carry the
+    // previous cycle's forward so that mode and region counts see the controller's real
+    // switches, not one spurious switch to `hold` and back per stale cycle.
+    let mut last_diagnostics = records[first].diagnostics;
     records[first..]
         .iter()
         .take(cycles)
         .map(|r| {
+            let diagnostics = if r.flags & CycleRecord::FLAG_STALE_STATE != 0 {
+                last_diagnostics
+            } else {
+                r.diagnostics
+            };
+            last_diagnostics = diagnostics;
             let q = JVec::<6>::from_column_slice(&r.q[..6]);
             let actual = model.fk(&q);
             let desired = recorded_desired(model, r);
@@ -338,7 +349,7 @@ fn trace_from_cycles(
                 gamma: model.singular_conditions(&q).values,
                 tau_cmd: s6(&r.tau_controller),
                 tau_applied: s6(&r.tau_command),
-                diagnostics: r.diagnostics,
+                diagnostics,
             }
         })
         .collect()
