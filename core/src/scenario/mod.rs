@@ -10,4 +10,6 @@ mod runner;
 pub use definition::{scenario, tool_down, Scenario, ScenarioError, INTERIOR_Q2, SCENARIO_NAMES};
 pub use metrics::{ScenarioMetrics, TimeInRegion};
 pub use path::{error_norms, quintic, ScenarioPath, Segment, MAX_SEGMENTS};
-pub use runner::{run_scenario, run_with, summarize, RunConfig, ScenarioController, ScenarioRun, TraceSample};
+pub use runner::{
+    run_scenario, run_with, summarize, RunConfig, ScenarioController, ScenarioRun, TraceSample,
+};
