@@ -30,12 +30,10 @@ use anyhow::{anyhow, Context, Result};
 use armd_core::trajectory::{AbortReason, RejectCode, Waypoints};
 use armd_core::wire::{
     self, encode_trajectory, ControlPoint, ControlRequestHeader, ControlResponseHeader,
-    RequestKind, ServiceKind, Status, TrajectoryProgress, TrajectoryState, PROTOCOL_ATTRIBUTE_KEY,
-    PROTOCOL_VERSION,
+    RequestKind, ServiceKind, Status, TrajectoryProgress, TrajectoryState, PROTOCOL_VERSION,
 };
 use iceoryx2::port::client::Client;
 use iceoryx2::prelude::*;
-use iceoryx2::service::attribute::{AttributeKey, AttributeValue, AttributeVerifier};
 
 use crate::cmd::status::{NoDaemon, StatusReader};
 
@@ -122,19 +120,10 @@ impl ArmClient {
     /// Connects to instance `instance` (`armd/<instance>/control`). Fails with [`NoDaemon`]
     /// when no daemon serves it.
     pub fn connect(instance: &str) -> Result<Self> {
-        let node = NodeBuilder::new()
-            .signal_handling_mode(SignalHandlingMode::Disabled)
-            .create::<ipc::Service>()
-            .context("creating the iceoryx2 node")?;
+        let node = crate::service::client_node()?;
         let name = wire::service_name(instance, ServiceKind::Control);
-        let service_name =
-            ServiceName::new(&name).map_err(|e| anyhow!("service name {name:?}: {e:?}"))?;
-        let key = AttributeKey::try_from(PROTOCOL_ATTRIBUTE_KEY).map_err(|e| anyhow!("{e:?}"))?;
-        let value = AttributeValue::try_from(PROTOCOL_VERSION.to_string().as_str())
-            .map_err(|e| anyhow!("{e:?}"))?;
-        let verifier = AttributeVerifier::new()
-            .require(&key, &value)
-            .map_err(|e| anyhow!("{e:?}"))?;
+        let service_name = crate::service::service_name(instance, ServiceKind::Control)?;
+        let verifier = crate::service::protocol_verifier()?;
         use iceoryx2::service::builder::request_response::RequestResponseOpenError as E;
         let service = match node
             .service_builder(&service_name)

@@ -5,3 +5,4 @@ pub mod cmd;
 pub mod live_run;
 pub mod plot;
 pub mod recording;
+pub mod service;

@@ -9,11 +9,10 @@ use std::time::{Duration, Instant};
 use anyhow::{anyhow, Context, Result};
 use armd_core::wire::{
     self, from_wire_name, DaemonState, Faults, ServiceKind, Status, TrajectoryState,
-    PROTOCOL_ATTRIBUTE_KEY, PROTOCOL_VERSION,
+    PROTOCOL_VERSION,
 };
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
-use iceoryx2::service::attribute::{AttributeKey, AttributeValue, AttributeVerifier};
 
 #[derive(clap::Args, Debug)]
 pub struct StatusArgs {
@@ -44,19 +43,10 @@ pub struct NoDaemon {
 
 impl StatusReader {
     pub fn open(instance: &str) -> Result<Self> {
-        let node = NodeBuilder::new()
-            .signal_handling_mode(SignalHandlingMode::Disabled)
-            .create::<ipc::Service>()
-            .context("creating the iceoryx2 node")?;
+        let node = crate::service::client_node()?;
         let name = wire::service_name(instance, ServiceKind::Status);
-        let service_name =
-            ServiceName::new(&name).map_err(|e| anyhow!("service name {name:?}: {e:?}"))?;
-        let key = AttributeKey::try_from(PROTOCOL_ATTRIBUTE_KEY).map_err(|e| anyhow!("{e:?}"))?;
-        let value = AttributeValue::try_from(PROTOCOL_VERSION.to_string().as_str())
-            .map_err(|e| anyhow!("{e:?}"))?;
-        let verifier = AttributeVerifier::new()
-            .require(&key, &value)
-            .map_err(|e| anyhow!("{e:?}"))?;
+        let service_name = crate::service::service_name(instance, ServiceKind::Status)?;
+        let verifier = crate::service::protocol_verifier()?;
         use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenError as E;
         let service = match node.service_builder(&service_name).publish_subscribe::<Status>().open_with_attributes(&verifier) {
             Ok(s) => s,
