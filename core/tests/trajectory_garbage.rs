@@ -2,6 +2,10 @@
 //! trajectory the validator accepts is valid (finite, inside position/velocity/acceleration
 //! limits everywhere along the interpolated path, starting at the current position or within
 //! tolerance of it, ending at rest). Nothing invalid can reach the loop.
+//!
+//! Times include the extremes of issue 9 §1 (a point 1e-300 s after the previous one, points
+//! at 1e155 s and beyond, sub-period and hour-long segments); accepted trajectories are also
+//! sampled at extreme times.
 
 use armd_core::control::Reference;
 use armd_core::model::{puma560, JVec, RobotModel, SerialChain};
@@ -39,23 +43,32 @@ fn maybe_values(n: usize) -> impl Strategy<Value = Option<[f64; 8]>> {
 /// Time step, joint count, positions, velocities, accelerations of one raw point.
 type RawPoint = (f64, usize, Vec<f64>, Option<[f64; 8]>, Option<[f64; 8]>);
 
+/// Time steps: mostly ordinary, sometimes extreme (see the module docs). Steps of 10 s or
+/// more are taken as absolute times.
+fn time_step() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        30 => 0.3f64..1.5,
+        1 => any::<f64>(),
+        1 => Just(0.0),
+        1 => Just(1e-300),
+        1 => 1e-9f64..2e-3,
+        1 => prop_oneof![Just(1e155), Just(1e200), Just(f64::MAX), 1e3f64..1e7],
+    ]
+}
+
 fn joint_point() -> impl Strategy<Value = RawPoint> {
-    (
-        prop_oneof![30 => 0.3f64..1.5, 1 => any::<f64>(), 1 => Just(0.0)],
-        prop_oneof![30 => Just(6usize), 1 => 0usize..9],
-    )
-        .prop_flat_map(|(dt, dof)| {
-            let q = (0..dof.min(8))
-                .map(|j| number(Q_NOW.get(j).copied().unwrap_or(0.0)))
-                .collect::<Vec<_>>();
-            (
-                Just(dt),
-                Just(dof),
-                q,
-                maybe_values(dof.min(8)),
-                maybe_values(dof.min(8)),
-            )
-        })
+    (time_step(), prop_oneof![30 => Just(6usize), 1 => 0usize..9]).prop_flat_map(|(dt, dof)| {
+        let q = (0..dof.min(8))
+            .map(|j| number(Q_NOW.get(j).copied().unwrap_or(0.0)))
+            .collect::<Vec<_>>();
+        (
+            Just(dt),
+            Just(dof),
+            q,
+            maybe_values(dof.min(8)),
+            maybe_values(dof.min(8)),
+        )
+    })
 }
 
 fn joint_waypoints() -> impl Strategy<Value = Vec<JointWaypoint>> {
@@ -117,23 +130,23 @@ fn assert_valid(model: &SerialChain<6>, traj: &Trajectory<6>, config: &Validatio
         for j in 0..6 {
             assert!(
                 r.q[j].is_finite() && r.qd[j].is_finite() && r.qdd[j].is_finite(),
-                "non-finite at t={t}"
+                "non-finite at t={t:e}"
             );
             assert!(
                 r.q[j] >= l.q_min[j] - slack && r.q[j] <= l.q_max[j] + slack,
-                "joint {} position {} at t={t}",
+                "joint {} position {} at t={t:e}",
                 j + 1,
                 r.q[j]
             );
             assert!(
                 r.qd[j].abs() <= l.qd_max[j] * (1.0 + slack),
-                "joint {} velocity {} at t={t}",
+                "joint {} velocity {} at t={t:e}",
                 j + 1,
                 r.qd[j]
             );
             assert!(
                 r.qdd[j].abs() <= l.qdd_max[j] * (1.0 + slack),
-                "joint {} acceleration {} at t={t}",
+                "joint {} acceleration {} at t={t:e}",
                 j + 1,
                 r.qdd[j]
             );
@@ -154,14 +167,70 @@ fn assert_valid(model: &SerialChain<6>, traj: &Trajectory<6>, config: &Validatio
     }
     check(0.0);
     check(traj.duration() + 1.0);
+    for t in [1e-300, 1e-9, 1e155, f64::MAX, f64::INFINITY, f64::NAN] {
+        check(t);
+    }
     let start = traj.sample_joint(0.0);
     assert!((start.q - q_now).amax() <= config.start_tolerance.max(1e-3) || traj.prepended() == 1);
     let end = traj.sample_joint(traj.duration());
     assert_eq!(end.qd, JVec::<6>::zeros());
 }
 
+/// Two or three points near the current position, at times drawn from extreme sets.
+fn extreme_time_points() -> impl Strategy<Value = Vec<JointWaypoint>> {
+    let time = prop_oneof![
+        Just(0.0),
+        Just(1e-300),
+        Just(5e-324),
+        Just(1e-12),
+        Just(9.99e-4),
+        Just(1e-3),
+        Just(0.5),
+        Just(3600.0),
+        Just(86_400.0),
+        Just(1e155),
+        Just(1e300),
+        Just(f64::MAX),
+    ];
+    prop::collection::vec(
+        (
+            time,
+            prop::collection::vec(prop_oneof![3 => Just(0.0), 1 => -0.3f64..0.3], 6),
+        ),
+        2..4,
+    )
+    .prop_map(|raw| {
+        let mut t = 0.0;
+        raw.into_iter()
+            .map(|(dt, dq)| {
+                // Cumulative where that still increases the time, absolute otherwise.
+                t = if t + dt > t { t + dt } else { dt };
+                let q: Vec<f64> = (0..6).map(|j| Q_NOW[j] + dq[j]).collect();
+                JointWaypoint::new(t, &q)
+            })
+            .collect()
+    })
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+
+    #[test]
+    fn regression_extreme_times_accepted_is_finite_and_within_limits(pts in extreme_time_points(), approach in any::<bool>()) {
+        let model = puma560();
+        let config = ValidationConfig {
+            start_policy: if approach { StartPolicy::Approach } else { StartPolicy::Reject },
+            start_tolerance: 0.35,
+            ..ValidationConfig::default()
+        };
+        let v = Validator::new(&model, *model.limits(), config);
+        if let Ok(traj) = v.validate(1, &Waypoints::Joint(pts.clone()), &JVec::from_column_slice(&Q_NOW)) {
+            assert_valid(&model, &traj, &config);
+            let h = traj.knot_times().windows(2).map(|w| w[1] - w[0]).fold(f64::INFINITY, f64::min);
+            prop_assert!(h >= config.min_segment_duration * (1.0 - 1e-6), "segment of {h} s accepted: {pts:?}");
+            prop_assert!(traj.duration() <= config.max_duration);
+        }
+    }
 
     #[test]
     fn joint_garbage_never_panics_and_accepted_is_valid(pts in joint_waypoints(), approach in any::<bool>()) {

@@ -7,6 +7,7 @@
 //! task-space points the `joint` field carries the 1-based coordinate (1..7 = x, y, z, qw,
 //! qx, qy, qz) where a coordinate is at fault.
 
+use super::number::Compact;
 use thiserror::Error;
 
 /// Stable numeric rejection codes (sent on the wire as `u16`).
@@ -31,6 +32,15 @@ pub enum RejectCode {
     Busy = 16,
     UnknownController = 17,
     Internal = 18,
+    /// A segment shorter than `[trajectory] min_segment_duration` (the control period by
+    /// default): the loop would see a step of the reference.
+    SegmentTooShort = 19,
+    /// A segment longer than `[trajectory] max_segment_duration`.
+    SegmentTooLong = 20,
+    /// A point later than `[trajectory] max_duration`.
+    DurationTooLong = 21,
+    /// The interpolated path (a quintic coefficient or extremum) is not finite.
+    InterpolationNotFinite = 22,
 }
 
 impl RejectCode {
@@ -55,12 +65,16 @@ impl RejectCode {
             RejectCode::Busy => "busy",
             RejectCode::UnknownController => "unknown_controller",
             RejectCode::Internal => "internal",
+            RejectCode::SegmentTooShort => "segment_too_short",
+            RejectCode::SegmentTooLong => "segment_too_long",
+            RejectCode::DurationTooLong => "duration_too_long",
+            RejectCode::InterpolationNotFinite => "interpolation_not_finite",
         }
     }
 
     pub fn from_u16(v: u16) -> Option<Self> {
         use RejectCode::*;
-        const ALL: [RejectCode; 18] = [
+        const ALL: [RejectCode; 22] = [
             Empty,
             TooManyPoints,
             NotFinite,
@@ -79,6 +93,10 @@ impl RejectCode {
             Busy,
             UnknownController,
             Internal,
+            SegmentTooShort,
+            SegmentTooLong,
+            DurationTooLong,
+            InterpolationNotFinite,
         ];
         ALL.into_iter().find(|c| *c as u16 == v)
     }
@@ -123,12 +141,12 @@ pub struct Between {
 fn between_suffix(point: &usize, between: &Option<Between>) -> String {
     match between {
         Some(b) if b.approach => format!(
-            " at t = {:.3} s, in the approach segment before point 0",
-            b.t
+            " at t = {} s, in the approach segment before point 0",
+            Compact(b.t)
         ),
         Some(b) => format!(
-            " at t = {:.3} s, between points {} and {}",
-            b.t,
+            " at t = {} s, between points {} and {}",
+            Compact(b.t),
             point,
             point + 1
         ),
@@ -140,6 +158,25 @@ fn joint_label(joint: &Option<usize>) -> String {
     match joint {
         Some(j) => format!(", joint {j}"),
         None => String::new(),
+    }
+}
+
+/// The segment that ends at client point `point`: from the previous point, or the approach
+/// segment the daemon prepended.
+fn segment_label(point: &usize, approach: &bool) -> String {
+    if *approach {
+        "the approach segment before it".into()
+    } else {
+        format!("the segment from point {}", point.saturating_sub(1))
+    }
+}
+
+/// Where along the path an interpolated value is not finite (the segment starting at `point`).
+fn segment_of(point: &usize, approach: &bool) -> String {
+    if *approach {
+        "in the approach segment before point 0".into()
+    } else {
+        format!("between points {} and {}", point, point + 1)
     }
 }
 
@@ -155,8 +192,8 @@ pub enum TrajectoryError {
         limit: usize,
     },
     #[error(
-        "point {point}{}: {quantity} is {value}, not a finite number",
-        joint_label(joint)
+        "point {point}{}: {quantity} is {}, not a finite number",
+        joint_label(joint), Compact(*value)
     )]
     NotFinite {
         point: usize,
@@ -164,10 +201,56 @@ pub enum TrajectoryError {
         quantity: &'static str,
         value: f64,
     },
-    #[error("point {point}: time {t:.3} s is before the trajectory start (0)")]
+    #[error("point {point}: time {} s is before the trajectory start (0)", Compact(*t))]
     NegativeTime { point: usize, t: f64 },
-    #[error("point {point}: time {t:.3} s is not after the previous point's {previous:.3} s")]
+    #[error(
+        "point {point}: time {} s is not after the previous point's {} s",
+        Compact(*t), Compact(*previous)
+    )]
     TimeNotIncreasing { point: usize, t: f64, previous: f64 },
+    /// The segment ending at `point` is shorter than the configured minimum.
+    #[error(
+        "point {point}: {} lasts {} s, shorter than the minimum segment duration {} s ([trajectory] min_segment_duration)",
+        segment_label(point, approach), Compact(*duration), Compact(*min)
+    )]
+    SegmentTooShort {
+        point: usize,
+        duration: f64,
+        min: f64,
+        /// The segment is the approach the daemon prepended before point 0.
+        approach: bool,
+    },
+    /// The segment ending at `point` is longer than the configured maximum.
+    #[error(
+        "point {point}: {} lasts {} s, longer than the maximum segment duration {} s ([trajectory] max_segment_duration)",
+        segment_label(point, approach), Compact(*duration), Compact(*max)
+    )]
+    SegmentTooLong {
+        point: usize,
+        duration: f64,
+        max: f64,
+        approach: bool,
+    },
+    /// Point `point` comes later than the longest trajectory accepted.
+    #[error(
+        "point {point}: time {} s is beyond the maximum trajectory duration {} s ([trajectory] max_duration)",
+        Compact(*t), Compact(*max)
+    )]
+    DurationTooLong { point: usize, t: f64, max: f64 },
+    /// A quintic coefficient or extremum of the segment starting at `point` is not finite
+    /// (overflow of the interpolation).
+    #[error(
+        "point {point}{}: interpolated {quantity} is {} {}, not a finite number",
+        joint_label(joint), Compact(*value), segment_of(point, approach)
+    )]
+    InterpolationNotFinite {
+        point: usize,
+        joint: Option<usize>,
+        /// `position`, `velocity`, `acceleration` (extrema) or `coefficient k`.
+        quantity: &'static str,
+        value: f64,
+        approach: bool,
+    },
     #[error("point {point}: {got} joint values, the robot has {expected} joints")]
     JointCount {
         point: usize,
@@ -175,8 +258,9 @@ pub enum TrajectoryError {
         expected: usize,
     },
     #[error(
-        "point {point}, joint {joint}: {} {value:.3} {} beyond limit [{min:.3}, {max:.3}]{}",
-        quantity.name(), quantity.unit(), between_suffix(point, between)
+        "point {point}, joint {joint}: {} {} {} beyond limit [{}, {}]{}",
+        quantity.name(), Compact(*value), quantity.unit(), Compact(*min), Compact(*max),
+        between_suffix(point, between)
     )]
     Limit {
         point: usize,
@@ -194,8 +278,8 @@ pub enum TrajectoryError {
         reason: String,
     },
     #[error(
-        "point 0, joint {joint}: start position {start:.3} rad is {:.3} rad from the current position {current:.3} rad (tolerance {tolerance:.3})",
-        (start - current).abs()
+        "point 0, joint {joint}: start position {} rad is {} rad from the current position {} rad (tolerance {})",
+        Compact(*start), Compact((start - current).abs()), Compact(*current), Compact(*tolerance)
     )]
     StartMismatch {
         joint: usize,
@@ -204,7 +288,8 @@ pub enum TrajectoryError {
         tolerance: f64,
     },
     #[error(
-        "point 0: start pose is {distance:.3} m / {angle:.3} rad from the current pose (tolerance {tolerance_m:.3} m / {tolerance_rad:.3} rad)"
+        "point 0: start pose is {} m / {} rad from the current pose (tolerance {} m / {} rad)",
+        Compact(*distance), Compact(*angle), Compact(*tolerance_m), Compact(*tolerance_rad)
     )]
     StartPoseMismatch {
         distance: f64,
@@ -212,13 +297,19 @@ pub enum TrajectoryError {
         tolerance_m: f64,
         tolerance_rad: f64,
     },
-    #[error("point {point}: orientation quaternion has norm {norm:.6}, expected a unit quaternion (tolerance {tolerance:e})")]
+    #[error(
+        "point {point}: orientation quaternion has norm {:.6}, expected a unit quaternion (tolerance {tolerance:e})",
+        Compact(*norm)
+    )]
     NotUnitQuaternion {
         point: usize,
         norm: f64,
         tolerance: f64,
     },
-    #[error("point {point}, joint {joint}: {} must be 0 at the {} point, got {value:.3}", quantity.name(), if *point == 0 { "first" } else { "last" })]
+    #[error(
+        "point {point}, joint {joint}: {} must be 0 at the {} point, got {}",
+        quantity.name(), if *point == 0 { "first" } else { "last" }, Compact(*value)
+    )]
     NotAtRest {
         point: usize,
         joint: usize,
@@ -244,6 +335,10 @@ impl TrajectoryError {
             NotFinite { .. } => RejectCode::NotFinite,
             NegativeTime { .. } => RejectCode::NegativeTime,
             TimeNotIncreasing { .. } => RejectCode::TimeNotIncreasing,
+            SegmentTooShort { .. } => RejectCode::SegmentTooShort,
+            SegmentTooLong { .. } => RejectCode::SegmentTooLong,
+            DurationTooLong { .. } => RejectCode::DurationTooLong,
+            InterpolationNotFinite { .. } => RejectCode::InterpolationNotFinite,
             JointCount { .. } => RejectCode::JointCount,
             Limit {
                 quantity: Quantity::Position,
@@ -275,6 +370,10 @@ impl TrajectoryError {
             | NotFinite { point, .. }
             | NegativeTime { point, .. }
             | TimeNotIncreasing { point, .. }
+            | SegmentTooShort { point, .. }
+            | SegmentTooLong { point, .. }
+            | DurationTooLong { point, .. }
+            | InterpolationNotFinite { point, .. }
             | JointCount { point, .. }
             | Limit { point, .. }
             | Unreachable { point, .. }
@@ -289,7 +388,10 @@ impl TrajectoryError {
     pub fn joint(&self) -> Option<usize> {
         use TrajectoryError::*;
         match self {
-            NotFinite { joint, .. } | Unreachable { joint, .. } | Malformed { joint, .. } => *joint,
+            NotFinite { joint, .. }
+            | InterpolationNotFinite { joint, .. }
+            | Unreachable { joint, .. }
+            | Malformed { joint, .. } => *joint,
             Limit { joint, .. } | StartMismatch { joint, .. } | NotAtRest { joint, .. } => {
                 Some(*joint)
             }

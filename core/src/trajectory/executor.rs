@@ -167,9 +167,11 @@ impl RateRamp {
     /// `(tau, r, dr/dt)` at loop time `t`.
     fn at(&self, t: f64) -> (f64, f64, f64) {
         let dt = (t - self.t0).max(0.0);
-        if self.d <= 0.0 || dt >= self.d {
-            let ramp_tau = self.d * 0.5 * (self.r0 + self.r1);
-            let after = (dt - self.d).max(0.0);
+        // A NaN or non-positive ramp length is no ramp: the new rate applies at once.
+        let d = if self.d > 0.0 { self.d } else { 0.0 };
+        if d == 0.0 || dt >= d {
+            let ramp_tau = d * 0.5 * (self.r0 + self.r1);
+            let after = (dt - d).max(0.0);
             return (self.tau0 + ramp_tau + self.r1 * after, self.r1, 0.0);
         }
         let u = dt / self.d;
@@ -187,7 +189,8 @@ impl RateRamp {
     }
 
     fn finished(&self, t: f64) -> bool {
-        t - self.t0 >= self.d
+        // NaN length: finished (a cancel still completes).
+        !(self.d > 0.0 && t - self.t0 < self.d)
     }
 }
 
@@ -215,7 +218,8 @@ impl<const D: usize> Blend<D> {
     /// Offset `(e, ed, edd)` of coordinate `k` at time `t`.
     fn at(&self, k: usize, t: f64) -> (f64, f64, f64) {
         let s = t - self.t0;
-        if self.d <= 0.0 || s >= self.d || s < 0.0 {
+        // Outside the blend window, or a NaN/non-positive length: no offset (never NaN).
+        if !(self.d > 0.0 && s >= 0.0 && s < self.d) {
             return (0.0, 0.0, 0.0);
         }
         let c = quintic_hermite(self.d, self.e[k], self.ed[k], self.edd[k], 0.0, 0.0, 0.0);
@@ -473,7 +477,9 @@ impl<const N: usize> Executor<N> {
             };
             let (tau, _, _) = self.ramp.at(t);
             let max_joint_error = max_abs_error(&reference, q, model);
-            if max_joint_error > path_tol {
+            // Written so that NaN (an error or a tolerance) trips the check: a NaN
+            // path_tolerance used to switch it off.
+            if !(max_joint_error >= 0.0 && max_joint_error <= path_tol) {
                 finished = self.finish(
                     ExecutionState::Aborted,
                     AbortReason::PathTolerance,
@@ -486,7 +492,7 @@ impl<const N: usize> Executor<N> {
                 let start = *self.goal_window_start.get_or_insert(t);
                 if max_joint_error <= goal_tol && self.blend_done(t) {
                     finished = self.finish(ExecutionState::Succeeded, AbortReason::None, goal);
-                } else if t - start > self.config.goal_time {
+                } else if !(t >= start && t - start <= self.config.goal_time) {
                     finished =
                         self.finish(ExecutionState::Aborted, AbortReason::GoalTolerance, goal);
                 }
@@ -503,7 +509,9 @@ impl<const N: usize> Executor<N> {
     }
 
     fn blend_done(&self, t: f64) -> bool {
-        t - self.joint_blend.t0 >= self.joint_blend.d && t - self.task_blend.t0 >= self.task_blend.d
+        // Same window as `Blend::at`: a NaN length is no blend, so it is done.
+        let done = |b_t0: f64, d: f64| !(d > 0.0 && t - b_t0 < d);
+        done(self.joint_blend.t0, self.joint_blend.d) && done(self.task_blend.t0, self.task_blend.d)
     }
 
     fn finish(
@@ -700,9 +708,25 @@ fn tracking_error<const N: usize>(model: &dyn RobotModel<N>, r: &Reference<N>, q
 /// Largest per-joint error (rad), or the task position error (m).
 fn max_abs_error<const N: usize>(r: &Reference<N>, q: &JVec<N>, model: &dyn RobotModel<N>) -> f64 {
     match r {
-        Reference::Joint(j) => (j.q - q).amax(),
+        Reference::Joint(j) => max_abs(&(j.q - q)),
         Reference::Task(t) => task_position_error(model, t, q),
     }
+}
+
+/// Largest `|v_i|`, NaN if any entry is NaN (nalgebra's `amax` skips NaN entries, which
+/// would let a NaN joint error pass the path check).
+fn max_abs<const N: usize>(v: &JVec<N>) -> f64 {
+    let mut m = 0.0;
+    for x in v.iter() {
+        let a = x.abs();
+        if a.is_nan() {
+            return f64::NAN;
+        }
+        if a > m {
+            m = a;
+        }
+    }
+    m
 }
 
 fn task_position_error<const N: usize>(

@@ -4,12 +4,16 @@
 //! - [`Trajectory`]: validated and preallocated; `sample(t)` is allocation-free.
 //! - [`Spline`] / [`OrientationPath`]: quintic Hermite interpolation (C2), slerp orientation.
 //! - [`TrajectoryError`]: why a trajectory was rejected; points 0-based, joints 1-based.
+//! - [`SettingsError`]: a `[trajectory]` / `[executor]` setting outside its range.
+//! - [`Compact`]: how numbers are printed in these messages.
 
 mod error;
 mod executor;
 mod file;
 mod ik;
+mod number;
 mod orientation;
+mod settings;
 mod spline;
 mod validate;
 mod validated;
@@ -21,7 +25,11 @@ pub use executor::{
 };
 pub use file::{joint_csv, parse_trajectory, task_csv, FileError};
 pub use ik::{solve_ik, IkConfig, IkFailure};
+pub use number::Compact;
 pub use orientation::{OrientationPath, OrientationSample};
+pub use settings::{
+    SettingsError, MAX_DURATION_CEILING, MAX_POINTS_CEILING, MAX_SEGMENT_DURATION_CEILING,
+};
 pub use spline::{Spline, SplinePoint};
 pub use validate::{StartPolicy, ValidationConfig, Validator};
 pub use validated::{BuildError, Trajectory};

@@ -77,11 +77,17 @@ impl OrientationPath {
         self.q[i]
     }
 
-    /// Allocation-free sample at time `t` (clamped to the knot range).
+    /// The cumulative-angle spline (validation checks it finite).
+    pub(crate) fn angle_spline(&self) -> &Spline<1> {
+        &self.theta
+    }
+
+    /// Allocation-free sample at time `t` (clamped to the knot range; a NaN `t` counts as
+    /// before the first knot rather than indexing out of range).
     pub fn sample(&self, t: f64) -> OrientationSample {
         let times = self.theta.times();
         let n = times.len();
-        if n == 1 || t <= times[0] {
+        if n == 1 || t.is_nan() || t <= times[0] {
             return OrientationSample {
                 q: self.q[0],
                 omega: Vector3::zeros(),

@@ -150,11 +150,12 @@ impl<const D: usize> Spline<D> {
         self.t[self.t.len() - 1]
     }
 
-    /// Index of the segment containing `t` (`t[i] <= t < t[i+1]`), clamped to valid segments.
+    /// Index of the segment containing `t` (`t[i] <= t < t[i+1]`), clamped to valid segments
+    /// (a NaN `t` gives segment 0 rather than an out-of-range index).
     #[inline]
     fn segment(&self, t: f64) -> usize {
         let n = self.t.len();
-        if n < 2 || t <= self.t[0] {
+        if n < 2 || t.is_nan() || t <= self.t[0] {
             return 0;
         }
         if t >= self.t[n - 1] {
@@ -179,12 +180,26 @@ impl<const D: usize> Spline<D> {
         (h, c)
     }
 
+    /// The first segment `(i, dimension, quantity, value)` whose polynomial is not finite
+    /// somewhere on it (see [`segment_not_finite`]), if any.
+    pub(crate) fn first_not_finite(&self) -> Option<(usize, usize, &'static str, f64)> {
+        for i in 0..self.t.len().saturating_sub(1) {
+            for d in 0..D {
+                let (h, c) = self.coefficients(i, d);
+                if let Some((quantity, value)) = segment_not_finite(&c, h) {
+                    return Some((i, d, quantity, value));
+                }
+            }
+        }
+        None
+    }
+
     /// Position, velocity and acceleration at time `t`. Before the first knot the curve
     /// stands at the first knot; after the last it stands at the last (zero velocity and
-    /// acceleration). Allocation-free.
+    /// acceleration); a NaN `t` counts as before the first knot. Allocation-free.
     pub fn sample(&self, t: f64) -> SplinePoint<D> {
         let n = self.t.len();
-        if n == 1 || t <= self.t[0] {
+        if n == 1 || t.is_nan() || t <= self.t[0] {
             return SplinePoint {
                 p: self.p[0],
                 v: SVector::zeros(),
@@ -297,6 +312,29 @@ fn clamped_cubic_derivatives<const D: usize>(
     (v, acc)
 }
 
+/// Why a segment's quintic `c` on `[0, h]` is unusable, if it is: the first non-finite
+/// coefficient, or a non-finite bound `sum |c_k| h^k` of the position, velocity or
+/// acceleration polynomial. When every bound is finite, every Horner partial sum of those
+/// polynomials is at most that bound on `[0, h]`, so neither the validator's extrema nor the
+/// loop's `sample` can overflow anywhere on the segment.
+pub(crate) fn segment_not_finite(c: &Quintic, h: f64) -> Option<(&'static str, f64)> {
+    if !h.is_finite() {
+        return Some(("segment duration", h));
+    }
+    let dc = poly_derivative(c);
+    let ddc = poly_derivative(&dc);
+    for (quantity, poly) in [("position", c), ("velocity", &dc), ("acceleration", &ddc)] {
+        if let Some(&k) = poly.iter().find(|k| !k.is_finite()) {
+            return Some((quantity, k));
+        }
+        let bound = poly.iter().rev().fold(0.0, |acc: f64, k| acc * h + k.abs());
+        if !bound.is_finite() {
+            return Some((quantity, bound));
+        }
+    }
+    None
+}
+
 /// Smallest and largest value of the polynomial `c` (ascending coefficients, up to degree 5)
 /// on `[0, h]`, as `(min, s_min, max, s_max)`. Candidates are the interval ends and the roots
 /// of the derivative, bracketed on a uniform grid and refined by bisection.
@@ -312,6 +350,12 @@ pub(crate) fn poly_extrema(c: &[f64; 6], h: f64) -> (f64, f64, f64, f64) {
     let mut best = (eval(0.0), 0.0, eval(0.0), 0.0);
     let mut consider = |s: f64| {
         let v = eval(s);
+        // A NaN anywhere poisons both extrema (and NaN never compares, so it stays): the
+        // caller sees a non-finite extremum instead of the NaN being skipped.
+        if v.is_nan() {
+            best.0 = v;
+            best.2 = v;
+        }
         if v < best.0 {
             best.0 = v;
             best.1 = s;

@@ -3,21 +3,30 @@
 //!
 //! Checks, in order (the first failure is reported):
 //! 1. at least one point, at most `max_points`;
-//! 2. per point, in order: joint count, time finite, `>= 0` and strictly increasing, every
-//!    value finite, velocities/accelerations given for all points or none, unit quaternions;
+//! 2. per point, in order: joint count, time finite, `>= 0`, not beyond `max_duration` and
+//!    strictly increasing, the segment from the previous point within
+//!    `[min_segment_duration, max_segment_duration]`, every value finite,
+//!    velocities/accelerations given for all points or none, unit quaternions;
 //! 3. rest at the first and last point (given velocities/accelerations must be zero there);
 //! 4. joint position, velocity and acceleration limits at every waypoint;
 //! 5. task space: every pose reachable (IK from the previous solution, seeded with the
 //!    current position, converges inside the joint limits);
 //! 6. the start: point 0 within `start_tolerance` of the current position, or else (policy
 //!    `approach`) a rest-to-rest approach segment from the current position is prepended;
-//! 7. position, velocity and acceleration limits along the *interpolated* joint path, with the
+//! 7. the approach segment and the shifted end within the same duration bounds;
+//! 8. every quintic segment finite: each coefficient, and a bound of `|p|`, `|p'|`, `|p''|`
+//!    over the whole segment (so nothing sampled in the loop can overflow);
+//! 9. position, velocity and acceleration limits along the *interpolated* joint path, with the
 //!    exact extremum of every quintic segment (task space: along the joint spline through the
-//!    IK solutions).
+//!    IK solutions; the task position and orientation splines are checked finite).
+//!
+//! Every comparison against a limit or a tolerance is written so that NaN fails it
+//! (`!(v >= min && v <= max)`), never `v < min || v > max`.
 
 use super::error::{Between, Quantity, TrajectoryError};
 use super::ik::{solve_ik, IkConfig};
-use super::spline::{poly_derivative, poly_extrema, Spline};
+use super::number::Compact;
+use super::spline::{poly_derivative, poly_extrema, segment_not_finite, Spline};
 use super::validated::Trajectory;
 use super::waypoint::{JointWaypoint, TaskWaypoint, Waypoints};
 use crate::model::{JVec, JointLimits, RobotModel, TaskSpace};
@@ -52,6 +61,14 @@ pub struct ValidationConfig {
     pub approach_limit_fraction: f64,
     /// Largest accepted deviation of a quaternion's norm from 1 (it is then normalised).
     pub quaternion_tolerance: f64,
+    /// Shortest segment between consecutive points, s. At least one control period: the
+    /// loop samples once per cycle, so a faster segment reaches it as a step (a 0.3 rad
+    /// step in 1e-300 s used to pass and saturate the PUMA's joint 1 for 28 cycles).
+    pub min_segment_duration: f64,
+    /// Longest segment between consecutive points (and the approach segment), s.
+    pub max_segment_duration: f64,
+    /// Latest point time (after any approach shift), s: the longest trajectory.
+    pub max_duration: f64,
     pub ik: IkConfig,
 }
 
@@ -66,6 +83,12 @@ impl Default for ValidationConfig {
             approach_min_duration: 0.5,
             approach_limit_fraction: 0.5,
             quaternion_tolerance: 1e-3,
+            min_segment_duration: 1e-3,
+            // One hour per segment, a day in all: far beyond any motion a robot arm runs as
+            // one command, yet short enough to catch unit mistakes (ms typed as s) and keep
+            // the quintic terms (h^5 < 1e25) and f64 time (resolution < 0.1 ns) well-behaved.
+            max_segment_duration: 3_600.0,
+            max_duration: 86_400.0,
             ik: IkConfig::default(),
         }
     }
@@ -73,6 +96,10 @@ impl Default for ValidationConfig {
 
 /// Relative slack on limit comparisons (floating-point noise of the interpolation).
 const LIMIT_SLACK: f64 = 1e-9;
+
+/// Relative slack on segment-duration bounds: point times built as `k * 1e-3` differ from a
+/// whole number of milliseconds by rounding (up to ~1e-8 relative at t = one day).
+const DURATION_SLACK: f64 = 1e-6;
 
 /// Names of the task coordinates, 1-based in messages (`joint` field of the error).
 const TASK_COORDINATES: [&str; 7] = ["x", "y", "z", "qw", "qx", "qy", "qz"];
@@ -150,7 +177,7 @@ impl<'a, const N: usize> Validator<'a, N> {
                     expected: N,
                 });
             }
-            check_time(i, p.t, if i > 0 { Some(pts[i - 1].t) } else { None })?;
+            self.check_time(i, p.t, if i > 0 { Some(pts[i - 1].t) } else { None })?;
             check_finite_joints::<N>(i, "position", &p.q)?;
             check_presence(i, "velocities", has_qd, p.qd.is_some())?;
             check_presence(i, "accelerations", has_qdd, p.qdd.is_some())?;
@@ -193,6 +220,7 @@ impl<'a, const N: usize> Validator<'a, N> {
             spline = spline.with_rest_knot_before(0.0, *q_now);
             prepended = 1;
         }
+        self.check_shifted_times(spline.times(), prepended)?;
         self.check_interpolated(&spline, prepended)?;
         Ok(Trajectory::from_joint_spline(id, spline).with_prepended(prepended))
     }
@@ -208,7 +236,7 @@ impl<'a, const N: usize> Validator<'a, N> {
         let has_a = pts[0].acceleration.is_some();
         let mut orientation = Vec::with_capacity(pts.len());
         for (i, p) in pts.iter().enumerate() {
-            check_time(i, p.t, if i > 0 { Some(pts[i - 1].t) } else { None })?;
+            self.check_time(i, p.t, if i > 0 { Some(pts[i - 1].t) } else { None })?;
             for (k, &x) in p.position.iter().chain(&p.orientation).enumerate() {
                 if !x.is_finite() {
                     return Err(TrajectoryError::NotFinite {
@@ -236,7 +264,8 @@ impl<'a, const N: usize> Validator<'a, N> {
             let [w, x, y, z] = p.orientation;
             let quat = Quaternion::new(w, x, y, z);
             let norm = quat.norm();
-            if (norm - 1.0).abs() > self.config.quaternion_tolerance {
+            let tolerance = self.config.quaternion_tolerance;
+            if !(norm >= 1.0 - tolerance && norm <= 1.0 + tolerance) {
                 return Err(TrajectoryError::NotUnitQuaternion {
                     point: i,
                     norm,
@@ -289,7 +318,7 @@ impl<'a, const N: usize> Validator<'a, N> {
                 joint: None,
                 reason: format!(
                     "inverse kinematics did not converge inside the joint limits (position error {:.4} m, orientation error {:.4} rad after {} iterations)",
-                    f.position_error, f.orientation_error, f.iterations
+                    Compact(f.position_error), Compact(f.orientation_error), f.iterations
                 ),
             })?;
             solutions.push(q);
@@ -351,6 +380,8 @@ impl<'a, const N: usize> Validator<'a, N> {
             joint: None,
             message: e.to_string(),
         })?;
+        self.check_shifted_times(traj.knot_times(), prepended)?;
+        check_task_paths_finite(&traj, prepended)?;
         self.check_interpolated(traj.joint_spline(), prepended)?;
         Ok(traj.with_prepended(prepended))
     }
@@ -409,7 +440,8 @@ impl<'a, const N: usize> Validator<'a, N> {
     ) -> Result<(), TrajectoryError> {
         let slack_lo = LIMIT_SLACK * (1.0 + min.abs());
         let slack_hi = LIMIT_SLACK * (1.0 + max.abs());
-        if value < min - slack_lo || value > max + slack_hi {
+        // Written so that a NaN value (or limit) fails the check.
+        if !(value >= min - slack_lo && value <= max + slack_hi) {
             return Err(TrajectoryError::Limit {
                 point,
                 joint: j + 1,
@@ -439,7 +471,8 @@ impl<'a, const N: usize> Validator<'a, N> {
         let Some(j) = worst else {
             return Ok((0.0, false));
         };
-        if (q0[j] - q_now[j]).abs() <= self.config.start_tolerance {
+        // NaN (a non-finite current position) is a mismatch, never a match.
+        if (0..N).all(|k| (q0[k] - q_now[k]).abs() <= self.config.start_tolerance) {
             return Ok((0.0, false));
         }
         match self.config.start_policy {
@@ -474,7 +507,86 @@ impl<'a, const N: usize> Validator<'a, N> {
         (duration - t0).max(0.0)
     }
 
-    /// Limits along every segment of the interpolated joint path (exact polynomial extrema).
+    /// The segment bounds where the daemon moved the client's times: the approach segment
+    /// (knot 0 to knot 1) and the end of the shifted trajectory.
+    fn check_shifted_times(&self, times: &[f64], prepended: usize) -> Result<(), TrajectoryError> {
+        if prepended > 0 && times.len() > prepended {
+            let h = times[prepended] - times[prepended - 1];
+            self.check_segment(0, h, true)?;
+        }
+        let last = times.len() - 1;
+        let t = times[last];
+        if !(t >= 0.0 && t <= self.config.max_duration) {
+            return Err(TrajectoryError::DurationTooLong {
+                point: last - prepended.min(last),
+                t,
+                max: self.config.max_duration,
+            });
+        }
+        Ok(())
+    }
+
+    /// Time of point `i`: finite, `>= 0`, not beyond `max_duration`, after the previous
+    /// point's by a segment within the duration bounds.
+    fn check_time(&self, i: usize, t: f64, previous: Option<f64>) -> Result<(), TrajectoryError> {
+        if !t.is_finite() {
+            return Err(TrajectoryError::NotFinite {
+                point: i,
+                joint: None,
+                quantity: "time",
+                value: t,
+            });
+        }
+        if t < 0.0 {
+            return Err(TrajectoryError::NegativeTime { point: i, t });
+        }
+        if !(t >= 0.0 && t <= self.config.max_duration) {
+            return Err(TrajectoryError::DurationTooLong {
+                point: i,
+                t,
+                max: self.config.max_duration,
+            });
+        }
+        if let Some(previous) = previous {
+            if !(previous.is_finite() && t > previous) {
+                return Err(TrajectoryError::TimeNotIncreasing {
+                    point: i,
+                    t,
+                    previous,
+                });
+            }
+            self.check_segment(i, t - previous, false)?;
+        }
+        Ok(())
+    }
+
+    /// Duration `h` of the segment ending at client point `point` (or of the approach).
+    fn check_segment(&self, point: usize, h: f64, approach: bool) -> Result<(), TrajectoryError> {
+        let min = self.config.min_segment_duration;
+        let max = self.config.max_segment_duration;
+        let (lo, hi) = (min * (1.0 - DURATION_SLACK), max * (1.0 + DURATION_SLACK));
+        if h >= lo && h <= hi {
+            return Ok(());
+        }
+        // NaN (not possible from finite, increasing times) counts as too short.
+        if h > hi {
+            return Err(TrajectoryError::SegmentTooLong {
+                point,
+                duration: h,
+                max,
+                approach,
+            });
+        }
+        Err(TrajectoryError::SegmentTooShort {
+            point,
+            duration: h,
+            min,
+            approach,
+        })
+    }
+
+    /// Every segment of the interpolated joint path: finite (coefficients and a bound of
+    /// each derivative over the segment), then the limits at the exact polynomial extrema.
     fn check_interpolated(
         &self,
         spline: &Spline<N>,
@@ -487,6 +599,15 @@ impl<'a, const N: usize> Validator<'a, N> {
             let point = i.saturating_sub(prepended);
             for j in 0..N {
                 let (h, c) = spline.coefficients(i, j);
+                if let Some((quantity, value)) = segment_not_finite(&c, h) {
+                    return Err(TrajectoryError::InterpolationNotFinite {
+                        point,
+                        joint: Some(j + 1),
+                        quantity,
+                        value,
+                        approach,
+                    });
+                }
                 let dc = poly_derivative(&c);
                 let ddc = poly_derivative(&dc);
                 let checks = [
@@ -496,6 +617,17 @@ impl<'a, const N: usize> Validator<'a, N> {
                 ];
                 for (quantity, poly, min, max) in checks {
                     let (lo, s_lo, hi, s_hi) = poly_extrema(poly, h);
+                    // Unreachable after `segment_not_finite`; kept so that no extremum can
+                    // ever pass the limit check as NaN.
+                    if let Some(&value) = [lo, hi].iter().find(|v| !v.is_finite()) {
+                        return Err(TrajectoryError::InterpolationNotFinite {
+                            point,
+                            joint: Some(j + 1),
+                            quantity: quantity.name(),
+                            value,
+                            approach,
+                        });
+                    }
                     let (value, s) = if lo < min { (lo, s_lo) } else { (hi, s_hi) };
                     let at_knot = s <= 0.0 || s >= h;
                     // A violation exactly at a client waypoint is reported as at that point.
@@ -518,6 +650,36 @@ impl<'a, const N: usize> Validator<'a, N> {
     }
 }
 
+/// The task position spline and the orientation angle spline of a task trajectory: finite
+/// on every segment (client-given velocities and accelerations shape the position spline and
+/// have no limits of their own).
+fn check_task_paths_finite<const N: usize>(
+    traj: &Trajectory<N>,
+    prepended: usize,
+) -> Result<(), TrajectoryError> {
+    let Some((position, orientation)) = traj.task_splines() else {
+        return Ok(());
+    };
+    let found = position
+        .first_not_finite()
+        .map(|(i, d, q, v)| (i, Some(d + 1), q, v))
+        .or_else(|| {
+            orientation
+                .first_not_finite()
+                .map(|(i, _, q, v)| (i, None, q, v))
+        });
+    match found {
+        Some((i, joint, quantity, value)) => Err(TrajectoryError::InterpolationNotFinite {
+            point: i.saturating_sub(prepended),
+            joint,
+            quantity,
+            value,
+            approach: i < prepended,
+        }),
+        None => Ok(()),
+    }
+}
+
 fn coordinate_name(k: usize) -> &'static str {
     match TASK_COORDINATES.get(k) {
         Some(&"x") => "coordinate x",
@@ -528,30 +690,6 @@ fn coordinate_name(k: usize) -> &'static str {
         Some(&"qy") => "coordinate qy",
         _ => "coordinate qz",
     }
-}
-
-fn check_time(i: usize, t: f64, previous: Option<f64>) -> Result<(), TrajectoryError> {
-    if !t.is_finite() {
-        return Err(TrajectoryError::NotFinite {
-            point: i,
-            joint: None,
-            quantity: "time",
-            value: t,
-        });
-    }
-    if t < 0.0 {
-        return Err(TrajectoryError::NegativeTime { point: i, t });
-    }
-    if let Some(previous) = previous {
-        if t <= previous {
-            return Err(TrajectoryError::TimeNotIncreasing {
-                point: i,
-                t,
-                previous,
-            });
-        }
-    }
-    Ok(())
 }
 
 fn check_finite_joints<const N: usize>(

@@ -251,6 +251,18 @@ impl<const N: usize> Trajectory<N> {
         }
     }
 
+    /// Task trajectories: the position spline and the orientation angle spline.
+    pub(crate) fn task_splines(&self) -> Option<(&Spline<3>, &Spline<1>)> {
+        match &self.path {
+            Path::Joint(_) => None,
+            Path::Task {
+                position,
+                orientation,
+                ..
+            } => Some((position, orientation.angle_spline())),
+        }
+    }
+
     /// Desired motion at `t` s after the start, in the trajectory's own space.
     pub fn sample(&self, t: f64) -> Reference<N> {
         match &self.path {
