@@ -339,3 +339,58 @@ fn reanchor_restarts_the_reference_at_the_measured_state() {
     .sample_joint(0.5 + ExecutorConfig::default().blend_time + 0.01);
     assert!((joint(&out.reference).q - on_path.q).amax() < 1e-12);
 }
+
+/// Issue 9 §1: with `path_tolerance = nan` the path check compared `error > NaN` (always
+/// false) and was off; a 1 rad step of the reference then ran to `succeeded` at 3.78 rad/s.
+/// The check is now written so that NaN trips it, and the daemon refuses the setting
+/// (`ExecutorConfig::validate`).
+#[test]
+fn regression_nan_path_tolerance_a_1_rad_step_can_no_longer_succeed() {
+    let step = moved([1.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    let run = |path_tolerance: f64| {
+        let mut rig = Rig::new();
+        rig.exec.set_config(ExecutorConfig {
+            path_tolerance,
+            ..ExecutorConfig::default()
+        });
+        // A trajectory standing at a point 1 rad away: the reference steps by 1 rad at once.
+        rig.exec
+            .start(&rig.model, Box::new(Trajectory::hold(9, step)), 0.0);
+        let mut peak_speed: f64 = 0.0;
+        for _ in 0..5000 {
+            rig.cycle();
+            peak_speed = peak_speed.max(rig.plant.qd[0].abs());
+            if rig.exec.active_id().is_none() {
+                break;
+            }
+        }
+        (rig.exec.progress(), peak_speed, rig.t)
+    };
+    // What the NaN used to do: the same as no path check at all (an infinite tolerance,
+    // which the settings validation refuses too) lets the step run to success (26.5 rad/s
+    // peak here: this rig has no torque guard; the daemon's clamp gave 3.78 rad/s).
+    let (unchecked, speed, _) = run(f64::INFINITY);
+    assert_eq!(unchecked.state, ExecutionState::Succeeded);
+    println!("1 rad step without a path check: succeeded, peak joint 1 speed {speed:.2} rad/s");
+    assert!(speed > 1.0, "the step is a violent motion ({speed} rad/s)");
+
+    for tolerance in [f64::NAN, ExecutorConfig::default().path_tolerance] {
+        let (p, speed, t) = run(tolerance);
+        assert_eq!(
+            (p.state, p.abort_reason),
+            (ExecutionState::Aborted, AbortReason::PathTolerance),
+            "path_tolerance {tolerance}"
+        );
+        assert!(t <= 2.0 * DT, "aborted at the first cycle, not at {t} s");
+        // The aborting cycle already holds: the step never reaches the controller.
+        assert!(speed < 0.1, "stopped before moving ({speed} rad/s)");
+    }
+    let nan = ExecutorConfig {
+        path_tolerance: f64::NAN,
+        ..ExecutorConfig::default()
+    };
+    assert_eq!(
+        nan.validate(DT).unwrap_err().to_string(),
+        "executor.path_tolerance: must be in (0, 1] rad, got NaN"
+    );
+}

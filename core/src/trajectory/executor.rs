@@ -425,7 +425,7 @@ impl<const N: usize> Executor<N> {
     ) -> (ExecutorOutput<N>, Option<Box<Trajectory<N>>>) {
         self.last_t = t;
         let mut finished = None;
-        let (reference, goal) = match self.active.as_deref() {
+        let (reference, mut goal) = match self.active.as_deref() {
             None => (self.hold_ref, self.hold_ref),
             Some(traj) => {
                 let (tau, r, dr) = self.ramp.at(t);
@@ -448,7 +448,7 @@ impl<const N: usize> Executor<N> {
                 (reference, goal)
             }
         };
-        let reference = self.apply_blend(t, reference);
+        let mut reference = self.apply_blend(t, reference);
         let error = tracking_error(model, &reference, q);
         self.progress.tracking_error = error;
         self.progress.held = self.held;
@@ -480,11 +480,17 @@ impl<const N: usize> Executor<N> {
             // Written so that NaN (an error or a tolerance) trips the check: a NaN
             // path_tolerance used to switch it off.
             if !(max_joint_error >= 0.0 && max_joint_error <= path_tol) {
+                let hold = JointReference::at_rest(*q);
                 finished = self.finish(
                     ExecutionState::Aborted,
                     AbortReason::PathTolerance,
-                    Reference::Joint(JointReference::at_rest(*q)),
+                    Reference::Joint(hold),
                 );
+                // Hold from this very cycle: the reference that broke the tolerance is not
+                // handed to the controller (it would get one cycle of the full error).
+                reference = Reference::Joint(hold);
+                goal = reference;
+                self.last_output = Some((hold, None));
             } else if self.cancelling && self.ramp.finished(t) {
                 let stop = at_rest(&reference);
                 finished = self.finish(ExecutionState::Cancelled, AbortReason::None, stop);
