@@ -59,11 +59,15 @@ fn executor_cycles_do_not_allocate() {
             .validate(3, &Waypoints::Task(pts), &q0)
             .unwrap(),
     );
+    // A reference 1 rad away from the robot: trips the path tolerance (abort and hold).
+    let mut far = q0;
+    far[1] += 1.0;
+    let d = Box::new(Trajectory::hold(4, far));
     let mut exec = Executor::new(ExecutorConfig::default(), model.limits().qdd_max, q0);
     exec.set_task_references(true);
     // Returned boxes are kept (not freed) while counting, as the loop hands them back.
     let mut returned = Vec::with_capacity(8);
-    let (mut a, mut b, mut c) = (Some(a), Some(b), Some(c));
+    let (mut a, mut b, mut c, mut d) = (Some(a), Some(b), Some(c), Some(d));
     let mut q = q0;
     ALLOCATIONS.store(0, Ordering::Relaxed);
     COUNTING.store(true, Ordering::Relaxed);
@@ -77,15 +81,18 @@ fn executor_cycles_do_not_allocate() {
             3500 => exec.reanchor(&model, t, &q, &JVec::zeros()),
             4500 => exec.cancel(t),
             7000 => returned.push(exec.start(&model, c.take().unwrap(), t)),
+            11_000 => returned.push(exec.start(&model, d.take().unwrap(), t)),
             _ => {}
         }
         let (out, finished) = exec.reference(&model, t, &q, &JVec::zeros());
         returned.push(finished);
-        // Follow the joint reference exactly (a perfect plant), so no tolerance trips.
-        if let armd_core::control::Reference::Joint(r) = out.reference {
-            q = r.q;
-        } else {
-            q = exec.desired_q();
+        // Follow the joint reference exactly (a perfect plant), so no tolerance trips, until
+        // the plant stalls at 11 000 and the far trajectory trips the path tolerance.
+        let stalled = k >= 11_000;
+        match out.reference {
+            _ if stalled => {}
+            armd_core::control::Reference::Joint(r) => q = r.q,
+            armd_core::control::Reference::Task(_) => q = exec.desired_q(),
         }
         if returned.len() == returned.capacity() {
             returned.retain(|r| r.is_some());
@@ -97,5 +104,9 @@ fn executor_cycles_do_not_allocate() {
     assert!(
         returned.iter().flatten().count() >= 2,
         "trajectories were handed back"
+    );
+    assert_eq!(
+        exec.progress().abort_reason,
+        armd_core::trajectory::AbortReason::PathTolerance
     );
 }
