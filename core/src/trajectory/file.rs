@@ -4,7 +4,14 @@
 //! - joint space: `t,q1,...,qn`, optionally `qd1..qdn` and/or `qdd1..qddn`;
 //! - task space: `t,x,y,z,qw,qx,qy,qz`, optionally `vx,vy,vz` and/or `ax,ay,az`.
 //!
-//! Blank lines and lines starting with `#` are skipped. The first data row is point 0.
+//! Column names are case-insensitive. Every column must be one of these (an unknown column is
+//! refused, naming it and the accepted names, at the first one: a header with a million
+//! unknown columns is refused as cheaply as one with one), none may appear twice (both
+//! positions are named), and numbered columns run from 1 without gaps. Blank lines and lines
+//! starting with `#` are skipped. The first data row is point 0.
+//!
+//! JSON joint points carry at most [`MAX_DOF`] values and all as many as point 0 (the wire
+//! has one joint count per request), reported with the real count.
 //!
 //! JSON:
 //! ```json
@@ -82,19 +89,188 @@ struct Columns {
     second_derivative: Option<Vec<usize>>,
 }
 
-fn find(header: &[&str], name: &str) -> Option<usize> {
-    header.iter().position(|h| h.eq_ignore_ascii_case(name))
+/// Task-space column names, in [`Column::Task`] order.
+const TASK_NAMES: [&str; 13] = [
+    "x", "y", "z", "qw", "qx", "qy", "qz", "vx", "vy", "vz", "ax", "ay", "az",
+];
+
+/// Every column name the parser accepts, for error messages.
+const ACCEPTED: &str = "t, q1..q8, qd1..qd8, qdd1..qdd8 (joint space) or t, x, y, z, qw, qx, qy, qz, vx, vy, vz, ax, ay, az (task space)";
+
+/// A column the parser knows. Names are case-insensitive.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Column {
+    T,
+    /// `q<k>`, `qd<k>`, `qdd<k>`: joint `k` (1-based, any number; more than [`MAX_DOF`] is
+    /// reported as such).
+    Q(usize),
+    Qd(usize),
+    Qdd(usize),
+    /// Index into [`TASK_NAMES`].
+    Task(usize),
 }
 
-/// Columns named `prefix1..prefixK` (consecutive from 1).
-fn numbered(header: &[&str], prefix: &str) -> Vec<usize> {
-    (1..)
-        .map_while(|k| find(header, &format!("{prefix}{k}")))
-        .collect()
+impl Column {
+    fn parse(name: &str) -> Option<Self> {
+        if name.eq_ignore_ascii_case("t") {
+            return Some(Column::T);
+        }
+        if let Some(k) = TASK_NAMES.iter().position(|n| n.eq_ignore_ascii_case(name)) {
+            return Some(Column::Task(k));
+        }
+        let lower = name
+            .get(..name.len().min(3))
+            .unwrap_or("")
+            .to_ascii_lowercase();
+        let numbered = |prefix: usize| -> Option<usize> {
+            let digits = name.get(prefix..)?;
+            if digits.is_empty() || digits.len() > 9 || !digits.bytes().all(|b| b.is_ascii_digit())
+            {
+                return None;
+            }
+            digits.parse().ok().filter(|&k| k >= 1)
+        };
+        if lower.starts_with("qdd") {
+            numbered(3).map(Column::Qdd)
+        } else if lower.starts_with("qd") {
+            numbered(2).map(Column::Qd)
+        } else if lower.starts_with('q') {
+            numbered(1).map(Column::Q)
+        } else {
+            None
+        }
+    }
+
+    /// Slot in the duplicate table: t, q1..q8, qd1..qd8, qdd1..qdd8, then the task names.
+    /// Joints beyond [`MAX_DOF`] have no slot (they are refused before it matters).
+    fn slot(self) -> Option<usize> {
+        match self {
+            Column::T => Some(0),
+            Column::Q(k) if k <= MAX_DOF => Some(k),
+            Column::Qd(k) if k <= MAX_DOF => Some(MAX_DOF + k),
+            Column::Qdd(k) if k <= MAX_DOF => Some(2 * MAX_DOF + k),
+            Column::Task(k) => Some(3 * MAX_DOF + 1 + k),
+            _ => None,
+        }
+    }
 }
 
-fn named(header: &[&str], names: &[&str]) -> Result<Option<Vec<usize>>, FileError> {
-    let found: Vec<Option<usize>> = names.iter().map(|n| find(header, n)).collect();
+const SLOTS: usize = 3 * MAX_DOF + 1 + TASK_NAMES.len();
+
+/// At most this many characters of a user-supplied name or line are echoed in a message.
+const ECHO_MAX: usize = 40;
+
+/// `text`, cut to [`ECHO_MAX`] characters (a megabyte-long column name is not echoed whole).
+fn excerpt(text: &str) -> String {
+    match text.char_indices().nth(ECHO_MAX) {
+        Some((cut, _)) => format!("{}...", &text[..cut]),
+        None => text.to_string(),
+    }
+}
+
+/// Reads the header: every column known, none twice. Stops at the first bad column, so a
+/// header with a million unknown columns costs as much as one with a single unknown one.
+fn header_columns(header_line: &str) -> Result<(Vec<Column>, Vec<&str>), FileError> {
+    let mut seen: [Option<usize>; SLOTS] = [None; SLOTS];
+    let mut columns = Vec::new();
+    let mut names = Vec::new();
+    for (i, raw) in header_line.split(',').enumerate() {
+        let name = raw.trim();
+        let Some(column) = Column::parse(name) else {
+            return Err(err(
+                None,
+                format!(
+                    "header: unknown column `{}` (column {}); accepted columns: {ACCEPTED}",
+                    excerpt(name),
+                    i + 1
+                ),
+            ));
+        };
+        let Some(slot) = column.slot() else {
+            // q9 or beyond: count the joint columns for the message (a scan, no allocation).
+            let joints = header_line
+                .split(',')
+                .filter(|n| matches!(Column::parse(n.trim()), Some(Column::Q(_))))
+                .count();
+            return Err(err(
+                None,
+                format!(
+                    "header has {joints} joint columns (column {} is `{}`), at most {MAX_DOF} are supported",
+                    i + 1,
+                    excerpt(name)
+                ),
+            ));
+        };
+        if let Some(first) = seen[slot] {
+            return Err(err(
+                None,
+                format!(
+                    "header: column `{}` appears twice (columns {} and {})",
+                    excerpt(name),
+                    first + 1,
+                    i + 1
+                ),
+            ));
+        }
+        seen[slot] = Some(i);
+        columns.push(column);
+        names.push(name);
+    }
+    Ok((columns, names))
+}
+
+/// Positions of the columns of one numbered family (`q1..qn`, given by `index`), which
+/// must run from 1 without gaps.
+fn numbered(
+    columns: &[Column],
+    index: fn(Column) -> Option<usize>,
+    prefix: &str,
+) -> Result<Vec<usize>, FileError> {
+    let found: Vec<usize> = (1..=MAX_DOF)
+        .map_while(|k| columns.iter().position(|&c| index(c) == Some(k)))
+        .collect();
+    let n = found.len();
+    if let Some(k) = columns.iter().filter_map(|&c| index(c)).find(|&k| k > n) {
+        return Err(err(
+            None,
+            format!(
+                "header: column {prefix}{k} without {prefix}{} (columns must be {prefix}1..{prefix}n)",
+                n + 1
+            ),
+        ));
+    }
+    Ok(found)
+}
+
+fn joint_index(c: Column) -> Option<usize> {
+    match c {
+        Column::Q(k) => Some(k),
+        _ => None,
+    }
+}
+
+fn velocity_index(c: Column) -> Option<usize> {
+    match c {
+        Column::Qd(k) => Some(k),
+        _ => None,
+    }
+}
+
+fn acceleration_index(c: Column) -> Option<usize> {
+    match c {
+        Column::Qdd(k) => Some(k),
+        _ => None,
+    }
+}
+
+fn named(
+    columns: &[Column],
+    group: std::ops::Range<usize>,
+) -> Result<Option<Vec<usize>>, FileError> {
+    let found: Vec<Option<usize>> = group
+        .clone()
+        .map(|k| columns.iter().position(|&c| c == Column::Task(k)))
+        .collect();
     if found.iter().all(Option::is_none) {
         return Ok(None);
     }
@@ -103,8 +279,8 @@ fn named(header: &[&str], names: &[&str]) -> Result<Option<Vec<usize>>, FileErro
             None,
             format!(
                 "header: column {} missing (give all of {} or none)",
-                names[k],
-                names.join(",")
+                TASK_NAMES[group.start + k],
+                TASK_NAMES[group].join(",")
             ),
         )),
         None => Ok(Some(found.into_iter().flatten().collect())),
@@ -119,32 +295,23 @@ fn parse_csv(text: &str) -> Result<Waypoints, FileError> {
     let Some((_, header_line)) = lines.next() else {
         return Err(err(None, "file has no header".into()));
     };
-    let header: Vec<&str> = header_line.split(',').map(str::trim).collect();
-    let Some(t) = find(&header, "t") else {
+    let (columns, header) = header_columns(header_line)?;
+    let Some(t) = columns.iter().position(|&c| c == Column::T) else {
         return Err(err(
             None,
             format!(
                 "header `{}` has no `t` column (expected `t,q1,...,qn` or `t,x,y,z,qw,qx,qy,qz`)",
-                header_line.trim()
+                excerpt(header_line.trim())
             ),
         ));
     };
-    let q = numbered(&header, "q");
-    let task_cols = named(&header, &["x", "y", "z", "qw", "qx", "qy", "qz"])?;
+    let q = numbered(&columns, joint_index, "q")?;
+    let task_cols = named(&columns, 0..7)?;
     let (space, cols) = match (q.is_empty(), task_cols) {
         (false, None) => {
-            if q.len() > MAX_DOF {
-                return Err(err(
-                    None,
-                    format!(
-                        "header has {} joint columns, at most {MAX_DOF} are supported",
-                        q.len()
-                    ),
-                ));
-            }
             let n = q.len();
-            let qd = numbered(&header, "qd");
-            let qdd = numbered(&header, "qdd");
+            let qd = numbered(&columns, velocity_index, "qd")?;
+            let qdd = numbered(&columns, acceleration_index, "qdd")?;
             for (name, c) in [("qd", &qd), ("qdd", &qdd)] {
                 if !c.is_empty() && c.len() != n {
                     return Err(err(
@@ -152,6 +319,12 @@ fn parse_csv(text: &str) -> Result<Waypoints, FileError> {
                         format!("header has {} {name} columns for {n} joints", c.len()),
                     ));
                 }
+            }
+            if columns.iter().any(|c| matches!(c, Column::Task(_))) {
+                return Err(err(
+                    None,
+                    "header mixes joint (q1..) and task (x,y,z,...) columns".into(),
+                ));
             }
             let cols = Columns {
                 t,
@@ -162,11 +335,20 @@ fn parse_csv(text: &str) -> Result<Waypoints, FileError> {
             (Space::Joint, cols)
         }
         (true, Some(pose)) => {
+            if columns
+                .iter()
+                .any(|c| matches!(c, Column::Qd(_) | Column::Qdd(_)))
+            {
+                return Err(err(
+                    None,
+                    "header mixes joint (q1..) and task (x,y,z,...) columns".into(),
+                ));
+            }
             let cols = Columns {
                 t,
                 main: pose,
-                first_derivative: named(&header, &["vx", "vy", "vz"])?,
-                second_derivative: named(&header, &["ax", "ay", "az"])?,
+                first_derivative: named(&columns, 7..10)?,
+                second_derivative: named(&columns, 10..13)?,
             };
             (Space::Task, cols)
         }
@@ -181,27 +363,28 @@ fn parse_csv(text: &str) -> Result<Waypoints, FileError> {
                 None,
                 format!(
                     "header `{}`: expected `t,q1,...,qn` or `t,x,y,z,qw,qx,qy,qz`",
-                    header_line.trim()
+                    excerpt(header_line.trim())
                 ),
             ))
         }
     };
-
     let mut joint = Vec::new();
     let mut task = Vec::new();
     for (point, (line_no, line)) in lines.enumerate() {
-        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-        if fields.len() != header.len() {
+        // Count before splitting: a row with a million fields is refused without a
+        // million-entry vector.
+        let count = line.bytes().filter(|&b| b == b',').count() + 1;
+        if count != header.len() {
             return Err(err(
                 Some(point),
                 format!(
-                    "line {} (point {point}): {} fields, the header has {}",
+                    "line {} (point {point}): {count} fields, the header has {}",
                     line_no + 1,
-                    fields.len(),
                     header.len()
                 ),
             ));
         }
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
         let value = |col: usize| -> Result<f64, FileError> {
             fields[col].parse::<f64>().map_err(|_| {
                 err(
@@ -210,7 +393,7 @@ fn parse_csv(text: &str) -> Result<Waypoints, FileError> {
                         "line {} (point {point}), column {}: `{}` is not a number",
                         line_no + 1,
                         header[col],
-                        fields[col]
+                        excerpt(fields[col])
                     ),
                 )
             })
@@ -298,8 +481,29 @@ fn parse_json(text: &str) -> Result<Waypoints, FileError> {
     match space {
         Space::Joint => {
             let mut out = Vec::with_capacity(file.points.len());
+            let mut joints = 0;
             for (i, v) in file.points.into_iter().enumerate() {
                 let p: JsonJointPoint = serde_json::from_value(v).map_err(|e| bad(i, e))?;
+                // The real count: the wire carries at most MAX_DOF values per point and one
+                // joint count for all points, so a longer or inconsistent point would reach
+                // the daemon truncated or padded.
+                let n = p.q.len();
+                if n > MAX_DOF {
+                    return Err(err(
+                        Some(i),
+                        format!(
+                            "JSON point {i}: {n} joint values, at most {MAX_DOF} are supported"
+                        ),
+                    ));
+                }
+                if i == 0 {
+                    joints = n;
+                } else if n != joints {
+                    return Err(err(
+                        Some(i),
+                        format!("JSON point {i}: {n} joint values, point 0 has {joints}"),
+                    ));
+                }
                 for (name, len) in [
                     ("qd", p.qd.as_ref().map(Vec::len)),
                     ("qdd", p.qdd.as_ref().map(Vec::len)),
@@ -425,6 +629,96 @@ mod tests {
             e.to_string(),
             "file holds a joint-space trajectory but --space task was given"
         );
+    }
+
+    #[test]
+    fn regression_duplicate_csv_columns_are_refused_with_both_positions() {
+        let e = parse_trajectory(b"t,q1,q2,q1\n0,0,0,0\n", None).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "header: column `q1` appears twice (columns 2 and 4)"
+        );
+        // Names are case-insensitive, so `T` and `t` are the same column.
+        let e = parse_trajectory(b"t,q1,T\n0,0,0\n", None).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "header: column `T` appears twice (columns 1 and 3)"
+        );
+    }
+
+    #[test]
+    fn regression_a_million_unknown_csv_columns_are_refused_at_the_first() {
+        let mut text = String::from("t,q1,q2");
+        for k in 0..1_000_000 {
+            text.push_str(&format!(",extra{k}"));
+        }
+        text.push_str("\n0,0,0\n");
+        let e = parse_trajectory(text.as_bytes(), None).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            format!("header: unknown column `extra0` (column 4); accepted columns: {ACCEPTED}")
+        );
+        // A column name of a megabyte is not echoed whole.
+        let long = format!("t,q1,{}\n0,0,0\n", "z".repeat(1_000_000));
+        let e = parse_trajectory(long.as_bytes(), None).unwrap_err();
+        assert!(e.to_string().len() < 400, "{}", e.to_string().len());
+        assert!(e.to_string().starts_with(
+            "header: unknown column `zzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzz...` (column 3)"
+        ));
+    }
+
+    #[test]
+    fn column_families_need_no_gaps_and_fit_the_wire() {
+        let e = parse_trajectory(b"t,q1,q3\n0,0,0\n", None).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "header: column q3 without q2 (columns must be q1..qn)"
+        );
+        let header: Vec<String> = (1..=12).map(|k| format!("q{k}")).collect();
+        let text = format!("t,{}\n", header.join(","));
+        let e = parse_trajectory(text.as_bytes(), None).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "header has 12 joint columns (column 10 is `q9`), at most 8 are supported"
+        );
+        let e = parse_trajectory(b"t,q1,vx,vy,vz\n0,0,0,0,0\n", None).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "header mixes joint (q1..) and task (x,y,z,...) columns"
+        );
+        // Order stays free and derivatives are still found.
+        let Waypoints::Joint(p) = parse_trajectory(b"qd1,q1,t\n0,0.5,0\n", None).unwrap() else {
+            panic!()
+        };
+        assert_eq!((p[0].q[0], p[0].qd), (0.5, Some([0.0; MAX_DOF])));
+    }
+
+    #[test]
+    fn a_row_with_a_million_fields_reports_its_count() {
+        let text = format!("t,q1\n0{}\n", ",0".repeat(1_000_000));
+        let e = parse_trajectory(text.as_bytes(), None).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "line 2 (point 0): 1000001 fields, the header has 2"
+        );
+    }
+
+    #[test]
+    fn regression_a_12_value_json_point_reports_12_joint_values() {
+        let q = ["0.1"; 12].join(",");
+        let text = format!(r#"{{"points": [{{"t": 0, "q": [{q}]}}]}}"#);
+        let e = parse_trajectory(text.as_bytes(), None).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "JSON point 0: 12 joint values, at most 8 are supported"
+        );
+        let e = parse_trajectory(
+            br#"{"points": [{"t": 0, "q": [1, 2, 3]}, {"t": 1, "q": [1, 2]}]}"#,
+            None,
+        )
+        .unwrap_err();
+        assert_eq!(e.to_string(), "JSON point 1: 2 joint values, point 0 has 3");
+        assert_eq!(e.point, Some(1));
     }
 
     #[test]
