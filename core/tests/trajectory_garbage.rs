@@ -273,7 +273,8 @@ proptest! {
 
     #[test]
     fn csv_shaped_garbage_never_panics(rows in prop::collection::vec(prop::collection::vec("[-0-9.eEnaNif,x ]{0,8}", 0..9), 0..8),
-                                       header in prop_oneof![Just("t,q1,q2,q3,q4,q5,q6"), Just("t,x,y,z,qw,qx,qy,qz"), Just("t,q1,qd1"), Just("q1,t")]) {
+                                       header in prop_oneof![Just("t,q1,q2,q3,q4,q5,q6"), Just("t,x,y,z,qw,qx,qy,qz"), Just("t,q1,qd1"), Just("q1,t"),
+                                                         Just("t,q1,q2,q3,q4,q5,q6,q1"), Just("t,q1,q2,q3,q4,q5,q6,extra"), Just("T,Q1,Q2,Q3,Q4,Q5,Q6,QD1,QD2,QD3,QD4,QD5,QD6")]) {
         let model = puma560();
         let v = Validator::new(&model, *model.limits(), ValidationConfig::default());
         let mut text = format!("{header}\n");
