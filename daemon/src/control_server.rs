@@ -15,7 +15,7 @@ use std::time::Duration;
 use anyhow::{anyhow, Context, Result};
 use armd_core::model::{JVec, JointLimits, RobotModel};
 use armd_core::trajectory::{
-    ExecutorConfig, RejectCode, TrajectoryError, ValidationConfig, Validator,
+    ExecutorConfig, RejectCode, SettingsError, TrajectoryError, ValidationConfig, Validator,
 };
 use armd_core::wire::{
     decode_trajectory, ControlPoint, ControlRequestHeader, ControlResponseHeader, DaemonState,
@@ -45,23 +45,58 @@ pub type ControlService = iceoryx2::service::port_factory::request_response::Por
 type Active =
     ActiveRequest<ipc::Service, [ControlPoint], ControlRequestHeader, [u8], ControlResponseHeader>;
 
+/// A `[trajectory]` or `[executor]` section the daemon refuses. The message carries the
+/// whole cause (no `source()`), so `{:#}` does not repeat it.
+#[derive(Debug, thiserror::Error)]
+pub enum TrajectoryConfigError {
+    /// Not the expected shape (unknown key, wrong type).
+    #[error("config [{section}]: {error}")]
+    Parse {
+        section: &'static str,
+        error: toml::de::Error,
+    },
+    /// A value outside its range (names the key, the value and the range).
+    #[error("config: {0}")]
+    OutOfRange(SettingsError),
+}
+
+impl From<SettingsError> for TrajectoryConfigError {
+    fn from(e: SettingsError) -> Self {
+        TrajectoryConfigError::OutOfRange(e)
+    }
+}
+
 /// Trajectory settings of the daemon config: `[trajectory]` (validation) and `[executor]`
-/// (tolerances, blends), both optional (defaults in `armd_core::trajectory`).
-pub fn trajectory_configs(extra: &toml::Table) -> Result<(ValidationConfig, ExecutorConfig)> {
-    let validation = match extra.get("trajectory") {
+/// (tolerances, blends), both optional (defaults in `armd_core::trajectory`), each setting
+/// range-checked for a loop of period `period` s (no segment, blend or ramp shorter than a
+/// cycle; no tolerance NaN, zero or beyond its bound). Called at start-up, before any thread
+/// runs, so that a bad section stops the daemon instead of disabling a check.
+pub fn trajectory_configs(
+    extra: &toml::Table,
+    period: f64,
+) -> Result<(ValidationConfig, ExecutorConfig), TrajectoryConfigError> {
+    let validation: ValidationConfig = match extra.get("trajectory") {
         Some(v) => v
             .clone()
             .try_into()
-            .map_err(|e| anyhow!("config [trajectory]: {e}"))?,
+            .map_err(|error| TrajectoryConfigError::Parse {
+                section: "trajectory",
+                error,
+            })?,
         None => ValidationConfig::default(),
     };
-    let executor = match extra.get("executor") {
+    let executor: ExecutorConfig = match extra.get("executor") {
         Some(v) => v
             .clone()
             .try_into()
-            .map_err(|e| anyhow!("config [executor]: {e}"))?,
+            .map_err(|error| TrajectoryConfigError::Parse {
+                section: "executor",
+                error,
+            })?,
         None => ExecutorConfig::default(),
     };
+    validation.validate(period)?;
+    executor.validate(period)?;
     Ok((validation, executor))
 }
 
@@ -99,7 +134,7 @@ pub fn spawn<const N: usize>(
     ctx: ControlContext<N>,
     recorder: Option<RecorderHandle>,
 ) -> Result<std::thread::JoinHandle<()>> {
-    let (validation, _) = trajectory_configs(&ctx.config.extra)?;
+    let (validation, _) = trajectory_configs(&ctx.config.extra, ctx.config.cycle.period)?;
     std::thread::Builder::new()
         .name("armd-control".into())
         .spawn(move || {
@@ -155,7 +190,7 @@ fn run<const N: usize>(
 
     let model = ctx.model.clone();
     let limits = *model.limits();
-    let (_, executor) = trajectory_configs(&ctx.config.extra)?;
+    let (_, executor) = trajectory_configs(&ctx.config.extra, ctx.config.cycle.period)?;
     let config_json = serde_json::json!({
         "protocol": PROTOCOL_VERSION,
         "instance": ctx.instance,

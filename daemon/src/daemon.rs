@@ -91,6 +91,8 @@ pub fn run_robot<const N: usize>(
             cfg.instance
         ));
     }
+    // [trajectory] / [executor] ranges, before any thread starts (issue 9 §1).
+    crate::control_server::trajectory_configs(&cfg.extra, cfg.cycle.period)?;
     let controllers = build_table::<N>(&cfg.controllers)?;
     let names: Vec<&'static str> = controllers.names().collect();
     let initial = controllers.index_of(&cfg.controller).ok_or_else(|| {

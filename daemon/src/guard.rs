@@ -4,6 +4,11 @@
 //!    switches to a fault hold (the caller recomputes with the hold controller).
 //! 2. Clamp every joint to `[-tau_max, tau_max]`.
 //! 3. Rate limit: `|tau_k - tau_{k-1}| <= tau_rate_max * period` per joint.
+//!
+//! Limits that are not numbers (or negative) count as 0: the guard then lets no torque (or
+//! no torque change) through rather than none of its checks (`v > NaN` is false, so a NaN
+//! limit used to disable the clamp). The daemon refuses such limits in its config; this is
+//! the last line behind that.
 
 use armd_core::model::JVec;
 
@@ -28,9 +33,11 @@ pub struct TorqueGuard<const N: usize> {
 
 impl<const N: usize> TorqueGuard<N> {
     pub fn new(tau_max: JVec<N>, tau_rate_max: JVec<N>, period: f64) -> Self {
+        // NaN or negative: 0 (see the module docs).
+        let at_least_zero = |v: f64| if v >= 0.0 { v } else { 0.0 };
         Self {
-            tau_max,
-            step_max: tau_rate_max * period,
+            tau_max: tau_max.map(at_least_zero),
+            step_max: (tau_rate_max * period).map(at_least_zero),
             previous: JVec::zeros(),
             primed: false,
         }
@@ -58,21 +65,15 @@ impl<const N: usize> TorqueGuard<N> {
         let mut out = *tau;
         for i in 0..N {
             let m = self.tau_max[i];
-            if out[i] > m {
-                out[i] = m;
-                report.clamped = true;
-            } else if out[i] < -m {
-                out[i] = -m;
+            if !(out[i] >= -m && out[i] <= m) {
+                out[i] = if out[i] > m { m } else { -m };
                 report.clamped = true;
             }
             if self.primed {
                 let lo = self.previous[i] - self.step_max[i];
                 let hi = self.previous[i] + self.step_max[i];
-                if out[i] > hi {
-                    out[i] = hi;
-                    report.rate_limited = true;
-                } else if out[i] < lo {
-                    out[i] = lo;
+                if !(out[i] >= lo && out[i] <= hi) {
+                    out[i] = if out[i] > hi { hi } else { lo };
                     report.rate_limited = true;
                 }
             }
@@ -109,6 +110,29 @@ mod tests {
         g.apply(&JVec::<2>::new(0.0, 0.0));
         let (t, r) = g.apply(&JVec::<2>::new(3.0, -0.5));
         assert_eq!(t, JVec::<2>::new(1.0, -0.5));
+        assert!(r.rate_limited && !r.clamped);
+    }
+
+    #[test]
+    fn regression_nan_torque_limits_let_no_torque_through() {
+        // `out > NaN` and `out < -NaN` are both false: the clamp used to pass everything.
+        let mut g = TorqueGuard::new(
+            JVec::<2>::new(f64::NAN, -3.0),
+            JVec::<2>::new(f64::NAN, 1000.0),
+            1e-3,
+        );
+        let (t, r) = g.apply(&JVec::<2>::new(50.0, -50.0));
+        assert_eq!(t, JVec::<2>::new(0.0, 0.0));
+        assert!(r.clamped);
+        // A NaN rate limit freezes the torque instead of letting any change through.
+        let mut g = TorqueGuard::new(
+            JVec::<2>::new(10.0, 10.0),
+            JVec::<2>::new(f64::NAN, 1000.0),
+            1e-3,
+        );
+        g.apply(&JVec::<2>::new(2.0, 2.0));
+        let (t, r) = g.apply(&JVec::<2>::new(8.0, 2.5));
+        assert_eq!(t, JVec::<2>::new(2.0, 2.5));
         assert!(r.rate_limited && !r.clamped);
     }
 
