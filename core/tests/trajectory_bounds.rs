@@ -101,7 +101,7 @@ fn regression_last_point_at_1e155_s_is_rejected() {
     .unwrap_err();
     assert_eq!(
         e.to_string(),
-        "point 2: time 1.000e155 s is beyond the maximum trajectory duration 86400.000 s ([trajectory] max_duration)"
+        "point 2: time 1.000e155 s is beyond the maximum trajectory duration 86400 s ([trajectory] max_duration)"
     );
     assert_eq!(
         (e.code(), e.code().name(), e.point()),
@@ -142,7 +142,7 @@ fn a_segment_longer_than_the_maximum_is_rejected() {
     .unwrap_err();
     assert_eq!(
         e.to_string(),
-        "point 2: the segment from point 1 lasts 10.500 s, longer than the maximum segment duration 10.000 s ([trajectory] max_segment_duration)"
+        "point 2: the segment from point 1 lasts 10.500 s, longer than the maximum segment duration 10 s ([trajectory] max_segment_duration)"
     );
     assert_eq!(e.code(), RejectCode::SegmentTooLong);
 }
@@ -167,7 +167,7 @@ fn the_approach_segment_is_bounded_too() {
     .unwrap_err();
     assert_eq!(
         e.to_string(),
-        "point 0: the approach segment before it lasts 375.000 s, longer than the maximum segment duration 60.000 s ([trajectory] max_segment_duration)"
+        "point 0: the approach segment before it lasts 375.000 s, longer than the maximum segment duration 60 s ([trajectory] max_segment_duration)"
     );
 }
 

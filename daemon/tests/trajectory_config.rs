@@ -48,7 +48,7 @@ fn regression_max_points_zero_and_negative_start_tolerance_are_refused() {
         configs("[trajectory]\nstart_tolerance = -1.0\n")
             .unwrap_err()
             .to_string(),
-        "config: trajectory.start_tolerance: must be in [0, 0.1] rad, got -1.000"
+        "config: trajectory.start_tolerance: must be in [0, 0.1] rad, got -1"
     );
 }
 

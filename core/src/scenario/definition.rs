@@ -84,7 +84,8 @@ fn boundary(model: &SerialChain<6>) -> Result<Scenario, ScenarioError> {
     let seed = JVec::<6>::from([0.0, -0.1, -2.05, 0.0, -1.0, -std::f64::consts::PI]);
     let q0 = dls_inverse_kinematics(model, &seed, &start, 1.0, 1e-3, 5000, 1e-14);
     let residual = pose_error(&start, &model.fk(&q0)).norm();
-    if residual > 1e-8 {
+    // A NaN residual (IK diverged) is unreachable too.
+    if residual.is_nan() || residual > 1e-8 {
         return Err(ScenarioError::StartUnreachable {
             name: "tan2004-boundary",
             residual,

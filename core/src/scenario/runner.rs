@@ -18,6 +18,7 @@ use crate::control::{
 };
 use crate::model::{JVec, RobotModel};
 use crate::sim::{integrate_period, FreeSpace, PlantState};
+use crate::trajectory::Compact;
 use nalgebra::{Vector3, Vector6};
 
 /// The controllers a scenario can run.
@@ -212,9 +213,19 @@ pub fn run_with<C: Controller<6>, M: RobotModel<6>>(
         let desired = scenario.path.task_reference(nominal, t).pose;
         let actual = plant.fk(&state.q);
         let (position_error, orientation_error) = error_norms(&desired, &actual);
-        let tau_applied = out
-            .tau
-            .zip_map(&limits.tau_max, |tau, max| tau.clamp(-max, max));
+        // The offline torque guard. Not `f64::clamp`: it panics on a NaN limit and passes a
+        // NaN torque through; a NaN torque stops the run below either way.
+        let tau_applied = out.tau.zip_map(&limits.tau_max, |tau, max| {
+            if tau >= -max && tau <= max {
+                tau
+            } else if tau > max {
+                max
+            } else if tau < -max {
+                -max
+            } else {
+                f64::NAN
+            }
+        });
         let sample = TraceSample {
             t,
             q: state.q.into(),
@@ -231,24 +242,32 @@ pub fn run_with<C: Controller<6>, M: RobotModel<6>>(
         trace.push(sample);
         observe(controller, &sample);
 
-        if !out.tau.iter().all(|v| v.is_finite()) {
+        if !out
+            .tau
+            .iter()
+            .chain(tau_applied.iter())
+            .all(|v| v.is_finite())
+        {
             abort_reason = Some(format!("non-finite torque at t = {t:.3} s"));
             break;
         }
         if position_error.is_nan() || position_error > config.divergence_position_m {
             abort_reason = Some(format!(
-                "task position error {position_error:.3} m exceeded {} m at t = {t:.3} s",
+                "task position error {:.3} m exceeded {} m at t = {t:.3} s",
+                Compact(position_error),
                 config.divergence_position_m
             ));
             break;
         }
-        if let Some(i) = (0..6)
-            .find(|&i| state.qd[i].abs() > config.divergence_velocity_factor * limits.qd_max[i])
-        {
+        // NaN velocities count as diverged (`NaN > limit` is false).
+        if let Some(i) = (0..6).find(|&i| {
+            let v = state.qd[i].abs();
+            v.is_nan() || v > config.divergence_velocity_factor * limits.qd_max[i]
+        }) {
             abort_reason = Some(format!(
                 "joint {} velocity {:.2} rad/s exceeded {} x its limit at t = {t:.3} s",
                 i + 1,
-                state.qd[i],
+                Compact(state.qd[i]),
                 config.divergence_velocity_factor
             ));
             break;

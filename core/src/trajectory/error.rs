@@ -141,11 +141,11 @@ pub struct Between {
 fn between_suffix(point: &usize, between: &Option<Between>) -> String {
     match between {
         Some(b) if b.approach => format!(
-            " at t = {} s, in the approach segment before point 0",
+            " at t = {:.3} s, in the approach segment before point 0",
             Compact(b.t)
         ),
         Some(b) => format!(
-            " at t = {} s, between points {} and {}",
+            " at t = {:.3} s, between points {} and {}",
             Compact(b.t),
             point,
             point + 1
@@ -192,7 +192,7 @@ pub enum TrajectoryError {
         limit: usize,
     },
     #[error(
-        "point {point}{}: {quantity} is {}, not a finite number",
+        "point {point}{}: {quantity} is {:.3}, not a finite number",
         joint_label(joint), Compact(*value)
     )]
     NotFinite {
@@ -201,16 +201,16 @@ pub enum TrajectoryError {
         quantity: &'static str,
         value: f64,
     },
-    #[error("point {point}: time {} s is before the trajectory start (0)", Compact(*t))]
+    #[error("point {point}: time {:.3} s is before the trajectory start (0)", Compact(*t))]
     NegativeTime { point: usize, t: f64 },
     #[error(
-        "point {point}: time {} s is not after the previous point's {} s",
+        "point {point}: time {:.3} s is not after the previous point's {:.3} s",
         Compact(*t), Compact(*previous)
     )]
     TimeNotIncreasing { point: usize, t: f64, previous: f64 },
     /// The segment ending at `point` is shorter than the configured minimum.
     #[error(
-        "point {point}: {} lasts {} s, shorter than the minimum segment duration {} s ([trajectory] min_segment_duration)",
+        "point {point}: {} lasts {:.3} s, shorter than the minimum segment duration {} s ([trajectory] min_segment_duration)",
         segment_label(point, approach), Compact(*duration), Compact(*min)
     )]
     SegmentTooShort {
@@ -222,7 +222,7 @@ pub enum TrajectoryError {
     },
     /// The segment ending at `point` is longer than the configured maximum.
     #[error(
-        "point {point}: {} lasts {} s, longer than the maximum segment duration {} s ([trajectory] max_segment_duration)",
+        "point {point}: {} lasts {:.3} s, longer than the maximum segment duration {} s ([trajectory] max_segment_duration)",
         segment_label(point, approach), Compact(*duration), Compact(*max)
     )]
     SegmentTooLong {
@@ -233,14 +233,14 @@ pub enum TrajectoryError {
     },
     /// Point `point` comes later than the longest trajectory accepted.
     #[error(
-        "point {point}: time {} s is beyond the maximum trajectory duration {} s ([trajectory] max_duration)",
+        "point {point}: time {:.3} s is beyond the maximum trajectory duration {} s ([trajectory] max_duration)",
         Compact(*t), Compact(*max)
     )]
     DurationTooLong { point: usize, t: f64, max: f64 },
     /// A quintic coefficient or extremum of the segment starting at `point` is not finite
     /// (overflow of the interpolation).
     #[error(
-        "point {point}{}: interpolated {quantity} is {} {}, not a finite number",
+        "point {point}{}: interpolated {quantity} is {:.3} {}, not a finite number",
         joint_label(joint), Compact(*value), segment_of(point, approach)
     )]
     InterpolationNotFinite {
@@ -258,7 +258,7 @@ pub enum TrajectoryError {
         expected: usize,
     },
     #[error(
-        "point {point}, joint {joint}: {} {} {} beyond limit [{}, {}]{}",
+        "point {point}, joint {joint}: {} {:.3} {} beyond limit [{:.3}, {:.3}]{}",
         quantity.name(), Compact(*value), quantity.unit(), Compact(*min), Compact(*max),
         between_suffix(point, between)
     )]
@@ -278,7 +278,7 @@ pub enum TrajectoryError {
         reason: String,
     },
     #[error(
-        "point 0, joint {joint}: start position {} rad is {} rad from the current position {} rad (tolerance {})",
+        "point 0, joint {joint}: start position {:.3} rad is {:.3} rad from the current position {:.3} rad (tolerance {:.3})",
         Compact(*start), Compact((start - current).abs()), Compact(*current), Compact(*tolerance)
     )]
     StartMismatch {
@@ -288,7 +288,7 @@ pub enum TrajectoryError {
         tolerance: f64,
     },
     #[error(
-        "point 0: start pose is {} m / {} rad from the current pose (tolerance {} m / {} rad)",
+        "point 0: start pose is {:.3} m / {:.3} rad from the current pose (tolerance {:.3} m / {:.3} rad)",
         Compact(*distance), Compact(*angle), Compact(*tolerance_m), Compact(*tolerance_rad)
     )]
     StartPoseMismatch {
@@ -307,7 +307,7 @@ pub enum TrajectoryError {
         tolerance: f64,
     },
     #[error(
-        "point {point}, joint {joint}: {} must be 0 at the {} point, got {}",
+        "point {point}, joint {joint}: {} must be 0 at the {} point, got {:.3}",
         quantity.name(), if *point == 0 { "first" } else { "last" }, Compact(*value)
     )]
     NotAtRest {

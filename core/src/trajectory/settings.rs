@@ -75,7 +75,7 @@ fn real(
     Err(SettingsError::OutOfRange {
         key,
         value: Compact(value).to_string(),
-        range: format!("{open}{}, {}]{unit}", number(lo), number(hi)),
+        range: format!("{open}{}, {}]{unit}", Compact(lo), Compact(hi)),
     })
 }
 
@@ -88,15 +88,6 @@ fn integer(key: &'static str, value: usize, lo: usize, hi: usize) -> Result<(), 
         value: value.to_string(),
         range: format!("[{lo}, {hi}]"),
     })
-}
-
-/// Range ends in their shortest exact form (`0.001`, `3600`), scientific when tiny or huge.
-fn number(v: f64) -> String {
-    if v == 0.0 || (v.abs() >= 1e-4 && v.abs() < 1e15) {
-        format!("{v}")
-    } else {
-        format!("{v:e}")
-    }
 }
 
 impl ValidationConfig {
@@ -358,7 +349,7 @@ mod tests {
         };
         assert_eq!(
             c.validate(PERIOD).unwrap_err().to_string(),
-            "trajectory.start_tolerance: must be in [0, 0.1] rad, got -1.000"
+            "trajectory.start_tolerance: must be in [0, 0.1] rad, got -1"
         );
     }
 
@@ -370,7 +361,7 @@ mod tests {
         };
         assert_eq!(
             c.validate(PERIOD).unwrap_err().to_string(),
-            "trajectory.min_segment_duration: must be in [0.001, 1] s (from loop.period), got 5.000e-4"
+            "trajectory.min_segment_duration: must be in [0.001, 1] s (from loop.period), got 5e-4"
         );
         // The same minimum is fine for a 0.5 ms loop.
         c.validate(5e-4).unwrap();
@@ -574,7 +565,7 @@ mod tests {
         .unwrap_err();
         assert_eq!(
             e.to_string(),
-            "executor.min_ramp_time: must be in [0.001, 10] s (from loop.period), got 1.000e308"
+            "executor.min_ramp_time: must be in [0.001, 10] s (from loop.period), got 1e308"
         );
     }
 }

@@ -8,6 +8,7 @@
 //! same link lengths and `γ_w` is a sine, so the paper's thresholds apply unchanged (see
 //! docs/tan2004.md for the numerical check).
 
+use crate::trajectory::Compact;
 use serde::{Deserialize, Serialize};
 
 /// How the variable damping factor is computed.
@@ -100,23 +101,27 @@ impl Default for Tan2004Params {
     }
 }
 
-/// A parameter set that cannot work, with the offending field.
+/// A parameter set that cannot work, with the offending field (values printed compactly:
+/// 1e308 as `1.000e308`, not 309 digits).
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
 pub enum Tan2004ParamsError {
-    #[error("tan2004 parameter {field}[{index}] = {value} must be finite and > 0")]
+    #[error("tan2004 parameter {field}[{index}] = {} must be finite and > 0", Compact(*value))]
     NotPositive {
         field: &'static str,
         index: usize,
         value: f64,
     },
-    #[error("tan2004 thresholds for condition {index}: need 0 < mu ({mu}) < mu + delta ({mu_delta}) <= eps ({eps})")]
+    #[error(
+        "tan2004 thresholds for condition {index}: need 0 < mu ({}) < mu + delta ({}) <= eps ({})",
+        Compact(*mu), Compact(*mu_delta), Compact(*eps)
+    )]
     ThresholdOrder {
         index: usize,
         mu: f64,
         mu_delta: f64,
         eps: f64,
     },
-    #[error("tan2004 parameter {field} = {value} must lie in (0, 1]")]
+    #[error("tan2004 parameter {field} = {} must lie in (0, 1]", Compact(*value))]
     NotFraction { field: &'static str, value: f64 },
 }
 
