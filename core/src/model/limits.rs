@@ -25,8 +25,24 @@ impl<const N: usize> JointLimits<N> {
         }
     }
 
-    /// Whether `q` lies inside the position limits.
+    /// Whether `q` lies inside the position limits. Written so that NaN (in `q` or in a
+    /// limit) is outside.
     pub fn contains(&self, q: &JVec<N>) -> bool {
         (0..N).all(|i| q[i] >= self.q_min[i] && q[i] <= self.q_max[i])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nan_is_never_inside() {
+        let l = JointLimits::<2>::unlimited();
+        assert!(l.contains(&JVec::<2>::new(1e300, -1e300)));
+        assert!(!l.contains(&JVec::<2>::new(f64::NAN, 0.0)));
+        let mut l = l;
+        l.q_max[1] = f64::NAN;
+        assert!(!l.contains(&JVec::<2>::new(0.0, 0.0)));
     }
 }
