@@ -252,3 +252,11 @@ fn sampling_at_a_nan_time_stands_at_the_start_instead_of_panicking() {
     };
     assert!((t.pose.translation.vector - p).norm() < 1e-9);
 }
+
+#[test]
+fn the_plain_constructor_refuses_an_overflowing_segment_too() {
+    let q1 = q_now() + JVec::<6>::from_column_slice(&STEP);
+    let e = Trajectory::<6>::from_joint_points(1, &[(0.0, q_now()), (1e-300, q1)]).unwrap_err();
+    assert_eq!(e, armd_core::trajectory::BuildError::NotFinite(1));
+    Trajectory::<6>::from_joint_points(1, &[(0.0, q_now()), (1.0, q1)]).unwrap();
+}

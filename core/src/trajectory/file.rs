@@ -371,10 +371,15 @@ fn parse_csv(text: &str) -> Result<Waypoints, FileError> {
     let mut joint = Vec::new();
     let mut task = Vec::new();
     for (point, (line_no, line)) in lines.enumerate() {
-        // Count before splitting: a row with a million fields is refused without a
-        // million-entry vector.
-        let count = line.bytes().filter(|&b| b == b',').count() + 1;
-        if count != header.len() {
+        // At most one field more than the header is collected: a row with a million fields
+        // is refused without a million-entry vector (and counted only then).
+        let mut fields: Vec<&str> = Vec::with_capacity(header.len());
+        let mut split = line.split(',');
+        for field in split.by_ref().take(header.len() + 1) {
+            fields.push(field.trim());
+        }
+        if fields.len() != header.len() {
+            let count = fields.len() + split.count();
             return Err(err(
                 Some(point),
                 format!(
@@ -384,7 +389,6 @@ fn parse_csv(text: &str) -> Result<Waypoints, FileError> {
                 ),
             ));
         }
-        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
         let value = |col: usize| -> Result<f64, FileError> {
             fields[col].parse::<f64>().map_err(|_| {
                 err(

@@ -313,21 +313,32 @@ fn clamped_cubic_derivatives<const D: usize>(
 }
 
 /// Why a segment's quintic `c` on `[0, h]` is unusable, if it is: the first non-finite
-/// coefficient, or a non-finite bound `sum |c_k| h^k` of the position, velocity or
-/// acceleration polynomial. When every bound is finite, every Horner partial sum of those
-/// polynomials is at most that bound on `[0, h]`, so neither the validator's extrema nor the
-/// loop's `sample` can overflow anywhere on the segment.
+/// coefficient, or a non-finite bound `B = sum |c_k| H^k` (`H = max(h, 1)`) of the position,
+/// velocity, acceleration or jerk polynomial. Every Horner partial sum of a polynomial on
+/// `[0, h]`, and every product in it, is at most its `B` in magnitude (`s^(j-k) <= H^j`), so
+/// when the bounds are finite neither the validator's extrema (which bisect on the next
+/// derivative, hence the jerk) nor the loop's `sample` can overflow anywhere on the segment.
 pub(crate) fn segment_not_finite(c: &Quintic, h: f64) -> Option<(&'static str, f64)> {
     if !h.is_finite() {
         return Some(("segment duration", h));
     }
+    let big_h = h.max(1.0);
     let dc = poly_derivative(c);
     let ddc = poly_derivative(&dc);
-    for (quantity, poly) in [("position", c), ("velocity", &dc), ("acceleration", &ddc)] {
+    let dddc = poly_derivative(&ddc);
+    for (quantity, poly) in [
+        ("position", c),
+        ("velocity", &dc),
+        ("acceleration", &ddc),
+        ("jerk", &dddc),
+    ] {
         if let Some(&k) = poly.iter().find(|k| !k.is_finite()) {
             return Some((quantity, k));
         }
-        let bound = poly.iter().rev().fold(0.0, |acc: f64, k| acc * h + k.abs());
+        let bound = poly
+            .iter()
+            .rev()
+            .fold(0.0, |acc: f64, k| acc * big_h + k.abs());
         if !bound.is_finite() {
             return Some((quantity, bound));
         }

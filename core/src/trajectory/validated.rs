@@ -60,7 +60,8 @@ pub struct Trajectory<const N: usize> {
 pub enum BuildError {
     #[error("no points")]
     Empty,
-    #[error("point {0}: time or value not finite")]
+    /// A time or value is not finite, or the segment ending at this point overflows.
+    #[error("point {0}: time or value not finite (or the segment to it overflows)")]
     NotFinite(usize),
     #[error("point {0}: time not strictly increasing or negative")]
     BadTime(usize),
@@ -124,9 +125,15 @@ impl<const N: usize> Trajectory<N> {
         if let Some(v) = &qdd {
             check_finite(v)?;
         }
+        // Finite knots can still give a segment that overflows (a 1e-300 s segment divides
+        // by h^3 = 0): refuse it here too, not only in the validator.
+        let spline = Spline::new(t, q, qd, qdd);
+        if let Some((segment, ..)) = spline.first_not_finite() {
+            return Err(BuildError::NotFinite(segment + 1));
+        }
         Ok(Self {
             id,
-            path: Path::Joint(Spline::new(t, q, qd, qdd)),
+            path: Path::Joint(spline),
             prepended: 0,
         })
     }
