@@ -223,7 +223,8 @@ pub fn per_joint(field: &str, values: &[f64], n: usize) -> Result<Vec<f64>, Stri
 }
 
 /// Top-level sections other components own; any other unknown key is reported.
-pub const KNOWN_EXTRA_SECTIONS: &[&str] = &["recording", "trajectory", "control", "plant"];
+pub const KNOWN_EXTRA_SECTIONS: &[&str] =
+    &["recording", "trajectory", "executor", "control", "plant"];
 
 impl DaemonConfig {
     /// Unknown top-level keys (probably typos), for a warning.

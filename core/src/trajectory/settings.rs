@@ -253,22 +253,24 @@ impl ExecutorConfig {
             0.5,
             "m",
         )?;
-        // Reached must mean closer than the path allows.
+        // The path check runs first in the goal window too, so a goal tolerance above the
+        // path tolerance is capped by it in effect; only 0 / NaN (never reached) and the
+        // path bounds are refused.
         real(
             "executor.goal_tolerance",
             self.goal_tolerance,
             Lower::Open,
             0.0,
-            self.path_tolerance,
-            "rad (up to path_tolerance)",
+            1.0,
+            "rad",
         )?;
         real(
             "executor.goal_tolerance_m",
             self.goal_tolerance_m,
             Lower::Open,
             0.0,
-            self.path_tolerance_m,
-            "m (up to path_tolerance_m)",
+            0.5,
+            "m",
         )?;
         real(
             "executor.goal_time",
@@ -514,7 +516,7 @@ mod tests {
             (
                 "executor.goal_tolerance",
                 ExecutorConfig {
-                    goal_tolerance: 0.5,
+                    goal_tolerance: 1.5,
                     ..x
                 },
             ),
