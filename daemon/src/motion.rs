@@ -39,7 +39,8 @@ fn progress_bytes(p: &armd_core::trajectory::Progress) -> TrajectoryProgress {
         id: p.id,
         state: p.state as u8,
         abort_reason: p.abort_reason as u8,
-        _reserved: [0; 6],
+        held: p.held as u8,
+        _reserved: [0; 5],
         fraction: p.fraction,
         tracking_error: p.tracking_error,
     }

@@ -152,6 +152,7 @@ pub fn open_state_service(
         .publish_subscribe::<JointState>()
         .max_publishers(wire::services::STATE_MAX_PUBLISHERS)
         .max_subscribers(wire::services::MAX_SUBSCRIBERS)
+        .max_nodes(wire::services::PEER_MAX_NODES)
         .subscriber_max_buffer_size(wire::services::SUBSCRIBER_BUFFER)
         .history_size(0)
         .enable_safe_overflow(true)
@@ -176,6 +177,7 @@ pub fn open_command_service(
         .publish_subscribe::<TorqueCommand>()
         .max_publishers(wire::services::COMMAND_MAX_PUBLISHERS)
         .max_subscribers(wire::services::MAX_SUBSCRIBERS)
+        .max_nodes(wire::services::PEER_MAX_NODES)
         .subscriber_max_buffer_size(wire::services::SUBSCRIBER_BUFFER)
         .history_size(0)
         .enable_safe_overflow(true)
@@ -192,6 +194,7 @@ pub fn open_event(
         .event()
         .max_notifiers(wire::services::EVENT_MAX_PORTS)
         .max_listeners(wire::services::EVENT_MAX_PORTS)
+        .max_nodes(wire::services::EVENT_MAX_NODES)
         .open_or_create_with_attributes(verifier)
         .with_context(|| format!("opening event service {name}"))
 }

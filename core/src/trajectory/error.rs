@@ -31,6 +31,13 @@ pub enum RejectCode {
     Busy = 16,
     UnknownController = 17,
     Internal = 18,
+    /// The plant is not answering (`plant_lost`): there is nothing to execute a trajectory on.
+    PlantLost = 23,
+    /// The daemon is in a fault hold (`nonfinite_torque`, `bad_state`): resume first.
+    FaultHold = 24,
+    /// A hold, a cancel or a newer submission arrived while this submission was still being
+    /// validated; nothing of it was executed.
+    Superseded = 25,
 }
 
 impl RejectCode {
@@ -55,12 +62,15 @@ impl RejectCode {
             RejectCode::Busy => "busy",
             RejectCode::UnknownController => "unknown_controller",
             RejectCode::Internal => "internal",
+            RejectCode::PlantLost => "plant_lost",
+            RejectCode::FaultHold => "fault_hold",
+            RejectCode::Superseded => "superseded",
         }
     }
 
     pub fn from_u16(v: u16) -> Option<Self> {
         use RejectCode::*;
-        const ALL: [RejectCode; 18] = [
+        const ALL: [RejectCode; 21] = [
             Empty,
             TooManyPoints,
             NotFinite,
@@ -79,6 +89,9 @@ impl RejectCode {
             Busy,
             UnknownController,
             Internal,
+            PlantLost,
+            FaultHold,
+            Superseded,
         ];
         ALL.into_iter().find(|c| *c as u16 == v)
     }

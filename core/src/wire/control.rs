@@ -4,8 +4,9 @@
 //! Types of the service (both sides must use exactly these):
 //! - request payload: a slice `[ControlPoint]` (empty for commands without points), with
 //!   request user header [`ControlRequestHeader`]; the client loans the slice with
-//!   `AllocationStrategy::PowerOfTwo`, so one request carries any number of points (the
-//!   daemon's `max_points` limit decides; the default accepts a million);
+//!   `AllocationStrategy::PowerOfTwo`, so one request carries any number of points up to the
+//!   daemon's `[trajectory] max_points` (default a million): the daemon compares the slice
+//!   length with it before decoding anything, and the client library before loaning;
 //! - response payload: a slice `[u8]` holding UTF-8 text (the rejection message, or the JSON
 //!   document of `GetConfig`), with response user header [`ControlResponseHeader`].
 //!
@@ -56,6 +57,15 @@ impl RequestKind {
         ]
         .into_iter()
         .find(|k| *k as u32 == v)
+    }
+
+    /// Hold, cancel and resume: the safety commands, served by `armd/<i>/safety` on a path of
+    /// their own (they never wait behind a validation).
+    pub fn is_safety(self) -> bool {
+        matches!(
+            self,
+            RequestKind::Hold | RequestKind::Cancel | RequestKind::Resume
+        )
     }
 
     pub fn name(self) -> &'static str {
@@ -203,47 +213,62 @@ impl ControlResponseHeader {
     }
 }
 
-/// Header and points for `waypoints`.
-pub fn encode_trajectory(waypoints: &Waypoints) -> (ControlRequestHeader, Vec<ControlPoint>) {
+/// The request header for submitting `waypoints`.
+pub fn encode_header(waypoints: &Waypoints) -> ControlRequestHeader {
     let mut h = ControlRequestHeader {
         kind: RequestKind::SubmitTrajectory as u32,
         ..Default::default()
     };
     h.space = waypoints.space() as u8;
-    let points = match waypoints {
+    match waypoints {
         Waypoints::Joint(pts) => {
             h.dof = pts.first().map_or(0, |p| p.dof.min(MAX_DOF) as u32);
             h.has_first = pts.first().is_some_and(|p| p.qd.is_some()) as u8;
             h.has_second = pts.first().is_some_and(|p| p.qdd.is_some()) as u8;
-            pts.iter()
-                .map(|p| ControlPoint {
-                    t: p.t,
-                    values: p.q,
-                    first: p.qd.unwrap_or([0.0; MAX_DOF]),
-                    second: p.qdd.unwrap_or([0.0; MAX_DOF]),
-                })
-                .collect()
         }
         Waypoints::Task(pts) => {
             h.dof = 7;
             h.has_first = pts.first().is_some_and(|p| p.velocity.is_some()) as u8;
             h.has_second = pts.first().is_some_and(|p| p.acceleration.is_some()) as u8;
-            pts.iter()
-                .map(|p| {
-                    let mut c = ControlPoint {
-                        t: p.t,
-                        ..Default::default()
-                    };
-                    c.values[..3].copy_from_slice(&p.position);
-                    c.values[3..7].copy_from_slice(&p.orientation);
-                    c.first[..3].copy_from_slice(&p.velocity.unwrap_or_default());
-                    c.second[..3].copy_from_slice(&p.acceleration.unwrap_or_default());
-                    c
-                })
-                .collect()
         }
-    };
-    (h, points)
+    }
+    h
+}
+
+/// Point `i` of `waypoints` on the wire (`i < waypoints.len()`). One point at a time, so that
+/// a client can write a request straight into its shared-memory loan without a second copy.
+pub fn encode_point(waypoints: &Waypoints, i: usize) -> ControlPoint {
+    match waypoints {
+        Waypoints::Joint(pts) => {
+            let p = &pts[i];
+            ControlPoint {
+                t: p.t,
+                values: p.q,
+                first: p.qd.unwrap_or([0.0; MAX_DOF]),
+                second: p.qdd.unwrap_or([0.0; MAX_DOF]),
+            }
+        }
+        Waypoints::Task(pts) => {
+            let p = &pts[i];
+            let mut c = ControlPoint {
+                t: p.t,
+                ..Default::default()
+            };
+            c.values[..3].copy_from_slice(&p.position);
+            c.values[3..7].copy_from_slice(&p.orientation);
+            c.first[..3].copy_from_slice(&p.velocity.unwrap_or_default());
+            c.second[..3].copy_from_slice(&p.acceleration.unwrap_or_default());
+            c
+        }
+    }
+}
+
+/// Header and points for `waypoints` ([`encode_header`] and every [`encode_point`]).
+pub fn encode_trajectory(waypoints: &Waypoints) -> (ControlRequestHeader, Vec<ControlPoint>) {
+    let points = (0..waypoints.len())
+        .map(|i| encode_point(waypoints, i))
+        .collect();
+    (encode_header(waypoints), points)
 }
 
 /// Waypoints from a received request (the validator checks everything else).

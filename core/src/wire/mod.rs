@@ -18,8 +18,8 @@ mod status;
 mod torque_command;
 
 pub use control::{
-    decode_trajectory, encode_trajectory, ControlPoint, ControlRequestHeader,
-    ControlResponseHeader, RequestKind,
+    decode_trajectory, encode_header, encode_point, encode_trajectory, ControlPoint,
+    ControlRequestHeader, ControlResponseHeader, RequestKind,
 };
 pub use faults::{Fault, Faults};
 pub use joint_state::JointState;
@@ -32,7 +32,10 @@ pub use torque_command::TorqueCommand;
 use crate::MAX_DOF;
 
 /// Version of the wire protocol. Bump on any change of a payload's layout or meaning.
-pub const PROTOCOL_VERSION: u32 = 1;
+///
+/// 2: `TrajectoryProgress::held` (a reserved byte before), the `armd/<i>/safety` service for
+/// hold/cancel/resume, rejection codes 23..=25 (`plant_lost`, `fault_hold`, `superseded`).
+pub const PROTOCOL_VERSION: u32 = 2;
 
 /// Why a received payload was refused.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]

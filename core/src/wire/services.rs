@@ -11,8 +11,13 @@ pub enum ServiceKind {
     Command,
     /// Daemon -> clients: [`super::Status`] at about 50 Hz (publish-subscribe).
     Status,
-    /// Clients <-> daemon: request-response (trajectories, hold, switch, recording).
+    /// Clients <-> daemon: request-response (trajectories, switch, recording, config; also
+    /// hold, cancel and resume for older clients).
     Control,
+    /// Clients <-> daemon: request-response for hold, cancel and resume only. Its own service,
+    /// server thread, client and node limits and ring slots, so that a safety command never
+    /// waits behind a validation or for capacity taken by other requests (docs/protocol.md).
+    Safety,
 }
 
 impl ServiceKind {
@@ -22,6 +27,7 @@ impl ServiceKind {
             ServiceKind::Command => "command",
             ServiceKind::Status => "status",
             ServiceKind::Control => "control",
+            ServiceKind::Safety => "safety",
         }
     }
 }
@@ -43,6 +49,12 @@ pub const MAX_SUBSCRIBERS: usize = 8;
 pub const SUBSCRIBER_BUFFER: usize = 4;
 /// Notifiers and listeners per event service.
 pub const EVENT_MAX_PORTS: usize = 4;
+/// Processes (iceoryx2 nodes) that may have the state or command pub/sub service open at
+/// once: every publisher and subscriber slot, plus two so that a process whose port creation
+/// fails still gets a clear error from its port, not from the node limit.
+pub const PEER_MAX_NODES: usize = STATE_MAX_PUBLISHERS + MAX_SUBSCRIBERS + 2;
+/// Processes that may have an event service open at once (every notifier and listener).
+pub const EVENT_MAX_NODES: usize = 2 * EVENT_MAX_PORTS;
 
 /// iceoryx2 service attribute every armd service is created and opened with; its value is
 /// [`super::PROTOCOL_VERSION`] in decimal.
@@ -58,5 +70,6 @@ mod tests {
         assert_eq!(service_name("x", ServiceKind::Command), "armd/x/command");
         assert_eq!(service_name("x", ServiceKind::Status), "armd/x/status");
         assert_eq!(service_name("x", ServiceKind::Control), "armd/x/control");
+        assert_eq!(service_name("x", ServiceKind::Safety), "armd/x/safety");
     }
 }

@@ -85,7 +85,9 @@ pub struct TrajectoryProgress {
     pub state: u8,
     /// Reason code when aborted (meaning defined by the control protocol; 0 = none).
     pub abort_reason: u8,
-    pub _reserved: [u8; 6],
+    /// 1 while a hold (pause) is in effect on the executing trajectory (protocol 2).
+    pub held: u8,
+    pub _reserved: [u8; 5],
     /// Fraction of the trajectory's duration done, in [0, 1].
     pub fraction: f64,
     /// Current tracking error: joint position error norm, rad (task position error, m, for
@@ -207,7 +209,8 @@ impl Status {
                 id: 0,
                 state: TrajectoryState::None as u8,
                 abort_reason: 0,
-                _reserved: [0; 6],
+                held: 0,
+                _reserved: [0; 5],
                 fraction: 0.0,
                 tracking_error: 0.0,
             },
