@@ -37,6 +37,8 @@ pub struct DaemonConfig {
     pub guard: GuardConfig,
     pub status: StatusConfig,
     pub controllers: ControllersConfig,
+    /// `[control]`: client-facing service limits, validation worker priority.
+    pub control: crate::control_config::ControlConfig,
     /// Sections owned by other components (recording, trajectory, ...), kept raw.
     #[serde(flatten)]
     pub extra: toml::Table,
@@ -54,6 +56,7 @@ impl Default for DaemonConfig {
             guard: GuardConfig::default(),
             status: StatusConfig::default(),
             controllers: ControllersConfig::default(),
+            control: crate::control_config::ControlConfig::default(),
             extra: toml::Table::new(),
         }
     }
@@ -281,6 +284,7 @@ impl DaemonConfig {
         {
             return Err("guard: tau_max and tau_rate_max must be finite and > 0".into());
         }
+        self.control.validate().map_err(|e| e.to_string())?;
         Ok(())
     }
 }

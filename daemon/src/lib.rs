@@ -9,6 +9,7 @@
 pub mod cli;
 pub mod commands;
 pub mod config;
+pub mod control_config;
 pub mod control_loop;
 pub mod control_server;
 pub mod controllers;
