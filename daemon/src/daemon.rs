@@ -138,6 +138,7 @@ pub fn run_robot<const N: usize>(
         watchdog_fraction: cfg.status.watchdog_fraction,
         shared: shared.clone(),
         housekeeping_cpu: cfg.rt.housekeeping_cpu,
+        limits: (&cfg.control).into(),
     })?;
 
     let setup = RunnerSetup {

@@ -1,4 +1,18 @@
-//! Real-time setup of the loop thread: CPU affinity, SCHED_FIFO, mlockall, stack prefault.
+//! Real-time setup of the loop thread: CPU affinity, SCHED_FIFO, memory locking, stack prefault;
+//! and the priorities of the background threads.
+//!
+//! Memory locking locks what the loop needs, not the whole process's future: `mlockall` with
+//! `MCL_CURRENT` only (never `MCL_FUTURE`, which made every later allocation and every mapped
+//! client request permanent and resident: 12.9 GB locked for one large request, issue 9),
+//! called when the loop thread sets up and again just before its first cycle
+//! ([`lock_loop_memory`]), when everything the loop touches is mapped: its prefaulted stack,
+//! the static loop pool, the controllers, rings and shared state built for it, the iceoryx2
+//! segments of the plant link and the status service, the code. Address-space reservations
+//! (no access rights: malloc arenas not yet grown into, guard pages) are unlocked again, so
+//! that a heap growing into them later is not locked either. Later allocations (validation,
+//! trajectories, recorder buffers, the mappings of client requests) are never locked. That
+//! suffices because the loop allocates nothing after its start (the counting-allocator test,
+//! daemon/tests/runtime_alloc.rs) and maps nothing new. See docs/runtime.md.
 
 /// What could be set up. Failures are reported once, by the caller.
 #[derive(Clone, Debug)]
@@ -70,13 +84,56 @@ pub fn set_fifo(priority: i32) -> Result<(), String> {
     Ok(())
 }
 
-/// Lock current and future pages in memory.
-pub fn lock_memory() -> Result<(), String> {
+/// Lock every page mapped now (not future ones), then unlock the reservations; see the module
+/// docs. Reads /proc/self/maps: call before the loop's first cycle, never in it.
+pub fn lock_loop_memory() -> Result<(), String> {
     // SAFETY: no pointers involved.
-    if unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) } != 0 {
+    if unsafe { libc::mlockall(libc::MCL_CURRENT) } != 0 {
         return Err(errno_text());
     }
+    unlock_reservations();
     Ok(())
+}
+
+/// `munlock` every mapping without access rights (`---p`): reservations that a heap may grow
+/// into (glibc arenas `mprotect` their reserved space to read-write as they grow, and a locked
+/// reservation would lock that growth).
+fn unlock_reservations() {
+    let Ok(maps) = std::fs::read_to_string("/proc/self/maps") else {
+        return;
+    };
+    for line in maps.lines() {
+        let mut fields = line.split_whitespace();
+        let (Some(range), Some(perms)) = (fields.next(), fields.next()) else {
+            continue;
+        };
+        if !perms.starts_with("---") {
+            continue;
+        }
+        let Some((start, end)) = range.split_once('-') else {
+            continue;
+        };
+        let (Ok(start), Ok(end)) = (
+            usize::from_str_radix(start, 16),
+            usize::from_str_radix(end, 16),
+        ) else {
+            continue;
+        };
+        if end > start {
+            // SAFETY: munlock only changes the lock flag of pages in our own address space;
+            // an address range that is not mapped any more is reported, not faulted.
+            unsafe { libc::munlock(start as *const libc::c_void, end - start) };
+        }
+    }
+}
+
+/// Kibibytes of locked memory of this process (`VmLck` of /proc/self/status), for reports.
+pub fn locked_kib() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmLck:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
 }
 
 /// Touch `bytes` of stack so that the loop never page-faults on it.
@@ -94,13 +151,14 @@ pub fn prefault_stack() {
 /// Full real-time setup for the loop thread (realtime mode).
 pub fn setup_realtime(cpu: i32, priority: i32, mlock: bool) -> RtReport {
     let pinned = pin_current_thread(cpu);
+    // Prefault first, so that the stack pages the loop uses are resident and locked.
+    prefault_stack();
     let mlocked = if mlock {
-        lock_memory()
+        lock_loop_memory()
     } else {
         Err("disabled in config".into())
     };
     let fifo = set_fifo(priority);
-    prefault_stack();
     RtReport {
         pinned,
         fifo,
@@ -122,4 +180,20 @@ pub fn set_current_thread_nice(nice: i32) -> Result<(), String> {
         return Err(errno_text());
     }
     Ok(())
+}
+
+/// SCHED_BATCH at `nice` for the calling thread: a CPU-bound background thread (the validation
+/// worker) that the scheduler treats as such and that never preempts interactive ones.
+pub fn set_current_thread_batch(nice: i32) -> Result<(), String> {
+    let param = libc::sched_param { sched_priority: 0 };
+    // SAFETY: valid pointer to a sched_param for the calling thread.
+    let rc =
+        unsafe { libc::pthread_setschedparam(libc::pthread_self(), libc::SCHED_BATCH, &param) };
+    if rc != 0 {
+        return Err(format!(
+            "SCHED_BATCH: {}",
+            std::io::Error::from_raw_os_error(rc)
+        ));
+    }
+    set_current_thread_nice(nice).map_err(|e| format!("nice {nice}: {e}"))
 }

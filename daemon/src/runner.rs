@@ -160,6 +160,7 @@ impl<const N: usize> Cycle<'_, N> {
         }
         self.ctl.fill_status(&mut self.status);
         self.shared.status.write(&self.status);
+        self.shared.note_faults(self.status.faults);
         self.shared.heartbeat.fetch_add(1, Ordering::Relaxed);
         if let Some(o) = self.observer.as_mut() {
             o.after_cycle(self.ctl.cycles());
@@ -224,6 +225,12 @@ pub fn run_loop<const N: usize>(mut setup: RunnerSetup<N>) -> Result<LoopSummary
     };
     let mut wall_start: Option<u64> = None;
     let mut stopping = false;
+    // Lock again now that the plant link and everything the loop touches are mapped (rt.rs).
+    if rt_report.as_ref().is_some_and(|r| r.mlocked.is_ok()) {
+        if let Err(e) = rt::lock_loop_memory() {
+            tracing::warn!("locking the loop's memory at its start: {e}");
+        }
+    }
     crate::loop_pool::enter_loop();
     let mut loop_t_ns = 0u64;
 

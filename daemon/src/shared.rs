@@ -3,7 +3,7 @@
 //! The loop is the only writer of everything here except `stop` and the torque-step window,
 //! which the status thread resets by swapping in zero.
 
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
 use std::sync::Arc;
 
 use armd_core::wire::Status;
@@ -31,6 +31,20 @@ pub struct Shared {
     pub loop_done: AtomicBool,
     /// Cycle records the loop dropped because the recorder ring was full.
     pub recorder_drops: Arc<AtomicU64>,
+    /// Fault bits as of the loop's previous cycle (the loop's own bookkeeping).
+    fault_bits: AtomicU32,
+    /// Per fault bit: how often it was raised / cleared. The loop counts every transition,
+    /// so the status thread can log each one even when a fault comes and goes between two of
+    /// its samples.
+    fault_raised: [AtomicU64; 32],
+    fault_cleared: [AtomicU64; 32],
+}
+
+/// How often fault `bit` has been raised and cleared so far.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct FaultCounts {
+    pub raised: u64,
+    pub cleared: u64,
 }
 
 impl Shared {
@@ -46,6 +60,38 @@ impl Shared {
             stop: AtomicBool::new(false),
             loop_done: AtomicBool::new(false),
             recorder_drops: Arc::new(AtomicU64::new(0)),
+            fault_bits: AtomicU32::new(0),
+            fault_raised: [const { AtomicU64::new(0) }; 32],
+            fault_cleared: [const { AtomicU64::new(0) }; 32],
+        }
+    }
+
+    /// The loop reports its fault bits after every cycle; transitions are counted (no
+    /// allocation, no lock: a swap, and one increment per changed bit).
+    pub fn note_faults(&self, bits: u32) {
+        let previous = self.fault_bits.swap(bits, Ordering::Relaxed);
+        let mut changed = previous ^ bits;
+        while changed != 0 {
+            let i = changed.trailing_zeros() as usize;
+            changed &= changed - 1;
+            let counter = if bits & (1 << i) != 0 {
+                &self.fault_raised[i]
+            } else {
+                &self.fault_cleared[i]
+            };
+            counter.fetch_add(1, Ordering::Release);
+        }
+    }
+
+    /// Transitions of the fault with bit mask `bit` (a single bit) so far.
+    pub fn fault_counts(&self, bit: u32) -> FaultCounts {
+        let i = bit.trailing_zeros() as usize;
+        if i >= 32 {
+            return FaultCounts::default();
+        }
+        FaultCounts {
+            raised: self.fault_raised[i].load(Ordering::Acquire),
+            cleared: self.fault_cleared[i].load(Ordering::Acquire),
         }
     }
 
@@ -69,5 +115,35 @@ impl Shared {
 impl Default for Shared {
     fn default() -> Self {
         Self::new()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_fault_transition_is_counted() {
+        let s = Shared::new();
+        s.note_faults(0b001);
+        s.note_faults(0b001);
+        s.note_faults(0b100);
+        s.note_faults(0b101);
+        s.note_faults(0);
+        assert_eq!(
+            s.fault_counts(0b001),
+            FaultCounts {
+                raised: 2,
+                cleared: 2
+            }
+        );
+        assert_eq!(
+            s.fault_counts(0b100),
+            FaultCounts {
+                raised: 1,
+                cleared: 1
+            }
+        );
+        assert_eq!(s.fault_counts(0b010), FaultCounts::default());
     }
 }

@@ -1,13 +1,17 @@
 //! The status thread (normal priority): publishes `Status` at `status.rate`, fills in the
-//! timing percentiles, and drives sd_notify (READY once the loop controls a plant, WATCHDOG
-//! only while the loop's heartbeat moves).
+//! timing percentiles, drives sd_notify (READY once the loop controls a plant, WATCHDOG only
+//! while the loop's heartbeat moves), and logs every fault when it is raised and when it
+//! clears, with its context (the loop never logs; it only counts transitions, see
+//! `Shared::note_faults`).
 
 use std::sync::atomic::Ordering;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
-use armd_core::wire::{ServiceKind, Status};
+use armd_core::wire::{
+    from_wire_name, DaemonState, Fault, Faults, ServiceKind, Status, TrajectoryState,
+};
 use armd_plant::clock::{monotonic_ns, sleep_until};
 use armd_plant::link::protocol_verifier;
 use iceoryx2::prelude::*;
@@ -15,7 +19,7 @@ use iceoryx2::prelude::*;
 use crate::histogram::BINS;
 use crate::notify::Notifier;
 use crate::plant_link::{node, service_name};
-use crate::shared::Shared;
+use crate::shared::{FaultCounts, Shared};
 
 pub struct StatusThreadSetup {
     pub instance: String,
@@ -23,6 +27,24 @@ pub struct StatusThreadSetup {
     pub watchdog_fraction: f64,
     pub shared: Arc<Shared>,
     pub housekeeping_cpu: i32,
+    /// Subscriber and node limits of the status service (`[control]`).
+    pub limits: StatusLimits,
+}
+
+/// Capacity of `armd/<i>/status`, set explicitly when the service is created.
+#[derive(Clone, Copy, Debug)]
+pub struct StatusLimits {
+    pub max_subscribers: usize,
+    pub max_nodes: usize,
+}
+
+impl From<&crate::control_config::ControlConfig> for StatusLimits {
+    fn from(c: &crate::control_config::ControlConfig) -> Self {
+        Self {
+            max_subscribers: c.status_max_subscribers,
+            max_nodes: c.status_max_nodes,
+        }
+    }
 }
 
 /// Open the status service and spawn the thread; it ends once the loop is done (after
@@ -45,7 +67,8 @@ fn run(setup: StatusThreadSetup) -> Result<()> {
         .service_builder(&name)
         .publish_subscribe::<Status>()
         .max_publishers(2)
-        .max_subscribers(16)
+        .max_subscribers(setup.limits.max_subscribers)
+        .max_nodes(setup.limits.max_nodes)
         .history_size(1)
         .subscriber_max_buffer_size(4)
         .enable_safe_overflow(true)
@@ -66,6 +89,7 @@ fn run(setup: StatusThreadSetup) -> Result<()> {
     let mut last_heartbeat = u64::MAX;
     let mut ready_sent = false;
     let mut scratch = vec![0u32; BINS];
+    let mut faults_seen = FaultLog::default();
     let period_ns = (1e9 / setup.rate) as u64;
     let mut next = monotonic_ns();
     loop {
@@ -77,6 +101,7 @@ fn run(setup: StatusThreadSetup) -> Result<()> {
         s.timing.compute_ns = setup.shared.compute.percentiles(&mut scratch);
         s.timing.cycle_ns = setup.shared.cycle.percentiles(&mut scratch);
         s.torque_step_max = setup.shared.take_torque_step_max();
+        faults_seen.log_transitions(&setup.shared, &s);
         if let Ok(sample) = publisher.loan_uninit() {
             let _ = sample.write_payload(s).send();
         }
@@ -101,4 +126,110 @@ fn run(setup: StatusThreadSetup) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// What the status thread has logged of each fault so far.
+#[derive(Default)]
+struct FaultLog {
+    seen: [FaultCounts; 32],
+}
+
+impl FaultLog {
+    /// Log the transitions since the previous sample: one line per transition (with its
+    /// context), or one summary line for a fault that flapped more than twice in between.
+    fn log_transitions(&mut self, shared: &Shared, s: &Status) {
+        for fault in Fault::ALL {
+            let i = fault.bit().trailing_zeros() as usize;
+            let now = shared.fault_counts(fault.bit());
+            let seen = std::mem::replace(&mut self.seen[i], now);
+            let raised = now.raised - seen.raised;
+            let cleared = now.cleared - seen.cleared;
+            let transitions = raised + cleared;
+            if transitions == 0 {
+                continue;
+            }
+            let set_now = Faults(s.faults).contains(fault);
+            if transitions > 2 {
+                tracing::warn!(
+                    fault = fault.name(),
+                    cycle = s.cycles,
+                    "fault {}: raised {raised} and cleared {cleared} times since the previous status sample; now {}",
+                    fault.name(),
+                    if set_now { "raised" } else { "cleared" }
+                );
+                continue;
+            }
+            // Transitions alternate and end in the current state.
+            let first_is_raise = set_now == (transitions == 1);
+            for k in 0..transitions {
+                let is_raise = first_is_raise == (k % 2 == 0);
+                let context = fault_context(fault, is_raise, s);
+                if is_raise {
+                    tracing::warn!(
+                        fault = fault.name(),
+                        cycle = s.cycles,
+                        "fault raised: {} ({context})",
+                        fault.name()
+                    );
+                } else {
+                    tracing::info!(
+                        fault = fault.name(),
+                        cycle = s.cycles,
+                        "fault cleared: {} ({context})",
+                        fault.name()
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// What a user needs to know about a fault transition, from the status snapshot.
+fn fault_context(fault: Fault, raised: bool, s: &Status) -> String {
+    let n = (s.dof as usize).min(armd_core::MAX_DOF);
+    let q = s.q[..n]
+        .iter()
+        .map(|v| format!("{v:.4}"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let tr = &s.trajectory;
+    let trajectory = match TrajectoryState::from_u8(tr.state) {
+        Some(TrajectoryState::None) | None => "no trajectory".to_string(),
+        Some(state) => format!("trajectory {} {}", tr.id, state.name()),
+    };
+    let state = DaemonState::from_u8(s.state).map_or("unknown", DaemonState::name);
+    let controller = from_wire_name(&s.controller);
+    match (fault, raised) {
+        // Fields that belong to the transition itself (a fault may have come and gone since).
+        (Fault::PlantLost, true) => format!(
+            "at cycle {}: no joint state for `loop.plant_lost_after` cycles; holding at the last desired position; {trajectory}",
+            s.plant_lost_cycle
+        ),
+        (Fault::PlantLost, false) => format!(
+            "the plant answers again; re-anchored at the measured position ({} re-anchors so far); newest joint state at cycle {}",
+            s.reanchors, s.last_state_cycle
+        ),
+        (Fault::NonFiniteTorque, true) => format!(
+            "controller {controller} produced a non-finite torque; fault hold at the measured position q = [{q}], {trajectory}; `armctl resume` clears it"
+        ),
+        (Fault::BadState, true) => format!(
+            "the plant sent an invalid joint state (protocol version, joint count or non-finite values) after cycle {}; {trajectory}; state {state}",
+            s.last_state_cycle
+        ),
+        (Fault::NonFiniteTorque | Fault::BadState, false) => {
+            format!("cleared by resume; holding at q = [{q}] with controller {controller}")
+        }
+        (Fault::RtUnavailable, true) => {
+            "the loop runs without full real-time scheduling (SCHED_FIFO, memory locking or CPU affinity refused; see the line above)".into()
+        }
+        (Fault::RecorderError, true) => {
+            "the recorder stopped on an I/O error (see its log line); control continues, cycles are not recorded".into()
+        }
+        (Fault::RecorderDrops, true) => format!(
+            "the recorder ring overflowed: {} cycle records dropped so far",
+            s.timing.recorder_drops
+        ),
+        // Faults without a context of their own (and clearing of the others).
+        _ => format!("at cycle {}; state {state}", s.cycles),
+    }
 }
