@@ -225,13 +225,26 @@ impl<const N: usize> ControlLoop<N> {
         while let Some(cmd) = self.commands.as_mut().and_then(|e| e.next_command()) {
             match cmd {
                 LoopCommand::Execute(traj) => {
-                    if self.faults.contains(Fault::PlantLost) {
-                        // Refused at the loop: nothing to execute it on.
-                        self.give_back(Some(traj));
-                        continue;
-                    }
+                    // A fault raised between the server's acceptance and this cycle: the
+                    // trajectory is refused here, and reported (status: this id aborted with
+                    // the fault as reason) rather than dropped, so that a client following
+                    // it learns at once that it cannot succeed.
+                    let refused = if self.faults.contains(Fault::PlantLost) {
+                        Some(abort_reason::PLANT_LOST)
+                    } else if self.faults.contains(Fault::NonFiniteTorque)
+                        || self.faults.contains(Fault::BadState)
+                    {
+                        Some(abort_reason::NONFINITE_TORQUE)
+                    } else {
+                        None
+                    };
                     let old = self.motion.execute(traj, t);
                     self.give_back(old);
+                    if let Some(reason) = refused {
+                        // Holds where the reference stood before (no jump), aborted at once.
+                        let traj = self.motion.hold_here(TrajectoryState::Aborted, reason);
+                        self.give_back(traj);
+                    }
                 }
                 LoopCommand::Hold => self.motion.hold(t),
                 LoopCommand::Cancel => self.motion.cancel(t),

@@ -1,39 +1,52 @@
 //! The control server: the iceoryx2 request-response server on `armd/<instance>/control`.
 //!
-//! Runs on its own normal-priority thread. Every request is answered: trajectories are decoded,
-//! validated and built *here* (never in the loop), then handed to the loop as a boxed
-//! [`Trajectory`] through the command ring (seam (a) of docs/runtime.md); the boxes the loop
-//! hands back are freed here. Bad requests are answered with `Rejected {code, point, joint,
-//! message}` and change nothing.
+//! Runs on its own normal-priority thread and stays responsive whatever is submitted: a
+//! submission is checked in O(1) here (its point count against `[trajectory] max_points`
+//! *before anything is decoded or allocated*, then the daemon's state), and decoded, validated
+//! and built by the validation worker ([`crate::validation_worker`], SCHED_BATCH, nice 19);
+//! the valid trajectory is handed to the loop as a boxed [`Trajectory`] through the command
+//! ring (seam (a) of docs/runtime.md) and the boxes the loop hands back are freed here.
 //!
+//! Hold, cancel and resume have a path of their own: the safety server
+//! ([`crate::safety_server`], `armd/<instance>/safety`) with its own thread, client limits and
+//! reserved ring slots. A hold or cancel *supersedes* every submission not yet handed to the
+//! loop: it is answered `superseded` at once and never executed (a hold means "stop moving";
+//! a trajectory accepted behind it would start the arm again). A newer submission supersedes
+//! an older one still being validated the same way (it would have preempted it anyway).
+//!
+//! Bad requests are answered with `Rejected {code, point, joint, message}` and change nothing.
 //! Wire types: see [`armd_core::wire::ControlPoint`] and the headers (docs/protocol.md).
 
 use std::path::PathBuf;
 use std::sync::Arc;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use anyhow::{anyhow, Context, Result};
 use armd_core::model::{JVec, JointLimits, RobotModel};
-use armd_core::trajectory::{
-    ExecutorConfig, RejectCode, TrajectoryError, ValidationConfig, Validator,
-};
+use armd_core::trajectory::{ExecutorConfig, RejectCode, TrajectoryError, ValidationConfig};
 use armd_core::wire::{
-    decode_trajectory, ControlPoint, ControlRequestHeader, ControlResponseHeader, DaemonState,
-    RequestKind, ServiceKind, PROTOCOL_VERSION,
+    ControlPoint, ControlRequestHeader, ControlResponseHeader, DaemonState, Fault, Faults,
+    RequestKind, ServiceKind, Status, PROTOCOL_VERSION,
 };
 use iceoryx2::active_request::ActiveRequest;
 use iceoryx2::prelude::*;
 
-use crate::commands::{LoopCommand, ServerEnds};
+use crate::commands::{CommandSender, LoopCommand, SendError, ServerEnds, StopKind};
 use crate::daemon::ControlContext;
 use crate::plant_link::{node, service_name};
 use crate::recorder::RecorderHandle;
+use crate::shared::Shared;
+use crate::validation_worker::{Done, Job, PointsView, ValidationWorker, WorkerPlacement};
 
-/// Largest slice (points) a server accepts to preallocate for; larger requests grow the
-/// client's segment (PowerOfTwo strategy), not ours.
-const RESPONSE_INITIAL_BYTES: usize = 4096;
+/// Response bytes a server port preallocates; longer answers (the GetConfig JSON) grow its
+/// segment (PowerOfTwo strategy).
+pub(crate) const RESPONSE_INITIAL_BYTES: usize = 4096;
 
-/// The request-response service type shared with clients.
+/// How long a hold, cancel or resume waits for the loop to take it before it is answered
+/// (then as queued): the loop takes commands every cycle while it controls a plant.
+const TAKE_WAIT: Duration = Duration::from_millis(100);
+
+/// The request-response service type shared with clients (control and safety services).
 pub type ControlService = iceoryx2::service::port_factory::request_response::PortFactory<
     ipc::Service,
     [ControlPoint],
@@ -42,7 +55,7 @@ pub type ControlService = iceoryx2::service::port_factory::request_response::Por
     ControlResponseHeader,
 >;
 
-type Active =
+pub(crate) type Active =
     ActiveRequest<ipc::Service, [ControlPoint], ControlRequestHeader, [u8], ControlResponseHeader>;
 
 /// Trajectory settings of the daemon config: `[trajectory]` (validation) and `[executor]`
@@ -66,20 +79,20 @@ pub fn trajectory_configs(extra: &toml::Table) -> Result<(ValidationConfig, Exec
 }
 
 /// An answer to one request.
-struct Reply {
+pub(crate) struct Reply {
     header: ControlResponseHeader,
     text: String,
 }
 
 impl Reply {
-    fn accepted(id: u64, text: impl Into<String>) -> Self {
+    pub(crate) fn accepted(id: u64, text: impl Into<String>) -> Self {
         Self {
             header: ControlResponseHeader::accepted(id),
             text: text.into(),
         }
     }
 
-    fn rejected(code: RejectCode, text: impl Into<String>) -> Self {
+    pub(crate) fn rejected(code: RejectCode, text: impl Into<String>) -> Self {
         Self {
             header: ControlResponseHeader::rejected(code, None, None),
             text: text.into(),
@@ -94,33 +107,214 @@ impl Reply {
     }
 }
 
-/// Start the server thread. It runs until the loop is done.
+/// Open (or create) one of the daemon's request-response services with explicit limits.
+pub(crate) fn open_request_service(
+    node: &Node<ipc::Service>,
+    instance: &str,
+    kind: ServiceKind,
+    max_clients: usize,
+    max_nodes: usize,
+) -> Result<ControlService> {
+    let name = service_name(instance, kind)?;
+    node.service_builder(&name)
+        .request_response::<[ControlPoint], [u8]>()
+        .request_user_header::<ControlRequestHeader>()
+        .response_user_header::<ControlResponseHeader>()
+        .max_servers(1)
+        .max_clients(max_clients)
+        .max_nodes(max_nodes)
+        .max_active_requests_per_client(2)
+        .max_response_buffer_size(2)
+        .open_or_create_with_attributes(&armd_plant::link::protocol_verifier()?)
+        .map_err(|e| anyhow!("{e}"))
+        .with_context(|| {
+            format!("opening service {name} (is another armd running as this instance?)")
+        })
+}
+
+/// Answer `active` (logged, not returned, on failure: the client then times out).
+pub(crate) fn respond(active: &Active, reply: &Reply) {
+    let bytes = reply.text.as_bytes();
+    let sent = active
+        .loan_slice_uninit(bytes.len())
+        .map_err(|e| e.to_string())
+        .and_then(|mut response| {
+            *response.user_header_mut() = reply.header;
+            response
+                .write_from_slice(bytes)
+                .send()
+                .map_err(|e| e.to_string())
+        });
+    if let Err(e) = sent {
+        tracing::warn!("control: could not answer a request: {e}");
+    }
+}
+
+/// The rejection for a request that speaks another protocol version or kind, if any.
+pub(crate) fn check_request(h: &ControlRequestHeader) -> Result<RequestKind, Reply> {
+    if h.protocol != PROTOCOL_VERSION {
+        return Err(Reply::rejected(
+            RejectCode::Malformed,
+            format!(
+                "request speaks armd protocol version {}, this daemon speaks {PROTOCOL_VERSION}",
+                h.protocol
+            ),
+        ));
+    }
+    RequestKind::from_u32(h.kind).ok_or_else(|| {
+        Reply::rejected(
+            RejectCode::Malformed,
+            format!("unknown request kind {}", h.kind),
+        )
+    })
+}
+
+/// Issue a hold, cancel or resume and wait (at most [`TAKE_WAIT`]) until the loop has taken it,
+/// so that "accepted" means applied. Shared by the safety server and, for older clients, the
+/// control server.
+pub(crate) fn issue_safety<const N: usize>(
+    sender: &CommandSender<N>,
+    shared: &Shared,
+    kind: RequestKind,
+) -> Reply {
+    let (command, name, doing) = match kind {
+        RequestKind::Hold => (LoopCommand::Hold, "hold", "holding"),
+        RequestKind::Cancel => (LoopCommand::Cancel, "cancel", "cancelling"),
+        _ => (LoopCommand::Resume, "resume", "resuming"),
+    };
+    let stamp = match sender.send(command) {
+        Ok(stamp) => stamp,
+        Err(_) => {
+            tracing::warn!("{name}: the loop's command ring is full, safety slots included");
+            return Reply::rejected(
+                RejectCode::Busy,
+                "the loop's command ring is full, its slots reserved for hold/cancel/resume included: the loop is not taking commands",
+            );
+        }
+    };
+    let deadline = Instant::now() + TAKE_WAIT;
+    while sender.taken() < stamp && Instant::now() < deadline {
+        std::thread::sleep(Duration::from_micros(100));
+    }
+    let status = shared.status.read();
+    let id = status.trajectory.id;
+    if sender.taken() >= stamp {
+        tracing::info!(
+            command = name,
+            cycle = status.cycles,
+            "{name}: taken by the loop"
+        );
+        Reply::accepted(id, doing)
+    } else {
+        let state = DaemonState::from_u8(status.state).map_or("unknown", DaemonState::name);
+        tracing::info!(
+            command = name,
+            state,
+            "{name}: queued, not yet taken by the loop"
+        );
+        Reply::accepted(
+            id,
+            format!("{doing}: queued; the loop has not taken it yet (state {state})"),
+        )
+    }
+}
+
+/// Why the loop cannot execute a trajectory now (checked when a submission arrives and again
+/// when it has been validated), from the loop's status.
+pub fn trajectory_blocker(s: &Status) -> Option<(RejectCode, String)> {
+    let faults = Faults(s.faults);
+    match DaemonState::from_u8(s.state) {
+        Some(DaemonState::WaitingForPlant) => {
+            return Some((
+                RejectCode::Busy,
+                "no plant connected yet: the daemon is waiting for joint states".into(),
+            ))
+        }
+        Some(DaemonState::Stopping) | None => {
+            return Some((RejectCode::Busy, "the daemon is stopping".into()))
+        }
+        _ => {}
+    }
+    if faults.contains(Fault::PlantLost) {
+        return Some((
+            RejectCode::PlantLost,
+            format!(
+                "the plant is not answering (plant_lost since cycle {}, last joint state at cycle {}): there is nothing to execute a trajectory on; the daemon holds and takes trajectories again once the plant is back",
+                s.plant_lost_cycle, s.last_state_cycle
+            ),
+        ));
+    }
+    if faults.contains(Fault::NonFiniteTorque) || faults.contains(Fault::BadState) {
+        let names: Vec<&str> =
+            Faults(s.faults & (Fault::NonFiniteTorque.bit() | Fault::BadState.bit()))
+                .names()
+                .collect();
+        return Some((
+            RejectCode::FaultHold,
+            format!(
+                "resume first: the daemon is in a fault hold ({}); `armctl resume` clears it and holds at the measured position",
+                names.join(", ")
+            ),
+        ));
+    }
+    None
+}
+
+/// Start the control server thread (and the safety server thread it owns). They run until the
+/// loop is done.
 pub fn spawn<const N: usize>(
     ctx: ControlContext<N>,
     recorder: Option<RecorderHandle>,
 ) -> Result<std::thread::JoinHandle<()>> {
     let (validation, _) = trajectory_configs(&ctx.config.extra)?;
+    let safety = crate::safety_server::spawn(crate::safety_server::SafetySetup {
+        instance: ctx.instance.clone(),
+        sender: ctx.ends.commands.clone(),
+        shared: ctx.shared.clone(),
+        max_clients: ctx.config.control.safety_max_clients,
+        max_nodes: ctx.config.control.safety_max_nodes,
+        housekeeping_cpu: ctx.config.rt.housekeeping_cpu,
+    })?;
     std::thread::Builder::new()
         .name("armd-control".into())
         .spawn(move || {
             if let Err(e) = run(ctx, validation, recorder) {
                 tracing::error!("control server stopped: {e:#}");
             }
+            if safety.join().is_err() {
+                tracing::error!("the safety server thread panicked");
+            }
         })
         .context("spawning the control server thread")
 }
 
+/// A submission the server holds: its request (the payload the worker reads lives in it), the
+/// stop generation when it arrived, and whether it has been answered already (superseded).
+struct Submission<const N: usize> {
+    ticket: u64,
+    active: Active,
+    generation: u64,
+    answered: bool,
+    q_now: JVec<N>,
+}
+
 struct Server<const N: usize> {
-    model: Arc<dyn RobotModel<N>>,
-    limits: JointLimits<N>,
+    instance: String,
     validation: ValidationConfig,
     controller_names: Vec<&'static str>,
     ends: ServerEnds<N>,
-    shared: Arc<crate::shared::Shared>,
+    shared: Arc<Shared>,
     recorder: Option<RecorderHandle>,
     record_dir: Option<PathBuf>,
     config_json: String,
     next_id: u64,
+    next_ticket: u64,
+    // The worker before the submissions: dropping it waits until it no longer reads them.
+    worker: ValidationWorker<N>,
+    /// Being validated by the worker.
+    in_flight: Option<Submission<N>>,
+    /// Next to validate (the newest submission; older waiting ones are superseded).
+    waiting: Option<Submission<N>>,
 }
 
 fn run<const N: usize>(
@@ -132,31 +326,109 @@ fn run<const N: usize>(
         tracing::debug!("control server not pinned: {e}");
     }
     let node = node(&format!("armd-{}-control", ctx.instance))?;
-    let name = service_name(&ctx.instance, ServiceKind::Control)?;
-    let service = node
-        .service_builder(&name)
-        .request_response::<[ControlPoint], [u8]>()
-        .request_user_header::<ControlRequestHeader>()
-        .response_user_header::<ControlResponseHeader>()
-        .max_servers(1)
-        .max_clients(16)
-        .max_active_requests_per_client(2)
-        .max_response_buffer_size(2)
-        .open_or_create_with_attributes(&armd_plant::link::protocol_verifier()?)
-        .with_context(|| {
-            format!("opening service {name} (is another armd running as this instance?)")
-        })?;
+    let limits = &ctx.config.control;
+    let service = open_request_service(
+        &node,
+        &ctx.instance,
+        ServiceKind::Control,
+        limits.max_clients,
+        limits.max_nodes,
+    )?;
     let server = service
         .server_builder()
         .initial_max_slice_len(RESPONSE_INITIAL_BYTES)
         .allocation_strategy(AllocationStrategy::PowerOfTwo)
         .create()
-        .context("creating the control server port")?;
+        .map_err(|e| anyhow!("creating the control server port: {e}"))?;
 
     let model = ctx.model.clone();
-    let limits = *model.limits();
+    let joint_limits: JointLimits<N> = *model.limits();
     let (_, executor) = trajectory_configs(&ctx.config.extra)?;
-    let config_json = serde_json::json!({
+    let config_json = config_json(&ctx, model.as_ref(), &validation, &executor);
+    let record_dir = ctx
+        .config
+        .extra
+        .get("recording")
+        .and_then(|r| r.get("dir"))
+        .and_then(|d| d.as_str())
+        .map(PathBuf::from);
+    let worker = ValidationWorker::spawn(
+        model,
+        joint_limits,
+        validation,
+        WorkerPlacement {
+            cpu: ctx.config.rt.housekeeping_cpu,
+            nice: ctx.config.control.validation_nice,
+        },
+    )?;
+    let mut s = Server {
+        instance: ctx.instance.clone(),
+        validation,
+        controller_names: ctx.controller_names,
+        ends: ctx.ends,
+        shared: ctx.shared,
+        recorder,
+        record_dir,
+        config_json,
+        next_id: 1,
+        next_ticket: 1,
+        worker,
+        in_flight: None,
+        waiting: None,
+    };
+    // The loop starts with the executor defaults; hand it the configured ones.
+    if s.ends
+        .send(LoopCommand::ConfigureExecutor(executor))
+        .is_err()
+    {
+        tracing::warn!("control: command ring full, [executor] settings not applied");
+    }
+    tracing::info!(
+        service = %crate::plant_link::service_name(&s.instance, ServiceKind::Control)?,
+        max_clients = limits.max_clients,
+        max_nodes = limits.max_nodes,
+        "control server ready"
+    );
+    while !s
+        .shared
+        .loop_done
+        .load(std::sync::atomic::Ordering::Acquire)
+    {
+        s.ends.collect_returns();
+        let mut busy = false;
+        loop {
+            match server.receive() {
+                Ok(Some(active)) => {
+                    busy = true;
+                    s.handle(active);
+                }
+                Ok(None) => break,
+                Err(e) => {
+                    // A broken connection of one client must not stop the server.
+                    tracing::warn!("control: receiving a request: {e}");
+                    break;
+                }
+            }
+        }
+        busy |= s.poll_validation();
+        s.supersede_on_stop();
+        s.dispatch();
+        if !busy {
+            std::thread::sleep(Duration::from_millis(1));
+        }
+    }
+    s.shutdown();
+    Ok(())
+}
+
+fn config_json<const N: usize>(
+    ctx: &ControlContext<N>,
+    model: &dyn RobotModel<N>,
+    validation: &ValidationConfig,
+    executor: &ExecutorConfig,
+) -> String {
+    let limits = model.limits();
+    serde_json::json!({
         "protocol": PROTOCOL_VERSION,
         "instance": ctx.instance,
         "robot": model.name(),
@@ -171,91 +443,27 @@ fn run<const N: usize>(
         },
         "trajectory": validation,
         "executor": executor,
+        "control": ctx.config.control,
         "numbering": {"point": "0-based", "joint": "1-based"},
     })
-    .to_string();
-    let record_dir = ctx
-        .config
-        .extra
-        .get("recording")
-        .and_then(|r| r.get("dir"))
-        .and_then(|d| d.as_str())
-        .map(PathBuf::from);
-    let mut s = Server {
-        model,
-        limits,
-        validation,
-        controller_names: ctx.controller_names,
-        ends: ctx.ends,
-        shared: ctx.shared,
-        recorder,
-        record_dir,
-        config_json,
-        next_id: 1,
-    };
-    // The loop starts with the executor defaults; hand it the configured ones.
-    if s.ends
-        .send(LoopCommand::ConfigureExecutor(executor))
-        .is_err()
-    {
-        tracing::warn!("control: command ring full, [executor] settings not applied");
-    }
-    tracing::info!(service = %name, "control server ready");
-    while !s
-        .shared
-        .loop_done
-        .load(std::sync::atomic::Ordering::Acquire)
-    {
-        s.ends.collect_returns();
-        let mut busy = false;
-        while let Some(active) = server.receive().context("receiving a control request")? {
-            busy = true;
-            let reply = s.handle(&active);
-            if let Err(e) = respond(&active, &reply) {
-                tracing::warn!("control: could not answer a request: {e:#}");
-            }
-        }
-        if !busy {
-            std::thread::sleep(Duration::from_millis(2));
-        }
-    }
-    s.ends.collect_returns();
-    Ok(())
-}
-
-fn respond(active: &Active, reply: &Reply) -> Result<()> {
-    let bytes = reply.text.as_bytes();
-    let mut response = active
-        .loan_slice_uninit(bytes.len())
-        .map_err(|e| anyhow!("loaning a response: {e:?}"))?;
-    *response.user_header_mut() = reply.header;
-    let response = response.write_from_slice(bytes);
-    response
-        .send()
-        .map_err(|e| anyhow!("sending a response: {e:?}"))?;
-    Ok(())
+    .to_string()
 }
 
 impl<const N: usize> Server<N> {
-    fn handle(&mut self, active: &Active) -> Reply {
+    fn handle(&mut self, active: Active) {
         let h = *active.user_header();
-        if h.protocol != PROTOCOL_VERSION {
-            return Reply::rejected(
-                RejectCode::Malformed,
-                format!("request speaks armd protocol version {}, this daemon speaks {PROTOCOL_VERSION}", h.protocol),
-            );
-        }
-        let Some(kind) = RequestKind::from_u32(h.kind) else {
-            return Reply::rejected(
-                RejectCode::Malformed,
-                format!("unknown request kind {}", h.kind),
-            );
+        let kind = match check_request(&h) {
+            Ok(k) => k,
+            Err(reply) => return respond(&active, &reply),
         };
-        match kind {
-            RequestKind::SubmitTrajectory => self.submit(&h, active.payload()),
-            RequestKind::Cancel => self.command(LoopCommand::Cancel, "cancelling"),
-            RequestKind::Hold => self.command(LoopCommand::Hold, "holding"),
-            RequestKind::Resume => self.command(LoopCommand::Resume, "resuming"),
+        let reply = match kind {
+            RequestKind::SubmitTrajectory => return self.receive_submission(active),
+            RequestKind::Cancel | RequestKind::Hold | RequestKind::Resume => {
+                let reply = issue_safety(&self.ends.commands, &self.shared, kind);
+                // Answer submissions a hold or cancel superseded before this one's reply.
+                self.supersede_on_stop();
+                reply
+            }
             RequestKind::SwitchController => {
                 let name = h.name();
                 match self.controller_names.iter().position(|c| *c == name) {
@@ -288,7 +496,8 @@ impl<const N: usize> Server<N> {
                 },
             },
             RequestKind::GetConfig => Reply::accepted(0, self.config_json.clone()),
-        }
+        };
+        respond(&active, &reply);
     }
 
     fn start_recording(&mut self, dir: &str) -> Reply {
@@ -320,8 +529,8 @@ impl<const N: usize> Server<N> {
 
     fn command(&mut self, cmd: LoopCommand<N>, what: impl Into<String>) -> Reply {
         let id = self.shared.status.read().trajectory.id;
-        match self.ends.send(cmd) {
-            Ok(()) => Reply::accepted(id, what),
+        match self.ends.commands.send(cmd) {
+            Ok(_) => Reply::accepted(id, what),
             Err(_) => Reply::rejected(
                 RejectCode::Busy,
                 "the loop's command ring is full; try again",
@@ -329,18 +538,11 @@ impl<const N: usize> Server<N> {
         }
     }
 
-    /// The position trajectories start from: the newest measured state.
-    fn current_q(&self) -> Result<JVec<N>, Reply> {
+    /// The measured position, or why no trajectory can be taken now.
+    fn ready_for_trajectory(&self) -> Result<JVec<N>, Reply> {
         let status = self.shared.status.read();
-        match DaemonState::from_u8(status.state) {
-            Some(DaemonState::Running) | Some(DaemonState::FaultHold) => {}
-            Some(DaemonState::WaitingForPlant) => {
-                return Err(Reply::rejected(
-                    RejectCode::Busy,
-                    "no plant connected yet: the daemon is waiting for joint states",
-                ))
-            }
-            _ => return Err(Reply::rejected(RejectCode::Busy, "the daemon is stopping")),
+        if let Some((code, message)) = trajectory_blocker(&status) {
+            return Err(Reply::rejected(code, message));
         }
         if status.dof as usize != N {
             return Err(Reply::rejected(
@@ -351,50 +553,267 @@ impl<const N: usize> Server<N> {
         Ok(JVec::<N>::from_fn(|j, _| status.q[j]))
     }
 
-    fn submit(&mut self, h: &ControlRequestHeader, points: &[ControlPoint]) -> Reply {
-        let waypoints = match decode_trajectory(h, points) {
-            Ok(w) => w,
-            Err(e) => return Reply::from_error(&e),
-        };
-        let q_now = match self.current_q() {
+    /// A new submission: O(1) checks, then it waits for the worker (superseding any older one
+    /// not yet handed to the loop).
+    fn receive_submission(&mut self, active: Active) {
+        let points = active.payload().len();
+        let limit = self.validation.max_points;
+        // Before anything is decoded or allocated: the request's length is all we look at.
+        if points > limit {
+            tracing::info!(
+                points,
+                limit,
+                "submission refused before decoding: too many points"
+            );
+            let e = TrajectoryError::TooManyPoints {
+                point: limit,
+                count: points,
+                limit,
+            };
+            let mut reply = Reply::from_error(&e);
+            reply.text.push_str(" ([trajectory] max_points)");
+            return respond(&active, &reply);
+        }
+        let q_now = match self.ready_for_trajectory() {
             Ok(q) => q,
-            Err(reply) => return reply,
+            Err(reply) => return respond(&active, &reply),
         };
-        let id = self.next_id;
-        let started = std::time::Instant::now();
-        let validator = Validator::new(self.model.as_ref(), self.limits, self.validation);
-        let traj = match validator.validate(id, &waypoints, &q_now) {
-            Ok(t) => Box::new(t),
+        let (generation, _) = self.ends.commands.stop_generation();
+        let ticket = self.next_ticket;
+        self.next_ticket += 1;
+        let newer = format!("a newer submission ({ticket})");
+        if let Some(old) = self.waiting.take() {
+            supersede(&old, &newer);
+        }
+        if let Some(old) = self.in_flight.as_mut() {
+            if !old.answered {
+                supersede(old, &newer);
+                old.answered = true;
+            }
+        }
+        tracing::info!(submission = ticket, points, "submission {ticket} received");
+        self.waiting = Some(Submission {
+            ticket,
+            active,
+            generation,
+            answered: false,
+            q_now,
+        });
+        self.dispatch();
+    }
+
+    /// Give the waiting submission to the worker when it is free.
+    fn dispatch(&mut self) {
+        if self.in_flight.is_some() || self.worker.busy() {
+            return;
+        }
+        let Some(sub) = self.waiting.take() else {
+            return;
+        };
+        let job = Job {
+            ticket: sub.ticket,
+            id: self.next_id,
+            header: *sub.active.user_header(),
+            // SAFETY: `sub.active` (which holds the payload) moves into `in_flight` and stays
+            // there until the worker hands this job back (`poll_validation`, `shutdown`).
+            points: unsafe { PointsView::new(sub.active.payload()) },
+            q_now: sub.q_now,
+        };
+        match self.worker.start(job) {
+            Ok(()) => self.in_flight = Some(sub),
+            Err(e) => respond(
+                &sub.active,
+                &Reply::rejected(RejectCode::Internal, e.to_string()),
+            ),
+        }
+    }
+
+    /// Answer submissions a hold or cancel issued after their arrival supersedes.
+    fn supersede_on_stop(&mut self) {
+        let (generation, kind) = self.ends.commands.stop_generation();
+        let by = format!("a {}", kind.map_or("hold", StopKind::name));
+        if let Some(sub) = self.waiting.take_if(|s| s.generation != generation) {
+            supersede(&sub, &by);
+        }
+        if let Some(sub) = self.in_flight.as_mut() {
+            if !sub.answered && sub.generation != generation {
+                supersede(sub, &by);
+                sub.answered = true;
+            }
+        }
+    }
+
+    /// Finish the job the worker is done with, if any.
+    fn poll_validation(&mut self) -> bool {
+        let Some(done) = self.worker.finished() else {
+            return false;
+        };
+        match self.in_flight.take() {
+            Some(sub) if sub.ticket == done.ticket => self.finish(sub, done),
+            other => {
+                tracing::error!(
+                    submission = done.ticket,
+                    "validation result without its submission; discarded"
+                );
+                self.in_flight = other;
+            }
+        }
+        true
+    }
+
+    fn finish(&mut self, sub: Submission<N>, done: Done<N>) {
+        let ticket = sub.ticket;
+        if sub.answered {
+            tracing::info!(
+                submission = ticket,
+                "submission {ticket} was superseded while it was validated; its result is discarded"
+            );
+            return;
+        }
+        let traj = match done.result {
+            Ok(t) => t,
             Err(e) => {
                 tracing::info!(code = e.code().name(), "trajectory rejected: {e}");
-                return Reply::from_error(&e);
+                return respond(&sub.active, &Reply::from_error(&e));
             }
         };
+        // The state may have changed while it was validated (a fault, the plant lost).
+        if let Some((code, message)) = trajectory_blocker(&self.shared.status.read()) {
+            tracing::info!(
+                code = code.name(),
+                "validated trajectory refused: {message}"
+            );
+            return respond(&sub.active, &Reply::rejected(code, message));
+        }
+        let id = self.next_id;
         let duration = traj.duration();
         let knots = traj.knot_count();
-        match self.ends.send(LoopCommand::Execute(traj)) {
-            Ok(()) => {
+        let reply = match self.ends.commands.execute_if_current(traj, sub.generation) {
+            Ok(_) => {
                 self.next_id += 1;
-                let validation_ms = started.elapsed().as_secs_f64() * 1e3;
                 tracing::info!(
                     id,
-                    points = points.len(),
+                    submission = ticket,
+                    points = done.points,
                     duration,
-                    validation_ms,
+                    validation_ms = done.validation_ms,
                     "trajectory accepted"
                 );
                 Reply::accepted(
                     id,
                     format!(
                         "trajectory {id}: {} points ({knots} knots), {duration:.3} s",
-                        points.len()
+                        done.points
                     ),
                 )
             }
-            Err(_) => Reply::rejected(
+            Err(SendError::Superseded(_, kind)) => superseded_reply(&format!("a {}", kind.name())),
+            Err(SendError::Full(_)) => Reply::rejected(
                 RejectCode::Busy,
                 "the loop's command ring is full; try again",
             ),
+        };
+        respond(&sub.active, &reply);
+    }
+
+    /// Answer what is pending, then let the worker finish with the request memory.
+    fn shutdown(&mut self) {
+        let stopping = Reply::rejected(RejectCode::Busy, "the daemon is stopping");
+        if let Some(sub) = self.waiting.take() {
+            respond(&sub.active, &stopping);
         }
+        if let Some(sub) = self.in_flight.as_mut() {
+            if !sub.answered {
+                respond(&sub.active, &stopping);
+                sub.answered = true;
+            }
+        }
+        let _ = self.worker.shutdown();
+        self.in_flight = None;
+        self.ends.collect_returns();
+    }
+}
+
+fn superseded_reply(by: &str) -> Reply {
+    Reply::rejected(
+        RejectCode::Superseded,
+        format!(
+            "superseded: {by} arrived while this submission was being validated; nothing of it was executed"
+        ),
+    )
+}
+
+fn supersede<const N: usize>(sub: &Submission<N>, by: &str) {
+    tracing::info!(
+        submission = sub.ticket,
+        "submission {} superseded by {by} (answered)",
+        sub.ticket
+    );
+    respond(&sub.active, &superseded_reply(by));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn status(state: DaemonState, faults: &[Fault]) -> Status {
+        let mut s = Status::zeroed();
+        s.state = state as u8;
+        for f in faults {
+            s.faults |= f.bit();
+        }
+        s.plant_lost_cycle = 1200;
+        s.last_state_cycle = 1195;
+        s
+    }
+
+    #[test]
+    fn regression_send_while_plant_lost_is_rejected_with_plant_lost() {
+        let (code, message) =
+            trajectory_blocker(&status(DaemonState::FaultHold, &[Fault::PlantLost])).unwrap();
+        assert_eq!(code, RejectCode::PlantLost);
+        assert_eq!(
+            message,
+            "the plant is not answering (plant_lost since cycle 1200, last joint state at cycle 1195): there is nothing to execute a trajectory on; the daemon holds and takes trajectories again once the plant is back"
+        );
+    }
+
+    #[test]
+    fn regression_send_in_a_nonfinite_torque_fault_hold_says_resume_first() {
+        let (code, message) =
+            trajectory_blocker(&status(DaemonState::FaultHold, &[Fault::NonFiniteTorque])).unwrap();
+        assert_eq!(code, RejectCode::FaultHold);
+        assert_eq!(
+            message,
+            "resume first: the daemon is in a fault hold (nonfinite_torque); `armctl resume` clears it and holds at the measured position"
+        );
+        let (code, _) =
+            trajectory_blocker(&status(DaemonState::Running, &[Fault::BadState])).unwrap();
+        assert_eq!(code, RejectCode::FaultHold);
+    }
+
+    #[test]
+    fn running_without_blocking_faults_takes_trajectories() {
+        assert_eq!(trajectory_blocker(&status(DaemonState::Running, &[])), None);
+        // Faults that do not stop control do not block trajectories.
+        assert_eq!(
+            trajectory_blocker(&status(
+                DaemonState::Running,
+                &[Fault::RtUnavailable, Fault::RecorderDrops]
+            )),
+            None
+        );
+        assert_eq!(
+            trajectory_blocker(&status(DaemonState::WaitingForPlant, &[]))
+                .unwrap()
+                .0,
+            RejectCode::Busy
+        );
+        assert_eq!(
+            trajectory_blocker(&status(DaemonState::Stopping, &[]))
+                .unwrap()
+                .0,
+            RejectCode::Busy
+        );
     }
 }

@@ -24,9 +24,11 @@ pub mod plant_link;
 pub mod recorder;
 pub mod rt;
 pub mod runner;
+pub mod safety_server;
 pub mod seqlock;
 pub mod shared;
 pub mod status_thread;
+pub mod validation_worker;
 
 pub use cli::DaemonArgs;
 pub use config::DaemonConfig;

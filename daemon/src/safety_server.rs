@@ -1,0 +1,112 @@
+//! The safety server: hold, cancel and resume on `armd/<instance>/safety`, a request-response
+//! service of their own.
+//!
+//! Everything on this path is reserved for the three safety commands, so that none of them
+//! ever waits behind a validation or for capacity other requests took: its own thread (which
+//! only forwards commands), its own iceoryx2 node, service, client and node limits
+//! (`[control] safety_max_clients`, `safety_max_nodes`), and command-ring slots that other
+//! commands may not use ([`crate::commands::CommandSender`]). It answers once the loop has
+//! taken the command (within a cycle while a plant answers; see `issue_safety`). A hold or
+//! cancel supersedes the submissions not yet handed to the loop (the control server answers
+//! them `superseded`).
+
+use std::sync::atomic::Ordering;
+use std::sync::Arc;
+use std::time::Duration;
+
+use anyhow::{anyhow, Context, Result};
+use armd_core::trajectory::RejectCode;
+use armd_core::wire::{service_name, ServiceKind};
+use iceoryx2::prelude::AllocationStrategy;
+
+use crate::commands::CommandSender;
+use crate::control_server::{check_request, issue_safety, open_request_service, respond, Reply};
+use crate::plant_link::node;
+use crate::shared::Shared;
+
+/// How often the server looks for requests while idle (iceoryx2 request-response has no
+/// wake-up of its own): a safety command waits at most this long before it is forwarded.
+const POLL: Duration = Duration::from_micros(500);
+
+pub struct SafetySetup<const N: usize> {
+    pub instance: String,
+    pub sender: CommandSender<N>,
+    pub shared: Arc<Shared>,
+    pub max_clients: usize,
+    pub max_nodes: usize,
+    pub housekeeping_cpu: i32,
+}
+
+/// Open the service and start the thread; it ends once the loop is done.
+pub fn spawn<const N: usize>(setup: SafetySetup<N>) -> Result<std::thread::JoinHandle<()>> {
+    std::thread::Builder::new()
+        .name("armd-safety".into())
+        .spawn(move || {
+            if let Err(e) = run(setup) {
+                tracing::error!("safety server stopped: {e:#}");
+            }
+        })
+        .context("spawning the safety server thread")
+}
+
+fn run<const N: usize>(setup: SafetySetup<N>) -> Result<()> {
+    if let Err(e) = crate::rt::pin_current_thread(setup.housekeeping_cpu) {
+        tracing::debug!("safety server not pinned: {e}");
+    }
+    let node = node(&format!("armd-{}-safety", setup.instance))?;
+    let service = open_request_service(
+        &node,
+        &setup.instance,
+        ServiceKind::Safety,
+        setup.max_clients,
+        setup.max_nodes,
+    )?;
+    let server = service
+        .server_builder()
+        .initial_max_slice_len(crate::control_server::RESPONSE_INITIAL_BYTES)
+        .allocation_strategy(AllocationStrategy::PowerOfTwo)
+        .create()
+        .map_err(|e| anyhow!("creating the safety server port: {e}"))?;
+    let name = service_name(&setup.instance, ServiceKind::Safety);
+    tracing::info!(
+        service = %name,
+        max_clients = setup.max_clients,
+        max_nodes = setup.max_nodes,
+        "safety server ready (hold, cancel, resume)"
+    );
+    while !setup.shared.loop_done.load(Ordering::Acquire) {
+        let mut busy = false;
+        loop {
+            match server.receive() {
+                Ok(Some(active)) => {
+                    busy = true;
+                    let h = *active.user_header();
+                    let reply = match check_request(&h) {
+                        Err(reply) => reply,
+                        Ok(kind) if kind.is_safety() => {
+                            issue_safety(&setup.sender, &setup.shared, kind)
+                        }
+                        Ok(kind) => Reply::rejected(
+                            RejectCode::Malformed,
+                            format!(
+                                "{name} takes hold, cancel and resume only; send {} to {}",
+                                kind.name(),
+                                service_name(&setup.instance, ServiceKind::Control)
+                            ),
+                        ),
+                    };
+                    respond(&active, &reply);
+                }
+                Ok(None) => break,
+                Err(e) => {
+                    tracing::warn!("safety: receiving a request: {e}");
+                    break;
+                }
+            }
+        }
+        if !busy {
+            std::thread::sleep(POLL);
+        }
+    }
+    Ok(())
+}

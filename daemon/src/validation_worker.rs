@@ -1,0 +1,243 @@
+//! The validation worker: decodes, validates and builds submitted trajectories on a thread of
+//! its own, so that neither the loop, nor the plant, nor a hold ever waits for a validation.
+//!
+//! The thread runs `SCHED_BATCH` at `[control] validation_nice` (19 by default) on the
+//! housekeeping CPU: the real-time loop (SCHED_FIFO, its own CPU) and the plant's step thread
+//! (SCHED_FIFO) always preempt it, and among the daemon's normal threads it takes the CPU only
+//! when the others do not want it. One job at a time: the memory of a validation is bounded by
+//! `[trajectory] max_points` (the control server refuses a longer request before it gets
+//! here) and is freed when the job ends; nothing of it is locked (docs/runtime.md).
+//!
+//! Zero-copy: the worker reads the points straight from the request's shared memory, which
+//! the control server keeps alive (the request stays borrowed) until the worker hands the job
+//! back. Decoding copies them out first, so a client changing its memory afterwards changes
+//! nothing that is validated.
+
+use std::sync::mpsc::{self, Receiver, SyncSender, TryRecvError};
+use std::sync::Arc;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use armd_core::model::{JVec, JointLimits, RobotModel};
+use armd_core::trajectory::{Trajectory, TrajectoryError, ValidationConfig, Validator};
+use armd_core::wire::{decode_trajectory, ControlPoint, ControlRequestHeader};
+
+/// The points of a request, borrowed from its shared memory across threads.
+pub struct PointsView {
+    ptr: *const ControlPoint,
+    len: usize,
+}
+
+// SAFETY: the view is only read (by the worker), and its creator guarantees the memory stays
+// mapped and borrowed until the worker has handed the job back (see `PointsView::new`).
+unsafe impl Send for PointsView {}
+
+impl PointsView {
+    /// # Safety
+    /// `points` must stay valid (the iceoryx2 request that holds it must not be dropped) until
+    /// the job that carries this view has come back from the worker ([`Done`]).
+    pub unsafe fn new(points: &[ControlPoint]) -> Self {
+        Self {
+            ptr: points.as_ptr(),
+            len: points.len(),
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    fn get(&self) -> &[ControlPoint] {
+        if self.len == 0 {
+            return &[];
+        }
+        // SAFETY: guaranteed by the creator (`PointsView::new`).
+        unsafe { std::slice::from_raw_parts(self.ptr, self.len) }
+    }
+}
+
+/// One submission to validate.
+pub struct Job<const N: usize> {
+    /// The control server's number for the submission (logs, matching the answer).
+    pub ticket: u64,
+    /// The id the trajectory gets if it is accepted.
+    pub id: u64,
+    pub header: ControlRequestHeader,
+    pub points: PointsView,
+    /// Measured position when the submission arrived (start check, approach segment).
+    pub q_now: JVec<N>,
+}
+
+/// A finished job. Once the control server has it, the request's memory is no longer read.
+pub struct Done<const N: usize> {
+    pub ticket: u64,
+    pub points: usize,
+    pub result: Result<Box<Trajectory<N>>, TrajectoryError>,
+    /// Wall time of decoding + validation + building, ms.
+    pub validation_ms: f64,
+}
+
+/// Why a job could not be started.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum WorkerUnavailable {
+    #[error("the validation worker is busy with another submission")]
+    Busy,
+    #[error("the validation worker has stopped")]
+    Gone,
+}
+
+pub struct ValidationWorker<const N: usize> {
+    jobs: Option<SyncSender<Job<N>>>,
+    done: Receiver<Done<N>>,
+    thread: Option<std::thread::JoinHandle<()>>,
+    busy: bool,
+}
+
+/// Where and how the worker runs.
+#[derive(Clone, Copy, Debug)]
+pub struct WorkerPlacement {
+    /// CPU to pin to (-1: no pinning).
+    pub cpu: i32,
+    /// Nice value (SCHED_BATCH).
+    pub nice: i32,
+}
+
+impl<const N: usize> ValidationWorker<N> {
+    pub fn spawn(
+        model: Arc<dyn RobotModel<N>>,
+        limits: JointLimits<N>,
+        config: ValidationConfig,
+        placement: WorkerPlacement,
+    ) -> Result<Self> {
+        let (jobs, job_rx) = mpsc::sync_channel::<Job<N>>(1);
+        let (done_tx, done) = mpsc::sync_channel::<Done<N>>(1);
+        let thread = std::thread::Builder::new()
+            .name("armd-validate".into())
+            .spawn(move || {
+                if let Err(e) = crate::rt::pin_current_thread(placement.cpu) {
+                    tracing::debug!("validation worker not pinned: {e}");
+                }
+                if let Err(e) = crate::rt::set_current_thread_batch(placement.nice) {
+                    tracing::warn!("validation worker keeps normal priority: {e}");
+                }
+                let validator = Validator::new(model.as_ref(), limits, config);
+                while let Ok(job) = job_rx.recv() {
+                    let done = run_job(&validator, job);
+                    if done_tx.send(done).is_err() {
+                        break;
+                    }
+                }
+            })
+            .context("spawning the validation worker thread")?;
+        Ok(Self {
+            jobs: Some(jobs),
+            done,
+            thread: Some(thread),
+            busy: false,
+        })
+    }
+
+    /// Whether a job is being validated.
+    pub fn busy(&self) -> bool {
+        self.busy
+    }
+
+    /// Start `job`. Refused (and the job dropped) while another job runs or once the worker
+    /// has gone.
+    pub fn start(&mut self, job: Job<N>) -> Result<(), WorkerUnavailable> {
+        if self.busy {
+            return Err(WorkerUnavailable::Busy);
+        }
+        let jobs = self.jobs.as_ref().ok_or(WorkerUnavailable::Gone)?;
+        match jobs.try_send(job) {
+            Ok(()) => {
+                self.busy = true;
+                Ok(())
+            }
+            Err(mpsc::TrySendError::Full(_)) => Err(WorkerUnavailable::Busy),
+            Err(mpsc::TrySendError::Disconnected(_)) => Err(WorkerUnavailable::Gone),
+        }
+    }
+
+    /// The finished job, if any.
+    pub fn finished(&mut self) -> Option<Done<N>> {
+        match self.done.try_recv() {
+            Ok(d) => {
+                self.busy = false;
+                Some(d)
+            }
+            Err(TryRecvError::Empty) => None,
+            Err(TryRecvError::Disconnected) => {
+                self.busy = false;
+                None
+            }
+        }
+    }
+
+    /// Wait for the running job (if any) to finish, then stop the thread.
+    pub fn shutdown(&mut self) -> Option<Done<N>> {
+        self.jobs = None;
+        let last = if self.busy {
+            self.busy = false;
+            self.done.recv().ok()
+        } else {
+            None
+        };
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+        last
+    }
+}
+
+impl<const N: usize> Drop for ValidationWorker<N> {
+    fn drop(&mut self) {
+        // Never leave the thread reading a request the caller is about to release.
+        self.shutdown();
+    }
+}
+
+fn run_job<const N: usize>(validator: &Validator<'_, N>, job: Job<N>) -> Done<N> {
+    let started = Instant::now();
+    let points = job.points.len();
+    tracing::info!(
+        submission = job.ticket,
+        points,
+        "validating submission {}",
+        job.ticket
+    );
+    // The view ends with this block: from here on the request's memory is not read again.
+    let decoded = {
+        let view = job.points;
+        decode_trajectory(&job.header, view.get())
+    };
+    let result = decoded
+        .and_then(|w| validator.validate(job.id, &w, &job.q_now))
+        .map(Box::new);
+    let validation_ms = started.elapsed().as_secs_f64() * 1e3;
+    match &result {
+        Ok(_) => tracing::info!(
+            submission = job.ticket,
+            validation_ms,
+            "validation of submission {} finished: valid",
+            job.ticket
+        ),
+        Err(e) => tracing::info!(
+            submission = job.ticket,
+            validation_ms,
+            code = e.code().name(),
+            "validation of submission {} finished: rejected: {e}",
+            job.ticket
+        ),
+    }
+    Done {
+        ticket: job.ticket,
+        points,
+        result,
+        validation_ms,
+    }
+}
