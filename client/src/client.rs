@@ -1,6 +1,13 @@
 //! A small client library for armd: connect to an instance, submit trajectories, hold,
 //! resume, cancel, switch controllers, record, and follow progress in the status.
 //!
+//! Each service is opened when it is first needed, so a command takes only the capacity it
+//! uses: `hold()`, `cancel()` and `resume()` go to `armd/<i>/safety` (capacity reserved for
+//! them; no status subscription), submissions and the other requests to `armd/<i>/control`,
+//! and only `status()` and `wait()` subscribe to `armd/<i>/status`. Submissions longer than
+//! the daemon's `[trajectory] max_points` are refused here, before any request is built
+//! ([`PointLimit`]; the daemon checks again before decoding anything).
+//!
 //! ```no_run
 //! use armctl::client::{ArmClient, Reply};
 //! use armd_core::trajectory::{JointWaypoint, Waypoints};
@@ -24,18 +31,18 @@
 //! # }
 //! ```
 
+use std::cell::{Cell, OnceCell};
 use std::time::{Duration, Instant};
 
-use anyhow::{anyhow, Context, Result};
-use armd_core::trajectory::{AbortReason, RejectCode, Waypoints};
+use armd_core::trajectory::{AbortReason, RejectCode, TrajectoryError, Waypoints};
 use armd_core::wire::{
-    self, encode_trajectory, ControlPoint, ControlRequestHeader, ControlResponseHeader,
+    self, encode_header, encode_point, ControlPoint, ControlRequestHeader, DaemonState,
     RequestKind, ServiceKind, Status, TrajectoryProgress, TrajectoryState, PROTOCOL_VERSION,
 };
-use iceoryx2::port::client::Client;
 use iceoryx2::prelude::*;
 
-use crate::cmd::status::{NoDaemon, StatusReader};
+use crate::cmd::status::{StatusError, StatusReader};
+use crate::service::{ConnectError, RequestClient};
 
 /// The daemon's answer to a request.
 #[derive(Clone, Debug, PartialEq)]
@@ -103,59 +110,132 @@ pub struct Outcome {
     pub max_torque_step: f64,
 }
 
-type ControlClient =
-    Client<ipc::Service, [ControlPoint], ControlRequestHeader, [u8], ControlResponseHeader>;
+/// How the client checks a submission's length before building the request.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PointLimit {
+    /// Ask the daemon (`GetConfig`, once per client) for its `[trajectory] max_points`.
+    FromDaemon,
+    /// Use this limit without asking.
+    Fixed(usize),
+    /// No check in the client: the daemon's own check (before it decodes anything) decides.
+    /// For tests of that check, or a daemon that does not publish its limit.
+    DaemonOnly,
+}
+
+/// Failure of a request (the service could not be opened, or no usable answer came).
+#[derive(Debug, thiserror::Error)]
+pub enum RequestError {
+    #[error(transparent)]
+    Connect(#[from] ConnectError),
+    #[error("armd instance {instance:?} did not answer on {service} within {seconds:.1} s")]
+    NoAnswer {
+        instance: String,
+        service: String,
+        seconds: f64,
+    },
+    #[error("armd instance {instance:?}, {service}: {what}")]
+    Transport {
+        instance: String,
+        service: String,
+        what: String,
+    },
+    #[error(
+        "armd instance {instance:?} answered in protocol version {got}, this armctl speaks {PROTOCOL_VERSION}"
+    )]
+    Protocol { instance: String, got: u32 },
+    #[error("armd instance {instance:?}: its configuration is not readable: {what}")]
+    BadConfig { instance: String, what: String },
+}
+
+impl RequestError {
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            RequestError::Connect(e) => e.exit_code(),
+            _ => 1,
+        }
+    }
+
+    pub fn code_name(&self) -> &'static str {
+        match self {
+            RequestError::Connect(e) => e.code_name(),
+            RequestError::NoAnswer { .. } => "no_answer",
+            _ => "error",
+        }
+    }
+}
+
+/// Failure of [`ArmClient::wait`].
+#[derive(Debug, thiserror::Error)]
+pub enum WaitError {
+    #[error(transparent)]
+    Status(#[from] StatusError),
+    #[error("trajectory {id} still running after {seconds:.0} s")]
+    Timeout { id: u64, seconds: f64 },
+    #[error(
+        "armd instance {instance:?} published no status for {seconds:.0} s while trajectory {id} ran (the daemon stopped?)"
+    )]
+    DaemonSilent {
+        instance: String,
+        id: u64,
+        seconds: f64,
+    },
+}
+
+impl WaitError {
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            WaitError::Status(e) => e.exit_code(),
+            _ => 1,
+        }
+    }
+
+    pub fn code_name(&self) -> &'static str {
+        match self {
+            WaitError::Status(e) => e.code_name(),
+            WaitError::Timeout { .. } => "timeout",
+            WaitError::DaemonSilent { .. } => "daemon_silent",
+        }
+    }
+}
+
+/// How long `wait` accepts a silent status service before it concludes the daemon is gone
+/// (the status comes at ~50 Hz; this leaves room for stalls of a loaded machine).
+const STATUS_SILENCE: Duration = Duration::from_secs(5);
 
 /// A connection to one armd instance.
 pub struct ArmClient {
     // Ports before the node: they are dropped first.
-    client: ControlClient,
-    status: StatusReader,
+    control: OnceCell<RequestClient>,
+    safety: OnceCell<RequestClient>,
+    status: OnceCell<StatusReader>,
+    node: Node<ipc::Service>,
     instance: String,
     timeout: Duration,
-    _node: Node<ipc::Service>,
+    point_limit: PointLimit,
+    /// `[trajectory] max_points` of the daemon, once asked.
+    daemon_max_points: Cell<Option<Option<usize>>>,
 }
 
 impl ArmClient {
-    /// Connects to instance `instance` (`armd/<instance>/control`). Fails with [`NoDaemon`]
-    /// when no daemon serves it.
-    pub fn connect(instance: &str) -> Result<Self> {
+    /// A client of instance `instance`. Fails with [`ConnectError::NoDaemon`] when no daemon
+    /// serves it; opens no port yet (each is opened on first use).
+    pub fn connect(instance: &str) -> Result<Self, ConnectError> {
         let node = crate::service::client_node()?;
-        let name = wire::service_name(instance, ServiceKind::Control);
-        let service_name = crate::service::service_name(instance, ServiceKind::Control)?;
-        let verifier = crate::service::protocol_verifier()?;
-        use iceoryx2::service::builder::request_response::RequestResponseOpenError as E;
-        let service = match node
-            .service_builder(&service_name)
-            .request_response::<[ControlPoint], [u8]>()
-            .request_user_header::<ControlRequestHeader>()
-            .response_user_header::<ControlResponseHeader>()
-            .open_with_attributes(&verifier)
-        {
-            Ok(s) => s,
-            Err(E::DoesNotExist) => {
-                return Err(NoDaemon { instance: instance.into(), service: name, why: "does not exist" }.into())
-            }
-            Err(E::IncompatibleAttributes) => {
-                return Err(anyhow!(
-                    "armd instance {instance:?} speaks another protocol version (this armctl speaks {PROTOCOL_VERSION})"
-                ))
-            }
-            Err(e) => return Err(anyhow!("opening {name}: {e:?}")),
-        };
-        let client = service
-            .client_builder()
-            .initial_max_slice_len(1024)
-            .allocation_strategy(AllocationStrategy::PowerOfTwo)
-            .create()
-            .context("creating the control client port")?;
-        let status = StatusReader::open(instance)?;
+        if !crate::service::service_exists(instance, ServiceKind::Control)? {
+            return Err(ConnectError::NoDaemon {
+                instance: instance.into(),
+                service: wire::service_name(instance, ServiceKind::Control),
+            });
+        }
         Ok(Self {
-            client,
-            status,
+            control: OnceCell::new(),
+            safety: OnceCell::new(),
+            status: OnceCell::new(),
+            node,
             instance: instance.into(),
             timeout: Duration::from_secs(30),
-            _node: node,
+            point_limit: PointLimit::FromDaemon,
+            daemon_max_points: Cell::new(None),
         })
     }
 
@@ -164,33 +244,85 @@ impl ArmClient {
         self.timeout = timeout;
     }
 
+    /// How submissions are checked against the point limit before a request is built.
+    pub fn set_point_limit(&mut self, limit: PointLimit) {
+        self.point_limit = limit;
+    }
+
     pub fn instance(&self) -> &str {
         &self.instance
     }
 
-    fn request(&self, header: ControlRequestHeader, points: &[ControlPoint]) -> Result<Reply> {
-        let mut request = self
-            .client
-            .loan_slice_uninit(points.len())
-            .map_err(|e| anyhow!("loaning a request: {e:?}"))?;
+    fn port(&self, kind: ServiceKind) -> Result<&RequestClient, ConnectError> {
+        let cell = match kind {
+            ServiceKind::Safety => &self.safety,
+            _ => &self.control,
+        };
+        if let Some(p) = cell.get() {
+            return Ok(p);
+        }
+        let port = crate::service::open_request_client(&self.node, &self.instance, kind)?;
+        Ok(cell.get_or_init(|| port))
+    }
+
+    fn status_reader(&self) -> Result<&StatusReader, ConnectError> {
+        if let Some(r) = self.status.get() {
+            return Ok(r);
+        }
+        let reader = StatusReader::open_on(&self.node, &self.instance)?;
+        Ok(self.status.get_or_init(|| reader))
+    }
+
+    fn transport(&self, kind: ServiceKind, what: String) -> RequestError {
+        RequestError::Transport {
+            instance: self.instance.clone(),
+            service: wire::service_name(&self.instance, kind),
+            what,
+        }
+    }
+
+    /// One request with `len` points written straight into the shared-memory loan.
+    fn request(
+        &self,
+        kind: ServiceKind,
+        header: ControlRequestHeader,
+        len: usize,
+        point: impl FnMut(usize) -> ControlPoint,
+    ) -> Result<Reply, RequestError> {
+        let client = self.port(kind)?;
+        let mut request = client.loan_slice_uninit(len).map_err(|_| {
+            self.transport(
+                kind,
+                format!(
+                    "no shared memory for a request of {len} points ({:.1} MB; is /dev/shm full?)",
+                    (len * std::mem::size_of::<ControlPoint>()) as f64 / 1e6
+                ),
+            )
+        })?;
         *request.user_header_mut() = header;
-        let request = request.write_from_slice(points);
-        let pending = request
-            .send()
-            .map_err(|e| anyhow!("sending the request: {e:?}"))?;
+        let request = request.write_from_fn(point);
+        let pending = request.send().map_err(|_| {
+            self.transport(
+                kind,
+                "the request could not be delivered (the daemon's server is gone or has too many requests of this client in flight)".into(),
+            )
+        })?;
         let start = Instant::now();
         loop {
-            if let Some(response) = pending
-                .receive()
-                .map_err(|e| anyhow!("receiving the answer: {e:?}"))?
-            {
+            let received = pending.receive().map_err(|_| {
+                self.transport(
+                    kind,
+                    "receiving the answer failed (the daemon stopped?)".into(),
+                )
+            })?;
+            if let Some(response) = received {
                 let h = *response.user_header();
                 let message = String::from_utf8_lossy(response.payload()).into_owned();
                 if h.protocol != PROTOCOL_VERSION {
-                    return Err(anyhow!(
-                        "daemon answered in protocol {}, this armctl speaks {PROTOCOL_VERSION}",
-                        h.protocol
-                    ));
+                    return Err(RequestError::Protocol {
+                        instance: self.instance.clone(),
+                        got: h.protocol,
+                    });
                 }
                 return Ok(if h.accepted != 0 {
                     Reply::Accepted { id: h.id, message }
@@ -204,81 +336,147 @@ impl ArmClient {
                 });
             }
             if start.elapsed() > self.timeout {
-                return Err(anyhow!(
-                    "armd instance {:?} did not answer within {:?}",
-                    self.instance,
-                    self.timeout
-                ));
+                return Err(RequestError::NoAnswer {
+                    instance: self.instance.clone(),
+                    service: wire::service_name(&self.instance, kind),
+                    seconds: self.timeout.as_secs_f64(),
+                });
             }
             std::thread::sleep(Duration::from_millis(1));
         }
     }
 
-    fn command(&self, kind: RequestKind, name: &str) -> Result<Reply> {
-        self.request(ControlRequestHeader::command(kind, name), &[])
+    fn command(&self, kind: RequestKind, name: &str) -> Result<Reply, RequestError> {
+        let service = if kind.is_safety() {
+            ServiceKind::Safety
+        } else {
+            ServiceKind::Control
+        };
+        self.request(
+            service,
+            ControlRequestHeader::command(kind, name),
+            0,
+            |_| ControlPoint::default(),
+        )
     }
 
-    /// Submit a trajectory; it preempts the running one.
-    pub fn submit(&self, waypoints: &Waypoints) -> Result<Reply> {
-        let (header, points) = encode_trajectory(waypoints);
-        self.request(header, &points)
+    /// The point limit submissions are checked against here (None: no check).
+    fn max_points(&self) -> Result<Option<usize>, RequestError> {
+        match self.point_limit {
+            PointLimit::DaemonOnly => Ok(None),
+            PointLimit::Fixed(n) => Ok(Some(n)),
+            PointLimit::FromDaemon => {
+                if let Some(known) = self.daemon_max_points.get() {
+                    return Ok(known);
+                }
+                let config = self.config()?;
+                let limit = config["trajectory"]["max_points"]
+                    .as_u64()
+                    .and_then(|n| usize::try_from(n).ok());
+                self.daemon_max_points.set(Some(limit));
+                Ok(limit)
+            }
+        }
     }
 
-    /// Decelerate along the path, stop, drop the trajectory.
-    pub fn cancel(&self) -> Result<Reply> {
+    /// Submit a trajectory; it preempts the running one. Longer than the daemon's point limit:
+    /// refused here (`too_many_points`) before any request is built.
+    pub fn submit(&self, waypoints: &Waypoints) -> Result<Reply, RequestError> {
+        self.submit_encoded(encode_header(waypoints), waypoints.len(), |i| {
+            encode_point(waypoints, i)
+        })
+    }
+
+    /// Submit `len` points produced by `point` (written straight into shared memory, no
+    /// intermediate copy) under `header` (see [`armd_core::wire::encode_header`]). Checked
+    /// against the point limit like [`ArmClient::submit`].
+    pub fn submit_encoded(
+        &self,
+        header: ControlRequestHeader,
+        len: usize,
+        point: impl FnMut(usize) -> ControlPoint,
+    ) -> Result<Reply, RequestError> {
+        if let Some(limit) = self.max_points()? {
+            if len > limit {
+                let e = TrajectoryError::TooManyPoints {
+                    point: limit,
+                    count: len,
+                    limit,
+                };
+                return Ok(Reply::Rejected {
+                    code: e.code() as u16,
+                    point: e.point(),
+                    joint: None,
+                    message: format!(
+                        "{e} (the daemon's [trajectory] max_points; refused by armctl before sending)"
+                    ),
+                });
+            }
+        }
+        self.request(ServiceKind::Control, header, len, point)
+    }
+
+    /// Decelerate along the path, stop, drop the trajectory (safety service).
+    pub fn cancel(&self) -> Result<Reply, RequestError> {
         self.command(RequestKind::Cancel, "")
     }
 
-    /// Decelerate along the path and wait there.
-    pub fn hold(&self) -> Result<Reply> {
+    /// Decelerate along the path and wait there (safety service).
+    pub fn hold(&self) -> Result<Reply, RequestError> {
         self.command(RequestKind::Hold, "")
     }
 
-    /// Continue after a hold (also leaves a fault hold).
-    pub fn resume(&self) -> Result<Reply> {
+    /// Continue after a hold (also leaves a fault hold) (safety service).
+    pub fn resume(&self) -> Result<Reply, RequestError> {
         self.command(RequestKind::Resume, "")
     }
 
     /// Bumpless switch to controller `name`.
-    pub fn switch_controller(&self, name: &str) -> Result<Reply> {
+    pub fn switch_controller(&self, name: &str) -> Result<Reply, RequestError> {
         self.command(RequestKind::SwitchController, name)
     }
 
     /// Start recording into `dir` (or the daemon's configured directory).
-    pub fn start_recording(&self, dir: Option<&str>) -> Result<Reply> {
+    pub fn start_recording(&self, dir: Option<&str>) -> Result<Reply, RequestError> {
         self.command(RequestKind::StartRecording, dir.unwrap_or(""))
     }
 
-    pub fn stop_recording(&self) -> Result<Reply> {
+    pub fn stop_recording(&self) -> Result<Reply, RequestError> {
         self.command(RequestKind::StopRecording, "")
     }
 
-    /// The daemon's configuration (robot, limits, controllers, tolerances).
-    pub fn config(&self) -> Result<serde_json::Value> {
+    /// The daemon's configuration (robot, limits, controllers, tolerances, service limits).
+    pub fn config(&self) -> Result<serde_json::Value, RequestError> {
+        let bad = |what: String| RequestError::BadConfig {
+            instance: self.instance.clone(),
+            what,
+        };
         match self.command(RequestKind::GetConfig, "")? {
             Reply::Accepted { message, .. } => {
-                serde_json::from_str(&message).context("parsing the daemon's config")
+                serde_json::from_str(&message).map_err(|e| bad(format!("not JSON: {e}")))
             }
-            Reply::Rejected { message, .. } => Err(anyhow!("GetConfig rejected: {message}")),
+            Reply::Rejected { message, .. } => Err(bad(format!("GetConfig rejected: {message}"))),
         }
     }
 
-    /// The newest status, waiting up to `timeout`.
-    pub fn status(&self, timeout: Duration) -> Result<Status> {
-        self.status
-            .next(timeout)?
-            .ok_or_else(|| anyhow!("armd instance {:?} publishes no status", self.instance))
+    /// The newest status, waiting up to `timeout` (subscribes to the status on first use).
+    pub fn status(&self, timeout: Duration) -> Result<Status, StatusError> {
+        let reader = self.status_reader()?;
+        reader.next(timeout)?.ok_or_else(|| reader.silent())
     }
 
-    /// Follows trajectory `id` in the status until it ends (or `timeout`), calling `progress`
-    /// on every status. A trajectory whose id is replaced by a newer one was preempted.
+    /// Follows trajectory `id` in the status until it ends or can no longer succeed (aborted,
+    /// cancelled, preempted, refused by the loop after a fault, the daemon stopping or gone),
+    /// or until `timeout`, calling `progress` on every status.
     pub fn wait(
         &self,
         id: u64,
         timeout: Duration,
         mut progress: impl FnMut(&TrajectoryProgress),
-    ) -> Result<Outcome> {
+    ) -> Result<Outcome, WaitError> {
+        let reader = self.status_reader().map_err(StatusError::from)?;
         let start = Instant::now();
+        let mut last_status = Instant::now();
         let mut outcome = Outcome {
             id,
             state: TrajectoryState::Executing,
@@ -289,24 +487,39 @@ impl ArmClient {
         };
         loop {
             let remaining = timeout.saturating_sub(start.elapsed());
-            let Some(s) = self
-                .status
-                .next(remaining.min(Duration::from_millis(500)))?
-            else {
+            let Some(s) = reader.next(remaining.min(Duration::from_millis(500)))? else {
                 if start.elapsed() >= timeout {
-                    return Err(anyhow!("trajectory {id} still running after {timeout:?}"));
+                    return Err(WaitError::Timeout {
+                        id,
+                        seconds: timeout.as_secs_f64(),
+                    });
+                }
+                if last_status.elapsed() >= STATUS_SILENCE {
+                    return Err(WaitError::DaemonSilent {
+                        instance: self.instance.clone(),
+                        id,
+                        seconds: last_status.elapsed().as_secs_f64(),
+                    });
                 }
                 continue;
             };
+            last_status = Instant::now();
             let p = s.trajectory;
-            if p.id < id {
-                // The loop has not taken the trajectory yet.
-                continue;
-            }
             outcome.max_torque_step = outcome.max_torque_step.max(s.torque_step_max);
             if p.id > id {
                 outcome.state = TrajectoryState::Preempted;
                 return Ok(outcome);
+            }
+            let stopping = s.state == DaemonState::Stopping as u8;
+            if p.id < id {
+                // The loop has not taken it yet (it takes commands every cycle, and reports
+                // a trajectory it refuses as aborted); a stopping daemon never will.
+                if stopping {
+                    outcome.state = TrajectoryState::Aborted;
+                    outcome.abort_reason = AbortReason::Shutdown;
+                    return Ok(outcome);
+                }
+                continue;
             }
             progress(&p);
             outcome.fraction = p.fraction;
@@ -318,7 +531,10 @@ impl ArmClient {
                 return Ok(outcome);
             }
             if start.elapsed() >= timeout {
-                return Err(anyhow!("trajectory {id} still running after {timeout:?}"));
+                return Err(WaitError::Timeout {
+                    id,
+                    seconds: timeout.as_secs_f64(),
+                });
             }
         }
     }

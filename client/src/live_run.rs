@@ -140,7 +140,7 @@ pub fn connect(instance: &str) -> Result<ArmClient> {
     loop {
         match ArmClient::connect(instance) {
             Ok(c) => return Ok(c),
-            Err(e) if start.elapsed() > Duration::from_secs(5) => return Err(e),
+            Err(e) if start.elapsed() > Duration::from_secs(5) => return Err(e.into()),
             Err(_) => std::thread::sleep(Duration::from_millis(100)),
         }
     }

@@ -1,12 +1,15 @@
 //! `armctl cancel`: Decelerate along the path to a stop, drop the trajectory, hold.
 //!
-//! Exit codes: 0 accepted; 1 error; 2 no daemon; 4 rejected.
+//! Sent on the safety service (`armd/<i>/safety`): capacity of its own, no status
+//! subscription, never behind a validation. Accepted = taken by the loop.
+//!
+//! Exit codes: 0 accepted; 1 error; 2 no daemon; 4 rejected; 6 busy.
 
 use std::process::ExitCode;
 
 use anyhow::Result;
 
-use crate::cmd::send::{connect, report};
+use crate::cmd::send::{connect, report_request};
 
 #[derive(clap::Args, Debug)]
 pub struct CancelArgs {
@@ -16,9 +19,9 @@ pub struct CancelArgs {
 }
 
 pub fn run(args: &CancelArgs, instance: &str) -> Result<ExitCode> {
-    let client = match connect(instance, args.json)? {
+    let client = match connect(instance, args.json) {
         Ok(c) => c,
         Err(code) => return Ok(code),
     };
-    Ok(report(&client.cancel()?, args.json))
+    Ok(report_request(client.cancel(), args.json))
 }

@@ -1,12 +1,15 @@
 //! `armctl hold`: Decelerate along the path and wait there (resume continues).
 //!
-//! Exit codes: 0 accepted; 1 error; 2 no daemon; 4 rejected.
+//! Sent on the safety service (`armd/<i>/safety`): capacity of its own, no status
+//! subscription, never behind a validation. Accepted = taken by the loop.
+//!
+//! Exit codes: 0 accepted; 1 error; 2 no daemon; 4 rejected; 6 busy.
 
 use std::process::ExitCode;
 
 use anyhow::Result;
 
-use crate::cmd::send::{connect, report};
+use crate::cmd::send::{connect, report_request};
 
 #[derive(clap::Args, Debug)]
 pub struct HoldArgs {
@@ -16,9 +19,9 @@ pub struct HoldArgs {
 }
 
 pub fn run(args: &HoldArgs, instance: &str) -> Result<ExitCode> {
-    let client = match connect(instance, args.json)? {
+    let client = match connect(instance, args.json) {
         Ok(c) => c,
         Err(code) => return Ok(code),
     };
-    Ok(report(&client.hold()?, args.json))
+    Ok(report_request(client.hold(), args.json))
 }

@@ -1,8 +1,10 @@
 //! `armctl send FILE`: submit a trajectory file (CSV or JSON, see docs/protocol.md).
 //!
 //! Exit codes: 0 accepted (with `--wait`: succeeded); 1 error talking to the daemon; 2 no
-//! daemon; 3 unreadable or malformed file; 4 rejected by the daemon; 5 (`--wait`) the
-//! trajectory ended otherwise than succeeded (aborted, cancelled, preempted).
+//! daemon; 3 unreadable or malformed file; 4 rejected (by the daemon, or by armctl before
+//! sending: too many points); 5 (`--wait`) the trajectory ended otherwise than succeeded
+//! (aborted, cancelled, preempted, refused by the loop after a fault, daemon stopping);
+//! 6 busy (every slot of the service in use).
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -14,12 +16,12 @@ use armd_core::trajectory::{parse_trajectory, AbortReason, Space};
 use armd_core::wire::TrajectoryState;
 
 use crate::client::{ArmClient, Outcome, Reply};
-use crate::cmd::status::NoDaemon;
 
 pub const EXIT_NO_DAEMON: u8 = 2;
 pub const EXIT_BAD_FILE: u8 = 3;
 pub const EXIT_REJECTED: u8 = 4;
 pub const EXIT_NOT_SUCCEEDED: u8 = 5;
+pub const EXIT_BUSY: u8 = 6;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum SpaceArg {
@@ -67,22 +69,34 @@ pub fn report(reply: &Reply, json: bool) -> ExitCode {
     }
 }
 
-/// Connects, mapping "no daemon" to its exit code.
-pub fn connect(instance: &str, json: bool) -> Result<std::result::Result<ArmClient, ExitCode>> {
-    match ArmClient::connect(instance) {
-        Ok(c) => Ok(Ok(c)),
-        Err(e) if e.downcast_ref::<NoDaemon>().is_some() => {
-            if json {
-                println!(
-                    "{}",
-                    serde_json::json!({"accepted": false, "code": "no_daemon", "message": e.to_string()})
-                );
-            } else {
-                eprintln!("armctl: {e}");
-            }
-            Ok(Err(ExitCode::from(EXIT_NO_DAEMON)))
-        }
-        Err(e) => Err(e),
+/// Print a failure to reach the daemon or to get an answer, on one line (JSON:
+/// `{"accepted": false, "code": ..., "message": ...}`), and return its exit code.
+pub fn fail(code: &str, message: &str, exit: u8, json: bool) -> ExitCode {
+    if json {
+        println!(
+            "{}",
+            serde_json::json!({"accepted": false, "code": code, "message": message})
+        );
+    } else {
+        eprintln!("armctl: {message}");
+    }
+    ExitCode::from(exit)
+}
+
+/// A client of `instance`, or the exit code after printing why there is none.
+pub fn connect(instance: &str, json: bool) -> std::result::Result<ArmClient, ExitCode> {
+    ArmClient::connect(instance)
+        .map_err(|e| fail(e.code_name(), &e.to_string(), e.exit_code(), json))
+}
+
+/// Print the outcome of a request the way every armctl command does; its exit code.
+pub fn report_request(
+    result: std::result::Result<Reply, crate::client::RequestError>,
+    json: bool,
+) -> ExitCode {
+    match result {
+        Ok(reply) => report(&reply, json),
+        Err(e) => fail(e.code_name(), &e.to_string(), e.exit_code(), json),
     }
 }
 
@@ -148,11 +162,21 @@ pub fn run(args: &SendArgs, instance: &str) -> Result<ExitCode> {
             ))
         }
     };
-    let client = match connect(instance, args.json)? {
+    let client = match connect(instance, args.json) {
         Ok(c) => c,
         Err(code) => return Ok(code),
     };
-    let reply = client.submit(&waypoints)?;
+    let reply = match client.submit(&waypoints) {
+        Ok(r) => r,
+        Err(e) => {
+            return Ok(fail(
+                e.code_name(),
+                &e.to_string(),
+                e.exit_code(),
+                args.json,
+            ))
+        }
+    };
     let code = report(&reply, args.json);
     let Reply::Accepted { id, .. } = reply else {
         return Ok(code);
@@ -160,11 +184,24 @@ pub fn run(args: &SendArgs, instance: &str) -> Result<ExitCode> {
     if !args.wait {
         return Ok(code);
     }
-    let outcome = client.wait(id, Duration::from_secs_f64(args.timeout), |p| {
+    let outcome = match client.wait(id, Duration::from_secs_f64(args.timeout), |p| {
         if !args.json {
             progress_bar(p.fraction, p.tracking_error);
         }
-    })?;
+    }) {
+        Ok(o) => o,
+        Err(e) => {
+            if !args.json {
+                eprintln!();
+            }
+            return Ok(fail(
+                e.code_name(),
+                &e.to_string(),
+                e.exit_code(),
+                args.json,
+            ));
+        }
+    };
     if args.json {
         println!("{}", outcome_json(&outcome));
     } else {

@@ -1,18 +1,21 @@
 //! `armctl status`: the daemon's status, once (`--json` for machines) or live (`--watch`).
 //!
-//! Exit codes: 0 status read; 1 error; 2 no daemon answered (service missing or silent).
+//! Exit codes: 0 status read; 1 error; 2 no daemon answered (service missing or silent);
+//! 6 busy (every subscriber slot of the status service in use).
 
 use std::io::Write;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
-use anyhow::{anyhow, Context, Result};
+use anyhow::Result;
 use armd_core::wire::{
     self, from_wire_name, DaemonState, Faults, ServiceKind, Status, TrajectoryState,
     PROTOCOL_VERSION,
 };
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
+
+use crate::service::ConnectError;
 
 #[derive(clap::Args, Debug)]
 pub struct StatusArgs {
@@ -27,59 +30,101 @@ pub struct StatusArgs {
     pub timeout: f64,
 }
 
-/// A subscription to one instance's status.
-pub struct StatusReader {
-    subscriber: Subscriber<ipc::Service, Status, ()>,
-    _node: Node<ipc::Service>,
+/// Failure reading an instance's status.
+#[derive(Debug, thiserror::Error)]
+pub enum StatusError {
+    #[error(transparent)]
+    Connect(#[from] ConnectError),
+    #[error("no armd instance {instance:?} is running (service {service} is silent)")]
+    Silent { instance: String, service: String },
+    #[error(
+        "receiving the status of armd instance {instance:?} failed (its shared memory went away: the daemon stopped?)"
+    )]
+    Receive { instance: String },
+    #[error(
+        "armd instance {instance:?} publishes status in protocol version {got}, this armctl speaks {PROTOCOL_VERSION}"
+    )]
+    Protocol { instance: String, got: u32 },
 }
 
-#[derive(Debug, thiserror::Error)]
-#[error("no armd instance {instance:?} is running (service {service} {why})")]
-pub struct NoDaemon {
-    pub instance: String,
-    pub service: String,
-    pub why: &'static str,
+impl StatusError {
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            StatusError::Connect(e) => e.exit_code(),
+            StatusError::Silent { .. } => 2,
+            _ => 1,
+        }
+    }
+
+    pub fn code_name(&self) -> &'static str {
+        match self {
+            StatusError::Connect(e) => e.code_name(),
+            StatusError::Silent { .. } => "no_daemon",
+            _ => "error",
+        }
+    }
+}
+
+/// A subscription to one instance's status (one subscriber slot of `armd/<i>/status`).
+pub struct StatusReader {
+    // The port before the node: it is dropped first.
+    subscriber: Subscriber<ipc::Service, Status, ()>,
+    instance: String,
+    _node: Option<Node<ipc::Service>>,
 }
 
 impl StatusReader {
-    pub fn open(instance: &str) -> Result<Self> {
+    /// Subscribe with a node of its own.
+    pub fn open(instance: &str) -> Result<Self, ConnectError> {
         let node = crate::service::client_node()?;
-        let name = wire::service_name(instance, ServiceKind::Status);
-        let service_name = crate::service::service_name(instance, ServiceKind::Status)?;
-        let verifier = crate::service::protocol_verifier()?;
-        use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenError as E;
-        let service = match node.service_builder(&service_name).publish_subscribe::<Status>().open_with_attributes(&verifier) {
-            Ok(s) => s,
-            Err(E::DoesNotExist) => return Err(NoDaemon { instance: instance.into(), service: name, why: "does not exist" }.into()),
-            Err(E::IncompatibleAttributes) => {
-                return Err(anyhow!("armd instance {instance:?} speaks another protocol version (this armctl speaks {PROTOCOL_VERSION})"))
-            }
-            Err(e) => return Err(anyhow!("opening {name}: {e}")),
-        };
-        let subscriber = service
-            .subscriber_builder()
-            .create()
-            .context("creating the status subscriber")?;
+        let subscriber = crate::service::open_status_subscriber(&node, instance)?;
         Ok(Self {
             subscriber,
-            _node: node,
+            instance: instance.into(),
+            _node: Some(node),
         })
     }
 
+    /// Subscribe on `node` (which must outlive the reader).
+    pub fn open_on(node: &Node<ipc::Service>, instance: &str) -> Result<Self, ConnectError> {
+        let subscriber = crate::service::open_status_subscriber(node, instance)?;
+        Ok(Self {
+            subscriber,
+            instance: instance.into(),
+            _node: None,
+        })
+    }
+
+    /// The error for a status service that publishes nothing.
+    pub fn silent(&self) -> StatusError {
+        StatusError::Silent {
+            instance: self.instance.clone(),
+            service: wire::service_name(&self.instance, ServiceKind::Status),
+        }
+    }
+
     /// The newest status received within `timeout`.
-    pub fn next(&self, timeout: Duration) -> Result<Option<Status>> {
+    pub fn next(&self, timeout: Duration) -> Result<Option<Status>, StatusError> {
         let start = Instant::now();
         loop {
             let mut newest = None;
-            while let Some(sample) = self.subscriber.receive().context("receiving status")? {
-                newest = Some(*sample.payload());
+            loop {
+                match self.subscriber.receive() {
+                    Ok(Some(sample)) => newest = Some(*sample.payload()),
+                    Ok(None) => break,
+                    Err(_) => {
+                        return Err(StatusError::Receive {
+                            instance: self.instance.clone(),
+                        })
+                    }
+                }
             }
             if let Some(s) = newest {
                 if s.protocol != PROTOCOL_VERSION {
-                    return Err(anyhow!(
-                        "status speaks protocol {}, this armctl {PROTOCOL_VERSION}",
-                        s.protocol
-                    ));
+                    return Err(StatusError::Protocol {
+                        instance: self.instance.clone(),
+                        got: s.protocol,
+                    });
                 }
                 return Ok(Some(s));
             }
@@ -92,16 +137,9 @@ impl StatusReader {
 }
 
 /// One status of `instance`, waiting up to `timeout`.
-pub fn read_status(instance: &str, timeout: Duration) -> Result<Status> {
+pub fn read_status(instance: &str, timeout: Duration) -> Result<Status, StatusError> {
     let reader = StatusReader::open(instance)?;
-    reader.next(timeout)?.ok_or_else(|| {
-        NoDaemon {
-            instance: instance.into(),
-            service: wire::service_name(instance, ServiceKind::Status),
-            why: "is silent",
-        }
-        .into()
-    })
+    reader.next(timeout)?.ok_or_else(|| reader.silent())
 }
 
 fn us(ns: u32) -> f64 {
@@ -135,6 +173,7 @@ pub fn status_json(s: &Status) -> serde_json::Value {
             "id": tr.id,
             "state": TrajectoryState::from_u8(tr.state).map_or("unknown", TrajectoryState::name),
             "abort_reason": tr.abort_reason,
+            "held": tr.held != 0,
             "fraction": tr.fraction,
             "tracking_error": tr.tracking_error,
         },
@@ -171,7 +210,7 @@ pub fn status_text(s: &Status) -> String {
          q   [{}] rad\n\
          qd  [{}] rad/s\n\
          tau [{}] N m\n\
-         trajectory {}: {} {:.0}% err {:.2e}\n\
+         trajectory {}: {}{} {:.0}% err {:.2e}\n\
          wake latency us p50 {:.1} p99 {:.1} p99.9 {:.1} max {:.1} | compute us p50 {:.1} p99 {:.1} max {:.1} | cycle us p50 {:.1} p99 {:.1}\n\
          deadline misses {} | missing samples {} | skipped {} | recorder drops {}",
         from_wire_name(&s.robot),
@@ -187,6 +226,7 @@ pub fn status_text(s: &Status) -> String {
         fmt(&s.tau[..n]),
         tr.id,
         TrajectoryState::from_u8(tr.state).map_or("unknown", TrajectoryState::name),
+        if tr.held != 0 { " (held)" } else { "" },
         tr.fraction * 100.0,
         tr.tracking_error,
         us(t.wake_latency_ns.p50),
@@ -205,33 +245,35 @@ pub fn status_text(s: &Status) -> String {
     )
 }
 
+/// Print a failure on one line (JSON: `{"code": ..., "message": ...}`) and return its exit code.
+fn fail(e: &StatusError, json: bool) -> ExitCode {
+    if json {
+        println!(
+            "{}",
+            serde_json::json!({"code": e.code_name(), "message": e.to_string()})
+        );
+    } else {
+        eprintln!("armctl: {e}");
+    }
+    ExitCode::from(e.exit_code())
+}
+
 pub fn run(args: &StatusArgs, instance: &str) -> Result<ExitCode> {
     let timeout = Duration::from_secs_f64(args.timeout.max(0.01));
     let reader = match StatusReader::open(instance) {
         Ok(r) => r,
-        Err(e) if e.is::<NoDaemon>() => {
-            eprintln!("armctl: {e}");
-            return Ok(ExitCode::from(2));
-        }
-        Err(e) => return Err(e),
+        Err(e) => return Ok(fail(&e.into(), args.json)),
     };
     let mut first = true;
     loop {
-        let Some(s) = reader.next(if first {
+        let s = match reader.next(if first {
             timeout
         } else {
             Duration::from_secs(1)
-        })?
-        else {
-            eprintln!(
-                "armctl: {}",
-                NoDaemon {
-                    instance: instance.into(),
-                    service: wire::service_name(instance, ServiceKind::Status),
-                    why: "is silent"
-                }
-            );
-            return Ok(ExitCode::from(2));
+        }) {
+            Ok(Some(s)) => s,
+            Ok(None) => return Ok(fail(&reader.silent(), args.json)),
+            Err(e) => return Ok(fail(&e, args.json)),
         };
         let mut out = std::io::stdout().lock();
         if args.json {

@@ -1,13 +1,13 @@
 //! `armctl switch CONTROLLER`: bumpless switch to another controller (the reference is
 //! re-anchored at the measured state).
 //!
-//! Exit codes: 0 accepted; 1 error; 2 no daemon; 4 rejected (unknown controller).
+//! Exit codes: 0 accepted; 1 error; 2 no daemon; 4 rejected (unknown controller); 6 busy.
 
 use std::process::ExitCode;
 
 use anyhow::Result;
 
-use crate::cmd::send::{connect, report};
+use crate::cmd::send::{connect, report_request};
 
 #[derive(clap::Args, Debug)]
 pub struct SwitchArgs {
@@ -19,12 +19,12 @@ pub struct SwitchArgs {
 }
 
 pub fn run(args: &SwitchArgs, instance: &str) -> Result<ExitCode> {
-    let client = match connect(instance, args.json)? {
+    let client = match connect(instance, args.json) {
         Ok(c) => c,
         Err(code) => return Ok(code),
     };
-    Ok(report(
-        &client.switch_controller(&args.controller)?,
+    Ok(report_request(
+        client.switch_controller(&args.controller),
         args.json,
     ))
 }
