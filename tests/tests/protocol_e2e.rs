@@ -6,141 +6,14 @@
 //! Fast mode runs simulated time as fast as the plant answers, so trajectories here are long
 //! in simulated time (tens of seconds) to leave room for a command in between.
 
-use std::path::PathBuf;
+mod protocol_rig;
+
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-use armd_tests::{
-    bin, f64s, spawn_daemon, spawn_plant, status, unique_instance, wait_status, Proc,
-};
+use armd_tests::{bin, f64s, status, wait_status};
+use protocol_rig::Rig;
 use serde_json::Value;
-
-/// One rig at a time: a fast-mode daemon and its plant keep two cores busy, and several at
-/// once on this 2-core VM starve each other's status thread.
-static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
-
-struct Rig {
-    instance: String,
-    dir: PathBuf,
-    // Daemon first: it stops commanding before its plant goes; the lock is released last.
-    daemon: Proc,
-    _plant: Proc,
-    _serial: std::sync::MutexGuard<'static, ()>,
-}
-
-impl Rig {
-    fn start(tag: &str) -> Rig {
-        Rig::start_with(tag, "")
-    }
-
-    /// With extra daemon config (TOML appended to the test's armd.toml).
-    fn start_with(tag: &str, armd_toml: &str) -> Rig {
-        let serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-        let instance = unique_instance(tag);
-        let dir = std::env::temp_dir().join("armd-tests").join(&instance);
-        std::fs::create_dir_all(&dir).unwrap();
-        let plant_cfg = dir.join("plant.toml");
-        std::fs::write(&plant_cfg, "brake_after = 5.0\n").unwrap();
-        let armd_cfg = dir.join("armd.toml");
-        std::fs::write(
-            &armd_cfg,
-            format!("[loop]\nfast_sample_timeout = 5.0\n{armd_toml}\n"),
-        )
-        .unwrap();
-        let plant = spawn_plant(&instance, &["--config", plant_cfg.to_str().unwrap()]);
-        let daemon = spawn_daemon(
-            &instance,
-            &[
-                "--mode",
-                "fast",
-                "--controller",
-                "joint",
-                "--config",
-                armd_cfg.to_str().unwrap(),
-            ],
-        );
-        let rig = Rig {
-            instance,
-            dir,
-            daemon,
-            _plant: plant,
-            _serial: serial,
-        };
-        rig.wait_running();
-        rig
-    }
-
-    fn wait_running(&self) -> Value {
-        wait_status(&self.instance, Duration::from_secs(30), |s| {
-            s["state"] == "running"
-        })
-        .unwrap_or_else(|| panic!("daemon not running; stderr:\n{}", self.daemon.stderr_text()))
-    }
-
-    fn q(&self) -> Vec<f64> {
-        f64s(&self.wait_running()["q"])
-    }
-
-    /// `armctl --instance I ARGS...`: (exit code, stdout lines).
-    fn armctl(&self, args: &[&str]) -> (i32, Vec<String>) {
-        let out = Command::new(bin("armctl"))
-            .arg("--instance")
-            .arg(&self.instance)
-            .args(args)
-            .stdin(Stdio::null())
-            .output()
-            .expect("running armctl");
-        let lines = String::from_utf8_lossy(&out.stdout)
-            .lines()
-            .map(String::from)
-            .collect();
-        (out.status.code().unwrap_or(-1), lines)
-    }
-
-    fn json(&self, args: &[&str]) -> (i32, Vec<Value>) {
-        let (code, lines) = self.armctl(args);
-        let values = lines
-            .iter()
-            .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{l}: {e}")))
-            .collect();
-        (code, values)
-    }
-
-    fn write(&self, name: &str, content: &[u8]) -> String {
-        let p = self.dir.join(name);
-        std::fs::write(&p, content).unwrap();
-        p.to_string_lossy().into_owned()
-    }
-
-    /// CSV of a rest-to-rest motion of joint 1 by `delta` rad over `seconds`, from `q`.
-    fn sweep(&self, name: &str, q: &[f64], delta: f64, seconds: f64, rows: usize) -> String {
-        let mut text = String::from("t,q1,q2,q3,q4,q5,q6\n");
-        for i in 0..rows {
-            let t = seconds * i as f64 / (rows - 1) as f64;
-            let s = 0.5 * (1.0 - (std::f64::consts::PI * t / seconds).cos());
-            let mut p = q.to_vec();
-            p[0] += delta * s;
-            text.push_str(&format!(
-                "{t},{}\n",
-                p.iter()
-                    .map(|v| v.to_string())
-                    .collect::<Vec<_>>()
-                    .join(",")
-            ));
-        }
-        self.write(name, text.as_bytes())
-    }
-
-    fn assert_alive(&mut self) {
-        assert!(
-            self.daemon.alive(),
-            "armd died:\n{}",
-            self.daemon.stderr_text()
-        );
-        let s = status(&self.instance).expect("status");
-        assert_eq!(s["state"], "running", "{s}");
-    }
-}
 
 #[test]
 fn submit_execute_succeed() {
@@ -355,8 +228,15 @@ fn hold_pauses_resume_continues() {
         s["trajectory"]["id"].as_u64() == Some(id)
     })
     .unwrap();
-    let (code, _) = rig.json(&["hold", "--json"]);
+    let (code, out) = rig.json(&["hold", "--json"]);
     assert_eq!(code, 0);
+    // Accepted means taken by the loop (not merely queued); the status says so.
+    assert_eq!(out[0]["message"], "holding", "{out:?}");
+    let s = wait_status(&rig.instance, Duration::from_secs(30), |s| {
+        s["trajectory"]["held"] == true
+    })
+    .expect("status shows the hold");
+    assert_eq!(s["trajectory"]["id"].as_u64(), Some(id));
     // Once held the fraction stops moving.
     std::thread::sleep(Duration::from_millis(500));
     let a = status(&rig.instance).unwrap()["trajectory"]["fraction"]
@@ -370,6 +250,10 @@ fn hold_pauses_resume_continues() {
     assert!(a < 1.0);
     let (code, _) = rig.json(&["resume", "--json"]);
     assert_eq!(code, 0);
+    wait_status(&rig.instance, Duration::from_secs(30), |s| {
+        s["trajectory"]["held"] == false
+    })
+    .expect("status shows the resume");
     let s = wait_status(&rig.instance, Duration::from_secs(300), |s| {
         s["trajectory"]["state"] != "executing"
     })
