@@ -198,6 +198,15 @@ impl WaitError {
     }
 }
 
+/// The larger of `a` and `b`, NaN if either is (`f64::max` would hide a NaN error).
+fn nan_max(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        f64::NAN
+    } else {
+        a.max(b)
+    }
+}
+
 /// How long `wait` accepts a silent status service before it concludes the daemon is gone
 /// (the status comes at ~50 Hz; this leaves room for stalls of a loaded machine).
 const STATUS_SILENCE: Duration = Duration::from_secs(5);
@@ -505,7 +514,7 @@ impl ArmClient {
             };
             last_status = Instant::now();
             let p = s.trajectory;
-            outcome.max_torque_step = outcome.max_torque_step.max(s.torque_step_max);
+            outcome.max_torque_step = nan_max(outcome.max_torque_step, s.torque_step_max);
             if p.id > id {
                 outcome.state = TrajectoryState::Preempted;
                 return Ok(outcome);
@@ -523,7 +532,7 @@ impl ArmClient {
             }
             progress(&p);
             outcome.fraction = p.fraction;
-            outcome.max_tracking_error = outcome.max_tracking_error.max(p.tracking_error);
+            outcome.max_tracking_error = nan_max(outcome.max_tracking_error, p.tracking_error);
             let state = TrajectoryState::from_u8(p.state).unwrap_or(TrajectoryState::None);
             if !matches!(state, TrajectoryState::Executing | TrajectoryState::None) {
                 outcome.state = state;

@@ -83,14 +83,21 @@ fn run(setup: StatusThreadSetup) -> Result<()> {
         .context("creating the status publisher")?;
 
     let notifier = Notifier::from_env();
-    let watchdog =
-        Notifier::watchdog_interval().map(|w| w.mul_f64(setup.watchdog_fraction.clamp(0.05, 0.9)));
+    // `clamp` keeps NaN, and `mul_f64(NaN)` panics: a NaN fraction (refused by the config
+    // validation, defended here too) pets at half the interval.
+    let fraction = if setup.watchdog_fraction.is_nan() {
+        0.5
+    } else {
+        setup.watchdog_fraction.clamp(0.05, 0.9)
+    };
+    let watchdog = Notifier::watchdog_interval().map(|w| w.mul_f64(fraction));
     let mut last_pet = Instant::now();
     let mut last_heartbeat = u64::MAX;
     let mut ready_sent = false;
     let mut scratch = vec![0u32; BINS];
     let mut faults_seen = FaultLog::default();
-    let period_ns = (1e9 / setup.rate) as u64;
+    // At most 1 kHz, whatever the rate (a NaN or huge rate would make this 0: a busy loop).
+    let period_ns = ((1e9 / setup.rate) as u64).max(1_000_000);
     let mut next = monotonic_ns();
     loop {
         next += period_ns;

@@ -42,9 +42,35 @@ pub struct SendArgs {
     /// Print the reply (and, with --wait, the outcome) as JSON lines.
     #[arg(long)]
     pub json: bool,
-    /// Longest wait for the trajectory to end, s.
-    #[arg(long, default_value_t = 3600.0)]
-    pub timeout: f64,
+    /// Longest wait for the trajectory to end, s (0 < S <= 1e6).
+    #[arg(long, default_value = "3600", value_parser = parse_wait_seconds)]
+    pub timeout: Duration,
+}
+
+/// Why a duration argument was refused.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("must be a number of seconds in (0, {max}], got {got:?}")]
+pub struct BadSeconds {
+    pub max: f64,
+    pub got: String,
+}
+
+/// A duration in seconds, `0 < s <= max`. NaN, infinities, negative or huge values are
+/// refused here: `Duration::from_secs_f64` panics on them.
+pub fn parse_seconds(text: &str, max: f64) -> Result<Duration, BadSeconds> {
+    let bad = || BadSeconds {
+        max,
+        got: text.to_string(),
+    };
+    let s: f64 = text.trim().parse().map_err(|_| bad())?;
+    if !(s > 0.0 && s <= max) {
+        return Err(bad());
+    }
+    Ok(Duration::from_secs_f64(s))
+}
+
+fn parse_wait_seconds(text: &str) -> Result<Duration, BadSeconds> {
+    parse_seconds(text, 1e6)
 }
 
 /// Prints a reply the way every armctl command does and returns the exit code for it.
@@ -126,7 +152,13 @@ pub fn outcome_json(o: &Outcome) -> serde_json::Value {
 /// A one-line progress bar on stderr.
 pub fn progress_bar(fraction: f64, error: f64) {
     let width = 40;
-    let filled = ((fraction.clamp(0.0, 1.0)) * width as f64).round() as usize;
+    // A non-finite fraction (never sent by armd) draws an empty bar; clamp keeps NaN.
+    let shown = if fraction.is_finite() {
+        fraction.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let filled = (shown * width as f64).round() as usize;
     eprint!(
         "\r[{}{}] {:5.1} %  tracking error {:.2e}",
         "#".repeat(filled),
@@ -184,7 +216,7 @@ pub fn run(args: &SendArgs, instance: &str) -> Result<ExitCode> {
     if !args.wait {
         return Ok(code);
     }
-    let outcome = match client.wait(id, Duration::from_secs_f64(args.timeout), |p| {
+    let outcome = match client.wait(id, args.timeout, |p| {
         if !args.json {
             progress_bar(p.fraction, p.tracking_error);
         }
@@ -216,4 +248,24 @@ pub fn run(args: &SendArgs, instance: &str) -> Result<ExitCode> {
     } else {
         ExitCode::from(EXIT_NOT_SUCCEEDED)
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn regression_nan_or_infinite_timeout_is_refused_not_a_panic() {
+        assert_eq!(
+            parse_seconds("2.5", 10.0).unwrap(),
+            Duration::from_millis(2500)
+        );
+        for bad in ["nan", "NaN", "inf", "-1", "0", "1e300", "11", "abc", ""] {
+            assert_eq!(
+                parse_seconds(bad, 10.0).unwrap_err().to_string(),
+                format!("must be a number of seconds in (0, 10], got {bad:?}"),
+                "{bad}"
+            );
+        }
+    }
 }

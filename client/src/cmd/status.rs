@@ -25,9 +25,13 @@ pub struct StatusArgs {
     /// Keep printing updates until interrupted.
     #[arg(long)]
     pub watch: bool,
-    /// How long to wait for the daemon, s.
-    #[arg(long, default_value_t = 2.0)]
-    pub timeout: f64,
+    /// How long to wait for the daemon, s (0 < S <= 3600).
+    #[arg(long, default_value = "2", value_parser = parse_status_seconds)]
+    pub timeout: Duration,
+}
+
+fn parse_status_seconds(text: &str) -> Result<Duration, crate::cmd::send::BadSeconds> {
+    crate::cmd::send::parse_seconds(text, 3600.0)
 }
 
 /// Failure reading an instance's status.
@@ -259,7 +263,7 @@ fn fail(e: &StatusError, json: bool) -> ExitCode {
 }
 
 pub fn run(args: &StatusArgs, instance: &str) -> Result<ExitCode> {
-    let timeout = Duration::from_secs_f64(args.timeout.max(0.01));
+    let timeout = args.timeout;
     let reader = match StatusReader::open(instance) {
         Ok(r) => r,
         Err(e) => return Ok(fail(&e.into(), args.json)),
