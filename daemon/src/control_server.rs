@@ -126,9 +126,21 @@ pub(crate) fn open_request_service(
         .max_active_requests_per_client(2)
         .max_response_buffer_size(2)
         .open_or_create_with_attributes(&armd_plant::link::protocol_verifier()?)
-        .map_err(|e| anyhow!("{e}"))
-        .with_context(|| {
-            format!("opening service {name} (is another armd running as this instance?)")
+        .map_err(|e| {
+            use iceoryx2::service::builder::request_response::RequestResponseOpenError as O;
+            use iceoryx2::service::builder::request_response::RequestResponseOpenOrCreateError as E;
+            match e {
+                E::RequestResponseOpenError(
+                    O::DoesNotSupportRequestedAmountOfClients
+                    | O::DoesNotSupportRequestedAmountOfNodes
+                    | O::DoesNotSupportRequestedAmountOfServers,
+                ) => anyhow!(
+                    "opening service {name}: it still exists with smaller limits than [control] asks for, held open by clients of a previous armd; stop them (or keep the previous [control] limits) and start again"
+                ),
+                e => anyhow!(
+                    "opening service {name} (is another armd running as this instance?): {e}"
+                ),
+            }
         })
 }
 

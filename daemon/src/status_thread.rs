@@ -8,7 +8,7 @@ use std::sync::atomic::Ordering;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use anyhow::{Context, Result};
+use anyhow::{anyhow, Context, Result};
 use armd_core::wire::{
     from_wire_name, DaemonState, Fault, Faults, ServiceKind, Status, TrajectoryState,
 };
@@ -73,8 +73,21 @@ fn run(setup: StatusThreadSetup) -> Result<()> {
         .subscriber_max_buffer_size(4)
         .enable_safe_overflow(true)
         .open_or_create_with_attributes(&protocol_verifier()?)
-        .with_context(|| {
-            format!("opening service {name} (is another armd running as this instance?)")
+        .map_err(|e| {
+            use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenError as O;
+            use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenOrCreateError as E;
+            match e {
+                E::PublishSubscribeOpenError(
+                    O::DoesNotSupportRequestedAmountOfSubscribers
+                    | O::DoesNotSupportRequestedAmountOfNodes
+                    | O::DoesNotSupportRequestedAmountOfPublishers,
+                ) => anyhow!(
+                    "opening service {name}: it still exists with smaller limits than [control] asks for, held open by clients of a previous armd (`armctl status --watch`?); stop them (or keep the previous [control] limits) and start again"
+                ),
+                e => anyhow!(
+                    "opening service {name} (is another armd running as this instance?): {e}"
+                ),
+            }
         })?;
     let publisher = service
         .publisher_builder()
