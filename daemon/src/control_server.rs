@@ -426,7 +426,8 @@ fn run<const N: usize>(
         s.supersede_on_stop();
         s.dispatch();
         if !busy {
-            std::thread::sleep(Duration::from_millis(1));
+            // Nothing here is urgent (hold has its own server): a 2 ms poll.
+            std::thread::sleep(Duration::from_millis(2));
         }
     }
     s.shutdown();

@@ -25,8 +25,9 @@ use crate::plant_link::node;
 use crate::shared::Shared;
 
 /// How often the server looks for requests while idle (iceoryx2 request-response has no
-/// wake-up of its own): a safety command waits at most this long before it is forwarded.
-const POLL: Duration = Duration::from_micros(500);
+/// wake-up of its own): a safety command waits at most this long (plus a scheduler wake-up)
+/// before it is forwarded. 1 ms costs ~1.5 % of a core when idle (docs/runtime.md).
+const POLL: Duration = Duration::from_millis(1);
 
 pub struct SafetySetup<const N: usize> {
     pub instance: String,
