@@ -36,7 +36,9 @@ use crate::daemon::ControlContext;
 use crate::plant_link::{node, service_name};
 use crate::recorder::RecorderHandle;
 use crate::shared::Shared;
-use crate::validation_worker::{Done, Job, PointsView, ValidationWorker, WorkerPlacement};
+use crate::validation_worker::{
+    Done, Job, JobError, PointsView, ValidationWorker, WorkerPlacement,
+};
 
 /// Response bytes a server port preallocates; longer answers (the GetConfig JSON) grow its
 /// segment (PowerOfTwo strategy).
@@ -658,8 +660,22 @@ impl<const N: usize> Server<N> {
 
     /// Finish the job the worker is done with, if any.
     fn poll_validation(&mut self) -> bool {
-        let Some(done) = self.worker.finished() else {
-            return false;
+        let done = match self.worker.finished() {
+            None => return false,
+            Some(Ok(done)) => done,
+            Some(Err(e)) => {
+                // The worker has gone with this job: it no longer reads its request.
+                if let Some(sub) = self.in_flight.take() {
+                    tracing::error!(submission = sub.ticket, "{e}");
+                    if !sub.answered {
+                        respond(
+                            &sub.active,
+                            &Reply::rejected(RejectCode::Internal, e.to_string()),
+                        );
+                    }
+                }
+                return true;
+            }
         };
         match self.in_flight.take() {
             Some(sub) if sub.ticket == done.ticket => self.finish(sub, done),
@@ -685,9 +701,18 @@ impl<const N: usize> Server<N> {
         }
         let traj = match done.result {
             Ok(t) => t,
-            Err(e) => {
+            Err(JobError::Rejected(e)) => {
                 tracing::info!(code = e.code().name(), "trajectory rejected: {e}");
                 return respond(&sub.active, &Reply::from_error(&e));
+            }
+            Err(JobError::Panicked(what)) => {
+                return respond(
+                    &sub.active,
+                    &Reply::rejected(
+                        RejectCode::Internal,
+                        format!("internal error while validating (a bug in armd, please report it): {what}"),
+                    ),
+                );
             }
         };
         // The state may have changed while it was validated (a fault, the plant lost).

@@ -72,11 +72,21 @@ pub struct Job<const N: usize> {
     pub q_now: JVec<N>,
 }
 
+/// Why a job produced no trajectory.
+#[derive(Clone, Debug, PartialEq)]
+pub enum JobError {
+    /// The submission is not a valid trajectory.
+    Rejected(TrajectoryError),
+    /// Decoding or validation panicked (a bug): the job is answered as an internal error and
+    /// the worker goes on with the next one.
+    Panicked(String),
+}
+
 /// A finished job. Once the control server has it, the request's memory is no longer read.
 pub struct Done<const N: usize> {
     pub ticket: u64,
     pub points: usize,
-    pub result: Result<Box<Trajectory<N>>, TrajectoryError>,
+    pub result: Result<Box<Trajectory<N>>, JobError>,
     /// Wall time of decoding + validation + building, ms.
     pub validation_ms: f64,
 }
@@ -126,7 +136,26 @@ impl<const N: usize> ValidationWorker<N> {
                 }
                 let validator = Validator::new(model.as_ref(), limits, config);
                 while let Ok(job) = job_rx.recv() {
-                    let done = run_job(&validator, job);
+                    let (ticket, points) = (job.ticket, job.points.len());
+                    let started = Instant::now();
+                    // A panic must not take the worker (and every later submission) with it.
+                    let done = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                        run_job(&validator, job)
+                    }))
+                    .unwrap_or_else(|panic| {
+                        let what = panic
+                            .downcast_ref::<&str>()
+                            .map(|s| s.to_string())
+                            .or_else(|| panic.downcast_ref::<String>().cloned())
+                            .unwrap_or_else(|| "unknown panic".into());
+                        tracing::error!(submission = ticket, "validation panicked: {what}");
+                        Done {
+                            ticket,
+                            points,
+                            result: Err(JobError::Panicked(what)),
+                            validation_ms: started.elapsed().as_secs_f64() * 1e3,
+                        }
+                    });
                     if done_tx.send(done).is_err() {
                         break;
                     }
@@ -163,17 +192,19 @@ impl<const N: usize> ValidationWorker<N> {
         }
     }
 
-    /// The finished job, if any.
-    pub fn finished(&mut self) -> Option<Done<N>> {
+    /// The finished job, if any; `Err(Gone)` when the thread ended with a job running (it
+    /// no longer reads that job's request).
+    pub fn finished(&mut self) -> Option<Result<Done<N>, WorkerUnavailable>> {
         match self.done.try_recv() {
             Ok(d) => {
                 self.busy = false;
-                Some(d)
+                Some(Ok(d))
             }
             Err(TryRecvError::Empty) => None,
             Err(TryRecvError::Disconnected) => {
-                self.busy = false;
-                None
+                let was_busy = std::mem::replace(&mut self.busy, false);
+                self.jobs = None;
+                was_busy.then_some(Err(WorkerUnavailable::Gone))
             }
         }
     }
@@ -217,7 +248,8 @@ fn run_job<const N: usize>(validator: &Validator<'_, N>, job: Job<N>) -> Done<N>
     };
     let result = decoded
         .and_then(|w| validator.validate(job.id, &w, &job.q_now))
-        .map(Box::new);
+        .map(Box::new)
+        .map_err(JobError::Rejected);
     let validation_ms = started.elapsed().as_secs_f64() * 1e3;
     match &result {
         Ok(_) => tracing::info!(
@@ -226,18 +258,93 @@ fn run_job<const N: usize>(validator: &Validator<'_, N>, job: Job<N>) -> Done<N>
             "validation of submission {} finished: valid",
             job.ticket
         ),
-        Err(e) => tracing::info!(
+        Err(JobError::Rejected(e)) => tracing::info!(
             submission = job.ticket,
             validation_ms,
             code = e.code().name(),
             "validation of submission {} finished: rejected: {e}",
             job.ticket
         ),
+        Err(JobError::Panicked(_)) => {}
     }
     Done {
         ticket: job.ticket,
         points,
         result,
         validation_ms,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use armd_core::model::{elbow2, RobotModel};
+    use armd_core::trajectory::{JointWaypoint, RejectCode, Waypoints};
+    use armd_core::wire::{encode_header, encode_point};
+
+    fn worker() -> ValidationWorker<2> {
+        let model: Arc<dyn RobotModel<2>> = Arc::new(elbow2());
+        let limits = *model.limits();
+        ValidationWorker::spawn(
+            model,
+            limits,
+            ValidationConfig::default(),
+            WorkerPlacement { cpu: -1, nice: 0 },
+        )
+        .unwrap()
+    }
+
+    fn run(w: &mut ValidationWorker<2>, ticket: u64, waypoints: &Waypoints) -> Done<2> {
+        let points: Vec<ControlPoint> = (0..waypoints.len())
+            .map(|i| encode_point(waypoints, i))
+            .collect();
+        let job = Job {
+            ticket,
+            id: 40 + ticket,
+            header: encode_header(waypoints),
+            // SAFETY: `points` outlives the job: we wait for it to come back below.
+            points: unsafe { PointsView::new(&points) },
+            q_now: JVec::<2>::zeros(),
+        };
+        w.start(job).unwrap();
+        // One at a time: a second job is refused until the first comes back.
+        let second = Job {
+            ticket: 99,
+            id: 99,
+            header: encode_header(waypoints),
+            // SAFETY: refused at once, never read.
+            points: unsafe { PointsView::new(&points) },
+            q_now: JVec::<2>::zeros(),
+        };
+        assert_eq!(w.start(second).err(), Some(WorkerUnavailable::Busy));
+        loop {
+            if let Some(done) = w.finished() {
+                return done.unwrap();
+            }
+            std::thread::sleep(std::time::Duration::from_millis(1));
+        }
+    }
+
+    #[test]
+    fn validates_one_job_at_a_time_and_reports_rejections() {
+        let mut w = worker();
+        let ok = Waypoints::Joint(vec![
+            JointWaypoint::new(0.0, &[0.0, 0.0]),
+            JointWaypoint::new(2.0, &[0.3, -0.2]),
+        ]);
+        let done = run(&mut w, 1, &ok);
+        assert_eq!((done.ticket, done.points), (1, 2));
+        let traj = done.result.unwrap();
+        assert_eq!(traj.id(), 41);
+        let bad = Waypoints::Joint(vec![
+            JointWaypoint::new(0.0, &[0.0, 0.0]),
+            JointWaypoint::new(1.0, &[f64::NAN, 0.0]),
+        ]);
+        let done = run(&mut w, 2, &bad);
+        match done.result {
+            Err(JobError::Rejected(e)) => assert_eq!(e.code(), RejectCode::NotFinite),
+            other => panic!("{:?}", other.map(|t| t.id())),
+        }
+        assert!(w.shutdown().is_none());
     }
 }
