@@ -9,6 +9,7 @@
 pub mod cli;
 pub mod commands;
 pub mod config;
+pub mod control_config;
 pub mod control_loop;
 pub mod control_server;
 pub mod controllers;
@@ -23,9 +24,11 @@ pub mod plant_link;
 pub mod recorder;
 pub mod rt;
 pub mod runner;
+pub mod safety_server;
 pub mod seqlock;
 pub mod shared;
 pub mod status_thread;
+pub mod validation_worker;
 
 pub use cli::DaemonArgs;
 pub use config::DaemonConfig;

@@ -1,8 +1,10 @@
 //! `armctl send FILE`: submit a trajectory file (CSV or JSON, see docs/protocol.md).
 //!
 //! Exit codes: 0 accepted (with `--wait`: succeeded); 1 error talking to the daemon; 2 no
-//! daemon; 3 unreadable or malformed file; 4 rejected by the daemon; 5 (`--wait`) the
-//! trajectory ended otherwise than succeeded (aborted, cancelled, preempted).
+//! daemon; 3 unreadable or malformed file; 4 rejected (by the daemon, or by armctl before
+//! sending: too many points); 5 (`--wait`) the trajectory ended otherwise than succeeded
+//! (aborted, cancelled, preempted, refused by the loop after a fault, daemon stopping);
+//! 6 busy (every slot of the service in use).
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -14,12 +16,12 @@ use armd_core::trajectory::{parse_trajectory, AbortReason, Space};
 use armd_core::wire::TrajectoryState;
 
 use crate::client::{ArmClient, Outcome, Reply};
-use crate::cmd::status::NoDaemon;
 
 pub const EXIT_NO_DAEMON: u8 = 2;
 pub const EXIT_BAD_FILE: u8 = 3;
 pub const EXIT_REJECTED: u8 = 4;
 pub const EXIT_NOT_SUCCEEDED: u8 = 5;
+pub const EXIT_BUSY: u8 = 6;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum SpaceArg {
@@ -40,9 +42,35 @@ pub struct SendArgs {
     /// Print the reply (and, with --wait, the outcome) as JSON lines.
     #[arg(long)]
     pub json: bool,
-    /// Longest wait for the trajectory to end, s.
-    #[arg(long, default_value_t = 3600.0)]
-    pub timeout: f64,
+    /// Longest wait for the trajectory to end, s (0 < S <= 1e6).
+    #[arg(long, default_value = "3600", value_parser = parse_wait_seconds)]
+    pub timeout: Duration,
+}
+
+/// Why a duration argument was refused.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("must be a number of seconds in (0, {max}], got {got:?}")]
+pub struct BadSeconds {
+    pub max: f64,
+    pub got: String,
+}
+
+/// A duration in seconds, `0 < s <= max`. NaN, infinities, negative or huge values are
+/// refused here: `Duration::from_secs_f64` panics on them.
+pub fn parse_seconds(text: &str, max: f64) -> Result<Duration, BadSeconds> {
+    let bad = || BadSeconds {
+        max,
+        got: text.to_string(),
+    };
+    let s: f64 = text.trim().parse().map_err(|_| bad())?;
+    if !(s > 0.0 && s <= max) {
+        return Err(bad());
+    }
+    Ok(Duration::from_secs_f64(s))
+}
+
+fn parse_wait_seconds(text: &str) -> Result<Duration, BadSeconds> {
+    parse_seconds(text, 1e6)
 }
 
 /// Prints a reply the way every armctl command does and returns the exit code for it.
@@ -67,22 +95,34 @@ pub fn report(reply: &Reply, json: bool) -> ExitCode {
     }
 }
 
-/// Connects, mapping "no daemon" to its exit code.
-pub fn connect(instance: &str, json: bool) -> Result<std::result::Result<ArmClient, ExitCode>> {
-    match ArmClient::connect(instance) {
-        Ok(c) => Ok(Ok(c)),
-        Err(e) if e.downcast_ref::<NoDaemon>().is_some() => {
-            if json {
-                println!(
-                    "{}",
-                    serde_json::json!({"accepted": false, "code": "no_daemon", "message": e.to_string()})
-                );
-            } else {
-                eprintln!("armctl: {e}");
-            }
-            Ok(Err(ExitCode::from(EXIT_NO_DAEMON)))
-        }
-        Err(e) => Err(e),
+/// Print a failure to reach the daemon or to get an answer, on one line (JSON:
+/// `{"accepted": false, "code": ..., "message": ...}`), and return its exit code.
+pub fn fail(code: &str, message: &str, exit: u8, json: bool) -> ExitCode {
+    if json {
+        println!(
+            "{}",
+            serde_json::json!({"accepted": false, "code": code, "message": message})
+        );
+    } else {
+        eprintln!("armctl: {message}");
+    }
+    ExitCode::from(exit)
+}
+
+/// A client of `instance`, or the exit code after printing why there is none.
+pub fn connect(instance: &str, json: bool) -> std::result::Result<ArmClient, ExitCode> {
+    ArmClient::connect(instance)
+        .map_err(|e| fail(e.code_name(), &e.to_string(), e.exit_code(), json))
+}
+
+/// Print the outcome of a request the way every armctl command does; its exit code.
+pub fn report_request(
+    result: std::result::Result<Reply, crate::client::RequestError>,
+    json: bool,
+) -> ExitCode {
+    match result {
+        Ok(reply) => report(&reply, json),
+        Err(e) => fail(e.code_name(), &e.to_string(), e.exit_code(), json),
     }
 }
 
@@ -112,7 +152,13 @@ pub fn outcome_json(o: &Outcome) -> serde_json::Value {
 /// A one-line progress bar on stderr.
 pub fn progress_bar(fraction: f64, error: f64) {
     let width = 40;
-    let filled = ((fraction.clamp(0.0, 1.0)) * width as f64).round() as usize;
+    // A non-finite fraction (never sent by armd) draws an empty bar; clamp keeps NaN.
+    let shown = if fraction.is_finite() {
+        fraction.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let filled = (shown * width as f64).round() as usize;
     eprint!(
         "\r[{}{}] {:5.1} %  tracking error {:.2e}",
         "#".repeat(filled),
@@ -148,11 +194,21 @@ pub fn run(args: &SendArgs, instance: &str) -> Result<ExitCode> {
             ))
         }
     };
-    let client = match connect(instance, args.json)? {
+    let client = match connect(instance, args.json) {
         Ok(c) => c,
         Err(code) => return Ok(code),
     };
-    let reply = client.submit(&waypoints)?;
+    let reply = match client.submit(&waypoints) {
+        Ok(r) => r,
+        Err(e) => {
+            return Ok(fail(
+                e.code_name(),
+                &e.to_string(),
+                e.exit_code(),
+                args.json,
+            ))
+        }
+    };
     let code = report(&reply, args.json);
     let Reply::Accepted { id, .. } = reply else {
         return Ok(code);
@@ -160,11 +216,24 @@ pub fn run(args: &SendArgs, instance: &str) -> Result<ExitCode> {
     if !args.wait {
         return Ok(code);
     }
-    let outcome = client.wait(id, Duration::from_secs_f64(args.timeout), |p| {
+    let outcome = match client.wait(id, args.timeout, |p| {
         if !args.json {
             progress_bar(p.fraction, p.tracking_error);
         }
-    })?;
+    }) {
+        Ok(o) => o,
+        Err(e) => {
+            if !args.json {
+                eprintln!();
+            }
+            return Ok(fail(
+                e.code_name(),
+                &e.to_string(),
+                e.exit_code(),
+                args.json,
+            ));
+        }
+    };
     if args.json {
         println!("{}", outcome_json(&outcome));
     } else {
@@ -179,4 +248,24 @@ pub fn run(args: &SendArgs, instance: &str) -> Result<ExitCode> {
     } else {
         ExitCode::from(EXIT_NOT_SUCCEEDED)
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn regression_nan_or_infinite_timeout_is_refused_not_a_panic() {
+        assert_eq!(
+            parse_seconds("2.5", 10.0).unwrap(),
+            Duration::from_millis(2500)
+        );
+        for bad in ["nan", "NaN", "inf", "-1", "0", "1e300", "11", "abc", ""] {
+            assert_eq!(
+                parse_seconds(bad, 10.0).unwrap_err().to_string(),
+                format!("must be a number of seconds in (0, 10], got {bad:?}"),
+                "{bad}"
+            );
+        }
+    }
 }

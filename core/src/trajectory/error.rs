@@ -41,6 +41,13 @@ pub enum RejectCode {
     DurationTooLong = 21,
     /// The interpolated path (a quintic coefficient or extremum) is not finite.
     InterpolationNotFinite = 22,
+    /// The plant is not answering (`plant_lost`): there is nothing to execute a trajectory on.
+    PlantLost = 23,
+    /// The daemon is in a fault hold (`nonfinite_torque`, `bad_state`): resume first.
+    FaultHold = 24,
+    /// A hold, a cancel or a newer submission arrived while this submission was still being
+    /// validated; nothing of it was executed.
+    Superseded = 25,
 }
 
 impl RejectCode {
@@ -69,12 +76,15 @@ impl RejectCode {
             RejectCode::SegmentTooLong => "segment_too_long",
             RejectCode::DurationTooLong => "duration_too_long",
             RejectCode::InterpolationNotFinite => "interpolation_not_finite",
+            RejectCode::PlantLost => "plant_lost",
+            RejectCode::FaultHold => "fault_hold",
+            RejectCode::Superseded => "superseded",
         }
     }
 
     pub fn from_u16(v: u16) -> Option<Self> {
         use RejectCode::*;
-        const ALL: [RejectCode; 22] = [
+        const ALL: [RejectCode; 25] = [
             Empty,
             TooManyPoints,
             NotFinite,
@@ -97,6 +107,9 @@ impl RejectCode {
             SegmentTooLong,
             DurationTooLong,
             InterpolationNotFinite,
+            PlantLost,
+            FaultHold,
+            Superseded,
         ];
         ALL.into_iter().find(|c| *c as u16 == v)
     }
