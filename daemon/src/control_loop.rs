@@ -528,6 +528,7 @@ impl<const N: usize> ControlLoop<N> {
         r.trajectory_progress = self.motion.progress().fraction;
         r.wake_latency_ns = timing.wake_latency_ns.min(u32::MAX as u64) as u32;
         r.compute_ns = 0;
+        r.deadline_misses = timing.missed_deadlines.min(u32::MAX as u64) as u32;
         r.flags = flags;
     }
 

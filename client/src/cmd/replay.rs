@@ -94,7 +94,10 @@ impl Stats {
         self.last = Some(*r);
         self.cycles += 1;
         let f = r.flags;
-        self.deadline_misses += u64::from(f & CycleRecord::FLAG_DEADLINE_MISS != 0);
+        // Deadlines missed (periods without a cycle), the same count as the status's
+        // `deadline_misses` (docs/runtime.md); recordings without the per-cycle count give
+        // one per flagged cycle.
+        self.deadline_misses += u64::from(r.deadline_misses);
         self.stale += u64::from(f & CycleRecord::FLAG_STALE_STATE != 0);
         self.clamped += u64::from(f & CycleRecord::FLAG_TORQUE_CLAMPED != 0);
         self.rate_limited += u64::from(f & CycleRecord::FLAG_TORQUE_RATE_LIMITED != 0);

@@ -58,9 +58,14 @@ pub struct CycleRecord {
     /// Wake-up latency and compute time of this cycle, ns.
     pub wake_latency_ns: u32,
     pub compute_ns: u32,
+    /// Deadlines missed just before this cycle: control periods in which no cycle started
+    /// because the previous one (or its wake-up) ran late. The status's `deadline_misses` is
+    /// the sum of this over every cycle; bit 0 of `flags` says it is non-zero.
+    pub deadline_misses: u32,
     /// Flags: bit 0 deadline missed, bit 1 state sample missing (stale), bit 2 torque
     /// clamped, bit 3 torque rate-limited, bit 4 fault hold, bit 5 the active controller was
-    /// reset (`Controller::reset`) before this cycle's step.
+    /// reset (`Controller::reset`) before this cycle's step, bit 6 the joint state received
+    /// this cycle was refused (`bad_state`).
     pub flags: u32,
 }
 
@@ -74,6 +79,9 @@ impl CycleRecord {
     /// step (first cycle, plant return, switch, Resume after a fault). Not set for the reset
     /// of the fault-hold controller after a non-finite torque (that happens after the step).
     pub const FLAG_CONTROLLER_RESET: u32 = 1 << 5;
+    /// The joint state received this cycle was refused (invalid, from a second plant, out of
+    /// sequence, or an impossible jump): the loop raised `bad_state` and did not use it.
+    pub const FLAG_STATE_REFUSED: u32 = 1 << 6;
 
     /// `goal_kind`: no goal recorded (recordings made before the goal was recorded).
     pub const GOAL_NOT_RECORDED: u8 = 0;

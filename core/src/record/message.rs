@@ -172,6 +172,7 @@ impl CycleEncoder {
                 w.u32(rec.compute_ns);
                 w.bool(rec.flags & CycleRecord::FLAG_DEADLINE_MISS != 0);
                 w.u32(rec.flags);
+                w.u32(rec.deadline_misses);
             }
             Topic::Events | Topic::Status => panic!("{} is not a per-cycle topic", topic.name()),
         }
@@ -371,6 +372,12 @@ pub fn decode_into_record(
             rec.compute_ns = r.u32("compute_ns").map_err(&e)?;
             r.bool("deadline_miss").map_err(&e)?;
             rec.flags = r.u32("flags").map_err(&e)?;
+            rec.deadline_misses = if r.at_end() {
+                // Recorded before the count was: only whether a deadline was missed is known.
+                u32::from(rec.flags & CycleRecord::FLAG_DEADLINE_MISS != 0)
+            } else {
+                r.u32("deadline_misses").map_err(&e)?
+            };
         }
         Topic::Events | Topic::Status => {
             return Err(MessageError::NotPerCycle {

@@ -103,8 +103,12 @@ uint32 wake_latency_ns
 uint32 compute_ns
 bool deadline_miss
 # Bit 0 deadline missed, 1 state sample stale, 2 torque clamped, 3 torque rate-limited,
-# 4 fault hold, 5 the active controller was reset before this cycle's step.
+# 4 fault hold, 5 the active controller was reset before this cycle's step, 6 the joint
+# state received this cycle was refused (bad_state).
 uint32 flags
+# Deadlines missed just before this cycle (control periods in which no cycle started); the
+# daemon's deadline_misses is their sum. Absent in recordings made before it was recorded.
+uint32 deadline_misses
 ";
 
 const EVENT: &str = "\

@@ -642,9 +642,8 @@ impl State {
     }
 
     fn on_record(&mut self, rec: &CycleRecord) {
-        if rec.flags & CycleRecord::FLAG_DEADLINE_MISS != 0 {
-            self.deadline_misses += 1;
-        }
+        // The status's meaning: deadlines missed, not cycles that missed one.
+        self.deadline_misses += u64::from(rec.deadline_misses);
         self.derived_events(rec);
         self.prev = Some(*rec);
         if self.file.is_none() {
