@@ -155,6 +155,9 @@ impl Default for StatusConfig {
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(default)]
 pub struct ControllersConfig {
+    /// The controller a submitted trajectory runs on when the active controller does not
+    /// track trajectories (`hold`); the loop switches back when it ends. "" = off.
+    pub tracking: String,
     pub hold: HoldConfig,
     pub joint: JointConfig,
     /// Sub-tables of other controllers (`[controllers.hybrid]`, ...), kept raw.
@@ -165,6 +168,7 @@ pub struct ControllersConfig {
 impl Default for ControllersConfig {
     fn default() -> Self {
         Self {
+            tracking: "joint".into(),
             hold: HoldConfig::default(),
             joint: JointConfig::default(),
             extra: toml::Table::new(),
@@ -300,6 +304,7 @@ mod tests {
         assert_eq!(file.rt.priority, code.rt.priority);
         assert_eq!(file.controllers.joint.kp, code.controllers.joint.kp);
         assert_eq!(file.controllers.hold.kd, code.controllers.hold.kd);
+        assert_eq!(file.controllers.tracking, code.controllers.tracking);
         assert_eq!(file.guard.tau_rate_max, code.guard.tau_rate_max);
     }
 

@@ -17,6 +17,8 @@ use nalgebra::{Isometry3, Vector6};
 use crate::commands::{LoopCommand, LoopEnds, Returned};
 use crate::guard::TorqueGuard;
 use crate::motion::{abort_reason, Motion};
+use crate::state_screen::{BadStateNote, BadStateReason, StateScreen, Verdict};
+use crate::tracking_switch::TrackingSwitch;
 
 /// Everything the loop needs, built before it starts.
 pub struct LoopSetup<const N: usize> {
@@ -61,8 +63,21 @@ pub struct ControlLoop<const N: usize> {
     plant_lost_after: u32,
     record_poses: bool,
 
-    /// Newest valid joint state.
+    /// Newest good joint state (the last one the loop controlled on).
     last: JointState,
+    /// Decides which received states are good (`state_screen`).
+    screen: StateScreen<N>,
+    /// A drain of this cycle held samples of the followed session and another one.
+    mixed_drain: Option<u64>,
+    /// In the hold raised by `bad_state` (until Resume).
+    bad_state_hold: bool,
+    /// The state received this cycle was refused (`FLAG_STATE_REFUSED`).
+    refused_this_cycle: bool,
+    /// The latest refusal, for the log outside the loop; `bad_note_new`: not yet taken.
+    bad_note: BadStateNote,
+    bad_note_new: bool,
+    /// Trajectories under a controller that does not track them run on the tracking one.
+    tracking_switch: TrackingSwitch,
     have_plant: bool,
     consecutive_missing: u32,
     faults: Faults,
@@ -94,8 +109,14 @@ impl<const N: usize> ControlLoop<N> {
             names[i] = to_wire_name(name);
         }
         let mut motion = Motion::holding(setup.model.clone(), JVec::zeros());
-        let initial = armd_core::wire::from_wire_name(&names[setup.initial_controller.min(31)]);
-        motion.set_task_references(!matches!(initial, "hold" | "joint"));
+        motion.set_task_references(
+            setup
+                .controllers
+                .get(setup.initial_controller)
+                .is_some_and(|c| c.takes_task_references()),
+        );
+        let screen = StateScreen::new(setup.model.limits(), setup.period);
+        let tracking_switch = TrackingSwitch::new(setup.controllers.tracking());
         Self {
             model: setup.model,
             controllers: setup.controllers,
@@ -109,6 +130,13 @@ impl<const N: usize> ControlLoop<N> {
             plant_lost_after: setup.plant_lost_after,
             record_poses: setup.record_poses,
             last: JointState::zeroed(N),
+            screen,
+            mixed_drain: None,
+            bad_state_hold: false,
+            refused_this_cycle: false,
+            bad_note: BadStateNote::default(),
+            bad_note_new: false,
+            tracking_switch,
             have_plant: false,
             consecutive_missing: 0,
             faults: Faults::default(),
@@ -162,6 +190,24 @@ impl<const N: usize> ControlLoop<N> {
     pub fn stats_mut(&mut self) -> &mut TimingStats {
         &mut self.stats
     }
+    /// The latest refused joint state, once per refusal (the runner hands it to the log).
+    pub fn take_bad_state_note(&mut self) -> Option<BadStateNote> {
+        std::mem::take(&mut self.bad_note_new).then_some(self.bad_note)
+    }
+    /// The drain of this cycle held samples of two plant sessions, `a` and `b` (call before
+    /// [`ControlLoop::cycle`]). When one of them is the followed session, a second plant is
+    /// proven and this cycle's state is refused.
+    pub fn note_mixed_drain(&mut self, a: u64, b: u64) {
+        if !self.have_plant || self.faults.contains(Fault::PlantLost) {
+            return;
+        }
+        let followed = self.last.session;
+        if a == followed {
+            self.mixed_drain = Some(b);
+        } else if b == followed {
+            self.mixed_drain = Some(a);
+        }
+    }
     pub fn set_fault(&mut self, f: Fault, on: bool) {
         if on {
             self.faults.insert(f)
@@ -209,9 +255,11 @@ impl<const N: usize> ControlLoop<N> {
             c.reset(self.model.as_ref(), &q, &qd);
             self.reset_this_cycle = true;
         }
-        let name = armd_core::wire::from_wire_name(&self.controller_names[index.min(31)]);
-        self.motion
-            .set_task_references(!matches!(name, "hold" | "joint"));
+        let task = self
+            .controllers
+            .get(index)
+            .is_some_and(|c| c.takes_task_references());
+        self.motion.set_task_references(task);
         // Bumpless: the reference restarts at the measured state (and blends back into a
         // running trajectory); idle, the new controller holds where the robot is.
         self.motion.reanchor(t, &q, &qd);
@@ -244,6 +292,7 @@ impl<const N: usize> ControlLoop<N> {
                 LoopCommand::Resume => {
                     self.faults.remove(Fault::NonFiniteTorque);
                     self.faults.remove(Fault::BadState);
+                    self.bad_state_hold = false;
                     let q = self.q();
                     let old = self.motion.hold_at(q, TrajectoryState::Cancelled, 0);
                     self.give_back(old);
@@ -253,9 +302,39 @@ impl<const N: usize> ControlLoop<N> {
                         self.reset_this_cycle = true;
                     }
                 }
-                LoopCommand::SwitchController(i) => self.switch_controller(i, t),
+                LoopCommand::SwitchController(i) => {
+                    // The user's choice stands for a trajectory the loop switched for.
+                    self.tracking_switch.manual_switch();
+                    self.switch_controller(i, t)
+                }
                 LoopCommand::ConfigureExecutor(config) => self.motion.configure(config),
             }
+        }
+    }
+
+    /// A received state was refused: raise `bad_state`, note why (for the log outside the
+    /// loop) and, controlling a plant, hold at the last good state: the trajectory is aborted
+    /// (reason `fault`) and the active controller holds the last good position until Resume.
+    /// The cycle itself runs as a stale one (the previous torque, computed on the last good
+    /// state, is sent again).
+    fn refuse_state(&mut self, s: &JointState, reason: BadStateReason) {
+        self.faults.insert(Fault::BadState);
+        self.refused_this_cycle = true;
+        self.bad_note = BadStateNote {
+            count: self.bad_note.count + 1,
+            cycle: self.cycle,
+            seq: s.seq,
+            reason,
+            holding: self.have_plant,
+        };
+        self.bad_note_new = true;
+        if self.have_plant && !self.bad_state_hold {
+            self.bad_state_hold = true;
+            let q = self.q();
+            let old = self
+                .motion
+                .hold_at(q, TrajectoryState::Aborted, abort_reason::FAULT);
+            self.give_back(old);
         }
     }
 
@@ -276,28 +355,35 @@ impl<const N: usize> ControlLoop<N> {
         fresh: Option<&JointState>,
         timing: CycleTiming,
     ) -> Option<&TorqueCommand> {
-        // 1. Bookkeeping of the plant sample.
+        // 1. Bookkeeping of the plant sample: only a good state is controlled on
+        //    (state_screen); a refused one raises bad_state and the cycle runs as stale.
         let mut got_state = false;
         self.reset_this_cycle = false;
+        self.refused_this_cycle = false;
         if let Some(s) = fresh {
-            match s.validate(N) {
-                Err(_) => {
-                    self.faults.insert(Fault::BadState);
-                }
-                Ok(())
-                    if self.have_plant
-                        && s.seq == self.last.seq
-                        && !self.faults.contains(Fault::PlantLost) =>
-                {
-                    self.stats.duplicate_samples += 1;
-                }
-                Ok(()) => {
+            let adopting = !self.have_plant || self.faults.contains(Fault::PlantLost);
+            let verdict = match self.mixed_drain.take() {
+                Some(other) if !adopting => Verdict::Bad(BadStateReason::TwoSources {
+                    followed: self.last.session,
+                    other,
+                }),
+                _ => self.screen.judge(s, &self.last, adopting, timing.t_ns),
+            };
+            match verdict {
+                Verdict::Bad(reason) => self.refuse_state(s, reason),
+                Verdict::Duplicate => self.stats.duplicate_samples += 1,
+                // Not used; counts as missing. The followed plant publishing again proves a
+                // second plant; the followed plant staying silent makes it lost, and this
+                // session is then adopted (a restarted plant).
+                Verdict::Foreign => {}
+                Verdict::Good | Verdict::Adopt => {
                     let first = !self.have_plant;
                     let returning = self.faults.contains(Fault::PlantLost);
                     self.last = *s;
                     self.have_plant = true;
                     self.consecutive_missing = 0;
                     self.last_state_cycle = self.cycle;
+                    self.screen.accepted(timing.t_ns);
                     got_state = true;
                     if first || returning {
                         if returning {
@@ -333,8 +419,22 @@ impl<const N: usize> ControlLoop<N> {
             }
         }
 
-        // 2. Commands from the control server.
+        // 2. Commands from the control server; a trajectory that starts or ends under a
+        //    controller that does not track trajectories switches to / from the tracking one.
         self.apply_commands(t);
+        if got_state {
+            let active_tracks = self
+                .controllers
+                .get(self.active)
+                .is_some_and(|c| c.tracks_trajectories());
+            let executing = self.motion.active_id();
+            if let Some(to) = self
+                .tracking_switch
+                .decide(executing, self.active, active_tracks)
+            {
+                self.switch_controller(to, t);
+            }
+        }
 
         // 3. Control, or repeat the previous torque on stale data: a controller stepped twice
         //    on the same sample would integrate or difference garbage.
@@ -368,13 +468,12 @@ impl<const N: usize> ControlLoop<N> {
             if report.non_finite {
                 // Fault hold: the hold controller at the measured position, this very cycle.
                 self.faults.insert(Fault::NonFiniteTorque);
-                let old = self.motion.hold_at(
-                    q,
-                    TrajectoryState::Aborted,
-                    abort_reason::NONFINITE_TORQUE,
-                );
+                let old = self
+                    .motion
+                    .hold_at(q, TrajectoryState::Aborted, abort_reason::FAULT);
                 self.give_back(old);
                 self.active = self.hold_controller;
+                self.tracking_switch.forced_hold();
                 let model = self.model.as_ref();
                 if let Some(c) = self.controllers.get_mut(self.active) {
                     c.reset(model, &q, &qd);
@@ -411,9 +510,15 @@ impl<const N: usize> ControlLoop<N> {
         if self.reset_this_cycle {
             record_flags |= CycleRecord::FLAG_CONTROLLER_RESET;
         }
-        if self.faults.contains(Fault::PlantLost) || self.faults.contains(Fault::NonFiniteTorque) {
+        if self.faults.contains(Fault::PlantLost)
+            || self.faults.contains(Fault::NonFiniteTorque)
+            || self.bad_state_hold
+        {
             flags |= TorqueCommand::FLAG_FAULT_HOLD;
             record_flags |= CycleRecord::FLAG_FAULT_HOLD;
+        }
+        if self.refused_this_cycle {
+            record_flags |= CycleRecord::FLAG_STATE_REFUSED;
         }
         if timing.missed_deadlines > 0 {
             record_flags |= CycleRecord::FLAG_DEADLINE_MISS;
@@ -542,6 +647,7 @@ impl<const N: usize> ControlLoop<N> {
             DaemonState::WaitingForPlant
         } else if self.faults.contains(Fault::PlantLost)
             || self.faults.contains(Fault::NonFiniteTorque)
+            || self.bad_state_hold
         {
             DaemonState::FaultHold
         } else {

@@ -41,5 +41,6 @@ pub fn build_table<const N: usize>(cfg: &ControllersConfig) -> Result<Controller
         .validate()
         .map_err(|e| anyhow!("config: [controllers.hybrid]: {e}"))?;
     armd_core::control::tan2004::register(&mut table, &hybrid);
+    crate::tracking_switch::select_tracking_controller(&mut table, &cfg.tracking)?;
     Ok(table)
 }

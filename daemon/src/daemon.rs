@@ -188,7 +188,9 @@ pub fn run_robot<const N: usize>(
     let mut kept_ends = start_control_server(ctx, recorder.as_ref().map(|r| r.handle()))?;
 
     tracing::info!(instance = %cfg.instance, mode = ?cfg.mode, controller = %cfg.controller, "armd started");
+    let mut bad_state_log = crate::state_screen::BadStateLog::new(&cfg.robot, N);
     while !loop_thread.is_finished() {
+        bad_state_log.poll(&shared.bad_state.read());
         if armd_plant::signals::terminate_requested() && !shared.stop.load(Ordering::Relaxed) {
             tracing::info!("termination requested: holding and stopping");
             shared.stop.store(true, Ordering::Relaxed);

@@ -25,7 +25,9 @@ pub mod rt;
 pub mod runner;
 pub mod seqlock;
 pub mod shared;
+pub mod state_screen;
 pub mod status_thread;
+pub mod tracking_switch;
 
 pub use cli::DaemonArgs;
 pub use config::DaemonConfig;

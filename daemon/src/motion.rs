@@ -20,8 +20,9 @@ use armd_core::wire::{TrajectoryProgress, TrajectoryState};
 pub mod abort_reason {
     /// The plant stopped answering.
     pub const PLANT_LOST: u8 = 1;
-    /// The controller produced a non-finite torque.
-    pub const NONFINITE_TORQUE: u8 = 2;
+    /// A fault hold: the controller produced a non-finite torque (`nonfinite_torque`), or the
+    /// loop refused the plant's joint states (`bad_state`). Status names it `fault`.
+    pub const FAULT: u8 = 2;
     /// The daemon is shutting down.
     pub const SHUTDOWN: u8 = 3;
 }
@@ -70,6 +71,11 @@ impl<const N: usize> Motion<N> {
 
     pub fn executing(&self) -> bool {
         self.exec.active_id().is_some()
+    }
+
+    /// The id of the executing trajectory, if any.
+    pub fn active_id(&self) -> Option<u64> {
+        self.exec.active_id()
     }
 
     pub fn trajectory_id(&self) -> u64 {

@@ -5,11 +5,16 @@
 use std::time::Duration;
 
 use anyhow::{Context, Result};
-use armd_core::wire::{self, JointState, ServiceKind, TorqueCommand};
-use armd_plant::link::{open_command_service, open_event, open_state_service, protocol_verifier};
+use armd_core::wire::{JointState, ServiceKind, TorqueCommand};
+use armd_plant::link::{
+    link_verifier, open_command_service, open_event, open_state_service, LinkError,
+};
+/// The live-node check lives with the plant link (the plant refuses a second plant the same
+/// way); re-exported for the daemon's start-up.
+pub use armd_plant::link::{live_node_pid, service_name, LinkRobot};
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
-use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::publisher::{Publisher, PublisherCreateError};
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 
@@ -19,6 +24,9 @@ pub struct Drain {
     pub newest: Option<JointState>,
     /// Samples received (more than one: the plant ran ahead and older ones were skipped).
     pub count: u32,
+    /// The session of a sample of this drain that came from another plant session than
+    /// `newest`: two plants publish on the instance (`ControlLoop::note_mixed_drain`).
+    pub other_session: Option<u64>,
 }
 
 pub struct DaemonLink {
@@ -39,61 +47,47 @@ pub fn node(name: &str) -> Result<Node<ipc::Service>> {
         .context("creating the iceoryx2 node")
 }
 
-pub fn service_name(instance: &str, kind: ServiceKind) -> Result<ServiceName> {
-    let name = wire::service_name(instance, kind);
-    ServiceName::new(&name).map_err(|e| anyhow::anyhow!("service name {name:?}: {e:?}"))
-}
-
-/// The pid of a live process holding an iceoryx2 node named `name`, if any.
-pub fn live_node_pid(name: &str) -> Option<u32> {
-    use iceoryx2::node::NodeView;
-    let mut found = None;
-    let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
-        if let NodeState::Alive(view) = &state {
-            if let Some(d) = view.details() {
-                if d.name().as_str() == name && d.process_id().value() as u32 != std::process::id()
-                {
-                    found = Some(d.process_id().value() as u32);
-                    return CallbackProgression::Stop;
-                }
-            }
-        }
-        CallbackProgression::Continue
-    });
-    found
-}
-
 /// Fast mode spins this long for the plant's answer before blocking on its event.
 const FAST_SPIN_NS: u64 = 200_000;
 
 impl DaemonLink {
-    pub fn open(instance: &str) -> Result<Self> {
+    /// Open the daemon's ends of instance `robot.instance` for robot `robot.name`.
+    pub fn open(robot: &LinkRobot) -> Result<Self> {
+        let instance = robot.instance;
         let name = format!("armd-{instance}-loop");
         // Two daemons commanding one robot would fight: refuse to be the second.
         if let Some(pid) = live_node_pid(&name) {
             anyhow::bail!("another armd is already running as instance {instance:?} (pid {pid})");
         }
         let node = node(&name)?;
-        let verifier = protocol_verifier()?;
+        let verifier = link_verifier(robot)?;
         let state_name = service_name(instance, ServiceKind::State)?;
         let command_name = service_name(instance, ServiceKind::Command)?;
-        let state = open_state_service(&node, &state_name, &verifier)?;
+        let state = open_state_service(&node, &state_name, &verifier, robot)?;
         let state_sub = state
             .subscriber_builder()
             .create()
             .context("creating the state subscriber")?;
-        let state_event = open_event(&node, &state_name, &verifier)?;
+        let state_event = open_event(&node, &state_name, &verifier, robot)?;
         let state_listener = state_event
             .listener_builder()
             .create()
             .context("creating the state listener")?;
-        let command = open_command_service(&node, &command_name, &verifier)?;
+        let command = open_command_service(&node, &command_name, &verifier, robot)?;
         let command_pub = command
             .publisher_builder()
             .backpressure_strategy(BackpressureStrategy::DiscardData)
             .create()
-            .context("creating the command publisher")?;
-        let command_event = open_event(&node, &command_name, &verifier)?;
+            .map_err(|e| match e {
+                PublisherCreateError::ExceedsMaxSupportedPublishers => {
+                    anyhow::Error::new(LinkError::CommandPublisherTaken {
+                        instance: instance.into(),
+                        service: command_name.to_string(),
+                    })
+                }
+                e => anyhow::anyhow!("creating the command publisher: {e}"),
+            })?;
+        let command_event = open_event(&node, &command_name, &verifier, robot)?;
         let command_notifier = command_event
             .notifier_builder()
             .create()
@@ -117,7 +111,11 @@ impl DaemonLink {
         let _ = self.state_listener.try_wait(|_| {});
         let mut d = Drain::default();
         while let Ok(Some(sample)) = self.state_sub.receive() {
-            d.newest = Some(*sample.payload());
+            let s = *sample.payload();
+            if let Some(n) = d.newest.filter(|n| n.session != s.session) {
+                d.other_session = Some(n.session);
+            }
+            d.newest = Some(s);
             d.count += 1;
         }
         d
@@ -138,7 +136,13 @@ impl DaemonLink {
         loop {
             let d = self.drain();
             if d.count > 0 {
+                if let (Some(a), Some(b)) = (total.newest, d.newest) {
+                    if a.session != b.session {
+                        total.other_session = Some(a.session);
+                    }
+                }
                 total.count += d.count;
+                total.other_session = d.other_session.or(total.other_session);
                 total.newest = d.newest;
                 let answered = match (seq, d.newest) {
                     (None, Some(_)) => true,
@@ -156,6 +160,7 @@ impl DaemonLink {
                 return Drain {
                     newest: None,
                     count: total.count,
+                    other_session: total.other_session,
                 };
             }
             if now - start < FAST_SPIN_NS {

@@ -22,7 +22,7 @@ use armd_plant::clock::{monotonic_ns, sleep_until};
 use crate::commands::LoopEnds;
 use crate::config::LoopMode;
 use crate::control_loop::{ControlLoop, CycleTiming, LoopSetup};
-use crate::plant_link::DaemonLink;
+use crate::plant_link::{DaemonLink, Drain, LinkRobot};
 use crate::rt;
 use crate::shared::Shared;
 
@@ -116,15 +116,13 @@ struct Cycle<'a, const N: usize> {
 
 impl<const N: usize> Cycle<'_, N> {
     /// One cycle after the wake-up at `wake_ns`: control, publish, record, share.
-    fn run(
-        &mut self,
-        fresh: Option<&JointState>,
-        received: u32,
-        timing: CycleTiming,
-        wake_ns: u64,
-    ) {
-        if received > 1 {
-            self.ctl.stats_mut().skipped_samples += (received - 1) as u64;
+    fn run(&mut self, drain: &Drain, timing: CycleTiming, wake_ns: u64) {
+        let fresh = drain.newest.as_ref();
+        if drain.count > 1 {
+            self.ctl.stats_mut().skipped_samples += (drain.count - 1) as u64;
+        }
+        if let (Some(other), Some(s)) = (drain.other_session, fresh) {
+            self.ctl.note_mixed_drain(other, s.session);
         }
         if let Some(s) = fresh {
             self.digest.state(s);
@@ -157,6 +155,9 @@ impl<const N: usize> Cycle<'_, N> {
             if !self.shared.ready.load(Ordering::Relaxed) {
                 self.shared.ready.store(true, Ordering::Release);
             }
+        }
+        if let Some(note) = self.ctl.take_bad_state_note() {
+            self.shared.bad_state.write(&note);
         }
         self.ctl.fill_status(&mut self.status);
         self.shared.status.write(&self.status);
@@ -200,7 +201,13 @@ pub fn run_loop<const N: usize>(mut setup: RunnerSetup<N>) -> Result<LoopSummary
             );
         }
     }
-    let link = DaemonLink::open(&setup.instance)?;
+    let robot_name = setup.loop_setup.model.name();
+    let link = DaemonLink::open(&LinkRobot {
+        instance: &setup.instance,
+        name: robot_name,
+        dof: N,
+        this: "this armd controls",
+    })?;
     setup.loop_setup.rt_active = rt_active;
     let mut ctl = ControlLoop::new(setup.loop_setup, setup.commands.take());
     if !rt_active && setup.mode == LoopMode::Realtime {
@@ -247,7 +254,7 @@ pub fn run_loop<const N: usize>(mut setup: RunnerSetup<N>) -> Result<LoopSummary
                     wake_latency_ns: wake.saturating_sub(next),
                     missed_deadlines: missed,
                 };
-                c.run(d.newest.as_ref(), d.count, timing, wake);
+                c.run(&d, timing, wake);
                 if stopping {
                     break;
                 }
@@ -287,7 +294,7 @@ pub fn run_loop<const N: usize>(mut setup: RunnerSetup<N>) -> Result<LoopSummary
                     missed_deadlines: 0,
                 };
                 loop_t_ns = sim_t;
-                c.run(d.newest.as_ref(), d.count, timing, wake);
+                c.run(&d, timing, wake);
                 if c.ctl.have_plant() {
                     expected = Some(c.ctl.last_command().seq);
                     if had_plant || d.newest.is_some() {

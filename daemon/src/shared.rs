@@ -10,6 +10,7 @@ use armd_core::wire::Status;
 
 use crate::histogram::Histogram;
 use crate::seqlock::SeqLock;
+use crate::state_screen::BadStateNote;
 
 pub struct Shared {
     /// The loop's latest status (timing percentiles are filled in by the status thread).
@@ -31,6 +32,8 @@ pub struct Shared {
     pub loop_done: AtomicBool,
     /// Cycle records the loop dropped because the recorder ring was full.
     pub recorder_drops: Arc<AtomicU64>,
+    /// The latest joint state the loop refused (`bad_state`), for the log outside the loop.
+    pub bad_state: SeqLock<BadStateNote>,
 }
 
 impl Shared {
@@ -46,6 +49,7 @@ impl Shared {
             stop: AtomicBool::new(false),
             loop_done: AtomicBool::new(false),
             recorder_drops: Arc::new(AtomicU64::new(0)),
+            bad_state: SeqLock::new(BadStateNote::default()),
         }
     }
 

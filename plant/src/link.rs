@@ -1,29 +1,121 @@
 //! The plant's iceoryx2 ports: publish `JointState` (+ wake the daemon), receive
-//! `TorqueCommand` (+ be woken by the daemon).
+//! `TorqueCommand` (+ be woken by the daemon). Also what both ends of the plant link share:
+//! the service settings, the attributes naming the robot, and the one-process-per-role check
+//! (`live_node_pid`), used by the daemon as well.
 
 use std::time::Duration;
 
 use anyhow::{Context, Result};
 use armd_core::wire::{
-    self, JointState, ServiceKind, TorqueCommand, PROTOCOL_ATTRIBUTE_KEY, PROTOCOL_VERSION,
+    self, JointState, ServiceKind, TorqueCommand, DOF_ATTRIBUTE_KEY, PROTOCOL_ATTRIBUTE_KEY,
+    PROTOCOL_VERSION, ROBOT_ATTRIBUTE_KEY,
 };
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
-use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::publisher::{Publisher, PublisherCreateError};
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
-use iceoryx2::service::attribute::{AttributeKey, AttributeValue, AttributeVerifier};
+use iceoryx2::service::attribute::{AttributeKey, AttributeSet, AttributeValue, AttributeVerifier};
+
+/// Why the plant link could not be set up, in words a user can act on.
+#[derive(Debug, thiserror::Error)]
+pub enum LinkError {
+    #[error("another armd-plant is already running as instance {instance:?} (pid {pid})")]
+    AnotherPlant { instance: String, pid: u32 },
+    #[error(
+        "instance {instance:?} already has a plant publishing joint states on {service} \
+         (the state service admits one publisher): another armd-plant is running"
+    )]
+    StatePublisherTaken { instance: String, service: String },
+    #[error(
+        "instance {instance:?} already has a daemon publishing torque commands on {service} \
+         (the command service admits one publisher): another armd is running"
+    )]
+    CommandPublisherTaken { instance: String, service: String },
+    #[error(
+        "instance {instance:?} is running robot {theirs:?} ({their_dof} joints) but {this} \
+         {ours:?} ({our_dof} joints): start armd and armd-plant with the same --robot"
+    )]
+    RobotMismatch {
+        instance: String,
+        theirs: String,
+        their_dof: String,
+        /// "this armd controls" / "this armd-plant simulates".
+        this: &'static str,
+        ours: String,
+        our_dof: usize,
+    },
+    #[error(
+        "instance {instance:?} speaks armd protocol version {theirs}, this build speaks \
+         {PROTOCOL_VERSION}: run armd and armd-plant from the same build"
+    )]
+    ProtocolMismatch { instance: String, theirs: String },
+}
+
+/// The robot one end of the plant link works with. The state and command services (and their
+/// events) carry its name and joint count as attributes, so that a daemon and a plant for
+/// different robots cannot connect: whichever comes second fails to open the services, with
+/// [`LinkError::RobotMismatch`] naming both robots.
+#[derive(Clone, Copy, Debug)]
+pub struct LinkRobot<'a> {
+    pub instance: &'a str,
+    pub name: &'a str,
+    pub dof: usize,
+    /// How the error names this side: "this armd controls" / "this armd-plant simulates".
+    pub this: &'static str,
+}
+
+fn key(k: &str) -> Result<AttributeKey> {
+    AttributeKey::try_from(k).map_err(|e| anyhow::anyhow!("attribute key {k:?}: {e:?}"))
+}
+
+fn value(v: &str) -> Result<AttributeValue> {
+    AttributeValue::try_from(v).map_err(|e| anyhow::anyhow!("attribute value {v:?}: {e:?}"))
+}
 
 /// The attribute requirement every armd service is created and opened with.
 pub fn protocol_verifier() -> Result<AttributeVerifier> {
-    let key = AttributeKey::try_from(PROTOCOL_ATTRIBUTE_KEY)
-        .map_err(|e| anyhow::anyhow!("attribute key: {e:?}"))?;
     let version = PROTOCOL_VERSION.to_string();
-    let value = AttributeValue::try_from(version.as_str())
-        .map_err(|e| anyhow::anyhow!("attribute value: {e:?}"))?;
     AttributeVerifier::new()
-        .require(&key, &value)
+        .require(&key(PROTOCOL_ATTRIBUTE_KEY)?, &value(&version)?)
         .map_err(|e| anyhow::anyhow!("attribute: {e:?}"))
+}
+
+/// The requirement of the plant-link services: the protocol, the robot's name and joint count.
+pub fn link_verifier(robot: &LinkRobot) -> Result<AttributeVerifier> {
+    let dof = robot.dof.to_string();
+    let attribute = |e| anyhow::anyhow!("attribute: {e:?}");
+    protocol_verifier()?
+        .require(&key(ROBOT_ATTRIBUTE_KEY)?, &value(robot.name)?)
+        .map_err(attribute)?
+        .require(&key(DOF_ATTRIBUTE_KEY)?, &value(&dof)?)
+        .map_err(attribute)
+}
+
+/// The pid of a live process (other than this one) holding an iceoryx2 node named `name`.
+/// Two daemons commanding one robot, or two plants publishing its state, would fight: each
+/// refuses to start while its node name is taken.
+pub fn live_node_pid(name: &str) -> Option<u32> {
+    use iceoryx2::node::NodeView;
+    let mut found = None;
+    let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
+        if let NodeState::Alive(view) = &state {
+            if let Some(d) = view.details() {
+                if d.name().as_str() == name && d.process_id().value() as u32 != std::process::id()
+                {
+                    found = Some(d.process_id().value() as u32);
+                    return CallbackProgression::Stop;
+                }
+            }
+        }
+        CallbackProgression::Continue
+    });
+    found
+}
+
+/// Name of the plant's iceoryx2 node on `instance` (one live plant per instance).
+pub fn plant_node_name(instance: &str) -> String {
+    format!("armd-plant-{instance}")
 }
 
 pub struct PlantLink {
@@ -36,37 +128,57 @@ pub struct PlantLink {
 }
 
 impl PlantLink {
-    pub fn open(instance: &str) -> Result<Self> {
-        let node_name = NodeName::new(&format!("armd-plant-{instance}"))
-            .map_err(|e| anyhow::anyhow!("node name: {e:?}"))?;
+    /// Open the plant's ends of instance `robot.instance`. Refuses when another plant of the
+    /// instance is alive (its node name is taken) and, should two plants start at the same
+    /// moment, when the state service already has its one publisher.
+    pub fn open(robot: &LinkRobot) -> Result<Self> {
+        let instance = robot.instance;
+        let name = plant_node_name(instance);
+        if let Some(pid) = live_node_pid(&name) {
+            return Err(LinkError::AnotherPlant {
+                instance: instance.into(),
+                pid,
+            }
+            .into());
+        }
+        let node_name =
+            NodeName::new(&name).map_err(|e| anyhow::anyhow!("node name {name:?}: {e:?}"))?;
         // Our own SIGTERM/SIGINT handling (crate::signals) decides when to stop.
         let node = NodeBuilder::new()
             .name(&node_name)
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<ipc::Service>()
             .context("creating the iceoryx2 node")?;
-        let verifier = protocol_verifier()?;
+        let verifier = link_verifier(robot)?;
         let state_name = service_name(instance, ServiceKind::State)?;
         let command_name = service_name(instance, ServiceKind::Command)?;
 
-        let state = open_state_service(&node, &state_name, &verifier)?;
+        let state = open_state_service(&node, &state_name, &verifier, robot)?;
         let state_pub = state
             .publisher_builder()
             .backpressure_strategy(BackpressureStrategy::DiscardData)
             .create()
-            .context("creating the state publisher")?;
-        let state_event = open_event(&node, &state_name, &verifier)?;
+            .map_err(|e| match e {
+                PublisherCreateError::ExceedsMaxSupportedPublishers => {
+                    anyhow::Error::new(LinkError::StatePublisherTaken {
+                        instance: instance.into(),
+                        service: state_name.to_string(),
+                    })
+                }
+                e => anyhow::anyhow!("creating the state publisher: {e}"),
+            })?;
+        let state_event = open_event(&node, &state_name, &verifier, robot)?;
         let state_notifier = state_event
             .notifier_builder()
             .create()
             .context("creating the state notifier")?;
 
-        let command = open_command_service(&node, &command_name, &verifier)?;
+        let command = open_command_service(&node, &command_name, &verifier, robot)?;
         let command_sub = command
             .subscriber_builder()
             .create()
             .context("creating the command subscriber")?;
-        let command_event = open_event(&node, &command_name, &verifier)?;
+        let command_event = open_event(&node, &command_name, &verifier, robot)?;
         let command_listener = command_event
             .listener_builder()
             .create()
@@ -134,17 +246,63 @@ impl PlantLink {
     }
 }
 
-fn service_name(instance: &str, kind: ServiceKind) -> Result<ServiceName> {
+/// `armd/<instance>/<kind>` as an iceoryx2 service name.
+pub fn service_name(instance: &str, kind: ServiceKind) -> Result<ServiceName> {
     let name = wire::service_name(instance, kind);
     ServiceName::new(&name).map_err(|e| anyhow::anyhow!("service name {name:?}: {e:?}"))
 }
 
-/// Settings of the state service. Plant and daemon open it with identical settings (whoever
-/// comes first creates it); see docs/runtime.md.
+fn attribute(set: &AttributeSet, k: &str) -> Option<String> {
+    let k = AttributeKey::try_from(k).ok()?;
+    set.key_value(&k, 0).map(|v| v.to_string())
+}
+
+/// After a failed open of a plant-link service: when the service exists with another
+/// protocol, robot or joint count, the error that says so (None: something else went wrong).
+fn diagnose(name: &ServiceName, pattern: MessagingPattern, robot: &LinkRobot) -> Option<LinkError> {
+    let details = ipc::Service::details(name, Config::global_config(), pattern).ok()??;
+    let set = details.static_details.attributes();
+    let protocol = attribute(set, PROTOCOL_ATTRIBUTE_KEY).unwrap_or_else(|| "?".into());
+    if protocol != PROTOCOL_VERSION.to_string() {
+        return Some(LinkError::ProtocolMismatch {
+            instance: robot.instance.into(),
+            theirs: protocol,
+        });
+    }
+    let theirs = attribute(set, ROBOT_ATTRIBUTE_KEY).unwrap_or_else(|| "?".into());
+    let their_dof = attribute(set, DOF_ATTRIBUTE_KEY).unwrap_or_else(|| "?".into());
+    if theirs != robot.name || their_dof != robot.dof.to_string() {
+        return Some(LinkError::RobotMismatch {
+            instance: robot.instance.into(),
+            theirs,
+            their_dof,
+            this: robot.this,
+            ours: robot.name.into(),
+            our_dof: robot.dof,
+        });
+    }
+    None
+}
+
+fn open_error<E: std::fmt::Debug>(
+    e: E,
+    name: &ServiceName,
+    pattern: MessagingPattern,
+    robot: &LinkRobot,
+) -> anyhow::Error {
+    match diagnose(name, pattern, robot) {
+        Some(clear) => clear.into(),
+        None => anyhow::anyhow!("opening service {name}: {e:?}"),
+    }
+}
+
+/// The state service. Plant and daemon open it with identical settings (whoever comes first
+/// creates it, with the attributes of `verifier`); see docs/runtime.md.
 pub fn open_state_service(
     node: &Node<ipc::Service>,
     name: &ServiceName,
     verifier: &AttributeVerifier,
+    robot: &LinkRobot,
 ) -> Result<
     iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, JointState, ()>,
 > {
@@ -156,15 +314,15 @@ pub fn open_state_service(
         .history_size(0)
         .enable_safe_overflow(true)
         .open_or_create_with_attributes(verifier)
-        .with_context(|| {
-            format!("opening service {name} (another armd protocol version or robot running?)")
-        })
+        .map_err(|e| open_error(e, name, MessagingPattern::PublishSubscribe, robot))
 }
 
+/// The command service (same settings on both sides).
 pub fn open_command_service(
     node: &Node<ipc::Service>,
     name: &ServiceName,
     verifier: &AttributeVerifier,
+    robot: &LinkRobot,
 ) -> Result<
     iceoryx2::service::port_factory::publish_subscribe::PortFactory<
         ipc::Service,
@@ -180,18 +338,20 @@ pub fn open_command_service(
         .history_size(0)
         .enable_safe_overflow(true)
         .open_or_create_with_attributes(verifier)
-        .with_context(|| format!("opening service {name} (another armd protocol version running?)"))
+        .map_err(|e| open_error(e, name, MessagingPattern::PublishSubscribe, robot))
 }
 
+/// The event service of the same name as a plant-link pub/sub service.
 pub fn open_event(
     node: &Node<ipc::Service>,
     name: &ServiceName,
     verifier: &AttributeVerifier,
+    robot: &LinkRobot,
 ) -> Result<iceoryx2::service::port_factory::event::PortFactory<ipc::Service>> {
     node.service_builder(name)
         .event()
         .max_notifiers(wire::services::EVENT_MAX_PORTS)
         .max_listeners(wire::services::EVENT_MAX_PORTS)
         .open_or_create_with_attributes(verifier)
-        .with_context(|| format!("opening event service {name}"))
+        .map_err(|e| open_error(e, name, MessagingPattern::Event, robot))
 }

@@ -4,11 +4,11 @@ use std::time::Duration;
 
 use anyhow::{bail, Result};
 use armd_core::model::{JVec, RobotModel};
-use armd_core::wire::JointState;
+use armd_core::wire::{JointState, TorqueCommand, WireError};
 
 use crate::clock::{monotonic_ns, sleep_until};
 use crate::config::{PlantConfig, PlantMode};
-use crate::link::PlantLink;
+use crate::link::{LinkRobot, PlantLink};
 use crate::signals::terminate_requested;
 use crate::sim_plant::{IdleOutcome, SimPlant};
 
@@ -31,7 +31,8 @@ pub fn initial_pose<const N: usize>(
     let q = JVec::<N>::from_column_slice(q0);
     let l = model.limits();
     for i in 0..N {
-        if !q[i].is_finite() || q[i] < l.q_min[i] || q[i] > l.q_max[i] {
+        // Written so that NaN (and a NaN limit) fails the check.
+        if !(q[i].is_finite() && q[i] >= l.q_min[i] && q[i] <= l.q_max[i]) {
             bail!(
                 "q0: joint {}: {:.3} rad outside the limits [{:.3}, {:.3}]",
                 i + 1,
@@ -75,9 +76,58 @@ impl Publication {
     }
 }
 
+/// Logs refused commands without flooding the log at 1 kHz: the first refusal of a run of
+/// refusals is logged with its reason, then one summary line per second while they go on,
+/// and one when commands are accepted again.
+#[derive(Default)]
+struct Refusals {
+    count: u64,
+    since_log: u64,
+    last_log_ns: u64,
+}
+
+impl Refusals {
+    const SUMMARY_NS: u64 = 1_000_000_000;
+
+    fn refused(&mut self, cmd: &TorqueCommand, e: &WireError) {
+        self.count += 1;
+        self.since_log += 1;
+        let now = monotonic_ns();
+        if self.count == 1 {
+            tracing::warn!(
+                "refused command {}: {e} (further refusals are summarised)",
+                cmd.seq
+            );
+            self.since_log = 0;
+            self.last_log_ns = now;
+        } else if now - self.last_log_ns >= Self::SUMMARY_NS {
+            tracing::warn!(
+                "refused {} more commands in the last {:.1} s, the latest (seq {}): {e}",
+                self.since_log,
+                (now - self.last_log_ns) as f64 * 1e-9,
+                cmd.seq
+            );
+            self.since_log = 0;
+            self.last_log_ns = now;
+        }
+    }
+
+    fn accepted(&mut self) {
+        if self.count > 0 {
+            tracing::info!("commands accepted again after {} refused", self.count);
+            *self = Refusals::default();
+        }
+    }
+}
+
 /// Run the plant until SIGTERM/SIGINT or `faults.exit_after`.
 pub fn run<const N: usize>(mut plant: SimPlant<N>, cfg: &PlantConfig) -> Result<()> {
-    let link = PlantLink::open(&cfg.instance)?;
+    let link = PlantLink::open(&LinkRobot {
+        instance: &cfg.instance,
+        name: plant.model().name(),
+        dof: N,
+        this: "this armd-plant simulates",
+    })?;
     // systemd: ready once the services are open; the watchdog is petted from this loop, so a
     // stuck plant stops petting.
     let notifier = crate::notify::Notifier::from_env();
@@ -94,6 +144,7 @@ pub fn run<const N: usize>(mut plant: SimPlant<N>, cfg: &PlantConfig) -> Result<
         stopped_logged: false,
     };
     let freerun = cfg.mode == PlantMode::Freerun;
+    let mut refusals = Refusals::default();
     tracing::info!(robot = plant.model().name(), instance = %cfg.instance, mode = ?cfg.mode, "plant running");
     // Periods counted on the plant's own clock while no command arrives; also the free-run
     // clock. Absolute deadlines, re-armed after every command in stepped mode.
@@ -131,8 +182,11 @@ pub fn run<const N: usize>(mut plant: SimPlant<N>, cfg: &PlantConfig) -> Result<
             match link.newest_command()? {
                 Some(cmd) => {
                     match plant.accept(&cmd) {
-                        Ok(()) => last_command_wall = monotonic_ns(),
-                        Err(e) => tracing::warn!("refused command {}: {e}", cmd.seq),
+                        Ok(()) => {
+                            last_command_wall = monotonic_ns();
+                            refusals.accepted();
+                        }
+                        Err(e) => refusals.refused(&cmd, &e),
                     }
                     plant.advance();
                 }
@@ -160,6 +214,7 @@ pub fn run<const N: usize>(mut plant: SimPlant<N>, cfg: &PlantConfig) -> Result<
                 match plant.accept(&cmd) {
                     Ok(()) => {
                         last_command_wall = monotonic_ns();
+                        refusals.accepted();
                         if was_braking {
                             tracing::info!(seq = cmd.seq, "commands resumed: brake released");
                         }
@@ -168,7 +223,7 @@ pub fn run<const N: usize>(mut plant: SimPlant<N>, cfg: &PlantConfig) -> Result<
                         publication.publish(&link, &plant.sample(false))?;
                         last_published_ns = monotonic_ns();
                     }
-                    Err(e) => tracing::warn!("refused command {}: {e}", cmd.seq),
+                    Err(e) => refusals.refused(&cmd, &e),
                 }
                 next_tick = monotonic_ns() + period_ns;
             }

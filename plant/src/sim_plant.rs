@@ -12,6 +12,34 @@ use crate::config::PlantConfig;
 use crate::environment::PlantEnvironment;
 use crate::noise::Noise;
 
+/// A fresh plant session id (`JointState::session`): 64 random bits from the kernel
+/// (`getrandom`), never 0. Without them (no entropy yet, an old kernel) the pid, the clocks
+/// and a per-process counter are mixed instead: unique enough to tell two plants apart, which
+/// is all the daemon needs.
+pub fn new_session_id() -> u64 {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let mut bytes = [0u8; 8];
+    // SAFETY: getrandom(2) writes at most `bytes.len()` bytes into the buffer.
+    let n = unsafe { libc::getrandom(bytes.as_mut_ptr().cast(), bytes.len(), libc::GRND_NONBLOCK) };
+    let mut id = u64::from_le_bytes(bytes);
+    if n != bytes.len() as isize || id == 0 {
+        let mut x = (std::process::id() as u64) << 32
+            ^ crate::clock::monotonic_ns()
+            ^ std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| d.as_nanos() as u64)
+            ^ COUNTER
+                .fetch_add(1, Ordering::Relaxed)
+                .wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        // splitmix64 finaliser: spreads the bits.
+        x = (x ^ (x >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        x = (x ^ (x >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        id = x ^ (x >> 31);
+    }
+    id.max(1)
+}
+
 /// What happened on a period without a command.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum IdleOutcome {
@@ -41,6 +69,8 @@ pub struct SimPlant<const N: usize> {
     braking: bool,
     last_command_seq: u64,
     seq: u64,
+    /// `JointState::session` of every sample.
+    session: u64,
     noise: Noise,
     noise_seed: u64,
     /// Periods integrated so far.
@@ -85,6 +115,7 @@ impl<const N: usize> SimPlant<N> {
             braking: true,
             last_command_seq: u64::MAX,
             seq: 0,
+            session: new_session_id(),
             noise: Noise::new(f.noise_seed),
             noise_seed: f.noise_seed,
             steps: 0,
@@ -111,6 +142,10 @@ impl<const N: usize> SimPlant<N> {
     }
     pub fn last_command_seq(&self) -> u64 {
         self.last_command_seq
+    }
+    /// The session id every sample carries (`JointState::session`).
+    pub fn session(&self) -> u64 {
+        self.session
     }
 
     /// Take a command as the new held torque. Refused commands leave the torque unchanged.
@@ -167,6 +202,7 @@ impl<const N: usize> SimPlant<N> {
             protocol: PROTOCOL_VERSION,
             dof: N as u32,
             seq: self.seq,
+            session: self.session,
             t_ns: (self.state.t * 1e9).round() as u64,
             command_seq: self.last_command_seq,
             flags: 0,

@@ -51,6 +51,12 @@ impl<const N: usize> Controller<N> for Hold<N> {
         self.anchor = *q;
     }
 
+    /// A PD about the reference: Coulomb friction leaves it short of a goal (0.037 rad on the
+    /// PUMA 560 base joint after a 0.3 rad move, beyond the default goal tolerance).
+    fn tracks_trajectories(&self) -> bool {
+        false
+    }
+
     fn step(&mut self, model: &dyn RobotModel<N>, input: &ControlInput<N>) -> ControlOutput<N> {
         let (q_ref, qd_ref) = match &input.reference {
             Reference::Joint(r) => (r.q, r.qd),

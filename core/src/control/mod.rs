@@ -65,4 +65,16 @@ pub trait Controller<const N: usize>: Send {
     fn reset(&mut self, model: &dyn RobotModel<N>, q: &JVec<N>, qd: &JVec<N>);
     /// One control period.
     fn step(&mut self, model: &dyn RobotModel<N>, input: &ControlInput<N>) -> ControlOutput<N>;
+    /// Whether the controller brings the arm onto a trajectory and its goal within the
+    /// executor's tolerances. A controller that only holds (the `hold` PD, which friction
+    /// leaves short of the goal) says no, and the daemon runs submitted trajectories on its
+    /// configured tracking controller instead (`[controllers] tracking`, docs/runtime.md).
+    fn tracks_trajectories(&self) -> bool {
+        true
+    }
+    /// Whether the controller takes task-space references (task trajectories are then passed
+    /// on as such; otherwise the loop hands it their joint-space companion).
+    fn takes_task_references(&self) -> bool {
+        false
+    }
 }

@@ -14,12 +14,16 @@ pub struct ControllerEntry<const N: usize> {
 /// Every controller the daemon can switch to, built before the loop starts.
 pub struct ControllerTable<const N: usize> {
     entries: Vec<ControllerEntry<N>>,
+    /// The controller that runs submitted trajectories when the active one does not track
+    /// them (`Controller::tracks_trajectories`); None: trajectories run on the active one.
+    tracking: Option<usize>,
 }
 
 impl<const N: usize> Default for ControllerTable<N> {
     fn default() -> Self {
         Self {
             entries: Vec::new(),
+            tracking: None,
         }
     }
 }
@@ -44,6 +48,22 @@ impl<const N: usize> ControllerTable<N> {
 
     pub fn is_empty(&self) -> bool {
         self.entries.is_empty()
+    }
+
+    pub fn get(&self, index: usize) -> Option<&dyn Controller<N>> {
+        self.entries
+            .get(index)
+            .map(|e| e.controller.as_ref() as &dyn Controller<N>)
+    }
+
+    /// Designate the tracking controller (an index of a controller that tracks trajectories).
+    pub fn set_tracking(&mut self, index: Option<usize>) {
+        self.tracking = index;
+    }
+
+    /// The tracking controller, if one is designated.
+    pub fn tracking(&self) -> Option<usize> {
+        self.tracking
     }
 
     pub fn get_mut(&mut self, index: usize) -> Option<&mut dyn Controller<N>> {

@@ -16,6 +16,13 @@ pub struct JointState {
     pub dof: u32,
     /// Sample number since the plant process started (restarts at 0 with a new plant).
     pub seq: u64,
+    /// The publishing plant's session: a random non-zero number drawn once when the plant
+    /// starts (`armd_plant::sim_plant::new_session_id`), carried by every sample it publishes.
+    /// A restarted plant has another session. The daemon follows one session at a time: a
+    /// sample of another session is adopted only after the followed one was declared lost
+    /// (`plant_lost`, a restart); while the followed session still publishes, it means a second
+    /// plant is mixed into the state stream (`bad_state`). 0: unknown (never drawn).
+    pub session: u64,
     /// Plant time of the sample, ns: simulated time for a stepped plant, CLOCK_MONOTONIC for a
     /// free-running one.
     pub t_ns: u64,
@@ -38,7 +45,7 @@ pub struct JointState {
     pub wrench: [f64; 6],
 }
 
-const _: () = assert!(core::mem::size_of::<JointState>() == 280);
+const _: () = assert!(core::mem::size_of::<JointState>() == 288);
 
 impl JointState {
     /// The plant is braking (no command for longer than its timeout, or not yet started).
@@ -56,6 +63,7 @@ impl JointState {
             protocol: PROTOCOL_VERSION,
             dof: dof as u32,
             seq: 0,
+            session: 0,
             t_ns: 0,
             command_seq: u64::MAX,
             flags: 0,

@@ -23,7 +23,9 @@ pub use control::{
 };
 pub use faults::{Fault, Faults};
 pub use joint_state::JointState;
-pub use services::{service_name, ServiceKind, PROTOCOL_ATTRIBUTE_KEY};
+pub use services::{
+    service_name, ServiceKind, DOF_ATTRIBUTE_KEY, PROTOCOL_ATTRIBUTE_KEY, ROBOT_ATTRIBUTE_KEY,
+};
 pub use status::{
     DaemonState, Percentiles, Status, TimingStats, TrajectoryProgress, TrajectoryState,
 };
@@ -32,7 +34,9 @@ pub use torque_command::TorqueCommand;
 use crate::MAX_DOF;
 
 /// Version of the wire protocol. Bump on any change of a payload's layout or meaning.
-pub const PROTOCOL_VERSION: u32 = 1;
+///
+/// 2: `JointState::session` (the publishing plant's session id).
+pub const PROTOCOL_VERSION: u32 = 2;
 
 /// Why a received payload was refused.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]

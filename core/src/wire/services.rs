@@ -31,11 +31,12 @@ pub fn service_name(instance: &str, kind: ServiceKind) -> String {
     format!("armd/{instance}/{}", kind.suffix())
 }
 
-/// Publishers allowed on the state service (the plant, plus one slot so that a restarted plant
-/// can connect while a dead one is being cleaned up).
-pub const STATE_MAX_PUBLISHERS: usize = 2;
-/// Publishers allowed on the command service (the daemon, plus one slot for a restart).
-pub const COMMAND_MAX_PUBLISHERS: usize = 2;
+/// Publishers allowed on the state service: one plant. A second plant cannot attach (its
+/// publisher is refused) even if it raced past the plant's live-node check; a restarted plant
+/// attaches because iceoryx2 removes a dead node's ports when the next node is created.
+pub const STATE_MAX_PUBLISHERS: usize = 1;
+/// Publishers allowed on the command service: one daemon (same reasoning as the state service).
+pub const COMMAND_MAX_PUBLISHERS: usize = 1;
 /// Subscribers per pub/sub service (peer, plus monitoring tools).
 pub const MAX_SUBSCRIBERS: usize = 8;
 /// Samples a subscriber buffers; with safe overflow the oldest is overwritten, so a publisher
@@ -47,6 +48,12 @@ pub const EVENT_MAX_PORTS: usize = 4;
 /// iceoryx2 service attribute every armd service is created and opened with; its value is
 /// [`super::PROTOCOL_VERSION`] in decimal.
 pub const PROTOCOL_ATTRIBUTE_KEY: &str = "armd.protocol";
+
+/// iceoryx2 service attributes of the plant-link services (state, command and their events):
+/// the robot's registry name and its joint count in decimal. A daemon and a plant for
+/// different robots cannot open each other's services.
+pub const ROBOT_ATTRIBUTE_KEY: &str = "armd.robot";
+pub const DOF_ATTRIBUTE_KEY: &str = "armd.dof";
 
 #[cfg(test)]
 mod tests {

@@ -134,6 +134,10 @@ impl<const N: usize> Controller<N> for DampedLeastSquares {
         "dls"
     }
 
+    fn takes_task_references(&self) -> bool {
+        true
+    }
+
     fn reset(&mut self, model: &dyn RobotModel<N>, q: &JVec<N>, _qd: &JVec<N>) {
         self.switching.reset(&model.singular_conditions(q).values);
     }

@@ -140,6 +140,10 @@ impl<const N: usize> Controller<N> for TaskComputedTorque {
         "task"
     }
 
+    fn takes_task_references(&self) -> bool {
+        true
+    }
+
     fn reset(&mut self, _model: &dyn RobotModel<N>, _q: &JVec<N>, _qd: &JVec<N>) {}
 
     fn step(&mut self, model: &dyn RobotModel<N>, input: &ControlInput<N>) -> ControlOutput<N> {
