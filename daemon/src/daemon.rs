@@ -254,6 +254,8 @@ pub fn summary_json(s: &LoopSummary) -> String {
         "qd": &s.final_state.qd[..n],
         "q_bits": s.final_state.q[..n].iter().map(|v| format!("{:016x}", v.to_bits())).collect::<Vec<_>>(),
         "rt_active": s.rt_active,
+        "deadline_misses": s.deadline_misses,
+        "faults": s.faults.names().collect::<Vec<_>>(),
     })
     .to_string()
 }

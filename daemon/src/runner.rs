@@ -16,7 +16,7 @@ use std::time::Duration;
 
 use anyhow::{bail, Result};
 use armd_core::record::CycleRecord;
-use armd_core::wire::{Fault, JointState, Status};
+use armd_core::wire::{Fault, Faults, JointState, Status};
 use armd_plant::clock::{monotonic_ns, sleep_until};
 
 use crate::commands::LoopEnds;
@@ -67,6 +67,10 @@ pub struct LoopSummary {
     pub state_digest: u64,
     pub final_state: JointState,
     pub rt_active: bool,
+    /// Deadlines missed (control periods without a cycle), as in the status.
+    pub deadline_misses: u64,
+    /// Faults present when the loop ended.
+    pub faults: Faults,
 }
 
 /// FNV-1a over 64-bit words.
@@ -328,6 +332,8 @@ pub fn run_loop<const N: usize>(mut setup: RunnerSetup<N>) -> Result<LoopSummary
         state_digest: c.digest.0,
         final_state: *c.ctl.last_state(),
         rt_active,
+        deadline_misses: c.ctl.stats_mut().deadline_misses,
+        faults: c.ctl.faults(),
     })
 }
 

@@ -7,6 +7,10 @@
 //! the daemon's own allocator (`loop_pool`), so it counts what would reach the system
 //! allocator in armd: iceoryx2 0.10 allocates one small `Rc` per published sample, which the
 //! loop pool serves without a system call; those are reported separately.
+//!
+//! A second part drives `ControlLoop::cycle` directly (no IPC) through the paths that only
+//! bad input reaches: refused states of every kind (`bad_state`), the fault hold, Resume, and
+//! the automatic switch to the tracking controller and back; only the `cycle` calls count.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -117,6 +121,8 @@ fn run(mode: LoopMode, tag: &str, duration: f64) -> (u64, u64, u64) {
     let controllers = build_table::<6>(&ControllersConfig::default()).unwrap();
     let joint = controllers.index_of("joint").unwrap();
     let hold = controllers.index_of("hold").unwrap();
+    // Starting on hold: the trajectory below runs on the tracking controller (joint), so the
+    // automatic switch and the switch back happen in the counted cycles.
     let shared = Arc::new(Shared::new());
     let (mut server, loop_ends) = command_channel::<6>(16);
     // A recorder ring that nobody drains: it fills, and the loop must keep dropping (and
@@ -127,7 +133,7 @@ fn run(mode: LoopMode, tag: &str, duration: f64) -> (u64, u64, u64) {
         loop_setup: LoopSetup {
             model: model.clone(),
             controllers,
-            initial_controller: joint,
+            initial_controller: hold,
             hold_controller: hold,
             guard: TorqueGuard::new(
                 model.limits().tau_max,
@@ -157,21 +163,30 @@ fn run(mode: LoopMode, tag: &str, duration: f64) -> (u64, u64, u64) {
         })),
     };
     let daemon = std::thread::spawn(move || run_loop(setup));
-    // While the loop runs: a controller switch and a trajectory through the command ring,
-    // so that command handling and trajectory sampling are part of the counted cycles.
+    // While the loop runs: a trajectory (under hold: switched to joint and back) and then
+    // controller switches through the command ring, so that command handling, trajectory
+    // sampling and switching are part of the counted cycles.
     while shared.status.read().cycles < 700 {
         std::thread::sleep(Duration::from_millis(5));
     }
     let q = shared.status.read().q;
     let q0 = armd_core::model::JVec::<6>::from_column_slice(&q[..6]);
     let mut q1 = q0;
-    q1[0] += 0.2;
-    let traj =
-        armd_core::trajectory::Trajectory::from_joint_points(1, &[(0.0, q0), (0.5, q1), (1.0, q0)])
-            .unwrap();
+    q1[0] += 0.1;
+    let traj = armd_core::trajectory::Trajectory::from_joint_points(
+        1,
+        &[(0.0, q0), (0.15, q1), (0.3, q0)],
+    )
+    .unwrap();
     assert!(server.send(LoopCommand::Execute(Box::new(traj))).is_ok());
-    assert!(server.send(LoopCommand::SwitchController(hold)).is_ok());
+    while shared.status.read().controller_index as usize != joint {
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    while shared.status.read().controller_index as usize != hold {
+        std::thread::sleep(Duration::from_millis(1));
+    }
     assert!(server.send(LoopCommand::SwitchController(joint)).is_ok());
+    assert!(server.send(LoopCommand::SwitchController(hold)).is_ok());
     let summary = daemon.join().unwrap().unwrap();
     server.collect_returns();
     plant.join().unwrap().unwrap();
@@ -187,6 +202,93 @@ fn run(mode: LoopMode, tag: &str, duration: f64) -> (u64, u64, u64) {
     )
 }
 
+/// (system allocations, counted cycles) of `ControlLoop::cycle` fed bad states in process.
+fn run_bad_states() -> (u64, u64) {
+    use armd_core::wire::Fault;
+    use armd_daemon::control_loop::{ControlLoop, CycleTiming};
+    let model = puma560();
+    let q0 = armd_plant::robots::puma560_default_pose();
+    let mut plant = SimPlant::new(Box::new(model.clone()), q0, &PlantConfig::default());
+    let model: Arc<dyn RobotModel<6>> = Arc::new(model);
+    let controllers = build_table::<6>(&ControllersConfig::default()).unwrap();
+    let hold = controllers.index_of("hold").unwrap();
+    let (mut server, ends) = command_channel::<6>(16);
+    let mut ctl = ControlLoop::new(
+        LoopSetup {
+            model: model.clone(),
+            controllers,
+            initial_controller: hold,
+            hold_controller: hold,
+            guard: TorqueGuard::new(
+                model.limits().tau_max,
+                armd_core::model::JVec::<6>::repeat(20_000.0),
+                1e-3,
+            ),
+            period: 1e-3,
+            plant_lost_after: 5,
+            record_poses: true,
+            mode: 1,
+            rt_active: false,
+        },
+        Some(ends),
+    );
+    let mut q1 = q0;
+    q1[0] += 0.1;
+    let traj =
+        armd_core::trajectory::Trajectory::from_joint_points(2, &[(0.0, q0), (0.3, q1)]).unwrap();
+    let mut traj = Some(Box::new(traj));
+    let mut counted = 0u64;
+    let mut other = SimPlant::new(Box::new(puma560()), q1, &PlantConfig::default());
+    for k in 0..3000u64 {
+        // What this cycle receives.
+        let mut s = plant.sample(false);
+        match k {
+            600 => s.seq -= 3,               // backwards
+            900 => s.q[1] += 0.5,            // impossible jump
+            1200 => s = other.sample(false), // another plant's session
+            1500 => s.dof = 2,               // wrong joint count
+            _ => {}
+        }
+        if k == 1300 {
+            ctl.note_mixed_drain(other.session(), s.session);
+        }
+        // Commands go in outside the counted window (their boxes were made before it).
+        if matches!(k, 700 | 1000 | 1400 | 1600) {
+            assert!(server.send(LoopCommand::Resume).is_ok());
+        }
+        if k == 1800 {
+            assert!(server
+                .send(LoopCommand::Execute(traj.take().unwrap()))
+                .is_ok());
+        }
+        let timing = CycleTiming {
+            t_ns: k * 1_000_000,
+            wake_latency_ns: 0,
+            missed_deadlines: u64::from(k % 97 == 0),
+        };
+        let steady = k >= 500;
+        COUNT_HERE.with(|c| c.set(steady));
+        let cmd = *ctl.cycle(Some(&s), timing).unwrap();
+        let _ = ctl.take_bad_state_note();
+        COUNT_HERE.with(|c| c.set(false));
+        counted += u64::from(steady);
+        if matches!(k, 600 | 900 | 1201 | 1300 | 1500) {
+            assert!(ctl.faults().contains(Fault::BadState), "cycle {k}");
+        }
+        plant.accept(&cmd).unwrap();
+        plant.advance();
+        server.collect_returns();
+    }
+    let mut status = armd_core::wire::Status::zeroed();
+    ctl.fill_status(&mut status);
+    assert_eq!(
+        status.trajectory.state,
+        armd_core::wire::TrajectoryState::Succeeded as u8,
+        "the trajectory under hold did not succeed on the tracking controller"
+    );
+    (STEADY_ALLOCATIONS.swap(0, Ordering::Relaxed), counted)
+}
+
 #[test]
 fn zero_allocations_per_cycle_in_steady_state() {
     // One test function: the counter is global, so the two modes run one after the other.
@@ -196,6 +298,13 @@ fn zero_allocations_per_cycle_in_steady_state() {
     assert_eq!(
         allocs, 0,
         "the loop allocated {allocs} times in {cycles} steady-state cycles (fast mode)"
+    );
+
+    let (allocs, cycles) = run_bad_states();
+    println!("bad states, fault holds, Resume, tracking switch: {allocs} system allocations in {cycles} counted cycles");
+    assert_eq!(
+        allocs, 0,
+        "the loop allocated {allocs} times in {cycles} cycles with bad states"
     );
 
     let (allocs, cycles, pool) = run(LoopMode::Realtime, "rt", 1.5);

@@ -101,4 +101,6 @@ fn joint_sweep_is_tracked_by_the_joint_controller() {
         s.timing.clamped_cycles, 0,
         "torques clamped during the sweep"
     );
+    // A fast sweep is no reason to refuse a state (the jump bound of state_screen).
+    assert!(ctl.faults().is_empty(), "{:?}", ctl.faults());
 }

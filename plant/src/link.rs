@@ -355,3 +355,58 @@ pub fn open_event(
         .open_or_create_with_attributes(verifier)
         .map_err(|e| open_error(e, name, MessagingPattern::Event, robot))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn robot<'a>(instance: &'a str, name: &'a str, dof: usize) -> LinkRobot<'a> {
+        LinkRobot {
+            instance,
+            name,
+            dof,
+            this: "this armd-plant simulates",
+        }
+    }
+
+    #[test]
+    fn regression_second_plant_cannot_attach_to_the_state_service_even_past_the_node_check() {
+        // Both links in this process: the live-node check skips its own pid, as a second
+        // plant starting at the same moment as the first would slip past it.
+        let instance = format!("link-race-{}", std::process::id());
+        let first = PlantLink::open(&robot(&instance, "puma560", 6)).unwrap();
+        let second = PlantLink::open(&robot(&instance, "puma560", 6));
+        let err = format!(
+            "{:#}",
+            second.err().expect("a second publisher was admitted")
+        );
+        assert_eq!(
+            err,
+            format!(
+                "instance \"{instance}\" already has a plant publishing joint states on \
+                 armd/{instance}/state (the state service admits one publisher): another \
+                 armd-plant is running"
+            )
+        );
+        drop(first);
+        // Gone: the next plant attaches.
+        PlantLink::open(&robot(&instance, "puma560", 6)).unwrap();
+    }
+
+    #[test]
+    fn a_plant_for_another_robot_is_refused_naming_both() {
+        let instance = format!("link-robot-{}", std::process::id());
+        let _puma = PlantLink::open(&robot(&instance, "puma560", 6)).unwrap();
+        let err = PlantLink::open(&robot(&instance, "elbow2", 2))
+            .err()
+            .unwrap();
+        assert_eq!(
+            format!("{err:#}"),
+            format!(
+                "instance \"{instance}\" is running robot \"puma560\" (6 joints) but this \
+                 armd-plant simulates \"elbow2\" (2 joints): start armd and armd-plant with \
+                 the same --robot"
+            )
+        );
+    }
+}

@@ -85,6 +85,10 @@ fn two_identical_fast_runs_are_bit_identical() {
         &["--controller", "joint"],
     );
     assert_eq!(a["cycles"], b["cycles"]);
+    // Sensor noise is no reason to refuse a state (bad_state).
+    for run in [&a, &b] {
+        assert_eq!(run["faults"], serde_json::json!([]), "{run}");
+    }
     assert_eq!(
         a["state_digest"], b["state_digest"],
         "state sequences differ:\n{a}\n{b}"
