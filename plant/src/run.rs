@@ -158,6 +158,15 @@ pub fn run<const N: usize>(mut plant: SimPlant<N>, cfg: &PlantConfig) -> Result<
     let mut last_published_ns = monotonic_ns();
     let mut last_answer_gap_ns = u64::MAX;
     while !terminate_requested() {
+        if plant.diverged() {
+            // Publishing would only feed the daemon states it refuses (bad_state); a robot
+            // driver whose sensors fail stops the same way.
+            bail!(
+                "the simulation diverged at plant time {:.3} s (joint state not finite): check \
+                 the [environment] and [faults] settings",
+                plant.state().t
+            );
+        }
         if let Some(limit) = exit_after_ns {
             if (plant.state().t * 1e9) as u64 >= limit {
                 exit_reason = "fault injection exit_after";

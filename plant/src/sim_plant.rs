@@ -143,6 +143,16 @@ impl<const N: usize> SimPlant<N> {
     pub fn last_command_seq(&self) -> u64 {
         self.last_command_seq
     }
+    /// The integrated state is no longer finite (a NaN or infinite environment force or an
+    /// unstable integration): the simulation cannot go on.
+    pub fn diverged(&self) -> bool {
+        !self
+            .state
+            .q
+            .iter()
+            .chain(self.state.qd.iter())
+            .all(|v| v.is_finite())
+    }
     /// The session id every sample carries (`JointState::session`).
     pub fn session(&self) -> u64 {
         self.session
@@ -297,6 +307,18 @@ mod tests {
         assert!(!p.started());
         let cmd = TorqueCommand::zeroed(2);
         assert!(matches!(p.accept(&cmd), Err(WireError::DofMismatch { .. })));
+    }
+
+    #[test]
+    fn a_non_finite_environment_force_is_reported_as_divergence() {
+        let mut cfg = PlantConfig::default();
+        cfg.environment.wrench = Some([f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        let q0 = JVec::<6>::from([0.0, 0.6, -2.2, 0.0, 0.6, 0.0]);
+        let mut p = SimPlant::new(Box::new(puma560()), q0, &cfg);
+        assert!(!p.diverged());
+        p.accept(&TorqueCommand::zeroed(6)).unwrap();
+        p.advance();
+        assert!(p.diverged());
     }
 
     #[test]
