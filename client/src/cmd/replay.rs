@@ -929,3 +929,27 @@ fn verify_n<const N: usize>(
     })?;
     Ok(out)
 }
+
+#[cfg(test)]
+mod deadline_miss_tests {
+    use super::*;
+
+    #[test]
+    fn deadline_misses_sum_the_per_cycle_count_not_the_flagged_cycles() {
+        let mut stats = Stats::default();
+        for (cycle, misses) in [(0u64, 0u32), (1, 3), (2, 0), (3, 1)] {
+            stats.add(&CycleRecord {
+                cycle,
+                dof: 6,
+                deadline_misses: misses,
+                flags: if misses > 0 {
+                    CycleRecord::FLAG_DEADLINE_MISS
+                } else {
+                    0
+                },
+                ..Default::default()
+            });
+        }
+        assert_eq!(stats.deadline_misses, 4);
+    }
+}
