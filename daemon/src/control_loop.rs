@@ -190,6 +190,14 @@ impl<const N: usize> ControlLoop<N> {
     pub fn stats_mut(&mut self) -> &mut TimingStats {
         &mut self.stats
     }
+    /// In a fault hold (status `fault_hold`): the plant is lost, the controller produced a
+    /// non-finite torque, or a joint state was refused (`bad_state`, until Resume). A
+    /// trajectory cannot run in any of them.
+    pub fn in_fault_hold(&self) -> bool {
+        self.faults.contains(Fault::PlantLost)
+            || self.faults.contains(Fault::NonFiniteTorque)
+            || self.bad_state_hold
+    }
     /// The latest refused joint state, once per refusal (the runner hands it to the log).
     pub fn take_bad_state_note(&mut self) -> Option<BadStateNote> {
         std::mem::take(&mut self.bad_note_new).then_some(self.bad_note)
@@ -510,10 +518,7 @@ impl<const N: usize> ControlLoop<N> {
         if self.reset_this_cycle {
             record_flags |= CycleRecord::FLAG_CONTROLLER_RESET;
         }
-        if self.faults.contains(Fault::PlantLost)
-            || self.faults.contains(Fault::NonFiniteTorque)
-            || self.bad_state_hold
-        {
+        if self.in_fault_hold() {
             flags |= TorqueCommand::FLAG_FAULT_HOLD;
             record_flags |= CycleRecord::FLAG_FAULT_HOLD;
         }
@@ -645,10 +650,7 @@ impl<const N: usize> ControlLoop<N> {
             DaemonState::Stopping
         } else if !self.have_plant {
             DaemonState::WaitingForPlant
-        } else if self.faults.contains(Fault::PlantLost)
-            || self.faults.contains(Fault::NonFiniteTorque)
-            || self.bad_state_hold
-        {
+        } else if self.in_fault_hold() {
             DaemonState::FaultHold
         } else {
             DaemonState::Running
