@@ -191,7 +191,9 @@ pub fn run_robot<const N: usize>(
     let mut kept_ends = start_control_server(ctx, recorder.as_ref().map(|r| r.handle()))?;
 
     tracing::info!(instance = %cfg.instance, mode = ?cfg.mode, controller = %cfg.controller, "armd started");
+    let mut bad_state_log = crate::state_screen::BadStateLog::new(&cfg.robot, N);
     while !loop_thread.is_finished() {
+        bad_state_log.poll(&shared.bad_state.read());
         if armd_plant::signals::terminate_requested() && !shared.stop.load(Ordering::Relaxed) {
             tracing::info!("termination requested: holding and stopping");
             shared.stop.store(true, Ordering::Relaxed);
@@ -255,6 +257,8 @@ pub fn summary_json(s: &LoopSummary) -> String {
         "qd": &s.final_state.qd[..n],
         "q_bits": s.final_state.q[..n].iter().map(|v| format!("{:016x}", v.to_bits())).collect::<Vec<_>>(),
         "rt_active": s.rt_active,
+        "deadline_misses": s.deadline_misses,
+        "faults": s.faults.names().collect::<Vec<_>>(),
     })
     .to_string()
 }

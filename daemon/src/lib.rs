@@ -27,7 +27,9 @@ pub mod runner;
 pub mod safety_server;
 pub mod seqlock;
 pub mod shared;
+pub mod state_screen;
 pub mod status_thread;
+pub mod tracking_switch;
 pub mod validation_worker;
 
 pub use cli::DaemonArgs;

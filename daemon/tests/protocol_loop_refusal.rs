@@ -121,7 +121,7 @@ fn regression_a_trajectory_taken_in_a_fault_hold_is_reported_aborted() {
     let s = status(&ctl);
     assert_eq!(s.trajectory.id, 9);
     assert_eq!(s.trajectory.state, TrajectoryState::Aborted as u8);
-    assert_eq!(s.trajectory.abort_reason, abort_reason::NONFINITE_TORQUE);
+    assert_eq!(s.trajectory.abort_reason, abort_reason::FAULT);
     // After `resume` the loop takes trajectories again.
     assert!(server.send(LoopCommand::Resume).is_ok());
     ctl.cycle(Some(&state(4)), timing(3));

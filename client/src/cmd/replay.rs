@@ -94,7 +94,10 @@ impl Stats {
         self.last = Some(*r);
         self.cycles += 1;
         let f = r.flags;
-        self.deadline_misses += u64::from(f & CycleRecord::FLAG_DEADLINE_MISS != 0);
+        // Deadlines missed (periods without a cycle), the same count as the status's
+        // `deadline_misses` (docs/runtime.md); recordings without the per-cycle count give
+        // one per flagged cycle.
+        self.deadline_misses += u64::from(r.deadline_misses);
         self.stale += u64::from(f & CycleRecord::FLAG_STALE_STATE != 0);
         self.clamped += u64::from(f & CycleRecord::FLAG_TORQUE_CLAMPED != 0);
         self.rate_limited += u64::from(f & CycleRecord::FLAG_TORQUE_RATE_LIMITED != 0);
@@ -925,4 +928,28 @@ fn verify_n<const N: usize>(
         ControlFlow::Continue(())
     })?;
     Ok(out)
+}
+
+#[cfg(test)]
+mod deadline_miss_tests {
+    use super::*;
+
+    #[test]
+    fn deadline_misses_sum_the_per_cycle_count_not_the_flagged_cycles() {
+        let mut stats = Stats::default();
+        for (cycle, misses) in [(0u64, 0u32), (1, 3), (2, 0), (3, 1)] {
+            stats.add(&CycleRecord {
+                cycle,
+                dof: 6,
+                deadline_misses: misses,
+                flags: if misses > 0 {
+                    CycleRecord::FLAG_DEADLINE_MISS
+                } else {
+                    0
+                },
+                ..Default::default()
+            });
+        }
+        assert_eq!(stats.deadline_misses, 4);
+    }
 }

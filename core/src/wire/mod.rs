@@ -23,7 +23,9 @@ pub use control::{
 };
 pub use faults::{Fault, Faults};
 pub use joint_state::JointState;
-pub use services::{service_name, ServiceKind, PROTOCOL_ATTRIBUTE_KEY};
+pub use services::{
+    service_name, ServiceKind, DOF_ATTRIBUTE_KEY, PROTOCOL_ATTRIBUTE_KEY, ROBOT_ATTRIBUTE_KEY,
+};
 pub use status::{
     DaemonState, Percentiles, Status, TimingStats, TrajectoryProgress, TrajectoryState,
 };
@@ -35,6 +37,7 @@ use crate::MAX_DOF;
 ///
 /// 2: `TrajectoryProgress::held` (a reserved byte before), the `armd/<i>/safety` service for
 /// hold/cancel/resume, rejection codes 23..=25 (`plant_lost`, `fault_hold`, `superseded`).
+/// Also in 2: `JointState::session` (the publishing plant's session id).
 pub const PROTOCOL_VERSION: u32 = 2;
 
 /// Why a received payload was refused.
