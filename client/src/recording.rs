@@ -10,22 +10,24 @@ use armd_core::record::{
     decode_into_record, CycleRecord, RecordEvent, RecordStatus, RecordingMetadata, Topic,
     METADATA_NAME,
 };
+use armd_plant::bounded_read::{open_regular, ReadRefusal};
 use mcap::records::Record;
 use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use std::collections::HashMap;
-use std::fs::File;
 use std::io::{self, Read};
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 
-/// Why a recording could not be read at all.
+/// Why a recording could not be read at all. (OS errors are part of the message, not also a
+/// `source()`, so that `{:#}` prints them once.)
 #[derive(Debug, Error)]
 pub enum RecordingError {
-    #[error("cannot open recording {path}: {source}")]
-    Open { path: PathBuf, source: io::Error },
-    #[error("cannot read recording {path}: {source}")]
-    Read { path: PathBuf, source: io::Error },
+    /// Missing, unreadable, or not a regular file (a FIFO would block the open forever).
+    #[error("cannot open recording {path}: {why}")]
+    Open { path: PathBuf, why: String },
+    #[error("cannot read recording {path}: {error}")]
+    Read { path: PathBuf, error: io::Error },
     #[error("{path} is not an MCAP file: {why}")]
     NotMcap { path: PathBuf, why: String },
     #[error("{path}: metadata record `armd` is invalid: {why}")]
@@ -104,11 +106,14 @@ pub fn read_recording(
     mut on_item: impl FnMut(RecordingItem<'_>) -> ControlFlow<()>,
     mut progress: impl FnMut(u64, u64),
 ) -> Result<ReadReport, RecordingError> {
-    let file = File::open(path).map_err(|source| RecordingError::Open {
+    let (file, meta) = open_regular(path, "recording").map_err(|e| RecordingError::Open {
         path: path.to_owned(),
-        source,
+        why: match e.reason {
+            ReadRefusal::Open { error, .. } => error.to_string(),
+            other => other.to_string(),
+        },
     })?;
-    let file_bytes = file.metadata().map(|m| m.len()).unwrap_or(0);
+    let file_bytes = meta.len();
     let mut source = Counting {
         inner: file,
         read: 0,
@@ -150,10 +155,10 @@ pub fn read_recording(
                     match source.read(reader.insert(need)) {
                         Ok(n) => break n,
                         Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
-                        Err(source) => {
+                        Err(error) => {
                             return Err(RecordingError::Read {
                                 path: path.to_owned(),
-                                source,
+                                error,
                             })
                         }
                     }

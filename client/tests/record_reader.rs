@@ -31,6 +31,7 @@ fn metadata() -> RecordingMetadata {
         instance: "readertest".into(),
         start_unix_ns: 5,
         file_index: 0,
+        previous_recorder_error: None,
     }
 }
 

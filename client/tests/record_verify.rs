@@ -60,7 +60,7 @@ fn fast_run_script(
     let mut plant_cfg = PlantConfig::default();
     plant_cfg.environment.wrench = Some([30.0, -20.0, 10.0, 0.0, 1.0, 0.0]);
     let mut plant = SimPlant::new(plant_model, q0, &plant_cfg);
-    let table = build_table::<6>(&cfg.controllers).unwrap();
+    let table = build_table::<6>(&cfg.controllers, &cfg.robot).unwrap();
     let tau_max = model.limits().tau_max;
     let rate =
         JVec::<6>::from_column_slice(&per_joint("rate", &cfg.guard.tau_rate_max, 6).unwrap());
@@ -101,7 +101,7 @@ fn fast_run_script(
 }
 
 fn write(path: &Path, cfg: &DaemonConfig, records: &[CycleRecord]) {
-    let table = build_table::<6>(&cfg.controllers).unwrap();
+    let table = build_table::<6>(&cfg.controllers, &cfg.robot).unwrap();
     let names: Vec<&str> = table.names().collect();
     let md = daemon_metadata(cfg, 6, &names).unwrap();
     let file = BufWriter::new(std::fs::File::create(path).unwrap());
@@ -217,7 +217,7 @@ fn a_rotated_recording_replays_and_verifies_across_its_files() {
     let dir =
         std::env::temp_dir().join(format!("armctl-verify-test-{}-rotated", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    let table = build_table::<6>(&cfg.controllers).unwrap();
+    let table = build_table::<6>(&cfg.controllers, &cfg.robot).unwrap();
     let names: Vec<&str> = table.names().collect();
     let (mut producer, consumer) = rtrb::RingBuffer::new(4096);
     let recorder = Recorder::spawn(RecorderSetup {
@@ -231,6 +231,7 @@ fn a_rotated_recording_replays_and_verifies_across_its_files() {
         drops: Default::default(),
         files: Box::new(CreateNew),
         cpu: -1,
+        faults: Default::default(),
     })
     .unwrap();
     for r in &records {

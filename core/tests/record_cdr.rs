@@ -295,6 +295,7 @@ fn events_status_and_metadata_round_trip() {
         instance: "arm0".into(),
         start_unix_ns: 1_700_000_000_000_000_000,
         file_index: 2,
+        previous_recorder_error: None,
     };
     assert_eq!(RecordingMetadata::from_map(&md.to_map()).unwrap(), md);
     let mut m = md.to_map();

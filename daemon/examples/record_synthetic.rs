@@ -70,6 +70,7 @@ fn main() -> Result<()> {
         instance: "synthetic".into(),
         start_unix_ns: 0,
         file_index: 0,
+        previous_recorder_error: None,
     };
     let config = RecordingConfig {
         dir: Some(dir),
@@ -82,6 +83,7 @@ fn main() -> Result<()> {
         drops: Arc::new(AtomicU64::new(0)),
         files: Box::new(CreateNew),
         cpu: -1,
+        faults: Default::default(),
     })?;
     let file = recorder
         .handle()

@@ -92,7 +92,7 @@ fn main() -> Result<()> {
         })
         .collect();
     let mut plant = SimPlant::new(plant_model, q0, &plant_cfg);
-    let table = build_table::<6>(&cfg.controllers)?;
+    let table = build_table::<6>(&cfg.controllers, &cfg.robot)?;
     let names: Vec<&'static str> = table.names().collect();
     let tau_max = model.limits().tau_max;
     let rate = JVec::<6>::from_column_slice(
@@ -126,6 +126,7 @@ fn main() -> Result<()> {
         drops: drops.clone(),
         files: Box::new(CreateNew),
         cpu: 0,
+        faults: Default::default(),
     })?;
     let handle = recorder.handle();
 

@@ -2,10 +2,12 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
 use clap::Parser;
 
-use crate::config::{DaemonConfig, LoopMode};
+use crate::config::{check_f64, ConfigError, DaemonConfig, LoopMode};
+
+/// Longest `--duration`, s (a year of loop time: the loop time counts in u64 ns).
+const DURATION_MAX_S: f64 = 3.2e7;
 
 #[derive(Parser, Debug, Clone, Default)]
 #[command(
@@ -47,15 +49,12 @@ pub struct DaemonArgs {
 }
 
 impl DaemonArgs {
-    /// File (if any) over the defaults, then the flags; validated.
-    pub fn config(&self) -> Result<DaemonConfig> {
+    /// File (if any) over the defaults, then the flags, then the robot's default gains where
+    /// none are set. Range-checked ([`DaemonConfig::validate`]); the checks that need the
+    /// robot model and other components' sections are [`DaemonConfig::check`].
+    pub fn config(&self) -> Result<DaemonConfig, ConfigError> {
         let mut cfg = match &self.config {
-            Some(path) => {
-                let text = std::fs::read_to_string(path)
-                    .with_context(|| format!("reading {}", path.display()))?;
-                DaemonConfig::from_toml(&text)
-                    .with_context(|| format!("parsing {}", path.display()))?
-            }
+            Some(path) => DaemonConfig::from_file(path)?,
             None => DaemonConfig::default(),
         };
         if let Some(r) = &self.robot {
@@ -73,11 +72,10 @@ impl DaemonArgs {
         if self.strict_rt {
             cfg.rt.strict = true;
         }
-        cfg.validate().map_err(|e| anyhow::anyhow!("config: {e}"))?;
+        cfg.resolve_robot_defaults();
+        cfg.validate()?;
         if let Some(d) = self.duration {
-            if !(d.is_finite() && d > 0.0) {
-                anyhow::bail!("--duration: must be > 0 s, got {d}");
-            }
+            check_f64("--duration", d, 1e-3, DURATION_MAX_S, " s")?;
         }
         Ok(cfg)
     }

@@ -5,8 +5,20 @@
 //! `[trajectory]`, `[controller.hybrid]`, ...). Unknown sections are kept as raw TOML in
 //! [`DaemonConfig::extra`] so that a section added by a newer component never makes an older
 //! build refuse the file; unknown keys inside a known section are errors.
+//!
+//! Every numeric setting has a documented range (docs/runtime.md, "Configuration"), checked
+//! by [`DaemonConfig::check`] before anything starts: a value outside it is a
+//! [`ConfigError`] naming the key, the range and the value, and `armd` exits with code 2.
+//! Settings that would loosen a safety function beyond the robot's own limits are refused
+//! unless `[guard] allow_beyond_robot_limits = true`; the daemon then logs each such setting
+//! and raises the `safety_override` warning flag in its status.
 
+use std::path::Path;
+
+use armd_core::model::{robot_by_name, JVec, RobotModel, RobotVisitor};
+use armd_plant::bounded_read::{read_input_to_string, BoundedReadError, InputFile};
 use serde::{Deserialize, Serialize};
+use thiserror::Error;
 
 /// The configuration documented in docs/runtime.md, as a file a user can start from.
 pub const DEFAULT_CONFIG_TOML: &str = include_str!("../../systemd/armd.toml");
@@ -117,11 +129,16 @@ impl Default for RtConfig {
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct GuardConfig {
-    /// Torque limits, N m per joint. Empty = the robot model's limits.
+    /// Torque limits, N m per joint (one value = all joints). Empty = the robot model's
+    /// limits. A value above the robot's limit is refused unless
+    /// `allow_beyond_robot_limits`.
     pub tau_max: Vec<f64>,
     /// Largest torque change per second, N m/s per joint (one value = all joints). The guard
     /// limits the change per cycle to `tau_rate_max * period`.
     pub tau_rate_max: Vec<f64>,
+    /// Accept `tau_max` values above the robot model's own torque limits. Logged at start and
+    /// shown in status as the `safety_override` warning flag while in use.
+    pub allow_beyond_robot_limits: bool,
 }
 
 impl Default for GuardConfig {
@@ -129,6 +146,7 @@ impl Default for GuardConfig {
         Self {
             tau_max: Vec::new(),
             tau_rate_max: vec![20_000.0],
+            allow_beyond_robot_limits: false,
         }
     }
 }
@@ -172,8 +190,9 @@ impl Default for ControllersConfig {
     }
 }
 
-/// `hold`: `tau = Kp (q_hold - q) - Kd qd + g(q)`.
-#[derive(Clone, Debug, Deserialize, Serialize)]
+/// `hold`: `tau = Kp (q_hold - q) - Kd qd + g(q)`. Empty gains = the robot's defaults
+/// (`crate::controllers::default_gains`).
+#[derive(Clone, Debug, Default, Deserialize, Serialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct HoldConfig {
     /// N m/rad per joint (one value = all joints).
@@ -182,17 +201,9 @@ pub struct HoldConfig {
     pub kd: Vec<f64>,
 }
 
-impl Default for HoldConfig {
-    fn default() -> Self {
-        Self {
-            kp: vec![400.0, 600.0, 400.0, 40.0, 40.0, 40.0],
-            kd: vec![40.0, 60.0, 40.0, 4.0, 4.0, 4.0],
-        }
-    }
-}
-
-/// `joint`: computed torque, gains on the error acceleration.
-#[derive(Clone, Debug, Deserialize, Serialize)]
+/// `joint`: computed torque, gains on the error acceleration. Empty gains = the robot's
+/// defaults.
+#[derive(Clone, Debug, Default, Deserialize, Serialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct JointConfig {
     /// 1/s^2 per joint (one value = all joints).
@@ -201,25 +212,188 @@ pub struct JointConfig {
     pub kv: Vec<f64>,
 }
 
-impl Default for JointConfig {
-    fn default() -> Self {
-        // Tan, Xi & Wang (2004), Section 5: KPq and KVq for the PUMA 560.
-        Self {
-            kp: vec![2400.0, 2400.0, 2400.0, 1100.0, 1100.0, 1100.0],
-            kv: vec![50.2, 50.5, 50.1, 36.0, 36.0, 36.0],
-        }
+/// A configuration that cannot be used: unreadable, unparsable, or a value out of range.
+/// `armd` exits with code 2 on any of these. Messages name the key (as written in the TOML
+/// file), the accepted range and the value found.
+#[derive(Debug, Error)]
+pub enum ConfigError {
+    /// The file was refused before parsing (not a regular file, too large, unreadable).
+    #[error(transparent)]
+    Read(#[from] BoundedReadError),
+    #[error("{origin}: {message}")]
+    Parse { origin: String, message: String },
+    #[error("{key}: must be in {range}, got {value}")]
+    OutOfRange {
+        key: String,
+        range: String,
+        value: String,
+    },
+    #[error("{key}: {given} values given, the robot has {joints} joints (give 1 or {joints})")]
+    JointCount {
+        key: String,
+        given: usize,
+        joints: usize,
+    },
+    #[error(
+        "guard.tau_max: joint {joint}: {value} N m is above robot {robot}'s limit of {limit} N m \
+         (set [guard] allow_beyond_robot_limits = true to allow it)"
+    )]
+    BeyondRobotLimit {
+        robot: String,
+        joint: usize,
+        value: String,
+        limit: String,
+    },
+    #[error("guard.tau_max: robot {robot} has no torque limits; set guard.tau_max")]
+    NoRobotTorqueLimit { robot: String },
+    #[error("{key}: CPU {cpu} does not exist (this machine has CPUs 0..={last}); -1 = no pinning")]
+    NoSuchCpu {
+        key: &'static str,
+        cpu: i32,
+        last: usize,
+    },
+    #[error("robot: {message}")]
+    UnknownRobot { message: String },
+    #[error("controller: unknown controller {name:?} (available: {available})")]
+    UnknownController { name: String, available: String },
+    #[error("{key}: no built-in default for robot {robot}; set {key}")]
+    NoDefault { key: String, robot: String },
+    /// A section parsed by another component (`[recording]`, `[trajectory]`, `[executor]`,
+    /// `[controllers.hybrid]`); the message names the key.
+    #[error("{message}")]
+    Section { message: String },
+}
+
+/// A float for an error message: plain for ordinary magnitudes, exponent form otherwise
+/// (`1e308`, not 309 digits).
+pub fn fmt_value(v: f64) -> String {
+    let a = v.abs();
+    if v.is_finite() && v != 0.0 && !(1e-4..1e7).contains(&a) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
     }
 }
 
+/// `v` in `[min, max]` (NaN is outside every range).
+pub fn check_f64(key: &str, v: f64, min: f64, max: f64, unit: &str) -> Result<(), ConfigError> {
+    if !(v >= min && v <= max) {
+        return Err(ConfigError::OutOfRange {
+            key: key.to_owned(),
+            range: format!("[{}, {}]{unit}", fmt_value(min), fmt_value(max)),
+            value: fmt_value(v),
+        });
+    }
+    Ok(())
+}
+
+/// Every value of a per-joint list in `[min, max]`; the key names the joint (1-based).
+fn check_each(
+    key: &str,
+    values: &[f64],
+    min: f64,
+    max: f64,
+    unit: &str,
+) -> Result<(), ConfigError> {
+    for (i, &v) in values.iter().enumerate() {
+        let k = if values.len() == 1 {
+            key.to_owned()
+        } else {
+            format!("{key}[{}]", i + 1)
+        };
+        check_f64(&k, v, min, max, unit)?;
+    }
+    Ok(())
+}
+
+fn check_int<T: PartialOrd + std::fmt::Display>(
+    key: &str,
+    v: T,
+    min: T,
+    max: T,
+    unit: &str,
+) -> Result<(), ConfigError> {
+    if !(v >= min && v <= max) {
+        return Err(ConfigError::OutOfRange {
+            key: key.to_owned(),
+            range: format!("{min}..={max}{unit}"),
+            value: v.to_string(),
+        });
+    }
+    Ok(())
+}
+
 /// Expands a per-joint setting: one value applies to every joint; otherwise exactly `n`.
-pub fn per_joint(field: &str, values: &[f64], n: usize) -> Result<Vec<f64>, String> {
+pub fn per_joint(field: &str, values: &[f64], n: usize) -> Result<Vec<f64>, ConfigError> {
     match values.len() {
         1 => Ok(vec![values[0]; n]),
         l if l == n => Ok(values.to_vec()),
-        l => Err(format!(
-            "{field}: {l} values given, the robot has {n} joints (give 1 or {n})"
-        )),
+        l => Err(ConfigError::JointCount {
+            key: field.to_owned(),
+            given: l,
+            joints: n,
+        }),
     }
+}
+
+/// The documented ranges (docs/runtime.md, "Configuration"). Bounds that depend on the
+/// machine or the robot (CPUs, torque limits, joint counts) are checked in
+/// [`DaemonConfig::check`].
+pub mod range {
+    /// `loop.period`, s.
+    pub const PERIOD: (f64, f64) = (1e-4, 0.1);
+    /// `loop.plant_lost_after`, cycles; also at most [`PLANT_LOST_MAX_S`] of loop time.
+    pub const PLANT_LOST_AFTER: (u32, u32) = (1, 1000);
+    /// Longest plant silence before `plant_lost`, s: longer effectively disables detection
+    /// (the plant brakes after 20 ms by default).
+    pub const PLANT_LOST_MAX_S: f64 = 1.0;
+    /// `loop.fast_sample_timeout`, s of wall time (also bounds how long SIGTERM waits).
+    pub const FAST_SAMPLE_TIMEOUT: (f64, f64) = (1e-3, 10.0);
+    /// `loop.recorder_ring`, cycle records of 1240 B: at most 65 536 (81 MB, 65 s at 1 kHz).
+    pub const RECORDER_RING: (usize, usize) = (2, 65_536);
+    /// `loop.command_ring`, commands.
+    pub const COMMAND_RING: (usize, usize) = (2, 4096);
+    /// `rt.priority` (SCHED_FIFO).
+    pub const PRIORITY: (i32, i32) = (1, 99);
+    /// `guard.tau_max`, N m (and at most the robot's limit without the override).
+    pub const TAU_MAX: (f64, f64) = (1e-3, 1e5);
+    /// `guard.tau_rate_max`, N m/s.
+    pub const TAU_RATE_MAX: (f64, f64) = (1.0, 1e7);
+    /// `status.rate`, Hz.
+    pub const STATUS_RATE: (f64, f64) = (1.0, 1000.0);
+    /// `status.watchdog_fraction`: the watchdog is petted at this fraction of WatchdogSec.
+    pub const WATCHDOG_FRACTION: (f64, f64) = (0.05, 0.9);
+    /// `controllers.hold.kp`, N m/rad.
+    pub const HOLD_KP: (f64, f64) = (0.0, 1e6);
+    /// `controllers.hold.kd`, N m s/rad.
+    pub const HOLD_KD: (f64, f64) = (0.0, 1e5);
+    /// `controllers.joint.kp`, 1/s^2.
+    pub const JOINT_KP: (f64, f64) = (0.0, 1e7);
+    /// `controllers.joint.kv`, 1/s.
+    pub const JOINT_KV: (f64, f64) = (0.0, 1e4);
+}
+
+/// Number of CPUs configured on this machine.
+fn cpu_count() -> usize {
+    // SAFETY: sysconf has no preconditions.
+    let n = unsafe { libc::sysconf(libc::_SC_NPROCESSORS_CONF) };
+    if n > 0 {
+        n as usize
+    } else {
+        1
+    }
+}
+
+fn check_cpu(key: &'static str, cpu: i32) -> Result<(), ConfigError> {
+    let n = cpu_count();
+    if cpu == -1 || (cpu >= 0 && (cpu as usize) < n) {
+        return Ok(());
+    }
+    Err(ConfigError::NoSuchCpu {
+        key,
+        cpu,
+        last: n - 1,
+    })
 }
 
 /// Top-level sections other components own; any other unknown key is reported.
@@ -240,48 +414,271 @@ impl DaemonConfig {
         toml::from_str(text)
     }
 
-    pub fn validate(&self) -> Result<(), String> {
+    /// Reads and parses a configuration file (bounded: see
+    /// `armd_plant::bounded_read`) over the defaults. Not checked yet: see [`Self::check`].
+    pub fn from_file(path: &Path) -> Result<Self, ConfigError> {
+        let text = read_input_to_string(path, InputFile::Config)?;
+        Self::from_toml(&text).map_err(|e| ConfigError::Parse {
+            origin: path.display().to_string(),
+            message: e.to_string().trim_end().to_owned(),
+        })
+    }
+
+    /// The range checks that need neither the robot model nor other components' sections.
+    pub fn validate(&self) -> Result<(), ConfigError> {
         let c = &self.cycle;
-        if !(c.period.is_finite() && c.period >= 1e-4 && c.period <= 0.1) {
-            return Err(format!(
-                "loop.period: must be in [0.0001, 0.1] s, got {}",
-                c.period
-            ));
+        check_f64(
+            "loop.period",
+            c.period,
+            range::PERIOD.0,
+            range::PERIOD.1,
+            " s",
+        )?;
+        // At most PLANT_LOST_MAX_S of silence, whatever the period.
+        let lost_max = range::PLANT_LOST_AFTER
+            .1
+            .min((range::PLANT_LOST_MAX_S / c.period).floor() as u32)
+            .max(range::PLANT_LOST_AFTER.0);
+        check_int(
+            "loop.plant_lost_after",
+            c.plant_lost_after,
+            range::PLANT_LOST_AFTER.0,
+            lost_max,
+            &format!(
+                " cycles (at most {} s at loop.period = {} s)",
+                range::PLANT_LOST_MAX_S,
+                fmt_value(c.period)
+            ),
+        )?;
+        check_f64(
+            "loop.fast_sample_timeout",
+            c.fast_sample_timeout,
+            range::FAST_SAMPLE_TIMEOUT.0,
+            range::FAST_SAMPLE_TIMEOUT.1,
+            " s",
+        )?;
+        check_int(
+            "loop.recorder_ring",
+            c.recorder_ring,
+            range::RECORDER_RING.0,
+            range::RECORDER_RING.1,
+            " records",
+        )?;
+        check_int(
+            "loop.command_ring",
+            c.command_ring,
+            range::COMMAND_RING.0,
+            range::COMMAND_RING.1,
+            " commands",
+        )?;
+        check_cpu("rt.cpu", self.rt.cpu)?;
+        check_cpu("rt.housekeeping_cpu", self.rt.housekeeping_cpu)?;
+        check_int(
+            "rt.priority",
+            self.rt.priority,
+            range::PRIORITY.0,
+            range::PRIORITY.1,
+            "",
+        )?;
+        let g = &self.guard;
+        check_each(
+            "guard.tau_max",
+            &g.tau_max,
+            range::TAU_MAX.0,
+            range::TAU_MAX.1,
+            " N m",
+        )?;
+        if g.tau_rate_max.is_empty() {
+            return Err(ConfigError::OutOfRange {
+                key: "guard.tau_rate_max".into(),
+                range: "1 or one per joint values".into(),
+                value: "[]".into(),
+            });
         }
-        if c.plant_lost_after == 0 {
-            return Err("loop.plant_lost_after: must be >= 1".into());
-        }
-        if !(c.fast_sample_timeout.is_finite() && c.fast_sample_timeout > 0.0) {
-            return Err(format!(
-                "loop.fast_sample_timeout: must be > 0 s, got {}",
-                c.fast_sample_timeout
-            ));
-        }
-        if c.recorder_ring < 2 || c.command_ring < 2 {
-            return Err("loop.recorder_ring and loop.command_ring: must be >= 2".into());
-        }
-        if !(1..=99).contains(&self.rt.priority) {
-            return Err(format!(
-                "rt.priority: must be in 1..=99, got {}",
-                self.rt.priority
-            ));
-        }
-        if !(self.status.rate > 0.0 && self.status.rate <= 1000.0) {
-            return Err(format!(
-                "status.rate: must be in (0, 1000] Hz, got {}",
-                self.status.rate
-            ));
-        }
-        if self
-            .guard
-            .tau_max
-            .iter()
-            .chain(&self.guard.tau_rate_max)
-            .any(|v| !(v.is_finite() && *v > 0.0))
-        {
-            return Err("guard: tau_max and tau_rate_max must be finite and > 0".into());
-        }
+        check_each(
+            "guard.tau_rate_max",
+            &g.tau_rate_max,
+            range::TAU_RATE_MAX.0,
+            range::TAU_RATE_MAX.1,
+            " N m/s",
+        )?;
+        check_f64(
+            "status.rate",
+            self.status.rate,
+            range::STATUS_RATE.0,
+            range::STATUS_RATE.1,
+            " Hz",
+        )?;
+        check_f64(
+            "status.watchdog_fraction",
+            self.status.watchdog_fraction,
+            range::WATCHDOG_FRACTION.0,
+            range::WATCHDOG_FRACTION.1,
+            "",
+        )?;
+        let h = &self.controllers.hold;
+        let j = &self.controllers.joint;
+        check_each(
+            "controllers.hold.kp",
+            &h.kp,
+            range::HOLD_KP.0,
+            range::HOLD_KP.1,
+            " N m/rad",
+        )?;
+        check_each(
+            "controllers.hold.kd",
+            &h.kd,
+            range::HOLD_KD.0,
+            range::HOLD_KD.1,
+            " N m s/rad",
+        )?;
+        check_each(
+            "controllers.joint.kp",
+            &j.kp,
+            range::JOINT_KP.0,
+            range::JOINT_KP.1,
+            " 1/s^2",
+        )?;
+        check_each(
+            "controllers.joint.kv",
+            &j.kv,
+            range::JOINT_KV.0,
+            range::JOINT_KV.1,
+            " 1/s",
+        )?;
         Ok(())
+    }
+
+    /// Everything start-up needs to know is usable, checked before any thread, ring or
+    /// service exists: [`Self::validate`], the robot, the per-joint settings against its joint
+    /// count and torque limits, the controller table (gains, `[controllers.hybrid]`), the
+    /// initial controller, and the sections of other components (`[recording]`,
+    /// `[trajectory]`, `[executor]`).
+    pub fn check(&self) -> Result<ConfigCheck, ConfigError> {
+        self.validate()?;
+        let robot = robot_by_name(&self.robot).map_err(|e| ConfigError::UnknownRobot {
+            message: e.to_string(),
+        })?;
+        let check = robot.visit(RobotChecks { cfg: self })?;
+        crate::recorder::RecordingConfig::from_section(self.extra.get("recording")).map_err(
+            |e| ConfigError::Section {
+                message: e.to_string(),
+            },
+        )?;
+        crate::control_server::trajectory_configs(&self.extra).map_err(|e| {
+            ConfigError::Section {
+                message: format!("{e:#}"),
+            }
+        })?;
+        Ok(check)
+    }
+
+    /// Fills empty controller gains with the robot's built-in defaults, so that the
+    /// effective configuration (recorded with every file) names the gains actually used.
+    pub fn resolve_robot_defaults(&mut self) {
+        if let Some(d) = crate::controllers::default_gains(&self.robot) {
+            let fill = |v: &mut Vec<f64>, d: &[f64]| {
+                if v.is_empty() {
+                    *v = d.to_vec();
+                }
+            };
+            fill(&mut self.controllers.hold.kp, d.hold_kp);
+            fill(&mut self.controllers.hold.kd, d.hold_kd);
+            fill(&mut self.controllers.joint.kp, d.joint_kp);
+            fill(&mut self.controllers.joint.kv, d.joint_kv);
+        }
+    }
+}
+
+/// What [`DaemonConfig::check`] found worth saying at start.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ConfigCheck {
+    /// Settings beyond the robot's own limits, accepted because of
+    /// `[guard] allow_beyond_robot_limits` (one line each, for the log). Non-empty raises
+    /// the `safety_override` status flag.
+    pub overrides: Vec<String>,
+}
+
+/// The torque guard's per-joint limits for robot `model`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GuardLimits<const N: usize> {
+    pub tau_max: JVec<N>,
+    pub tau_rate_max: JVec<N>,
+    /// The joints whose `tau_max` exceeds the robot's limit (allowed by the override).
+    pub overrides: Vec<String>,
+}
+
+impl GuardConfig {
+    /// Resolves `tau_max` (default: the model's limits) and `tau_rate_max` per joint, refusing
+    /// a torque limit above the robot's unless `allow_beyond_robot_limits`.
+    pub fn limits_for<const N: usize>(
+        &self,
+        model: &dyn RobotModel<N>,
+    ) -> Result<GuardLimits<N>, ConfigError> {
+        let robot_max = model.limits().tau_max;
+        let mut overrides = Vec::new();
+        let tau_max = if self.tau_max.is_empty() {
+            if robot_max.iter().any(|t| !t.is_finite()) {
+                return Err(ConfigError::NoRobotTorqueLimit {
+                    robot: model.name().to_owned(),
+                });
+            }
+            robot_max
+        } else {
+            let v = JVec::<N>::from_column_slice(&per_joint("guard.tau_max", &self.tau_max, N)?);
+            for i in 0..N {
+                // `v` is finite (range-checked); a NaN robot limit lets nothing through.
+                if v[i] > robot_max[i] || robot_max[i].is_nan() {
+                    if !self.allow_beyond_robot_limits {
+                        return Err(ConfigError::BeyondRobotLimit {
+                            robot: model.name().to_owned(),
+                            joint: i + 1,
+                            value: fmt_value(v[i]),
+                            limit: fmt_value(robot_max[i]),
+                        });
+                    }
+                    overrides.push(format!(
+                        "guard.tau_max: joint {}: {} N m above robot {}'s limit of {} N m",
+                        i + 1,
+                        fmt_value(v[i]),
+                        model.name(),
+                        fmt_value(robot_max[i])
+                    ));
+                }
+            }
+            v
+        };
+        let tau_rate_max =
+            JVec::<N>::from_column_slice(&per_joint("guard.tau_rate_max", &self.tau_rate_max, N)?);
+        Ok(GuardLimits {
+            tau_max,
+            tau_rate_max,
+            overrides,
+        })
+    }
+}
+
+/// The robot-dependent part of [`DaemonConfig::check`], run once per joint count.
+struct RobotChecks<'a> {
+    cfg: &'a DaemonConfig,
+}
+
+impl RobotVisitor for RobotChecks<'_> {
+    type Output = Result<ConfigCheck, ConfigError>;
+
+    fn visit<const N: usize>(self, model: &dyn RobotModel<N>) -> Self::Output {
+        let cfg = self.cfg;
+        let guard = cfg.guard.limits_for::<N>(model)?;
+        let table = crate::controllers::build_table::<N>(&cfg.controllers, &cfg.robot)?;
+        if table.index_of(&cfg.controller).is_none() {
+            return Err(ConfigError::UnknownController {
+                name: cfg.controller.clone(),
+                available: table.names().collect::<Vec<_>>().join(", "),
+            });
+        }
+        Ok(ConfigCheck {
+            overrides: guard.overrides,
+        })
     }
 }
 
@@ -289,18 +686,40 @@ impl DaemonConfig {
 mod tests {
     use super::*;
 
+    fn err(toml: &str) -> String {
+        let c = DaemonConfig::from_toml(toml).unwrap();
+        c.check().expect_err("refused").to_string()
+    }
+
     #[test]
     fn embedded_defaults_parse_and_match_the_code() {
         let file = DaemonConfig::from_toml(DEFAULT_CONFIG_TOML).unwrap();
         let code = DaemonConfig::default();
-        file.validate().unwrap();
+        file.check().unwrap();
         assert_eq!(file.robot, code.robot);
         assert_eq!(file.cycle.period, code.cycle.period);
         assert_eq!(file.cycle.plant_lost_after, code.cycle.plant_lost_after);
+        assert_eq!(
+            file.cycle.fast_sample_timeout,
+            code.cycle.fast_sample_timeout
+        );
+        assert_eq!(file.cycle.recorder_ring, code.cycle.recorder_ring);
+        assert_eq!(file.cycle.command_ring, code.cycle.command_ring);
+        assert_eq!(file.rt.cpu, code.rt.cpu);
         assert_eq!(file.rt.priority, code.rt.priority);
+        assert_eq!(file.rt.housekeeping_cpu, code.rt.housekeeping_cpu);
+        assert_eq!(file.status.rate, code.status.rate);
+        assert_eq!(file.status.watchdog_fraction, code.status.watchdog_fraction);
+        // Gains are left to the robot's defaults in the file, as in the code.
         assert_eq!(file.controllers.joint.kp, code.controllers.joint.kp);
         assert_eq!(file.controllers.hold.kd, code.controllers.hold.kd);
+        assert!(code.controllers.hold.kp.is_empty());
         assert_eq!(file.guard.tau_rate_max, code.guard.tau_rate_max);
+        assert_eq!(
+            file.guard.allow_beyond_robot_limits,
+            code.guard.allow_beyond_robot_limits
+        );
+        code.check().unwrap();
     }
 
     #[test]
@@ -313,10 +732,9 @@ mod tests {
     }
 
     #[test]
-    fn bad_values_are_named() {
-        let c = DaemonConfig::from_toml("[loop]\nperiod = 2.0\n").unwrap();
+    fn bad_values_are_named_with_their_range() {
         assert_eq!(
-            c.validate().unwrap_err(),
+            err("[loop]\nperiod = 2.0\n"),
             "loop.period: must be in [0.0001, 0.1] s, got 2"
         );
         let e = DaemonConfig::from_toml("[loop]\nperiodd = 1\n")
@@ -324,8 +742,171 @@ mod tests {
             .to_string();
         assert!(e.contains("periodd"), "{e}");
         assert_eq!(
-            per_joint("guard.tau_max", &[1.0, 2.0], 6).unwrap_err(),
+            per_joint("guard.tau_max", &[1.0, 2.0], 6)
+                .unwrap_err()
+                .to_string(),
             "guard.tau_max: 2 values given, the robot has 6 joints (give 1 or 6)"
         );
+        assert_eq!(
+            err("[guard]\ntau_max = [1.0, 2.0]\n"),
+            "guard.tau_max: 2 values given, the robot has 6 joints (give 1 or 6)"
+        );
+        assert_eq!(
+            err("[status]\nrate = nan\n"),
+            "status.rate: must be in [1, 1000] Hz, got NaN"
+        );
+        assert_eq!(
+            err("[controllers.joint]\nkv = [1, 1, 1, 1, 1, -1]\n"),
+            "controllers.joint.kv[6]: must be in [0, 10000] 1/s, got -1"
+        );
+    }
+
+    #[test]
+    fn regression_huge_recorder_ring_aborted_the_process_on_allocation() {
+        assert_eq!(
+            err("[loop]\nrecorder_ring = 9223372036854775807\n"),
+            "loop.recorder_ring: must be in 2..=65536 records, got 9223372036854775807"
+        );
+        assert_eq!(
+            err("[loop]\ncommand_ring = 1000000000000\n"),
+            "loop.command_ring: must be in 2..=4096 commands, got 1000000000000"
+        );
+    }
+
+    #[test]
+    fn regression_fast_sample_timeout_1e308_panicked_in_duration() {
+        assert_eq!(
+            err("[loop]\nfast_sample_timeout = 1e308\n"),
+            "loop.fast_sample_timeout: must be in [0.001, 10] s, got 1e308"
+        );
+        assert_eq!(
+            err("[loop]\nfast_sample_timeout = -inf\n"),
+            "loop.fast_sample_timeout: must be in [0.001, 10] s, got -inf"
+        );
+    }
+
+    #[test]
+    fn regression_plant_lost_after_u32_max_disabled_plant_loss_detection() {
+        assert_eq!(
+            err("[loop]\nplant_lost_after = 4294967295\n"),
+            "loop.plant_lost_after: must be in 1..=1000 cycles (at most 1 s at loop.period = 0.001 s), got 4294967295"
+        );
+        // The bound is one second of loop time whatever the period.
+        assert_eq!(
+            err("[loop]\nperiod = 0.01\nplant_lost_after = 101\n"),
+            "loop.plant_lost_after: must be in 1..=100 cycles (at most 1 s at loop.period = 0.01 s), got 101"
+        );
+        assert!(DaemonConfig::from_toml("[loop]\nplant_lost_after = 20\n")
+            .unwrap()
+            .check()
+            .is_ok());
+    }
+
+    #[test]
+    fn regression_watchdog_fraction_5_was_accepted() {
+        assert_eq!(
+            err("[status]\nwatchdog_fraction = 5\n"),
+            "status.watchdog_fraction: must be in [0.05, 0.9], got 5"
+        );
+    }
+
+    #[test]
+    fn regression_rt_cpu_minus_5_was_accepted() {
+        assert_eq!(
+            err("[rt]\ncpu = -5\n"),
+            format!(
+                "rt.cpu: CPU -5 does not exist (this machine has CPUs 0..={}); -1 = no pinning",
+                cpu_count() - 1
+            )
+        );
+        let e = err("[rt]\nhousekeeping_cpu = 4096\n");
+        assert!(
+            e.starts_with("rt.housekeeping_cpu: CPU 4096 does not exist"),
+            "{e}"
+        );
+        assert!(
+            DaemonConfig::from_toml("[rt]\ncpu = -1\nhousekeeping_cpu = 0\n")
+                .unwrap()
+                .check()
+                .is_ok()
+        );
+    }
+
+    #[test]
+    fn regression_guard_tau_max_1e308_disabled_the_torque_limit() {
+        assert_eq!(
+            err("[guard]\ntau_max = [1e308]\n"),
+            "guard.tau_max: must be in [0.001, 100000] N m, got 1e308"
+        );
+        // Within the absolute range but above the PUMA 560's 186.4 N m on joint 2.
+        assert_eq!(
+            err("[guard]\ntau_max = [97.6, 250, 89.4, 24.2, 20.1, 21.3]\n"),
+            "guard.tau_max: joint 2: 250 N m is above robot puma560's limit of 186.4 N m \
+             (set [guard] allow_beyond_robot_limits = true to allow it)"
+        );
+    }
+
+    #[test]
+    fn the_override_accepts_limits_beyond_the_robots_and_reports_them() {
+        let c = DaemonConfig::from_toml(
+            "[guard]\ntau_max = [97.6, 250, 89.4, 24.2, 20.1, 21.3]\nallow_beyond_robot_limits = true\n",
+        )
+        .unwrap();
+        assert_eq!(
+            c.check().unwrap().overrides,
+            ["guard.tau_max: joint 2: 250 N m above robot puma560's limit of 186.4 N m"]
+        );
+        // Set but not needed: nothing to report.
+        let c = DaemonConfig::from_toml("[guard]\nallow_beyond_robot_limits = true\n").unwrap();
+        assert!(c.check().unwrap().overrides.is_empty());
+        // Lower limits never need it.
+        let c = DaemonConfig::from_toml("[guard]\ntau_max = [10]\n").unwrap();
+        assert!(c.check().unwrap().overrides.is_empty());
+    }
+
+    #[test]
+    fn robot_controller_and_other_sections_are_part_of_the_check() {
+        assert_eq!(
+            err("robot = \"puma600\"\n"),
+            "robot: unknown robot 'puma600' (known robots: puma560, elbow2, ddarm, hyriso)"
+        );
+        assert_eq!(
+            err("controller = \"pid\"\n"),
+            "controller: unknown controller \"pid\" (available: hold, joint, hybrid, task, dls)"
+        );
+        assert_eq!(
+            err("[recording]\nchunk_interval_ms = 5000\n"),
+            "[recording].chunk_interval_ms: must be in 1..=1000 ms (a SIGKILL loses at most this much), got 5000"
+        );
+        let e = err("[trajectory]\nmax_points = \"many\"\n");
+        assert!(e.contains("max_points"), "{e}");
+        let e = err("[controllers.hybrid]\nmu = [0.05]\n");
+        assert!(e.starts_with("[controllers.hybrid]:"), "{e}");
+    }
+
+    #[test]
+    fn every_built_in_robot_passes_the_check_with_the_defaults() {
+        for robot in armd_core::model::ROBOT_NAMES {
+            let mut c = DaemonConfig {
+                robot: robot.into(),
+                ..DaemonConfig::default()
+            };
+            c.check().unwrap_or_else(|e| panic!("{robot}: {e}"));
+            c.resolve_robot_defaults();
+            let n = robot_by_name(robot).unwrap().dof();
+            assert_eq!(c.controllers.hold.kp.len(), n, "{robot}");
+            c.check().unwrap();
+        }
+    }
+
+    #[test]
+    fn values_print_compactly() {
+        assert_eq!(fmt_value(1e308), "1e308");
+        assert_eq!(fmt_value(0.001), "0.001");
+        assert_eq!(fmt_value(1e-5), "1e-5");
+        assert_eq!(fmt_value(-2.5), "-2.5");
+        assert_eq!(fmt_value(f64::NAN), "NaN");
+        assert_eq!(fmt_value(f64::NEG_INFINITY), "-inf");
+        assert_eq!(fmt_value(0.0), "0");
     }
 }

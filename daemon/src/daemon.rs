@@ -5,18 +5,19 @@
 //! server and the recorder (see docs/runtime.md for their hooks). The main thread only waits
 //! and relays signals.
 
-use std::sync::atomic::Ordering;
+use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
 use anyhow::{anyhow, Context, Result};
-use armd_core::model::{JVec, RobotModel};
+use armd_core::model::RobotModel;
 use armd_core::record::CycleRecord;
+use armd_core::wire::Fault;
 use armd_plant::robots::{robot, Robot};
 
 use crate::cli::DaemonArgs;
 use crate::commands::{command_channel, ServerEnds};
-use crate::config::{per_joint, DaemonConfig, LoopMode};
+use crate::config::{ConfigCheck, ConfigError, DaemonConfig, LoopMode};
 use crate::control_loop::LoopSetup;
 use crate::controllers::build_table;
 use crate::guard::TorqueGuard;
@@ -43,6 +44,9 @@ pub struct RecorderContext {
     pub drops: Arc<std::sync::atomic::AtomicU64>,
     pub record_dir: Option<std::path::PathBuf>,
     pub config: DaemonConfig,
+    /// Fault bits raised outside the loop (`Shared::external_faults`): the recorder raises
+    /// `recorder_error` here.
+    pub faults: Arc<AtomicU32>,
 }
 
 /// Options for running the daemon in-process (tests, benchmarks).
@@ -54,32 +58,52 @@ pub struct RunOptions {
     pub take_server_ends: bool,
 }
 
-/// The daemon as started by `main`.
-pub fn run(args: &DaemonArgs) -> Result<Option<LoopSummary>> {
+/// The configuration of `args`, completely checked: a [`ConfigError`] (exit code 2 in
+/// `main`) before anything has started.
+pub fn checked_config(args: &DaemonArgs) -> Result<(DaemonConfig, ConfigCheck), ConfigError> {
     let cfg = args.config()?;
+    let check = cfg.check()?;
+    Ok((cfg, check))
+}
+
+/// The daemon as started by `main`. Configuration errors come back as a [`ConfigError`]
+/// inside the `anyhow::Error` (`main` picks exit code 2 for them).
+pub fn run(args: &DaemonArgs) -> Result<Option<LoopSummary>> {
+    let (cfg, check) = checked_config(args)?;
     for key in cfg.unknown_keys() {
         tracing::warn!("config: unknown top-level key {key:?} ignored");
+    }
+    for line in &check.overrides {
+        tracing::warn!(
+            "safety override: {line}, allowed by [guard] allow_beyond_robot_limits = true"
+        );
+    }
+    if cfg.guard.allow_beyond_robot_limits && check.overrides.is_empty() {
+        tracing::info!(
+            "[guard] allow_beyond_robot_limits is set, but no setting exceeds the robot's limits"
+        );
     }
     let opts = RunOptions {
         duration: args.duration,
         ..Default::default()
     };
+    let overridden = !check.overrides.is_empty();
     match robot(&cfg.robot)? {
-        Robot::N2(model, _) => run_robot::<2>(Arc::from(model), &cfg, args, opts).map(Some),
-        Robot::N6(model, _) => run_robot::<6>(Arc::from(model), &cfg, args, opts).map(Some),
+        Robot::N2(model, _) => {
+            run_robot::<2>(Arc::from(model), &cfg, overridden, args, opts).map(Some)
+        }
+        Robot::N6(model, _) => {
+            run_robot::<6>(Arc::from(model), &cfg, overridden, args, opts).map(Some)
+        }
     }
 }
 
-fn jvec<const N: usize>(field: &str, v: &[f64]) -> Result<JVec<N>> {
-    Ok(JVec::<N>::from_column_slice(
-        &per_joint(field, v, N).map_err(|e| anyhow!("config: {e}"))?,
-    ))
-}
-
-/// Build the loop for robot `model` and run it to the end.
+/// Build the loop for robot `model` and run it to the end. `cfg` has passed
+/// [`DaemonConfig::check`]; `safety_override` raises that status flag for the whole run.
 pub fn run_robot<const N: usize>(
     model: Arc<dyn RobotModel<N>>,
     cfg: &DaemonConfig,
+    safety_override: bool,
     args: &DaemonArgs,
     opts: RunOptions,
 ) -> Result<LoopSummary> {
@@ -91,7 +115,7 @@ pub fn run_robot<const N: usize>(
             cfg.instance
         ));
     }
-    let controllers = build_table::<N>(&cfg.controllers)?;
+    let controllers = build_table::<N>(&cfg.controllers, &cfg.robot)?;
     let names: Vec<&'static str> = controllers.names().collect();
     let initial = controllers.index_of(&cfg.controller).ok_or_else(|| {
         anyhow!(
@@ -103,21 +127,15 @@ pub fn run_robot<const N: usize>(
     let hold = controllers
         .index_of("hold")
         .ok_or_else(|| anyhow!("the hold controller is missing from the table"))?;
-    let tau_max = if cfg.guard.tau_max.is_empty() {
-        model.limits().tau_max
-    } else {
-        jvec::<N>("guard.tau_max", &cfg.guard.tau_max)?
-    };
-    if tau_max.iter().any(|t| !t.is_finite()) {
-        return Err(anyhow!(
-            "guard.tau_max: robot {} has no torque limits; set guard.tau_max",
-            model.name()
-        ));
-    }
-    let tau_rate = jvec::<N>("guard.tau_rate_max", &cfg.guard.tau_rate_max)?;
+    let guard = cfg.guard.limits_for::<N>(model.as_ref())?;
     let period = cfg.cycle.period;
 
     let shared = Arc::new(Shared::new());
+    if safety_override {
+        shared
+            .external_faults
+            .fetch_or(Fault::SafetyOverride.bit(), Ordering::Relaxed);
+    }
     let (server_ends, loop_ends) = command_channel::<N>(cfg.cycle.command_ring);
     let (producer, consumer) = rtrb::RingBuffer::<CycleRecord>::new(cfg.cycle.recorder_ring);
 
@@ -128,6 +146,7 @@ pub fn run_robot<const N: usize>(
         drops: shared.recorder_drops.clone(),
         record_dir: args.record.clone(),
         config: cfg.clone(),
+        faults: shared.external_faults.clone(),
     };
     let recorder = start_recorder(recorder, N, &names)?;
     let recorder_running = recorder.is_some();
@@ -146,7 +165,7 @@ pub fn run_robot<const N: usize>(
             controllers,
             initial_controller: initial,
             hold_controller: hold,
-            guard: TorqueGuard::new(tau_max, tau_rate, period),
+            guard: TorqueGuard::new(guard.tau_max, guard.tau_rate_max, period),
             period,
             plant_lost_after: cfg.cycle.plant_lost_after,
             record_poses: recorder_running,
@@ -202,10 +221,9 @@ pub fn run_robot<const N: usize>(
         .join()
         .map_err(|_| anyhow!("the loop thread panicked"))?;
     // The loop has dropped its end of the ring: drain it and finish the file (summary, index).
+    // A recorder fault was logged when it happened (once); it is not repeated here.
     if let Some(r) = recorder {
-        if let Some(fault) = r.shutdown().fault {
-            tracing::warn!("recorder: {fault}");
-        }
+        r.shutdown();
     }
     // The status thread exits after publishing the final state.
     shared.loop_done.store(true, Ordering::Release);

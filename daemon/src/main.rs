@@ -1,4 +1,7 @@
 //! armd binary: flags, logging, signals; everything else is in the library.
+//!
+//! Exit codes: 0 stopped normally; 1 error at run time; 2 bad configuration (unreadable or
+//! refused file, parse error, value out of range: nothing was started).
 
 use std::process::ExitCode;
 
@@ -8,6 +11,9 @@ use clap::Parser;
 /// `armd_daemon::loop_pool`).
 #[global_allocator]
 static ALLOCATOR: armd_daemon::loop_pool::LoopPool = armd_daemon::loop_pool::LoopPool;
+
+/// Exit code for a configuration that cannot be used.
+const EXIT_BAD_CONFIG: u8 = 2;
 
 fn main() -> ExitCode {
     let args = armd_daemon::DaemonArgs::parse();
@@ -31,8 +37,15 @@ fn main() -> ExitCode {
             ExitCode::SUCCESS
         }
         Err(e) => {
-            eprintln!("armd: {e:#}");
-            ExitCode::from(1)
+            if e.downcast_ref::<armd_daemon::config::ConfigError>()
+                .is_some()
+            {
+                eprintln!("armd: config: {e:#}");
+                ExitCode::from(EXIT_BAD_CONFIG)
+            } else {
+                eprintln!("armd: {e:#}");
+                ExitCode::from(1)
+            }
         }
     }
 }

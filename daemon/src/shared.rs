@@ -3,7 +3,7 @@
 //! The loop is the only writer of everything here except `stop` and the torque-step window,
 //! which the status thread resets by swapping in zero.
 
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
 use std::sync::Arc;
 
 use armd_core::wire::Status;
@@ -31,6 +31,9 @@ pub struct Shared {
     pub loop_done: AtomicBool,
     /// Cycle records the loop dropped because the recorder ring was full.
     pub recorder_drops: Arc<AtomicU64>,
+    /// `Fault` bits raised outside the loop (`recorder_error` by the recorder thread,
+    /// `safety_override` at start); the status thread ORs them into every status.
+    pub external_faults: Arc<AtomicU32>,
 }
 
 impl Shared {
@@ -46,6 +49,7 @@ impl Shared {
             stop: AtomicBool::new(false),
             loop_done: AtomicBool::new(false),
             recorder_drops: Arc::new(AtomicU64::new(0)),
+            external_faults: Arc::new(AtomicU32::new(0)),
         }
     }
 

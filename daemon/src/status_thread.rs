@@ -77,6 +77,7 @@ fn run(setup: StatusThreadSetup) -> Result<()> {
         s.timing.compute_ns = setup.shared.compute.percentiles(&mut scratch);
         s.timing.cycle_ns = setup.shared.cycle.percentiles(&mut scratch);
         s.torque_step_max = setup.shared.take_torque_step_max();
+        s.faults |= setup.shared.external_faults.load(Ordering::Relaxed);
         if let Ok(sample) = publisher.loan_uninit() {
             let _ = sample.write_payload(s).send();
         }

@@ -31,6 +31,7 @@ fn metadata() -> RecordingMetadata {
         instance: "rectest".into(),
         start_unix_ns: 0,
         file_index: 0,
+        previous_recorder_error: None,
     }
 }
 
@@ -152,6 +153,7 @@ fn spawn(
         drops: drops.clone(),
         files,
         cpu: -1,
+        faults: Default::default(),
     })
     .unwrap();
     (rec, producer, drops)

@@ -114,7 +114,7 @@ fn run(mode: LoopMode, tag: &str, duration: f64) -> (u64, u64, u64) {
     std::thread::sleep(Duration::from_millis(100));
 
     let model: Arc<dyn RobotModel<6>> = Arc::new(model);
-    let controllers = build_table::<6>(&ControllersConfig::default()).unwrap();
+    let controllers = build_table::<6>(&ControllersConfig::default(), "puma560").unwrap();
     let joint = controllers.index_of("joint").unwrap();
     let hold = controllers.index_of("hold").unwrap();
     let shared = Arc::new(Shared::new());

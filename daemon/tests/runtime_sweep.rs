@@ -20,7 +20,7 @@ fn joint_sweep_is_tracked_by_the_joint_controller() {
     let q0 = armd_plant::robots::puma560_default_pose();
     let mut plant = SimPlant::new(Box::new(model.clone()), q0, &PlantConfig::default());
     let model: Arc<dyn RobotModel<6>> = Arc::new(model);
-    let controllers = build_table::<6>(&ControllersConfig::default()).unwrap();
+    let controllers = build_table::<6>(&ControllersConfig::default(), "puma560").unwrap();
     let joint = controllers.index_of("joint").unwrap();
     let hold = controllers.index_of("hold").unwrap();
     let (mut server, ends) = command_channel::<6>(8);

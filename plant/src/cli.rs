@@ -2,10 +2,9 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
 use clap::Parser;
 
-use crate::config::{PlantConfig, PlantMode};
+use crate::config::{PlantConfig, PlantConfigError, PlantMode};
 
 #[derive(Parser, Debug)]
 #[command(
@@ -32,15 +31,10 @@ pub struct PlantArgs {
 }
 
 impl PlantArgs {
-    /// The configuration: file (if any) on top of the defaults, then the flags.
-    pub fn config(&self) -> Result<PlantConfig> {
+    /// The configuration: file (if any) on top of the defaults, then the flags; checked.
+    pub fn config(&self) -> Result<PlantConfig, PlantConfigError> {
         let mut cfg = match &self.config {
-            Some(path) => {
-                let text = std::fs::read_to_string(path)
-                    .with_context(|| format!("reading {}", path.display()))?;
-                PlantConfig::from_toml(&text)
-                    .with_context(|| format!("parsing {}", path.display()))?
-            }
+            Some(path) => PlantConfig::from_file(path)?,
             None => PlantConfig::default(),
         };
         if let Some(r) = &self.robot {
@@ -55,7 +49,7 @@ impl PlantArgs {
         if let Some(q) = &self.q0 {
             cfg.q0 = q.clone();
         }
-        cfg.validate().map_err(|e| anyhow::anyhow!("config: {e}"))?;
+        cfg.validate()?;
         Ok(cfg)
     }
 }

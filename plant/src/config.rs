@@ -1,6 +1,16 @@
 //! armd-plant configuration (TOML). Every field has a default, so no file is needed.
+//!
+//! Every numeric setting has a documented range (docs/runtime.md, "Configuration"), checked
+//! by [`PlantConfig::validate`] before the plant starts; a value outside it is a
+//! [`PlantConfigError`] naming the key, the range and the value (exit code 2).
 
+use std::path::Path;
+
+use armd_core::model::{robot_by_name, RobotModel, RobotVisitor};
 use serde::Deserialize;
+use thiserror::Error;
+
+use crate::bounded_read::{read_input_to_string, BoundedReadError, InputFile};
 
 /// How the plant advances time.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, clap::ValueEnum)]
@@ -108,58 +118,235 @@ pub struct FaultConfig {
     pub exit_after: Option<f64>,
 }
 
+/// A plant configuration that cannot be used (exit code 2 in `armd-plant`).
+#[derive(Debug, Error)]
+pub enum PlantConfigError {
+    /// The file was refused before parsing (not a regular file, too large, unreadable).
+    #[error(transparent)]
+    Read(#[from] BoundedReadError),
+    #[error("{origin}: {message}")]
+    Parse { origin: String, message: String },
+    #[error("{key}: must be in {range}, got {value}")]
+    OutOfRange {
+        key: String,
+        range: String,
+        value: String,
+    },
+    #[error("{key}: {given} values given, robot {robot} has {joints} joints (give {expected})")]
+    JointCount {
+        key: &'static str,
+        given: usize,
+        robot: String,
+        joints: usize,
+        expected: String,
+    },
+    #[error("{key}: {message}")]
+    Invalid { key: String, message: String },
+    #[error("robot: {message}")]
+    UnknownRobot { message: String },
+}
+
+/// The documented ranges (docs/runtime.md, "Configuration").
+pub mod range {
+    /// `period`, s.
+    pub const PERIOD: (f64, f64) = (1e-4, 0.1);
+    /// Largest number of RK4 substeps per period (`substep >= period / 100`).
+    pub const SUBSTEPS_MAX: f64 = 100.0;
+    /// `brake_after`, s: at least one period; longer than 10 s is no brake.
+    pub const BRAKE_AFTER_MAX_S: f64 = 10.0;
+    /// `brake_damping`, N m s/rad: 0 would be no brake.
+    pub const BRAKE_DAMPING: (f64, f64) = (1e-6, 1e4);
+    /// Wrench components (`environment.wrench`, `wrench_profile`), N and N m.
+    pub const WRENCH: f64 = 1e4;
+    /// Times of `wrench_profile`, `stop_publishing_after`, `exit_after`, s.
+    pub const TIME_MAX_S: f64 = 1e9;
+    /// `environment.wall.point` coordinates, m.
+    pub const WALL_POINT: f64 = 100.0;
+    /// `environment.wall.stiffness`, N/m.
+    pub const WALL_STIFFNESS: (f64, f64) = (0.0, 1e7);
+    /// `environment.wall.damping`, N s/m.
+    pub const WALL_DAMPING: (f64, f64) = (0.0, 1e5);
+    /// `faults.noise_q` (rad) and `faults.noise_qd` (rad/s).
+    pub const NOISE: (f64, f64) = (0.0, 1.0);
+    /// `faults.delay`, s.
+    pub const DELAY: (f64, f64) = (0.0, 1.0);
+}
+
+/// A float for an error message: plain for ordinary magnitudes, exponent form otherwise.
+fn fmt_value(v: f64) -> String {
+    let a = v.abs();
+    if v.is_finite() && v != 0.0 && !(1e-4..1e7).contains(&a) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
+/// `v` in `[min, max]` (NaN is outside every range).
+fn check(key: &str, v: f64, min: f64, max: f64, unit: &str) -> Result<(), PlantConfigError> {
+    if !(v >= min && v <= max) {
+        return Err(PlantConfigError::OutOfRange {
+            key: key.to_owned(),
+            range: format!("[{}, {}]{unit}", fmt_value(min), fmt_value(max)),
+            value: fmt_value(v),
+        });
+    }
+    Ok(())
+}
+
+fn check_all(
+    key: &str,
+    values: &[f64],
+    min: f64,
+    max: f64,
+    unit: &str,
+) -> Result<(), PlantConfigError> {
+    for (i, &v) in values.iter().enumerate() {
+        check(&format!("{key}[{}]", i + 1), v, min, max, unit)?;
+    }
+    Ok(())
+}
+
 impl PlantConfig {
     /// Parse a TOML document on top of the defaults.
     pub fn from_toml(text: &str) -> Result<Self, toml::de::Error> {
         toml::from_str(text)
     }
 
-    /// Reject values that make no sense, naming the field.
-    pub fn validate(&self) -> Result<(), String> {
-        if !(self.period.is_finite() && self.period > 0.0) {
-            return Err(format!("period: must be > 0 s, got {}", self.period));
+    /// Reads (bounded: see [`crate::bounded_read`]) and parses a configuration file.
+    pub fn from_file(path: &Path) -> Result<Self, PlantConfigError> {
+        let text = read_input_to_string(path, InputFile::Config)?;
+        Self::from_toml(&text).map_err(|e| PlantConfigError::Parse {
+            origin: path.display().to_string(),
+            message: e.to_string().trim_end().to_owned(),
+        })
+    }
+
+    /// Reject values that make no sense or disable the brake, naming the key and its range;
+    /// checks the robot and the per-joint settings against it.
+    pub fn validate(&self) -> Result<(), PlantConfigError> {
+        check(
+            "period",
+            self.period,
+            range::PERIOD.0,
+            range::PERIOD.1,
+            " s",
+        )?;
+        check(
+            "substep",
+            self.substep,
+            self.period / range::SUBSTEPS_MAX,
+            self.period,
+            " s (period / 100 to period)",
+        )?;
+        check(
+            "brake_after",
+            self.brake_after,
+            self.period,
+            range::BRAKE_AFTER_MAX_S,
+            " s (one period to 10 s)",
+        )?;
+        check_all(
+            "brake_damping",
+            &self.brake_damping,
+            range::BRAKE_DAMPING.0,
+            range::BRAKE_DAMPING.1,
+            " N m s/rad",
+        )?;
+        check_all("q0", &self.q0, -1e3, 1e3, " rad")?;
+        let env = &self.environment;
+        if let Some(w) = &env.wrench {
+            check_all(
+                "environment.wrench",
+                w,
+                -range::WRENCH,
+                range::WRENCH,
+                " N, N m",
+            )?;
         }
-        if !(self.substep.is_finite() && self.substep > 0.0 && self.substep <= self.period) {
-            return Err(format!(
-                "substep: must be in (0, period], got {}",
-                self.substep
-            ));
+        let p = &env.wrench_profile;
+        for (i, row) in p.iter().enumerate() {
+            let key = format!("environment.wrench_profile[{}]", i + 1);
+            check(&format!("{key}: t"), row[0], 0.0, range::TIME_MAX_S, " s")?;
+            check_all(&key, &row[1..], -range::WRENCH, range::WRENCH, " N, N m")?;
+            // Both times are finite here (range-checked above), so `<=` cannot miss a NaN.
+            if i > 0 && row[0] <= p[i - 1][0] {
+                return Err(PlantConfigError::Invalid {
+                    key,
+                    message: format!(
+                        "times must increase ({} after {})",
+                        fmt_value(row[0]),
+                        fmt_value(p[i - 1][0])
+                    ),
+                });
+            }
         }
-        if !(self.brake_after.is_finite() && self.brake_after > 0.0) {
-            return Err(format!(
-                "brake_after: must be > 0 s, got {}",
-                self.brake_after
-            ));
-        }
-        if self.brake_damping.is_empty()
-            || self
-                .brake_damping
-                .iter()
-                .any(|d| !d.is_finite() || *d < 0.0)
-        {
-            return Err("brake_damping: needs one or more finite values >= 0".into());
-        }
-        if let Some(w) = &self.environment.wall {
+        if let Some(w) = &env.wall {
+            check_all(
+                "environment.wall.point",
+                &w.point,
+                -range::WALL_POINT,
+                range::WALL_POINT,
+                " m",
+            )?;
+            check_all("environment.wall.normal", &w.normal, -1e3, 1e3, "")?;
             let n = (w.normal[0].powi(2) + w.normal[1].powi(2) + w.normal[2].powi(2)).sqrt();
-            if !(n.is_finite() && n > 1e-9) {
-                return Err("environment.wall.normal: must be a non-zero vector".into());
+            // Finite: every component was range-checked above.
+            if n <= 1e-9 {
+                return Err(PlantConfigError::Invalid {
+                    key: "environment.wall.normal".into(),
+                    message: "must be a non-zero vector".into(),
+                });
             }
-            if w.stiffness < 0.0 || w.damping < 0.0 {
-                return Err("environment.wall: stiffness and damping must be >= 0".into());
+            check(
+                "environment.wall.stiffness",
+                w.stiffness,
+                range::WALL_STIFFNESS.0,
+                range::WALL_STIFFNESS.1,
+                " N/m",
+            )?;
+            check(
+                "environment.wall.damping",
+                w.damping,
+                range::WALL_DAMPING.0,
+                range::WALL_DAMPING.1,
+                " N s/m",
+            )?;
+        }
+        let f = &self.faults;
+        check(
+            "faults.noise_q",
+            f.noise_q,
+            range::NOISE.0,
+            range::NOISE.1,
+            " rad",
+        )?;
+        check(
+            "faults.noise_qd",
+            f.noise_qd,
+            range::NOISE.0,
+            range::NOISE.1,
+            " rad/s",
+        )?;
+        check(
+            "faults.delay",
+            f.delay,
+            range::DELAY.0,
+            range::DELAY.1,
+            " s",
+        )?;
+        for (key, t) in [
+            ("faults.stop_publishing_after", f.stop_publishing_after),
+            ("faults.exit_after", f.exit_after),
+        ] {
+            if let Some(t) = t {
+                check(key, t, 0.0, range::TIME_MAX_S, " s")?;
             }
         }
-        let p = &self.environment.wrench_profile;
-        for i in 1..p.len() {
-            if p[i][0] <= p[i - 1][0] {
-                return Err(format!(
-                    "environment.wrench_profile: row {i}: times must increase"
-                ));
-            }
-        }
-        if self.faults.noise_q < 0.0 || self.faults.noise_qd < 0.0 || self.faults.delay < 0.0 {
-            return Err("faults: noise and delay must be >= 0".into());
-        }
-        Ok(())
+        let robot = robot_by_name(&self.robot).map_err(|e| PlantConfigError::UnknownRobot {
+            message: e.to_string(),
+        })?;
+        robot.visit(RobotChecks { cfg: self })
     }
 
     /// Integration substeps per period.
@@ -173,9 +360,56 @@ impl PlantConfig {
     }
 }
 
+/// The per-joint settings against the configured robot.
+struct RobotChecks<'a> {
+    cfg: &'a PlantConfig,
+}
+
+impl RobotVisitor for RobotChecks<'_> {
+    type Output = Result<(), PlantConfigError>;
+
+    fn visit<const N: usize>(self, model: &dyn RobotModel<N>) -> Self::Output {
+        let cfg = self.cfg;
+        let d = cfg.brake_damping.len();
+        if d != 1 && d != N {
+            return Err(PlantConfigError::JointCount {
+                key: "brake_damping",
+                given: d,
+                robot: model.name().to_owned(),
+                joints: N,
+                expected: format!("1 or {N}"),
+            });
+        }
+        if !cfg.q0.is_empty() {
+            if cfg.q0.len() != N {
+                return Err(PlantConfigError::JointCount {
+                    key: "q0",
+                    given: cfg.q0.len(),
+                    robot: model.name().to_owned(),
+                    joints: N,
+                    expected: format!("{N}, or none for the default pose"),
+                });
+            }
+            let l = model.limits();
+            for (i, &q) in cfg.q0.iter().enumerate() {
+                check(&format!("q0[{}]", i + 1), q, l.q_min[i], l.q_max[i], " rad")?;
+            }
+        }
+        Ok(())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn err(toml: &str) -> String {
+        PlantConfig::from_toml(toml)
+            .unwrap()
+            .validate()
+            .expect_err("refused")
+            .to_string()
+    }
 
     #[test]
     fn defaults_need_no_file() {
@@ -211,15 +445,67 @@ mod tests {
     }
 
     #[test]
-    fn bad_values_are_named() {
-        let c = PlantConfig::from_toml("substep = 0.002").unwrap();
+    fn bad_values_are_named_with_their_range() {
         assert_eq!(
-            c.validate().unwrap_err(),
-            "substep: must be in (0, period], got 0.002"
+            err("substep = 0.002"),
+            "substep: must be in [1e-5, 0.001] s (period / 100 to period), got 0.002"
         );
         assert!(PlantConfig::from_toml("bogus = 1")
             .unwrap_err()
             .to_string()
             .contains("bogus"));
+        assert_eq!(
+            err("robot = \"elbow3\""),
+            "robot: unknown robot 'elbow3' (known robots: puma560, elbow2, ddarm, hyriso)"
+        );
+        assert_eq!(
+            err("robot = \"elbow2\"\nq0 = [0, 0, 0]"),
+            "q0: 3 values given, robot elbow2 has 2 joints (give 2, or none for the default pose)"
+        );
+        assert_eq!(
+            err("brake_damping = [1, 2, 3]"),
+            "brake_damping: 3 values given, robot puma560 has 6 joints (give 1 or 6)"
+        );
+    }
+
+    #[test]
+    fn regression_nan_settings_passed_the_plant_checks() {
+        assert_eq!(
+            err("[faults]\nnoise_q = nan"),
+            "faults.noise_q: must be in [0, 1] rad, got NaN"
+        );
+        assert_eq!(
+            err("[environment.wall]\npoint = [0.5, 0, 0]\nnormal = [-1, 0, 0]\nstiffness = nan"),
+            "environment.wall.stiffness: must be in [0, 1e7] N/m, got NaN"
+        );
+        assert_eq!(
+            err("[environment]\nwrench_profile = [[0, 0,0,0,0,0,0], [nan, 5,0,0,0,0,0]]"),
+            "environment.wrench_profile[2]: t: must be in [0, 1e9] s, got NaN"
+        );
+        assert_eq!(
+            err("[environment]\nwrench = [0, 0, inf, 0, 0, 0]"),
+            "environment.wrench[3]: must be in [-10000, 10000] N, N m, got inf"
+        );
+    }
+
+    #[test]
+    fn regression_settings_that_disable_the_brake_are_refused() {
+        assert_eq!(
+            err("brake_damping = [0]"),
+            "brake_damping[1]: must be in [1e-6, 10000] N m s/rad, got 0"
+        );
+        assert_eq!(
+            err("brake_after = 1e308"),
+            "brake_after: must be in [0.001, 10] s (one period to 10 s), got 1e308"
+        );
+        assert_eq!(
+            err("[faults]\ndelay = 1e308"),
+            "faults.delay: must be in [0, 1] s, got 1e308"
+        );
+        // 1e-300 s substeps would integrate forever.
+        assert_eq!(
+            err("substep = 1e-300"),
+            "substep: must be in [1e-5, 0.001] s (period / 100 to period), got 1e-300"
+        );
     }
 }

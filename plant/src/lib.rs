@@ -5,6 +5,7 @@
 //! the force sensor), brakes when commands stop, injects faults for tests, and exchanges
 //! `JointState` / `TorqueCommand` with the daemon over iceoryx2. See docs/runtime.md.
 
+pub mod bounded_read;
 pub mod cli;
 pub mod clock;
 pub mod config;

@@ -1,4 +1,7 @@
 //! armd-plant binary: parse flags, load config, run. Everything else lives in the library.
+//!
+//! Exit codes: 0 stopped (SIGTERM, `faults.exit_after`); 1 error at run time; 2 bad
+//! configuration (unreadable or refused file, parse error, value out of range).
 
 use std::process::ExitCode;
 
@@ -14,8 +17,14 @@ fn main() -> ExitCode {
         .init();
     iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
     armd_plant::signals::install();
-    let result = args.config().and_then(|cfg| armd_plant::run(&cfg));
-    match result {
+    let cfg = match args.config() {
+        Ok(cfg) => cfg,
+        Err(e) => {
+            eprintln!("armd-plant: config: {e}");
+            return ExitCode::from(EXIT_BAD_CONFIG);
+        }
+    };
+    match armd_plant::run(&cfg) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("armd-plant: {e:#}");
@@ -23,3 +32,6 @@ fn main() -> ExitCode {
         }
     }
 }
+
+/// Exit code for a configuration that cannot be used.
+const EXIT_BAD_CONFIG: u8 = 2;

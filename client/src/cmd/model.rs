@@ -9,6 +9,7 @@ use std::process::ExitCode;
 
 use anyhow::Result;
 use armd_core::model::{robot_by_name, AnyRobot, RobotModel, RobotVisitor};
+use armd_plant::bounded_read::{read_input_to_string, InputFile};
 use clap::Args;
 use nalgebra::DMatrix;
 use serde::Serialize;
@@ -76,6 +77,9 @@ pub enum InputError {
     UnknownRobot(String),
     #[error("robot file '{path}': {message}")]
     RobotFile { path: String, message: String },
+    /// The robot file was refused before parsing (the message names the path).
+    #[error("{0}")]
+    Unreadable(String),
     #[error("{arg}: value {index} ('{text}') is not a number")]
     NotANumber {
         arg: &'static str,
@@ -124,10 +128,9 @@ pub fn parse_values(arg: &'static str, text: &str) -> Result<Vec<f64>, InputErro
 /// Load the robot named (or the robot file at) `robot`.
 pub fn load_robot(robot: &str) -> Result<AnyRobot, InputError> {
     if robot.ends_with(".toml") {
-        let text = std::fs::read_to_string(robot).map_err(|e| InputError::RobotFile {
-            path: robot.to_string(),
-            message: e.to_string(),
-        })?;
+        // Bounded: a regular file of at most ROBOT_FILE_MAX_BYTES.
+        let text = read_input_to_string(std::path::Path::new(robot), InputFile::RobotModel)
+            .map_err(|e| InputError::Unreadable(e.to_string()))?;
         return AnyRobot::from_toml_str(&text).map_err(|e| InputError::RobotFile {
             path: robot.to_string(),
             message: e.to_string(),

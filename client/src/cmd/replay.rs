@@ -816,7 +816,7 @@ fn verify_n<const N: usize>(
     cfg: &DaemonConfig,
     md: RecordingMetadata,
 ) -> Result<VerifyOutcome> {
-    let mut table: ControllerTable<N> = build_table::<N>(&cfg.controllers)?;
+    let mut table: ControllerTable<N> = build_table::<N>(&cfg.controllers, &cfg.robot)?;
     let names: Vec<&str> = table.names().collect();
     if names != md.controllers {
         bail!(

@@ -12,6 +12,7 @@ use std::time::Duration;
 use anyhow::Result;
 use armd_core::trajectory::{parse_trajectory, AbortReason, Space};
 use armd_core::wire::TrajectoryState;
+use armd_plant::bounded_read::{read_input, InputFile};
 
 use crate::client::{ArmClient, Outcome, Reply};
 use crate::cmd::status::NoDaemon;
@@ -124,15 +125,10 @@ pub fn progress_bar(fraction: f64, error: f64) {
 }
 
 pub fn run(args: &SendArgs, instance: &str) -> Result<ExitCode> {
-    let bytes = match std::fs::read(&args.file) {
+    // Bounded: a regular file of at most TRAJECTORY_FILE_MAX_BYTES (the error names the path).
+    let bytes = match read_input(&args.file, InputFile::Trajectory) {
         Ok(b) => b,
-        Err(e) => {
-            return Ok(bad_file(
-                format!("{}: {e}", args.file.display()),
-                None,
-                args.json,
-            ))
-        }
+        Err(e) => return Ok(bad_file(e.to_string(), None, args.json)),
     };
     let space = args.space.map(|s| match s {
         SpaceArg::Joint => Space::Joint,

@@ -14,13 +14,14 @@ use thiserror::Error;
 /// Frame id of every pose and wrench: the robot base.
 pub const BASE_FRAME: &str = "base";
 
-/// Why a recorded message could not be decoded.
+/// Why a recorded message could not be decoded. (The CDR error is part of the message, not
+/// also a `source()`, so that `{:#}` prints it once.)
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum MessageError {
-    #[error("{topic}: {source}")]
+    #[error("{topic}: {error}")]
     Cdr {
         topic: &'static str,
-        source: CdrError,
+        error: CdrError,
     },
     #[error("{topic}: unknown {what} value {value}")]
     UnknownEnum {
@@ -179,9 +180,9 @@ impl CycleEncoder {
 }
 
 fn cdr(topic: Topic) -> impl Fn(CdrError) -> MessageError {
-    move |source| MessageError::Cdr {
+    move |error| MessageError::Cdr {
         topic: topic.name(),
-        source,
+        error,
     }
 }
 

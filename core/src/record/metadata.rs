@@ -45,6 +45,10 @@ pub struct RecordingMetadata {
     pub start_unix_ns: u64,
     /// 0 for the first file of a recording, then 1, 2, ... for each rotation.
     pub file_index: u32,
+    /// Why this daemon's previous recording stopped on its own (disk full, I/O error), with
+    /// its cycle, loop time and UTC time; only in the first file written after that fault.
+    /// Key `previous_recorder_error`, absent when None (and in files of older builds).
+    pub previous_recorder_error: Option<String>,
 }
 
 fn list(v: &[String]) -> String {
@@ -76,6 +80,9 @@ impl RecordingMetadata {
         put("instance", self.instance.clone());
         put("start_unix_ns", self.start_unix_ns.to_string());
         put("file_index", self.file_index.to_string());
+        if let Some(e) = &self.previous_recorder_error {
+            put("previous_recorder_error", e.clone());
+        }
         m
     }
 
@@ -104,6 +111,7 @@ impl RecordingMetadata {
             instance: get("instance")?.to_owned(),
             start_unix_ns: num("start_unix_ns", get("start_unix_ns")?)?,
             file_index: num("file_index", get("file_index")?)?,
+            previous_recorder_error: m.get("previous_recorder_error").cloned(),
         })
     }
 }

@@ -16,16 +16,21 @@ pub enum Fault {
     RecorderError = 1 << 4,
     /// The recorder ring overflowed at least once (cycle records were dropped).
     RecorderDrops = 1 << 5,
+    /// A warning flag, not a fault: the configuration sets a safety limit beyond the robot's
+    /// own (`[guard] allow_beyond_robot_limits = true` with a `guard.tau_max` above the
+    /// model's); raised for the daemon's lifetime and logged at start.
+    SafetyOverride = 1 << 10,
 }
 
 impl Fault {
-    pub const ALL: [Fault; 6] = [
+    pub const ALL: [Fault; 7] = [
         Fault::PlantLost,
         Fault::NonFiniteTorque,
         Fault::BadState,
         Fault::RtUnavailable,
         Fault::RecorderError,
         Fault::RecorderDrops,
+        Fault::SafetyOverride,
     ];
 
     /// snake_case name, as printed by `armctl status`.
@@ -37,6 +42,7 @@ impl Fault {
             Fault::RtUnavailable => "rt_unavailable",
             Fault::RecorderError => "recorder_error",
             Fault::RecorderDrops => "recorder_drops",
+            Fault::SafetyOverride => "safety_override",
         }
     }
 

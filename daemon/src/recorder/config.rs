@@ -4,14 +4,27 @@ use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 use thiserror::Error;
 
-/// A `[recording]` section that does not parse or makes no sense.
+/// A `[recording]` section that does not parse or makes no sense. (The TOML error is part of
+/// the message, not also a `source()`, so that `{:#}` prints it once.)
 #[derive(Debug, Error)]
 pub enum RecordingConfigError {
-    #[error("[recording]: {0}")]
-    Toml(#[from] toml::de::Error),
+    #[error("[recording]: {message}")]
+    Toml { message: String },
     #[error("[recording].{key}: {why}")]
     Invalid { key: &'static str, why: String },
 }
+
+/// Largest `chunk_bytes`: the open chunk is buffered in memory until it is closed.
+pub const CHUNK_BYTES_MAX: u64 = 64 << 20;
+/// Smallest non-zero `rotate_bytes`.
+pub const ROTATE_BYTES_MIN: u64 = 1 << 20;
+/// Largest `rotate_seconds` (a week).
+pub const ROTATE_SECONDS_MAX: u64 = 7 * 86_400;
+/// Largest `status_interval_ms`.
+pub const STATUS_INTERVAL_MS_MAX: u64 = 60_000;
+/// Largest `poll_interval_ms`: the ring (`[loop].recorder_ring` = 4096 cycles by default)
+/// must be drained well before it fills.
+pub const POLL_INTERVAL_MS_MAX: u64 = 100;
 
 /// How and where cycles are recorded. The loop-to-recorder ring capacity is
 /// `[loop].recorder_ring` (owned by the runtime).
@@ -63,14 +76,20 @@ impl RecordingConfig {
     /// Parses the `[recording]` table of the daemon configuration (kept raw by the runtime's
     /// config in `DaemonConfig::extra`); None gives the defaults.
     pub fn from_section(section: Option<&toml::Value>) -> Result<Self, RecordingConfigError> {
-        let config: Self = match section {
-            Some(v) => v.clone().try_into()?,
-            None => Self::default(),
-        };
+        let config: Self =
+            match section {
+                Some(v) => v.clone().try_into().map_err(|e: toml::de::Error| {
+                    RecordingConfigError::Toml {
+                        message: e.to_string().trim_end().to_owned(),
+                    }
+                })?,
+                None => Self::default(),
+            };
         config.validate()?;
         Ok(config)
     }
 
+    /// Every numeric key in its documented range (docs/recording.md).
     pub fn validate(&self) -> Result<(), RecordingConfigError> {
         if self.chunk_interval_ms == 0 || self.chunk_interval_ms > 1000 {
             return Err(RecordingConfigError::Invalid {
@@ -81,10 +100,40 @@ impl RecordingConfig {
                 ),
             });
         }
-        if self.chunk_bytes < 1024 {
+        if !(1024..=CHUNK_BYTES_MAX).contains(&self.chunk_bytes) {
             return Err(RecordingConfigError::Invalid {
                 key: "chunk_bytes",
-                why: format!("must be at least 1024, got {}", self.chunk_bytes),
+                why: format!(
+                    "must be in 1024..={CHUNK_BYTES_MAX} bytes (a chunk is held in memory), got {}",
+                    self.chunk_bytes
+                ),
+            });
+        }
+        if self.rotate_bytes != 0 && self.rotate_bytes < ROTATE_BYTES_MIN {
+            return Err(RecordingConfigError::Invalid {
+                key: "rotate_bytes",
+                why: format!(
+                    "must be 0 (never) or at least {ROTATE_BYTES_MIN} bytes, got {}",
+                    self.rotate_bytes
+                ),
+            });
+        }
+        if self.rotate_seconds > ROTATE_SECONDS_MAX {
+            return Err(RecordingConfigError::Invalid {
+                key: "rotate_seconds",
+                why: format!(
+                    "must be in 0..={ROTATE_SECONDS_MAX} s (0 = never), got {}",
+                    self.rotate_seconds
+                ),
+            });
+        }
+        if !(1..=POLL_INTERVAL_MS_MAX).contains(&self.poll_interval_ms) {
+            return Err(RecordingConfigError::Invalid {
+                key: "poll_interval_ms",
+                why: format!(
+                    "must be in 1..={POLL_INTERVAL_MS_MAX} ms, got {}",
+                    self.poll_interval_ms
+                ),
             });
         }
         if self.zstd_level > 19 {
@@ -93,10 +142,13 @@ impl RecordingConfig {
                 why: format!("must be in 0..=19, got {}", self.zstd_level),
             });
         }
-        if self.status_interval_ms == 0 {
+        if !(1..=STATUS_INTERVAL_MS_MAX).contains(&self.status_interval_ms) {
             return Err(RecordingConfigError::Invalid {
                 key: "status_interval_ms",
-                why: "must be >= 1".into(),
+                why: format!(
+                    "must be in 1..={STATUS_INTERVAL_MS_MAX} ms, got {}",
+                    self.status_interval_ms
+                ),
             });
         }
         Ok(())

@@ -36,6 +36,7 @@ pub fn daemon_metadata(
         instance: cfg.instance.clone(),
         start_unix_ns: 0,
         file_index: 0,
+        previous_recorder_error: None,
     })
 }
 
@@ -58,6 +59,7 @@ pub fn spawn_daemon_recorder(
         drops: ctx.drops,
         files: Box::new(CreateNew),
         cpu: ctx.config.rt.housekeeping_cpu,
+        faults: ctx.faults,
     })?;
     Ok(recorder)
 }

@@ -6,13 +6,14 @@
 //! shows, and the thread keeps draining the ring so that the loop sees no difference.
 
 use super::config::RecordingConfig;
-use super::file_name::{recording_file_name, unix_now_ns};
+use super::file_name::{recording_file_name, unix_now_ns, utc_timestamp};
 use super::writer::{ChunkOptions, RecordingWriter};
 use armd_core::record::{event_kind, CycleRecord, RecordEvent, RecordStatus, RecordingMetadata};
+use armd_core::wire::Fault;
 use std::fs::File;
 use std::io::{self, BufWriter, Seek, Write};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
 use std::sync::mpsc::{self, Receiver, RecvTimeoutError, Sender};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
@@ -58,6 +59,9 @@ pub struct RecorderSetup {
     pub files: Box<dyn FileFactory>,
     /// CPU the recorder thread is pinned to (the housekeeping core; -1 = no pinning).
     pub cpu: i32,
+    /// Fault bits shown in the daemon's status (`Shared::external_faults`): the recorder
+    /// holds `recorder_error` raised while [`RecorderStatus::fault`] is set.
+    pub faults: Arc<AtomicU32>,
 }
 
 /// An event sent to the recorder by a non-real-time thread.
@@ -83,24 +87,29 @@ pub struct RecorderStatus {
     pub bytes_written: u64,
     /// Records the loop dropped (ring full).
     pub drops: u64,
-    /// Why the last recording stopped on its own (I/O error, disk full); cleared by a start.
+    /// Why the last recording stopped on its own (I/O error, disk full); cleared by a start
+    /// (`recorder_error` in the daemon's status while set).
     pub fault: Option<String>,
     /// CPU time the recorder thread has used, ns.
     pub thread_cpu_ns: u64,
 }
 
+/// Why a recording could not start or stopped. The OS error is part of the message and not
+/// also a `source()`: `{:#}` (anyhow's chain) would print it twice otherwise.
 #[derive(Debug, Error)]
 pub enum RecorderError {
-    #[error("already recording to {0}")]
+    #[error("already recording to {}", .0.display())]
     AlreadyRecording(PathBuf),
-    #[error("cannot create recording directory {dir}: {source}")]
-    CreateDir { dir: PathBuf, source: io::Error },
-    #[error("cannot create recording file {path}: {source}")]
-    CreateFile { path: PathBuf, source: io::Error },
-    #[error("cannot write recording file {path}: {}", error_chain(source))]
+    #[error("cannot create recording directory {}: {error}", .dir.display())]
+    CreateDir { dir: PathBuf, error: io::Error },
+    #[error("cannot create recording file {}: {error}", .path.display())]
+    CreateFile { path: PathBuf, error: io::Error },
+    #[error("cannot start the recorder thread: {error}")]
+    Thread { error: io::Error },
+    #[error("cannot write recording file {}: {}", .path.display(), error_chain(.error))]
     Write {
         path: PathBuf,
-        source: mcap::McapError,
+        error: mcap::McapError,
     },
     #[error("the recorder thread has stopped")]
     Gone,
@@ -207,10 +216,7 @@ impl Recorder {
                 }
                 state.run(cmd_rx, ev_rx)
             })
-            .map_err(|source| RecorderError::CreateFile {
-                path: "<thread>".into(),
-                source,
-            })?;
+            .map_err(|error| RecorderError::Thread { error })?;
         let recorder = Self {
             handle,
             join: Some(join),
@@ -261,7 +267,10 @@ struct State {
     drops: Arc<AtomicU64>,
     files: Box<dyn FileFactory>,
     status: Arc<Mutex<RecorderStatus>>,
+    faults: Arc<AtomicU32>,
     local: RecorderStatus,
+    /// The last fault with where it happened, for the next file's metadata.
+    fault_note: Option<String>,
     file: Option<OpenFile>,
     /// The previous record seen (recording or not), for derived events.
     prev: Option<CycleRecord>,
@@ -293,7 +302,9 @@ impl State {
             drops: setup.drops,
             files: setup.files,
             status,
+            faults: setup.faults,
             local: RecorderStatus::default(),
+            fault_note: None,
             file: None,
             prev: None,
             drops_seen: 0,
@@ -390,9 +401,9 @@ impl State {
     }
 
     fn open_file(&mut self, dir: &Path, index: u32) -> Result<PathBuf, RecorderError> {
-        std::fs::create_dir_all(dir).map_err(|source| RecorderError::CreateDir {
+        std::fs::create_dir_all(dir).map_err(|error| RecorderError::CreateDir {
             dir: dir.to_owned(),
-            source,
+            error,
         })?;
         let start_unix_ns = unix_now_ns();
         let path = dir.join(recording_file_name(
@@ -403,13 +414,16 @@ impl State {
         let file = self
             .files
             .create(&path)
-            .map_err(|source| RecorderError::CreateFile {
+            .map_err(|error| RecorderError::CreateFile {
                 path: path.clone(),
-                source,
+                error,
             })?;
         let mut metadata = self.metadata.clone();
         metadata.start_unix_ns = start_unix_ns;
         metadata.file_index = index;
+        // The fault that stopped the previous recording, if any: the new file says why the
+        // one before it ends early.
+        metadata.previous_recorder_error = self.fault_note.clone();
         let opts = ChunkOptions {
             chunk_bytes: self.config.chunk_bytes,
             zstd_level: self.config.zstd_level,
@@ -417,9 +431,9 @@ impl State {
         };
         let mut writer =
             RecordingWriter::new(BufWriter::with_capacity(256 * 1024, file), &metadata, opts)
-                .map_err(|source| RecorderError::Write {
+                .map_err(|error| RecorderError::Write {
                     path: path.clone(),
-                    source,
+                    error,
                 })?;
         let (t_ns, cycle) = self.prev.map_or((0, 0), |p| (p.t_ns, p.cycle));
         let started = RecordEvent::new(
@@ -431,13 +445,14 @@ impl State {
         writer
             .write_event(&started)
             .and_then(|_| writer.flush())
-            .map_err(|source| RecorderError::Write {
+            .map_err(|error| RecorderError::Write {
                 path: path.clone(),
-                source,
+                error,
             })?;
         if index == 0 {
             self.local.fault = None;
         }
+        self.fault_note = None;
         self.local.recording = true;
         self.local.file = Some(path.clone());
         self.next_status_t_ns = 0;
@@ -482,32 +497,46 @@ impl State {
                 tracing::info!(file = %f.path.display(), why = detail, "recording finished");
                 Ok(())
             }
-            Err(source) => {
+            Err(error) => {
                 let e = RecorderError::Write {
                     path: f.path.clone(),
-                    source,
+                    error,
                 };
-                self.local.fault = Some(e.to_string());
-                tracing::error!("{e}");
+                tracing::error!("{e}; recording stopped, control continues");
+                self.raise_fault(format!("{e}; recording stopped"));
                 Err(e)
             }
         }
     }
 
     /// An I/O error while recording: stop with a fault; control goes on.
-    fn fail(&mut self, source: mcap::McapError) {
+    fn fail(&mut self, error: mcap::McapError) {
         if let Some(f) = self.file.take() {
             let e = RecorderError::Write {
                 path: f.path.clone(),
-                source,
+                error,
             };
             tracing::error!("{e}; recording stopped, control continues");
-            self.local.fault = Some(format!("{e}; recording stopped"));
+            self.raise_fault(format!("{e}; recording stopped"));
             self.local.recording = false;
             self.local.file = None;
             // Dropping the writer tries once more to finish the file; errors are ignored.
             drop(f);
         }
+    }
+
+    /// Records why recording stopped on its own: in [`RecorderStatus::fault`] (and so as
+    /// `recorder_error` in the daemon's status) until a start succeeds, and in the metadata
+    /// of the next file. The caller has logged it (once).
+    fn raise_fault(&mut self, message: String) {
+        let (t_ns, cycle) = self.prev.map_or((0, 0), |p| (p.t_ns, p.cycle));
+        self.fault_note = Some(format!(
+            "{message} (cycle {cycle}, loop time {:.3} s, {})",
+            t_ns as f64 * 1e-9,
+            utc_timestamp(unix_now_ns())
+        ));
+        self.local.fault = Some(message);
+        self.publish_status();
     }
 
     fn drain_events(&mut self, events: &Receiver<PendingEvent>) {
@@ -683,7 +712,7 @@ impl State {
         }
         if let Err(e) = self.open_file(&dir, next) {
             tracing::error!("{e}; recording stopped, control continues");
-            self.local.fault = Some(format!("{e}; recording stopped"));
+            self.raise_fault(format!("{e}; recording stopped"));
         }
     }
 
@@ -706,6 +735,12 @@ impl State {
         self.local.thread_cpu_ns = thread_cpu_ns();
         if let Some(f) = &self.file {
             self.local.bytes_written = f.bytes_before + f.writer.bytes();
+        }
+        let bit = Fault::RecorderError.bit();
+        if self.local.fault.is_some() {
+            self.faults.fetch_or(bit, Ordering::Relaxed);
+        } else {
+            self.faults.fetch_and(!bit, Ordering::Relaxed);
         }
         if let Ok(mut s) = self.status.lock() {
             s.clone_from(&self.local);
