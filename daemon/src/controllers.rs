@@ -70,6 +70,9 @@ pub fn default_gains(robot: &str) -> Option<RobotGains> {
     }
 }
 
+/// Largest `[controllers.hybrid] ik_iterations` (the paper's setting uses 100).
+pub const HYBRID_IK_ITERATIONS_MAX: u32 = 1000;
+
 /// A gain vector: the configured values, or the robot's default when none are configured.
 fn gains<const N: usize>(
     key: &str,
@@ -129,6 +132,14 @@ pub fn build_table<const N: usize>(
     hybrid.validate().map_err(|e| ConfigError::Section {
         message: format!("[controllers.hybrid]: {e}"),
     })?;
+    // The replanning IK runs inside a control cycle: its iteration count bounds that cycle.
+    if !(1..=HYBRID_IK_ITERATIONS_MAX).contains(&hybrid.ik_iterations) {
+        return Err(ConfigError::OutOfRange {
+            key: "controllers.hybrid.ik_iterations".into(),
+            range: format!("1..={HYBRID_IK_ITERATIONS_MAX} (it runs inside a control cycle)"),
+            value: hybrid.ik_iterations.to_string(),
+        });
+    }
     armd_core::control::tan2004::register(&mut table, &hybrid);
     Ok(table)
 }
