@@ -397,7 +397,8 @@ fn check_cpu(key: &'static str, cpu: i32) -> Result<(), ConfigError> {
 }
 
 /// Top-level sections other components own; any other unknown key is reported.
-pub const KNOWN_EXTRA_SECTIONS: &[&str] = &["recording", "trajectory", "control", "plant"];
+pub const KNOWN_EXTRA_SECTIONS: &[&str] =
+    &["recording", "trajectory", "executor", "control", "plant"];
 
 impl DaemonConfig {
     /// Unknown top-level keys (probably typos), for a warning.

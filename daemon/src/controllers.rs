@@ -234,6 +234,7 @@ mod tests {
             let i = table.index_of(ctl).unwrap();
             let c = table.get_mut(i).unwrap();
             let (worst, qd) = perturbed_hold(model, q0, c, 10.0);
+            println!("{name} {ctl}: max |q - q0| {worst:.2e} rad, |qd| after 10 s {qd:.2e} rad/s");
             assert!(
                 worst < 0.3 && qd < 0.5,
                 "{name} {ctl}: max |q - q0| {worst:.3e} rad, final |qd| {qd:.3e} rad/s"
