@@ -254,6 +254,8 @@ pub enum ConfigError {
     },
     #[error("robot: {message}")]
     UnknownRobot { message: String },
+    #[error("instance: {message}")]
+    Instance { message: String },
     #[error("controller: unknown controller {name:?} (available: {available})")]
     UnknownController { name: String, available: String },
     #[error("{key}: no built-in default for robot {robot}; set {key}")]
@@ -557,6 +559,9 @@ impl DaemonConfig {
     /// `[trajectory]`, `[executor]`).
     pub fn check(&self) -> Result<ConfigCheck, ConfigError> {
         self.validate()?;
+        if let Some(message) = armd_plant::config::instance_problem(&self.instance) {
+            return Err(ConfigError::Instance { message });
+        }
         let robot = robot_by_name(&self.robot).map_err(|e| ConfigError::UnknownRobot {
             message: e.to_string(),
         })?;
@@ -883,6 +888,15 @@ mod tests {
         assert!(e.contains("max_points"), "{e}");
         let e = err("[controllers.hybrid]\nmu = [0.05]\n");
         assert!(e.starts_with("[controllers.hybrid]:"), "{e}");
+    }
+
+    #[test]
+    fn an_instance_that_cannot_name_the_services_is_a_config_error() {
+        assert_eq!(err("instance = \"\"\n"), "instance: must not be empty");
+        let long = "x".repeat(300);
+        let e = err(&format!("instance = \"{long}\"\n"));
+        assert!(e.starts_with("instance: \"xxx"), "{e}");
+        assert!(e.contains("cannot name an iceoryx2"), "{e}");
     }
 
     #[test]

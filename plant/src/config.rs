@@ -172,6 +172,35 @@ pub mod range {
     pub const DELAY: (f64, f64) = (0.0, 1.0);
 }
 
+/// Why `instance` cannot name the iceoryx2 nodes and services of an armd instance
+/// (`armd-<instance>-control`, `armd/<instance>/status`, ...), if it cannot. Shared by the
+/// daemon's and the plant's configuration checks.
+pub fn instance_problem(instance: &str) -> Option<String> {
+    use armd_core::wire::{service_name, ServiceKind};
+    use iceoryx2::prelude::{NodeName, ServiceName};
+    if instance.is_empty() {
+        return Some("must not be empty".into());
+    }
+    // The longest node name any armd process builds from the instance.
+    let node = format!("armd-{instance}-control");
+    if let Err(e) = NodeName::new(&node) {
+        return Some(format!("{instance:?} cannot name an iceoryx2 node ({e:?})"));
+    }
+    for kind in [
+        ServiceKind::State,
+        ServiceKind::Command,
+        ServiceKind::Status,
+        ServiceKind::Control,
+    ] {
+        if let Err(e) = ServiceName::new(&service_name(instance, kind)) {
+            return Some(format!(
+                "{instance:?} cannot name an iceoryx2 service ({e:?})"
+            ));
+        }
+    }
+    None
+}
+
 /// A float for an error message: plain for ordinary magnitudes, exponent form otherwise.
 fn fmt_value(v: f64) -> String {
     let a = v.abs();
@@ -342,6 +371,12 @@ impl PlantConfig {
             if let Some(t) = t {
                 check(key, t, 0.0, range::TIME_MAX_S, " s")?;
             }
+        }
+        if let Some(message) = instance_problem(&self.instance) {
+            return Err(PlantConfigError::Invalid {
+                key: "instance".into(),
+                message,
+            });
         }
         let robot = robot_by_name(&self.robot).map_err(|e| PlantConfigError::UnknownRobot {
             message: e.to_string(),
