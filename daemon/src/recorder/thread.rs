@@ -517,9 +517,9 @@ impl State {
                 error,
             };
             tracing::error!("{e}; recording stopped, control continues");
-            self.raise_fault(format!("{e}; recording stopped"));
             self.local.recording = false;
             self.local.file = None;
+            self.raise_fault(format!("{e}; recording stopped"));
             // Dropping the writer tries once more to finish the file; errors are ignored.
             drop(f);
         }
