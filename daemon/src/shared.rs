@@ -32,6 +32,9 @@ pub struct Shared {
     pub loop_done: AtomicBool,
     /// Cycle records the loop dropped because the recorder ring was full.
     pub recorder_drops: Arc<AtomicU64>,
+    /// `Fault` bits raised outside the loop (`recorder_error` by the recorder thread,
+    /// `safety_override` at start); the status thread ORs them into every status.
+    pub external_faults: Arc<AtomicU32>,
     /// The latest joint state the loop refused (`bad_state`), for the log outside the loop.
     pub bad_state: SeqLock<BadStateNote>,
     /// Fault bits as of the loop's previous cycle (the loop's own bookkeeping).
@@ -63,6 +66,7 @@ impl Shared {
             stop: AtomicBool::new(false),
             loop_done: AtomicBool::new(false),
             recorder_drops: Arc::new(AtomicU64::new(0)),
+            external_faults: Arc::new(AtomicU32::new(0)),
             bad_state: SeqLock::new(BadStateNote::default()),
             fault_bits: AtomicU32::new(0),
             fault_raised: [const { AtomicU64::new(0) }; 32],

@@ -12,15 +12,16 @@
 //! them. A switch the user asks for while such a trajectory runs is respected: the loop then
 //! does not switch back when it ends.
 
-use anyhow::{anyhow, Result};
 use armd_core::control::ControllerTable;
+
+use crate::config::ConfigError;
 
 /// Resolve `[controllers] tracking` (a controller name; empty: off) in `table` and designate
 /// it. The controller must exist and track trajectories.
 pub fn select_tracking_controller<const N: usize>(
     table: &mut ControllerTable<N>,
     name: &str,
-) -> Result<()> {
+) -> Result<(), ConfigError> {
     if name.is_empty() {
         table.set_tracking(None);
         return Ok(());
@@ -30,19 +31,17 @@ pub fn select_tracking_controller<const N: usize>(
         .filter(|c| c.tracks_trajectories())
         .map(|c| c.name())
         .collect();
-    let index = table.index_of(name).ok_or_else(|| {
-        anyhow!(
-            "config: controllers.tracking: unknown controller {name:?} (controllers that \
-             track trajectories: {}; \"\" turns the switch off)",
-            trackers.join(", ")
-        )
-    })?;
+    let index = table
+        .index_of(name)
+        .ok_or_else(|| ConfigError::UnknownTracking {
+            name: name.to_owned(),
+            trackers: trackers.join(", "),
+        })?;
     if !table.get(index).is_some_and(|c| c.tracks_trajectories()) {
-        return Err(anyhow!(
-            "config: controllers.tracking: {name:?} does not track trajectories (choose one \
-             of: {}; \"\" turns the switch off)",
-            trackers.join(", ")
-        ));
+        return Err(ConfigError::NotTracking {
+            name: name.to_owned(),
+            trackers: trackers.join(", "),
+        });
     }
     table.set_tracking(Some(index));
     Ok(())

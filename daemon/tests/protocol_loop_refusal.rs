@@ -24,7 +24,7 @@ fn q0() -> JVec<6> {
 
 fn rig() -> (ControlLoop<6>, ServerEnds<6>) {
     let model: Arc<dyn RobotModel<6>> = Arc::new(puma560());
-    let controllers = build_table::<6>(&ControllersConfig::default()).unwrap();
+    let controllers = build_table::<6>(&ControllersConfig::default(), "puma560").unwrap();
     let joint = controllers.index_of("joint").unwrap();
     let hold = controllers.index_of("hold").unwrap();
     let (server, ends) = command_channel::<6>(16);

@@ -118,7 +118,7 @@ fn run(mode: LoopMode, tag: &str, duration: f64) -> (u64, u64, u64) {
     std::thread::sleep(Duration::from_millis(100));
 
     let model: Arc<dyn RobotModel<6>> = Arc::new(model);
-    let controllers = build_table::<6>(&ControllersConfig::default()).unwrap();
+    let controllers = build_table::<6>(&ControllersConfig::default(), "puma560").unwrap();
     let joint = controllers.index_of("joint").unwrap();
     let hold = controllers.index_of("hold").unwrap();
     // Starting on hold: the trajectory below runs on the tracking controller (joint), so the
@@ -210,7 +210,7 @@ fn run_bad_states() -> (u64, u64) {
     let q0 = armd_plant::robots::puma560_default_pose();
     let mut plant = SimPlant::new(Box::new(model.clone()), q0, &PlantConfig::default());
     let model: Arc<dyn RobotModel<6>> = Arc::new(model);
-    let controllers = build_table::<6>(&ControllersConfig::default()).unwrap();
+    let controllers = build_table::<6>(&ControllersConfig::default(), "puma560").unwrap();
     let hold = controllers.index_of("hold").unwrap();
     let (mut server, ends) = command_channel::<6>(16);
     let mut ctl = ControlLoop::new(

@@ -35,7 +35,7 @@ struct Rig {
 impl Rig {
     fn new(initial: &str, controllers: &ControllersConfig) -> Rig {
         let model: Arc<dyn RobotModel<6>> = Arc::new(puma560());
-        let table = build_table::<6>(controllers).unwrap();
+        let table = build_table::<6>(controllers, "puma560").unwrap();
         let initial = table.index_of(initial).unwrap();
         let hold = table.index_of("hold").unwrap();
         let (server, ends) = command_channel::<6>(16);

@@ -82,7 +82,7 @@ fn the_daemon_refuses_before_starting_anything() {
     let args = DaemonArgs::parse_from(["armd"]);
     let model: Arc<dyn RobotModel<6>> = Arc::new(puma560());
     // No plant runs: had the daemon got as far as its loop, this would wait for one.
-    let e = run_robot::<6>(model, &cfg, &args, RunOptions::default()).unwrap_err();
+    let e = run_robot::<6>(model, &cfg, false, &args, RunOptions::default()).unwrap_err();
     assert_eq!(
         format!("{e:#}"),
         "config: executor.path_tolerance: must be in (0, 1] rad, got NaN"
