@@ -397,19 +397,8 @@ pub mod range {
     pub const JOINT_KV: (f64, f64) = (0.0, 1e4);
 }
 
-/// Number of CPUs configured on this machine.
-fn cpu_count() -> usize {
-    // SAFETY: sysconf has no preconditions.
-    let n = unsafe { libc::sysconf(libc::_SC_NPROCESSORS_CONF) };
-    if n > 0 {
-        n as usize
-    } else {
-        1
-    }
-}
-
 fn check_cpu(key: &'static str, cpu: i32) -> Result<(), ConfigError> {
-    let n = cpu_count();
+    let n = crate::rt::cpu_count();
     if cpu == -1 || (cpu >= 0 && (cpu as usize) < n) {
         return Ok(());
     }
@@ -846,7 +835,7 @@ mod tests {
             err("[rt]\ncpu = -5\n"),
             format!(
                 "rt.cpu: CPU -5 does not exist (this machine has CPUs 0..={}); -1 = no pinning",
-                cpu_count() - 1
+                crate::rt::cpu_count() - 1
             )
         );
         let e = err("[rt]\nhousekeeping_cpu = 4096\n");

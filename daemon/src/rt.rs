@@ -48,14 +48,27 @@ fn errno_text() -> String {
     std::io::Error::last_os_error().to_string()
 }
 
+/// Number of CPUs configured on this machine (`_SC_NPROCESSORS_CONF`), independent of the
+/// calling thread's affinity mask.
+pub fn cpu_count() -> usize {
+    // SAFETY: sysconf has no preconditions.
+    let n = unsafe { libc::sysconf(libc::_SC_NPROCESSORS_CONF) };
+    if n > 0 {
+        n as usize
+    } else {
+        1
+    }
+}
+
 /// Pin the calling thread to `cpu`.
 pub fn pin_current_thread(cpu: i32) -> Result<(), String> {
     if cpu < 0 {
         return Ok(());
     }
-    let ncpu = std::thread::available_parallelism()
-        .map(|n| n.get())
-        .unwrap_or(1);
+    // The machine's CPUs, not this process's affinity mask: under systemd `CPUAffinity=1` the
+    // mask holds one CPU, and CPU 1 must still count as existing (regression: pinning to CPU 1
+    // was refused as "does not exist" under such a unit).
+    let ncpu = cpu_count();
     if cpu as usize >= ncpu {
         return Err(format!("cpu {cpu} does not exist ({ncpu} CPUs)"));
     }
@@ -196,4 +209,29 @@ pub fn set_current_thread_batch(nice: i32) -> Result<(), String> {
         ));
     }
     set_current_thread_nice(nice).map_err(|e| format!("nice {nice}: {e}"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Regression: under systemd `CPUAffinity=1` the process may run on CPU 1 only, and
+    /// pinning the loop to CPU 1 was refused because the CPU count came from the affinity mask.
+    #[test]
+    fn regression_pinning_inside_a_narrow_affinity_mask_counts_every_cpu() {
+        let last = cpu_count() - 1;
+        let handle = std::thread::spawn(move || {
+            // Narrow this thread's mask to the last CPU, as CPUAffinity= does for a unit.
+            pin_current_thread(last as i32).unwrap();
+            assert_eq!(
+                std::thread::available_parallelism().unwrap().get(),
+                1,
+                "the mask now holds one CPU"
+            );
+            // Pinning to that CPU again must still be accepted.
+            pin_current_thread(last as i32)
+        });
+        assert_eq!(handle.join().unwrap(), Ok(()));
+        assert!(pin_current_thread(cpu_count() as i32).is_err());
+    }
 }
