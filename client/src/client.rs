@@ -391,6 +391,14 @@ impl ArmClient {
     /// Submit a trajectory; it preempts the running one. Longer than the daemon's point limit:
     /// refused here (`too_many_points`) before any request is built.
     pub fn submit(&self, waypoints: &Waypoints) -> Result<Reply, RequestError> {
+        if let Err(e) = wire::check_encodable(waypoints) {
+            return Ok(Reply::Rejected {
+                code: e.code() as u16,
+                point: e.point(),
+                joint: None,
+                message: format!("{e} (refused by armctl before sending)"),
+            });
+        }
         self.submit_encoded(encode_header(waypoints), waypoints.len(), |i| {
             encode_point(waypoints, i)
         })

@@ -213,7 +213,41 @@ impl ControlResponseHeader {
     }
 }
 
-/// The request header for submitting `waypoints`.
+/// Whether `waypoints` can be put on the wire as they are: every joint point carries the same
+/// number of values as point 0, and at most [`MAX_DOF`]. [`encode_header`] takes point 0's
+/// count (clamped to `MAX_DOF`) for the whole request, so a caller that skipped this check
+/// would see its 12-value points reported by the daemon as "8 joint values" (issue 9 §9).
+pub fn check_encodable(waypoints: &Waypoints) -> Result<(), TrajectoryError> {
+    let Waypoints::Joint(pts) = waypoints else {
+        return Ok(());
+    };
+    let Some(first) = pts.first() else {
+        return Ok(());
+    };
+    for (i, p) in pts.iter().enumerate() {
+        let message = if p.dof > MAX_DOF {
+            format!(
+                "point {i}: {} joint values, at most {MAX_DOF} can be sent",
+                p.dof
+            )
+        } else if p.dof != first.dof {
+            format!(
+                "point {i}: {} joint values, point 0 has {}",
+                p.dof, first.dof
+            )
+        } else {
+            continue;
+        };
+        return Err(TrajectoryError::Malformed {
+            point: Some(i),
+            joint: None,
+            message,
+        });
+    }
+    Ok(())
+}
+
+/// The request header for submitting `waypoints` (check them with [`check_encodable`] first).
 pub fn encode_header(waypoints: &Waypoints) -> ControlRequestHeader {
     let mut h = ControlRequestHeader {
         kind: RequestKind::SubmitTrajectory as u32,
@@ -324,6 +358,27 @@ pub fn decode_trajectory(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Regression (issue 9 §9): a 12-value point built by a library caller was reported by the
+    /// daemon as "8 joint values" because the header clamps the count.
+    #[test]
+    fn regression_twelve_value_point_is_refused_with_its_real_count() {
+        let w = Waypoints::Joint(vec![JointWaypoint::new(0.0, &[0.0; 12])]);
+        assert_eq!(
+            check_encodable(&w).unwrap_err().to_string(),
+            "point 0: 12 joint values, at most 8 can be sent"
+        );
+        let w = Waypoints::Joint(vec![
+            JointWaypoint::new(0.0, &[0.0; 6]),
+            JointWaypoint::new(1.0, &[0.0; 5]),
+        ]);
+        assert_eq!(
+            check_encodable(&w).unwrap_err().to_string(),
+            "point 1: 5 joint values, point 0 has 6"
+        );
+        let w = Waypoints::Joint(vec![JointWaypoint::new(0.0, &[0.0; 6]); 3]);
+        assert!(check_encodable(&w).is_ok());
+    }
 
     #[test]
     fn trajectories_round_trip() {
