@@ -5,7 +5,10 @@
 //! allocating, locking or doing I/O. The model is passed in on every call so that the same
 //! controller value can run against the nominal model live and a perturbed one in tests.
 
+pub mod boundary_layer;
+pub mod compliance_filter;
 mod diagnostics;
+pub mod first_order_filter;
 mod friction_compensation;
 mod hold;
 mod joint_computed_torque;
@@ -13,7 +16,10 @@ mod reference;
 pub mod registry;
 pub mod tan2004;
 
+pub use boundary_layer::{RobustForm, RobustTerm};
+pub use compliance_filter::ComplianceFilter;
 pub use diagnostics::{ControlDiagnostics, ControlMode, Region};
+pub use first_order_filter::FirstOrderFilter;
 pub use friction_compensation::{friction_at_reference, FRICTION_BLEND_VELOCITY};
 pub use hold::{Hold, HoldGains};
 pub use joint_computed_torque::{JointComputedTorque, JointGains};
