@@ -234,17 +234,9 @@ impl<const N: usize> SerialChain<N> {
 
     /// The same chain with every mass and inertia multiplied by `factor` (and armature and
     /// friction, which scale the same way): a deliberately perturbed controller model.
+    /// A thin caller of [`SerialChain::perturbed`] (module `perturbation`), unchecked as before.
     pub fn to_scaled_dynamics(&self, factor: f64) -> Self {
-        let mut c = self.clone();
-        for j in c.joints.iter_mut() {
-            j.inertial.m *= factor;
-            j.inertial.i *= factor;
-            j.drive.jm *= factor;
-            j.drive.b *= factor;
-            j.drive.tc[0] *= factor;
-            j.drive.tc[1] *= factor;
-        }
-        c
+        self.scaled_unchecked(&super::ChainPerturbation::dynamics(factor))
     }
 
     pub fn joints(&self) -> &[Joint; N] {

@@ -5,7 +5,7 @@
 //! I = 5, 2 kg m^2 about the centres of mass; viscous and static friction Fd = Fs = 1;
 //! disturbance amplitudes Td = 50, 10 N m. Planar in the vertical plane (gravity along -y).
 
-use super::{JVec, RobotFile, RobotModel, SerialChain};
+use super::{ChainPerturbation, JVec, RobotFile, RobotModel, SerialChain};
 use crate::sim::Environment;
 use nalgebra::Vector6;
 
@@ -32,18 +32,13 @@ pub fn elbow2() -> SerialChain<2> {
 /// multiplied by `gain` (the paper uses [`ELBOW2_ESTIMATE_GAIN`] = 0.9). Lengths are scaled
 /// too, because the paper's controllers are designed for uncertain kinematics as well as
 /// dynamics. For a dynamics-only perturbation use `elbow2().to_scaled_dynamics(gain)`.
+/// A thin caller of [`SerialChain::perturbed`] with `lengths = gain` and every dynamic factor
+/// `gain` (the motors' armature is zero on this direct-drive model); unchecked like
+/// [`SerialChain::to_scaled_dynamics`].
 pub fn elbow2_estimated(gain: f64) -> SerialChain<2> {
-    let mut file = elbow2_file();
-    for link in file.links.iter_mut() {
-        link.a *= gain;
-        link.r.iter_mut().for_each(|x| *x *= gain);
-        link.m *= gain;
-        link.inertia.iter_mut().for_each(|x| *x *= gain);
-        link.b *= gain;
-        link.tc.iter_mut().for_each(|x| *x *= gain);
-    }
-    file.name = "elbow2-estimated".to_string();
-    file.to_chain::<2>().expect("scaled elbow2 is valid")
+    let mut c = elbow2().scaled_unchecked(&ChainPerturbation::uniform(gain, gain));
+    c.set_name("elbow2-estimated");
+    c
 }
 
 /// The paper's disturbance and unmodelled dynamics `Td`, as a joint torque acting on the

@@ -19,6 +19,7 @@ mod hyriso;
 mod kinematics;
 mod limits;
 mod linalg;
+mod perturbation;
 mod puma560;
 mod registry;
 mod robot_file;
@@ -37,6 +38,7 @@ pub use hyriso::{
 };
 pub use limits::JointLimits;
 pub use linalg::{solve_lu, solve_spd};
+pub use perturbation::{ChainPerturbation, Factor, PerturbationError, PerturbationFactors};
 pub use puma560::{puma560, puma560_file, puma560_singular_conditions, PUMA560_TOML};
 pub use registry::{
     joint_vector, robot_by_name, AnyRobot, AnyRobotFileError, RobotVisitor, UnknownRobotError,
