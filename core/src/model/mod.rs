@@ -20,6 +20,7 @@ mod kinematics;
 mod limits;
 mod linalg;
 mod perturbation;
+mod point_jacobian;
 mod puma560;
 mod registry;
 mod robot_file;
@@ -39,6 +40,7 @@ pub use hyriso::{
 pub use limits::JointLimits;
 pub use linalg::{solve_lu, solve_spd};
 pub use perturbation::{ChainPerturbation, Factor, PerturbationError, PerturbationFactors};
+pub use point_jacobian::{LinkPoint, PointJacobianError, PointKinematics};
 pub use puma560::{puma560, puma560_file, puma560_singular_conditions, PUMA560_TOML};
 pub use registry::{
     joint_vector, robot_by_name, AnyRobot, AnyRobotFileError, RobotVisitor, UnknownRobotError,
