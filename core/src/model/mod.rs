@@ -11,6 +11,7 @@
 //! - The inertia matrix includes reflected motor inertia (`Jm G^2`) unless the model was
 //!   built rigid ([`RobotModel::rigid`]).
 
+mod bounds;
 mod chain;
 mod ddarm;
 mod dynamics;
@@ -27,7 +28,12 @@ mod robot_file;
 mod singular;
 mod soft_segment;
 mod spatial;
+mod symmetric_eigen;
 
+pub use bounds::{
+    model_bounds, model_pair_bounds, BoundsConfig, BoundsError, CoriolisBounds, FrictionBounds,
+    GravityBounds, InfEstimate, MassBounds, ModelBounds, ModelPairBounds, SupEstimate,
+};
 pub use chain::{Dh, Drive, Inertial, Joint, JointKind, SerialChain, SingularFn};
 pub use ddarm::{ddarm, ddarm_file, DDARM_TOML};
 pub use elbow2::{
@@ -50,6 +56,7 @@ pub use robot_file::{RobotFile, RobotFileError};
 pub use singular::SingularConditions;
 pub use soft_segment::{half_chord, tip_position, HalfChord};
 pub use spatial::SpatialInertia;
+pub use symmetric_eigen::{max_eigenvalue, min_eigenvalue, spectral_norm, symmetric_eigenvalues};
 
 use nalgebra::{Isometry3, SMatrix, SVector, Vector6};
 
