@@ -6,6 +6,7 @@ pub mod cancel;
 pub mod demo;
 pub mod hold;
 pub mod model;
+pub mod model_bounds;
 pub mod replay;
 pub mod resume;
 pub mod scenario;

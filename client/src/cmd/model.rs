@@ -19,8 +19,13 @@ pub struct ModelArgs {
     /// Robot name (puma560, elbow2, ddarm, hyriso) or a path to a robot file (*.toml).
     pub robot: String,
     /// Joint positions, comma-separated (rad; m for prismatic joints).
-    #[arg(long, allow_hyphen_values = true, value_name = "Q1,Q2,...")]
-    pub q: String,
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        value_name = "Q1,Q2,...",
+        required_unless_present = "bounds"
+    )]
+    pub q: Option<String>,
     /// Joint velocities, comma-separated (rad/s). Default: zeros.
     #[arg(long, allow_hyphen_values = true, value_name = "QD1,QD2,...")]
     pub qd: Option<String>,
@@ -34,6 +39,8 @@ pub struct ModelArgs {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
+    #[command(flatten)]
+    pub bounds: super::model_bounds::BoundsArgs,
 }
 
 /// Everything `armctl model` prints. Field names are the JSON keys.
@@ -92,6 +99,9 @@ pub enum InputError {
         index: usize,
         text: String,
     },
+    /// The bound calculator refused its settings or the model (the message says which).
+    #[error("{0}")]
+    Bounds(String),
     #[error("{arg}: expected {expected} comma-separated values for {robot}, got {found}")]
     Count {
         arg: &'static str,
@@ -161,7 +171,7 @@ pub fn model_report(args: &ModelArgs) -> Result<ModelReport, InputError> {
         }
         Ok(values)
     };
-    let q = vector("--q", Some(&args.q))?;
+    let q = vector("--q", args.q.as_deref())?;
     let qd = vector("--qd", args.qd.as_deref())?;
     let qdd = vector("--qdd", args.qdd.as_deref())?;
     Ok(robot.visit(Evaluate {
@@ -317,6 +327,9 @@ pub fn render_table(r: &ModelReport) -> String {
 }
 
 pub fn run(args: &ModelArgs) -> Result<ExitCode> {
+    if args.bounds.bounds {
+        return super::model_bounds::run(args);
+    }
     let report = match model_report(args) {
         Ok(r) => r,
         Err(e) => {
