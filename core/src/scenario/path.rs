@@ -1,4 +1,5 @@
-//! Smooth reference paths for the offline scenarios (quintic time scaling, rest to rest).
+//! Smooth reference paths for the offline scenarios (quintic time scaling, rest to rest), for
+//! any joint count `N` (6, the PUMA 560, unless said otherwise).
 
 use crate::control::tan2004::pose_error;
 use crate::control::tan2004::replanning::dls_inverse_kinematics;
@@ -23,7 +24,7 @@ pub fn quintic(t: f64, t0: f64, t1: f64) -> (f64, f64, f64) {
 
 /// One rest-to-rest piece of a scenario's desired motion.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Segment {
+pub enum Segment<const N: usize = 6> {
     /// Straight line from `start` to `end` position at the constant orientation of `start`.
     Line {
         start: Isometry3<f64>,
@@ -34,14 +35,14 @@ pub enum Segment {
     /// The task path traced by a straight joint-space line `qa -> qb`: `x_d = h(q(s(t)))`.
     /// Lets a scenario put a singular configuration on the path at a chosen time.
     JointLine {
-        qa: JVec<6>,
-        qb: JVec<6>,
+        qa: JVec<N>,
+        qb: JVec<N>,
         t0: f64,
         t1: f64,
     },
 }
 
-impl Segment {
+impl<const N: usize> Segment<N> {
     pub fn t0(&self) -> f64 {
         match self {
             Segment::Line { t0, .. } | Segment::JointLine { t0, .. } => *t0,
@@ -54,7 +55,7 @@ impl Segment {
         }
     }
 
-    fn task_reference(&self, model: &dyn RobotModel<6>, t: f64) -> TaskReference {
+    fn task_reference(&self, model: &dyn RobotModel<N>, t: f64) -> TaskReference {
         match self {
             Segment::Line { start, end, t0, t1 } => {
                 let (s, ds, dds) = quintic(t, *t0, *t1);
@@ -75,7 +76,7 @@ impl Segment {
         }
     }
 
-    fn joint_line_reference(&self, t: f64) -> Option<JointReference<6>> {
+    fn joint_line_reference(&self, t: f64) -> Option<JointReference<N>> {
         match self {
             Segment::JointLine { qa, qb, t0, t1 } => {
                 let (s, ds, dds) = quintic(t, *t0, *t1);
@@ -98,14 +99,14 @@ pub const MAX_SEGMENTS: usize = 4;
 /// trajectory (the goal switches to the next segment's end when that segment starts; the
 /// reference rests at a segment's end until the next one starts).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ScenarioPath {
-    segments: [Segment; MAX_SEGMENTS],
+pub struct ScenarioPath<const N: usize = 6> {
+    segments: [Segment<N>; MAX_SEGMENTS],
     count: usize,
 }
 
-impl ScenarioPath {
+impl<const N: usize> ScenarioPath<N> {
     /// A path from `segments` (1 to [`MAX_SEGMENTS`], in time order).
-    pub fn new(segments: &[Segment]) -> Self {
+    pub fn new(segments: &[Segment<N>]) -> Self {
         assert!(
             !segments.is_empty() && segments.len() <= MAX_SEGMENTS,
             "1..={MAX_SEGMENTS} segments"
@@ -118,12 +119,12 @@ impl ScenarioPath {
         }
     }
 
-    pub fn segments(&self) -> &[Segment] {
+    pub fn segments(&self) -> &[Segment<N>] {
         &self.segments[..self.count]
     }
 
     /// The segment in force at `t`: the last one that has started (the first before any).
-    pub fn active(&self, t: f64) -> &Segment {
+    pub fn active(&self, t: f64) -> &Segment<N> {
         self.segments()
             .iter()
             .rev()
@@ -137,7 +138,7 @@ impl ScenarioPath {
     }
 
     /// The task reference at `t`.
-    pub fn task_reference(&self, model: &dyn RobotModel<6>, t: f64) -> TaskReference {
+    pub fn task_reference(&self, model: &dyn RobotModel<N>, t: f64) -> TaskReference {
         self.active(t).task_reference(model, t)
     }
 
@@ -147,10 +148,10 @@ impl ScenarioPath {
     /// handling would produce).
     pub fn joint_reference(
         &self,
-        model: &dyn RobotModel<6>,
+        model: &dyn RobotModel<N>,
         t: f64,
-        warm: &mut JVec<6>,
-    ) -> JointReference<6> {
+        warm: &mut JVec<N>,
+    ) -> JointReference<N> {
         if let Some(r) = self.active(t).joint_line_reference(t) {
             return r;
         }
@@ -158,7 +159,7 @@ impl ScenarioPath {
         let q = dls_inverse_kinematics(model, warm, &x.pose, 1.0, 1e-4, 50, 1e-12);
         *warm = q;
         let jac = model.jacobian(&q);
-        let damped = (jac.transpose() * jac + JMat::<6>::identity() * 1e-4)
+        let damped = (jac.transpose() * jac + JMat::<N>::identity() * 1e-4)
             .cholesky()
             .expect("SPD");
         let qd = damped.solve(&(jac.transpose() * x.twist));
@@ -167,7 +168,7 @@ impl ScenarioPath {
     }
 
     /// The goal in force at `t` (the active segment's end), as `ControlInput::goal` carries it.
-    pub fn goal(&self, model: &dyn RobotModel<6>, t: f64, joint_level: bool) -> Reference<6> {
+    pub fn goal(&self, model: &dyn RobotModel<N>, t: f64, joint_level: bool) -> Reference<N> {
         let seg = self.active(t);
         match (seg, joint_level) {
             (Segment::JointLine { qb, .. }, true) => Reference::Joint(JointReference::at_rest(*qb)),

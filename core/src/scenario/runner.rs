@@ -1,11 +1,13 @@
 //! Offline scenario runner: plant model and controller in one process, deterministic.
 //!
-//! Each 1 ms cycle: the plant state is sampled, the scenario's reference for the cycle is
-//! built, the controller steps against the nominal model, the torque goes through the same
-//! guard as in the daemon (non-finite → abort, clamp to the torque limits), and the plant
-//! (the PUMA with armature and friction) is integrated over the period by
-//! [`crate::sim::integrate_period`] (RK4, zero-order hold).
+//! The Tan 2004 scenarios on the generic closed loop of `closed_loop.rs`: each 1 ms cycle the
+//! plant state is sampled, the scenario's reference for the cycle is built, the controller
+//! steps against the nominal model, the torque goes through the same guard as in the daemon
+//! (non-finite → abort, clamp to the torque limits), and the plant (the PUMA with armature
+//! and friction) is integrated over the period by [`crate::sim::integrate_period`] (RK4,
+//! zero-order hold).
 
+use super::closed_loop::{run_closed_loop, velocity_divergence, Cycle, LoopHooks, LoopSettings};
 use super::definition::Scenario;
 use super::metrics::{ScenarioMetrics, TimeInRegion};
 use super::path::error_norms;
@@ -17,7 +19,7 @@ use crate::control::{
     Region,
 };
 use crate::model::{JVec, RobotModel};
-use crate::sim::{integrate_period, FreeSpace, PlantState};
+use crate::sim::{FreeSpace, PlantState};
 use crate::trajectory::Compact;
 use nalgebra::{Vector3, Vector6};
 
@@ -161,6 +163,77 @@ pub fn run_scenario<M: RobotModel<6>>(
     }
 }
 
+/// The Tan scenarios' hooks into the generic closed loop: joint or task reference from the
+/// scenario path, a [`TraceSample`] per cycle, and the divergence checks.
+struct TanHooks<'a, M, F> {
+    scenario: &'a Scenario,
+    plant: &'a M,
+    nominal: &'a M,
+    joint_level: bool,
+    warm: JVec<6>,
+    config: &'a RunConfig,
+    trace: Vec<TraceSample>,
+    observe: F,
+}
+
+impl<C, M, F> LoopHooks<6, C> for TanHooks<'_, M, F>
+where
+    C: Controller<6>,
+    M: RobotModel<6>,
+    F: FnMut(&C, &TraceSample),
+{
+    fn input(&mut self, input: &mut ControlInput<6>, _state: &PlantState<6>) {
+        let (path, nominal, t) = (&self.scenario.path, self.nominal, input.t);
+        input.reference = if self.joint_level {
+            Reference::Joint(path.joint_reference(nominal, t, &mut self.warm))
+        } else {
+            Reference::Task(path.task_reference(nominal, t))
+        };
+        input.goal = path.goal(nominal, t, self.joint_level);
+        // The Tan experiments run in free space without a force sensor.
+        input.wrench = Vector6::zeros();
+    }
+
+    fn record(&mut self, controller: &C, c: &Cycle<6>) {
+        let desired = self.scenario.path.task_reference(self.nominal, c.t).pose;
+        let actual = self.plant.fk(&c.state.q);
+        let (position_error, orientation_error) = error_norms(&desired, &actual);
+        let sample = TraceSample {
+            t: c.t,
+            q: c.state.q.into(),
+            qd: c.state.qd.into(),
+            x_des: desired.translation.vector.into(),
+            x: actual.translation.vector.into(),
+            position_error,
+            orientation_error,
+            gamma: self.plant.singular_conditions(&c.state.q).values,
+            tau_cmd: c.output.tau.into(),
+            tau_applied: (*c.tau_applied).into(),
+            diagnostics: c.output.diagnostics,
+        };
+        self.trace.push(sample);
+        (self.observe)(controller, &sample);
+    }
+
+    fn check(&mut self, c: &Cycle<6>) -> Option<String> {
+        let t = c.t;
+        let position_error = self.trace.last().map_or(f64::NAN, |s| s.position_error);
+        if position_error.is_nan() || position_error > self.config.divergence_position_m {
+            return Some(format!(
+                "task position error {:.3} m exceeded {} m at t = {t:.3} s",
+                Compact(position_error),
+                self.config.divergence_position_m
+            ));
+        }
+        velocity_divergence(
+            c.state,
+            self.plant.limits(),
+            self.config.divergence_velocity_factor,
+            t,
+        )
+    }
+}
+
 /// Run `scenario` with a given controller value, calling `observe(controller, sample)` after
 /// every cycle (tests use it to inspect the hybrid controller's replanned paths).
 pub fn run_with<C: Controller<6>, M: RobotModel<6>>(
@@ -170,118 +243,43 @@ pub fn run_with<C: Controller<6>, M: RobotModel<6>>(
     plant: &M,
     nominal: &M,
     config: &RunConfig,
-    mut observe: impl FnMut(&C, &TraceSample),
+    observe: impl FnMut(&C, &TraceSample),
 ) -> ScenarioRun {
     let params = &scenario.params;
     let dt = params.period;
     let duration = config.duration.unwrap_or(scenario.duration);
     let cycles = (duration / dt).round() as usize;
     let limits = *plant.limits();
-    let joint_level = kind == ScenarioController::Joint;
     let goal_position = scenario
         .path
         .task_reference(nominal, scenario.path.end_time())
         .pose
         .translation
         .vector;
-
-    let mut state = PlantState::at_rest(scenario.q0);
-    controller.reset(nominal, &state.q, &state.qd);
-    let mut warm = scenario.q0;
-    let mut trace = Vec::with_capacity(cycles);
-    let mut abort_reason = None;
-
-    for k in 0..cycles {
-        let t = k as f64 * dt;
-        let reference = if joint_level {
-            Reference::Joint(scenario.path.joint_reference(nominal, t, &mut warm))
-        } else {
-            Reference::Task(scenario.path.task_reference(nominal, t))
-        };
-        let goal = scenario.path.goal(nominal, t, joint_level);
-        let input = ControlInput {
-            t,
+    let mut hooks = TanHooks {
+        scenario,
+        plant,
+        nominal,
+        joint_level: kind == ScenarioController::Joint,
+        warm: scenario.q0,
+        config,
+        trace: Vec::with_capacity(cycles),
+        observe,
+    };
+    let end = run_closed_loop(
+        plant,
+        nominal,
+        &FreeSpace,
+        controller,
+        &mut hooks,
+        scenario.q0,
+        &LoopSettings {
             dt,
-            q: state.q,
-            qd: state.qd,
-            tau_measured: JVec::zeros(),
-            wrench: Vector6::zeros(),
-            reference,
-            goal,
-        };
-        let out = controller.step(nominal, &input);
-        let desired = scenario.path.task_reference(nominal, t).pose;
-        let actual = plant.fk(&state.q);
-        let (position_error, orientation_error) = error_norms(&desired, &actual);
-        // The offline torque guard. Not `f64::clamp`: it panics on a NaN limit and passes a
-        // NaN torque through; a NaN torque stops the run below either way.
-        let tau_applied = out.tau.zip_map(&limits.tau_max, |tau, max| {
-            if tau >= -max && tau <= max {
-                tau
-            } else if tau > max {
-                max
-            } else if tau < -max {
-                -max
-            } else {
-                f64::NAN
-            }
-        });
-        let sample = TraceSample {
-            t,
-            q: state.q.into(),
-            qd: state.qd.into(),
-            x_des: desired.translation.vector.into(),
-            x: actual.translation.vector.into(),
-            position_error,
-            orientation_error,
-            gamma: plant.singular_conditions(&state.q).values,
-            tau_cmd: out.tau.into(),
-            tau_applied: tau_applied.into(),
-            diagnostics: out.diagnostics,
-        };
-        trace.push(sample);
-        observe(controller, &sample);
-
-        if !out
-            .tau
-            .iter()
-            .chain(tau_applied.iter())
-            .all(|v| v.is_finite())
-        {
-            abort_reason = Some(format!("non-finite torque at t = {t:.3} s"));
-            break;
-        }
-        if position_error.is_nan() || position_error > config.divergence_position_m {
-            abort_reason = Some(format!(
-                "task position error {:.3} m exceeded {} m at t = {t:.3} s",
-                Compact(position_error),
-                config.divergence_position_m
-            ));
-            break;
-        }
-        // NaN velocities count as diverged (`NaN > limit` is false).
-        if let Some(i) = (0..6).find(|&i| {
-            let v = state.qd[i].abs();
-            v.is_nan() || v > config.divergence_velocity_factor * limits.qd_max[i]
-        }) {
-            abort_reason = Some(format!(
-                "joint {} velocity {:.2} rad/s exceeded {} x its limit at t = {t:.3} s",
-                i + 1,
-                Compact(state.qd[i]),
-                config.divergence_velocity_factor
-            ));
-            break;
-        }
-        integrate_period(
-            plant,
-            &FreeSpace,
-            &mut state,
-            &tau_applied,
-            dt,
-            config.substeps,
-        );
-    }
-
+            cycles,
+            substeps: config.substeps,
+        },
+    );
+    let trace = hooks.trace;
     let metrics = summarize(
         scenario,
         kind,
@@ -289,7 +287,7 @@ pub fn run_with<C: Controller<6>, M: RobotModel<6>>(
         &trace,
         &limits.tau_max,
         goal_position,
-        abort_reason,
+        end.abort_reason,
     );
     let mu_delta = std::array::from_fn(|i| params.mu[i] + params.delta[i]);
     ScenarioRun {
