@@ -157,6 +157,8 @@ pub struct LiveSetup<'a> {
     pub controller: Option<&'a str>,
     /// File name of the daemon config written into `out`.
     pub config_name: &'a str,
+    /// TOML appended to that config (e.g. a scenario's controller parameters), or "".
+    pub extra_config: &'a str,
 }
 
 /// Start `armd-plant` at `q0` and `armd` (realtime, recording into `out/recordings`), and wait
@@ -193,7 +195,10 @@ pub fn start_plant_and_daemon(children: &mut Children, setup: &LiveSetup) -> Res
     let config = out.join(setup.config_name);
     std::fs::write(
         &config,
-        "[loop]\nplant_lost_after = 20\n\n[executor]\ngoal_tolerance_m = 0.025\n",
+        format!(
+            "[loop]\nplant_lost_after = 20\n\n[executor]\ngoal_tolerance_m = 0.025\n{}",
+            setup.extra_config
+        ),
     )?;
     let mut armd = vec![
         "--instance".to_string(),

@@ -28,7 +28,7 @@ enum Command {
     /// In-process benchmarks.
     #[command(subcommand)]
     Bench(cmd::bench::BenchCommand),
-    /// Offline (or live) runs of the Tan, Xi & Wang 2004 experiments, with metrics and plots.
+    /// Offline (or live) runs of the papers' experiments (list, show, run --set, sweep), with metrics and plots.
     #[command(subcommand)]
     Scenario(cmd::scenario::ScenarioCommand),
     /// The README's first command: the Tan 2004 boundary-singularity experiment, live.

@@ -53,7 +53,10 @@ fn safety_factor_scales_the_bounds_and_the_text_form_names_them() {
     let g = &v["gravity"]["norm"];
     // serde_json's default float parsing may be one ulp off: compare relatively.
     let (bound, sampled) = (g["bound"].as_f64().unwrap(), g["sampled"].as_f64().unwrap());
-    assert!((bound / (1.5 * sampled) - 1.0).abs() < 1e-15, "{bound} vs {sampled}");
+    assert!(
+        (bound / (1.5 * sampled) - 1.0).abs() < 1e-15,
+        "{bound} vs {sampled}"
+    );
     let (code, out, _) = armctl(&["model", "ddarm", "--bounds"]);
     assert_eq!(code, 0);
     for needle in [

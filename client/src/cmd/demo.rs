@@ -111,6 +111,7 @@ pub fn run(args: &DemoArgs, instance: &str) -> Result<ExitCode> {
                 out: &out,
                 controller: None,
                 config_name: "armd-demo.toml",
+                extra_config: "",
             },
         )?
     };

@@ -11,6 +11,7 @@ pub mod replay;
 pub mod resume;
 pub mod scenario;
 pub mod scenario_live;
+pub mod scenario_sweep;
 pub mod send;
 pub mod status;
 pub mod switch;

@@ -1,10 +1,15 @@
-//! `armctl scenario`: run the Tan, Xi & Wang (2004) experiments.
+//! `armctl scenario`: the offline experiments of the papers (the catalogue of
+//! `armd_core::scenario`).
 //!
-//! `armctl scenario run NAME [--controller hybrid|task|dls|joint] [--live] [--out DIR] [--json]`
-//! runs offline by default: the PUMA 560 plant model (armature and friction) and the
-//! controller in this process, deterministic and as fast as the CPU allows. With `--out` the
-//! run writes `metrics.json` and PNG plots (tracking, error, singular conditions, regions and
-//! modes, torques) into DIR; with `--json` the metrics go to stdout.
+//! - `armctl scenario list [--json]`: the scenarios.
+//! - `armctl scenario show NAME [--json]`: robot, controllers, parameters (key, unit, kind,
+//!   default, doc), the primary series and the metrics keys.
+//! - `armctl scenario run NAME [--controller C] [--set KEY=VALUE]... [--duration S] [--live]
+//!   [--out DIR] [--json]` runs offline by default: plant model and controller in this
+//!   process, deterministic and as fast as the CPU allows. With `--out` the run writes
+//!   `metrics.json` and the scenario's PNG plots into DIR; with `--json` the metrics go to
+//!   stdout. `--duration S` is `--set duration=S`.
+//! - `armctl scenario sweep NAME --set KEY=V1,V2... [--zip]`: see `scenario_sweep.rs`.
 //!
 //! Exit codes: 0 the run completed; 1 it diverged or was aborted, or the command failed.
 
@@ -12,11 +17,9 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::{bail, Context};
-use armd_core::control::{ControlMode, Region};
-use armd_core::model::puma560;
 use armd_core::scenario::{
-    run_scenario, scenario, RunConfig, ScenarioController, ScenarioMetrics, ScenarioRun,
-    SCENARIO_NAMES,
+    describe, find_scenario, scenario_params, Figure, RunConfig, RunRequest, ScenarioController,
+    ScenarioDefinition, ScenarioInfo, ScenarioReport, SCENARIOS, SCENARIO_NAMES,
 };
 use clap::{Args, Subcommand};
 
@@ -27,16 +30,41 @@ pub enum ScenarioCommand {
     /// Run a scenario and report its metrics.
     Run(ScenarioRunArgs),
     /// List the scenarios.
-    List,
+    List(ScenarioListArgs),
+    /// A scenario's robot, controllers, parameters (keys, units, defaults), series and metrics.
+    Show(ScenarioShowArgs),
+    /// Run a scenario for each combination of parameter values and compare the runs.
+    Sweep(crate::cmd::scenario_sweep::ScenarioSweepArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct ScenarioListArgs {
+    /// Print a JSON array.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct ScenarioShowArgs {
+    /// Scenario name (see `armctl scenario list`).
+    pub name: String,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(Args, Debug)]
 pub struct ScenarioRunArgs {
     /// Scenario name (see `armctl scenario list`).
     pub name: String,
-    /// Controller: hybrid, task (pure u_t), dls (u_d alone) or joint (u_j on an IK path).
-    #[arg(long, default_value = "hybrid")]
-    pub controller: String,
+    /// Controller (see `armctl scenario show NAME`; default: the scenario's first). Tan 2004:
+    /// hybrid, task (pure u_t), dls (u_d alone) or joint (u_j on an IK path).
+    #[arg(long)]
+    pub controller: Option<String>,
+    /// A parameter, KEY=VALUE (repeatable; vectors comma-separated, tuples `;`-separated; see
+    /// `armctl scenario show NAME`).
+    #[arg(long = "set", value_name = "KEY=VALUE", allow_hyphen_values = true)]
+    pub set: Vec<String>,
     /// Run through armd and armd-plant instead of offline.
     #[arg(long)]
     pub live: bool,
@@ -46,237 +74,201 @@ pub struct ScenarioRunArgs {
     /// Print the metrics as JSON on stdout.
     #[arg(long)]
     pub json: bool,
-    /// Simulated duration override, s.
+    /// Simulated duration, s (the same as `--set duration=...`).
     #[arg(long)]
     pub duration: Option<f64>,
 }
 
 pub fn run(command: &ScenarioCommand, instance: &str) -> anyhow::Result<ExitCode> {
     match command {
-        ScenarioCommand::List => {
-            let m = puma560();
-            for name in SCENARIO_NAMES {
-                let sc = scenario(name, &m)?;
-                println!("{name:<24} {:>5.1} s  {}", sc.duration, sc.description);
-            }
-            Ok(ExitCode::SUCCESS)
-        }
+        ScenarioCommand::List(args) => list(args),
+        ScenarioCommand::Show(args) => show(args),
         ScenarioCommand::Run(args) => run_one(args, instance),
+        ScenarioCommand::Sweep(args) => crate::cmd::scenario_sweep::run(args),
     }
 }
 
-fn run_one(args: &ScenarioRunArgs, instance: &str) -> anyhow::Result<ExitCode> {
-    let Some(kind) = ScenarioController::from_name(&args.controller) else {
+/// The default `duration` of a scenario, if it declares one.
+fn default_duration(s: &dyn ScenarioDefinition) -> Option<f64> {
+    s.parameters()
+        .spec("duration")
+        .and_then(|spec| match spec.default {
+            armd_core::scenario::ParamValue::Number(d) => Some(d),
+            _ => None,
+        })
+}
+
+fn list(args: &ScenarioListArgs) -> anyhow::Result<ExitCode> {
+    if args.json {
+        let rows: Vec<serde_json::Value> = SCENARIOS
+            .iter()
+            .map(|s| {
+                let info = s.info();
+                serde_json::json!({
+                    "name": info.name,
+                    "description": info.description,
+                    "robot": info.robot,
+                    "controllers": info.controllers,
+                    "default_controller": info.controllers.first(),
+                    "duration_s": default_duration(*s),
+                })
+            })
+            .collect();
+        println!("{}", serde_json::to_string_pretty(&rows)?);
+        return Ok(ExitCode::SUCCESS);
+    }
+    for s in SCENARIOS {
+        let info = s.info();
+        let duration = default_duration(*s).map_or("    -".to_string(), |d| format!("{d:>5.1}"));
+        println!("{:<24} {duration} s  {}", info.name, info.description);
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn show(args: &ScenarioShowArgs) -> anyhow::Result<ExitCode> {
+    let s = find_scenario(&args.name)?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&describe(s))?);
+        return Ok(ExitCode::SUCCESS);
+    }
+    let info = s.info();
+    let table = s.parameters();
+    println!("{}: {}", info.name, info.description);
+    println!("  robot: {}", info.robot);
+    println!(
+        "  controllers: {} (default {})",
+        info.controllers.join(", "),
+        info.controllers.first().copied().unwrap_or("-")
+    );
+    println!("  parameters (--set KEY=VALUE):");
+    for spec in table.specs() {
+        println!("    {} = {} {}", spec.key, spec.default, spec.unit);
+        println!("        {}; {}", spec.doc, spec.expected(table.dof()));
+    }
+    println!(
+        "  primary series: {} ({}, {})",
+        info.primary.key, info.primary.label, info.primary.unit
+    );
+    println!(
+        "  metrics: {}",
+        info.metrics
+            .iter()
+            .map(|m| m.key)
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The controller to run: `--controller` or the scenario's default, checked.
+pub fn choose_controller(info: &ScenarioInfo, given: Option<&str>) -> anyhow::Result<String> {
+    let name = given.or(info.controllers.first().copied()).unwrap_or("");
+    if !info.controllers.contains(&name) {
         bail!(
-            "unknown controller {:?} for --controller (known: {})",
-            args.controller,
-            ScenarioController::NAMES.join(", ")
+            "unknown controller {name:?} for --controller (known: {})",
+            info.controllers.join(", ")
         );
-    };
+    }
+    Ok(name.to_string())
+}
+
+/// `--set` assignments plus `--duration`.
+fn assignments(args: &ScenarioRunArgs) -> anyhow::Result<Vec<String>> {
+    let mut sets = args.set.clone();
     if let Some(d) = args.duration {
         if !(d.is_finite() && d > 0.0) {
             bail!("--duration must be a positive number of seconds, got {d}");
         }
+        sets.push(format!("duration={d}"));
     }
+    Ok(sets)
+}
+
+fn run_one(args: &ScenarioRunArgs, instance: &str) -> anyhow::Result<ExitCode> {
+    let s = find_scenario(&args.name)?;
+    let controller = choose_controller(s.info(), args.controller.as_deref())?;
+    let params = scenario_params(s, &assignments(args)?)?;
     if args.live {
-        return crate::cmd::scenario_live::run(args, kind, instance);
+        let (Some(kind), true) = (
+            ScenarioController::from_name(&controller),
+            SCENARIO_NAMES.contains(&s.info().name),
+        ) else {
+            bail!("scenario {} has no live run", s.info().name);
+        };
+        return crate::cmd::scenario_live::run(args, kind, &params, instance);
     }
-    let model = puma560();
-    let sc = scenario(&args.name, &model)?;
-    let config = RunConfig {
-        duration: args.duration,
-        ..RunConfig::default()
-    };
-    let run = run_scenario(&sc, kind, &model, &model, &config);
+    let report = s.run(&RunRequest {
+        controller: &controller,
+        params: &params,
+        config: RunConfig::default(),
+    })?;
     if let Some(dir) = &args.out {
-        std::fs::create_dir_all(dir)
-            .with_context(|| format!("creating output directory {}", dir.display()))?;
-        let path = dir.join("metrics.json");
-        let json = serde_json::to_string_pretty(&run.metrics)?;
-        std::fs::write(&path, json + "\n")
-            .with_context(|| format!("writing {}", path.display()))?;
-        write_plots(dir, &run)?;
+        write_report(dir, &report)?;
     }
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&run.metrics)?);
+        println!("{}", report.metrics.to_json_text(true)?);
     } else {
-        print_summary(&run.metrics, args.out.as_deref());
+        print_summary(&report.summary, args.out.as_deref());
     }
-    Ok(if run.metrics.completed {
+    Ok(if report.completed {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(1)
     })
 }
 
-pub fn print_summary(m: &ScenarioMetrics, out: Option<&Path>) {
-    let status = if m.completed { "completed" } else { "ABORTED" };
-    println!(
-        "{} with {}: {status} after {:.3} s of {:.3} s",
-        m.scenario, m.controller, m.simulated_s, m.duration_s
-    );
-    if let Some(reason) = &m.abort_reason {
-        println!("  abort: {reason}");
+/// `metrics.json` and every figure of `report` into `dir` (created if missing).
+pub fn write_report(dir: &Path, report: &ScenarioReport) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("creating output directory {}", dir.display()))?;
+    let path = dir.join("metrics.json");
+    std::fs::write(&path, report.metrics.to_json_text(true)? + "\n")
+        .with_context(|| format!("writing {}", path.display()))?;
+    write_figures(dir, &report.t, &report.figures)
+}
+
+pub fn print_summary(lines: &[String], out: Option<&Path>) {
+    for line in lines {
+        println!("{line}");
     }
-    println!(
-        "  singular reached: {} (first at {}), min |gamma| (b, i, w) = {:.4?}",
-        m.reached_singular,
-        m.reached_singular_at_s
-            .map_or("-".to_string(), |t| format!("{t:.3} s")),
-        m.min_abs_gamma
-    );
-    println!(
-        "  position error: max {:.4} m, final {:.4} m, rms {:.4} m; orientation max {:.4} rad",
-        m.max_position_error_m,
-        m.final_position_error_m,
-        m.rms_position_error_m,
-        m.max_orientation_error_rad
-    );
-    println!(
-        "  torque limit hit: {} ({} cycles), max |tau| = {:.1?} N m",
-        m.torque_limit_hit, m.saturated_cycles, m.max_abs_torque
-    );
-    println!(
-        "  switches: {} (joint level {}), time in Omega0/1/2: {:.3}/{:.3}/{:.3} s",
-        m.switches,
-        m.joint_level_switches,
-        m.time_in_region_s.omega0,
-        m.time_in_region_s.omega1,
-        m.time_in_region_s.omega2
-    );
     if let Some(dir) = out {
         println!("  wrote {}/metrics.json and plots", dir.display());
     }
 }
 
-/// PNG plots in the spirit of the paper's Fig. 4 and 5.
-pub fn write_plots(dir: &Path, run: &ScenarioRun) -> anyhow::Result<()> {
-    let tr = &run.trace;
-    let t: Vec<f64> = tr.iter().map(|s| s.t).collect();
-    let title = format!("{} — {}", run.metrics.scenario, run.metrics.controller);
-    let col = |f: &dyn Fn(&armd_core::scenario::TraceSample) -> f64| {
-        tr.iter().map(f).collect::<Vec<f64>>()
-    };
-    let (w, h) = (1200, 260);
+/// Image width of every figure, px.
+const FIGURE_WIDTH: u32 = 1200;
 
-    let axes = ["x", "y", "z"];
-    let tracking: Vec<Panel> = (0..3)
-        .map(|i| {
-            Panel::new(format!("{} position", axes[i]), "m")
-                .with(Series::dashed("desired", col(&|s| s.x_des[i])))
-                .with(Series::solid("actual", col(&|s| s.x[i])))
-        })
-        .collect();
-    plot_panels(
-        &dir.join("tracking.png"),
-        &format!("{title}: desired vs actual"),
-        &t,
-        &tracking,
-        w,
-        h,
-    )?;
-
-    let error = [
-        Panel::new("task position error |p_d - p|", "m")
-            .with(Series::solid("position", col(&|s| s.position_error))),
-        Panel::new("orientation error |rotvec(R_d R^T)|", "rad")
-            .with(Series::solid("orientation", col(&|s| s.orientation_error))),
-    ];
-    plot_panels(
-        &dir.join("error.png"),
-        &format!("{title}: tracking error"),
-        &t,
-        &error,
-        w,
-        h,
-    )?;
-
-    let names = [
-        "gamma_b (boundary)",
-        "gamma_i (interior)",
-        "gamma_w (wrist)",
-    ];
-    let units = ["m", "m", "1"];
-    let singular: Vec<Panel> = (0..3)
-        .map(|k| {
-            let mut p =
-                Panel::new(names[k], units[k]).with(Series::solid(names[k], col(&|s| s.gamma[k])));
-            for (label, v) in [
-                ("eps", run.eps[k]),
-                ("mu", run.mu[k]),
-                ("mu+delta", run.mu_delta[k]),
-            ] {
-                p = p.threshold(format!("±{label} = {v}"), v).threshold("", -v);
-            }
-            p
-        })
-        .collect();
-    plot_panels(
-        &dir.join("singular.png"),
-        &format!("{title}: singular conditions"),
-        &t,
-        &singular,
-        w,
-        h,
-    )?;
-
-    let region = |r: Region| match r {
-        Region::None => f64::NAN,
-        Region::Omega0 => 0.0,
-        Region::Omega1 => 1.0,
-        Region::Omega2 => 2.0,
-    };
-    let mode = |m: ControlMode| match m {
-        ControlMode::Hold => 0.0,
-        ControlMode::Task => 1.0,
-        ControlMode::DampedLeastSquares => 2.0,
-        ControlMode::Joint => 3.0,
-    };
-    let modes = [
-        Panel::new("region (0 = Omega0, 1 = Omega1, 2 = Omega2)", "region")
-            .with(Series::solid(
-                "region",
-                col(&|s| region(s.diagnostics.region)),
-            ))
-            .range(-0.2, 2.2),
-        Panel::new("mode (0 hold, 1 task u_t, 2 DLS u_d, 3 joint u_j)", "mode")
-            .with(Series::solid("mode", col(&|s| mode(s.diagnostics.mode))))
-            .range(-0.2, 3.2),
-        Panel::new("switching functions and damping", "")
-            .with(Series::solid("ms1", col(&|s| s.diagnostics.ms1)))
-            .with(Series::solid("ms2", col(&|s| s.diagnostics.ms2)))
-            .with(Series::solid("lambda", col(&|s| s.diagnostics.lambda))),
-    ];
-    plot_panels(
-        &dir.join("modes.png"),
-        &format!("{title}: regions and modes"),
-        &t,
-        &modes,
-        w,
-        h,
-    )?;
-
-    let limits = &run.metrics.torque_limits;
-    let torques: Vec<Panel> = (0..6)
-        .map(|i| {
-            let l = limits[i];
-            Panel::new(
-                format!("joint {} torque (commanded; clipped to ±3 x limit)", i + 1),
-                "N m",
-            )
-            .with(Series::solid("tau", col(&|s| s.tau_cmd[i])))
-            .threshold(format!("±limit {l}"), l)
-            .threshold("", -l)
-            .range(-3.0 * l, 3.0 * l)
-        })
-        .collect();
-    plot_panels(
-        &dir.join("torques.png"),
-        &format!("{title}: joint torques"),
-        &t,
-        &torques,
-        w,
-        180,
-    )?;
+/// Draw a scenario's figures (data from core) over the time vector `t` into `dir`.
+pub fn write_figures(dir: &Path, t: &[f64], figures: &[Figure]) -> anyhow::Result<()> {
+    for f in figures {
+        let panels: Vec<Panel> = f
+            .panels
+            .iter()
+            .map(|p| Panel {
+                title: p.title.clone(),
+                y_label: p.y_label.clone(),
+                series: p
+                    .series
+                    .iter()
+                    .map(|s| Series {
+                        label: s.label.clone(),
+                        values: s.values.clone(),
+                        dashed: s.dashed,
+                    })
+                    .collect(),
+                thresholds: p.thresholds.clone(),
+                y_range: p.y_range,
+            })
+            .collect();
+        plot_panels(
+            &dir.join(&f.file),
+            &f.title,
+            t,
+            &panels,
+            FIGURE_WIDTH,
+            f.panel_height,
+        )?;
+    }
     Ok(())
 }

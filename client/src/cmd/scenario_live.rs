@@ -23,8 +23,9 @@ use std::time::{Duration, Instant};
 use anyhow::{anyhow, bail, Context, Result};
 use armd_core::model::{puma560, JVec, RobotModel, SerialChain};
 use armd_core::record::CycleRecord;
+use armd_core::scenario::tan2004::{build, report, GAIN_KEYS};
 use armd_core::scenario::{
-    error_norms, scenario, summarize, Scenario, ScenarioController, ScenarioRun, Segment,
+    error_norms, summarize, ParamSet, Scenario, ScenarioController, ScenarioRun, Segment,
     TraceSample,
 };
 use armd_core::trajectory::{AbortReason, JointWaypoint, Waypoints};
@@ -33,7 +34,7 @@ use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
 
 use crate::client::Reply;
 use crate::cmd::demo::boundary_waypoints;
-use crate::cmd::scenario::{print_summary, write_plots, ScenarioRunArgs};
+use crate::cmd::scenario::{print_summary, write_report, ScenarioRunArgs};
 use crate::cmd::send::progress_bar;
 use crate::live_run::{connect, running_status, start_plant_and_daemon, Children, LiveSetup};
 use crate::recording::load_recording;
@@ -53,10 +54,14 @@ struct LivePiece {
 
 /// The trajectories sent for a scenario (one per path segment, as the offline runner's goal
 /// switches per segment), and the position of the last one's end (base frame, m).
-fn live_pieces(sc: &Scenario, model: &SerialChain<6>) -> Result<(Vec<LivePiece>, Vector3<f64>)> {
+fn live_pieces(
+    sc: &Scenario,
+    model: &SerialChain<6>,
+    line_end_x: f64,
+) -> Result<(Vec<LivePiece>, Vector3<f64>)> {
     let segments = sc.path.segments();
     if let [Segment::Line { .. }] = segments {
-        let points = boundary_waypoints(sc, LIVE_BOUNDARY_X_END)?;
+        let points = boundary_waypoints(sc, line_end_x)?;
         let end = points.last().ok_or_else(|| anyhow!("no waypoints"))?;
         let goal = Vector3::from(end.position);
         let piece = LivePiece {
@@ -102,16 +107,50 @@ fn live_pieces(sc: &Scenario, model: &SerialChain<6>) -> Result<(Vec<LivePiece>,
     Ok((pieces, goal))
 }
 
-pub fn run(args: &ScenarioRunArgs, kind: ScenarioController, instance: &str) -> Result<ExitCode> {
+/// The daemon configuration that carries the scenario's controller parameters when any was
+/// set with `--set` (otherwise the daemon's defaults, which are the same values): the
+/// `[controllers.hybrid]` table (hybrid, task, dls) and `[controllers.joint]` gains (joint).
+fn controller_config(sc: &Scenario, params: &ParamSet) -> Result<String> {
+    if !GAIN_KEYS.iter().any(|k| params.is_set(k)) {
+        return Ok(String::new());
+    }
+    let hybrid = toml::to_string(&sc.params).context("writing [controllers.hybrid]")?;
+    let list = |v: &[f64; 6]| {
+        v.iter()
+            .map(|x| format!("{x:?}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    Ok(format!(
+        "\n[controllers.hybrid]\n{hybrid}\n[controllers.joint]\nkp = [{}]\nkv = [{}]\n",
+        list(&sc.params.kp_q),
+        list(&sc.params.kv_q)
+    ))
+}
+
+pub fn run(
+    args: &ScenarioRunArgs,
+    kind: ScenarioController,
+    params: &ParamSet,
+    instance: &str,
+) -> Result<ExitCode> {
     let model: SerialChain<6> = puma560();
-    let sc = scenario(&args.name, &model)?;
-    let duration = args.duration.unwrap_or(sc.duration);
-    let (pieces, goal_position) = live_pieces(&sc, &model)?;
-    if sc
-        .path
-        .segments()
-        .iter()
-        .any(|s| matches!(s, Segment::Line { .. }))
+    let sc = build(&args.name, &model, params)?;
+    let duration = sc.duration;
+    // The paper's line end (0.9 m) is unreachable; live runs stop at 0.808 m unless x_end is
+    // set explicitly (an unreachable x_end is then rejected by the daemon's validator).
+    let line_end_x = if params.is_set("x_end") {
+        params.number("x_end")?
+    } else {
+        LIVE_BOUNDARY_X_END
+    };
+    let (pieces, goal_position) = live_pieces(&sc, &model, line_end_x)?;
+    if !params.is_set("x_end")
+        && sc
+            .path
+            .segments()
+            .iter()
+            .any(|s| matches!(s, Segment::Line { .. }))
     {
         eprintln!(
             "note: {} live: the line ends at x = {LIVE_BOUNDARY_X_END} m instead of the paper's \
@@ -119,6 +158,7 @@ pub fn run(args: &ScenarioRunArgs, kind: ScenarioController, instance: &str) -> 
             sc.name
         );
     }
+    let extra_config = controller_config(&sc, params)?;
     let out = args
         .out
         .clone()
@@ -141,6 +181,7 @@ pub fn run(args: &ScenarioRunArgs, kind: ScenarioController, instance: &str) -> 
             out: &out,
             controller: Some(kind.name()),
             config_name: "armd-scenario.toml",
+            extra_config: &extra_config,
         },
     )?;
     let client = connect(instance)?;
@@ -244,17 +285,15 @@ pub fn run(args: &ScenarioRunArgs, kind: ScenarioController, instance: &str) -> 
         mu: p.mu,
         mu_delta: std::array::from_fn(|i| p.mu[i] + p.delta[i]),
     };
-    let path = out.join("metrics.json");
-    std::fs::write(&path, serde_json::to_string_pretty(&run.metrics)? + "\n")
-        .with_context(|| format!("writing {}", path.display()))?;
-    write_plots(&out, &run)?;
+    let report = report(sc.name, run);
+    write_report(&out, &report)?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&run.metrics)?);
+        println!("{}", report.metrics.to_json_text(true)?);
     } else {
-        print_summary(&run.metrics, Some(&out));
+        print_summary(&report.summary, Some(&out));
         println!("  recording: {}", file.display());
     }
-    Ok(if run.metrics.completed {
+    Ok(if report.completed {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(1)
@@ -377,4 +416,35 @@ fn recorded_desired(model: &SerialChain<6>, r: &CycleRecord) -> Isometry3<f64> {
         Translation3::new(p[0], p[1], p[2]),
         UnitQuaternion::from_quaternion(Quaternion::new(w, i, j, k)),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use armd_core::control::Tan2004Params;
+    use armd_core::scenario::{find_scenario, scenario_params};
+
+    #[test]
+    fn controller_parameters_reach_the_daemon_config_only_when_set() {
+        let s = find_scenario("tan2004-boundary").unwrap();
+        let model = puma560();
+        let defaults = scenario_params(s, &[] as &[&str]).unwrap();
+        let sc = build("tan2004-boundary", &model, &defaults).unwrap();
+        assert_eq!(controller_config(&sc, &defaults).unwrap(), "");
+        let set = scenario_params(s, &["mu=0.06,0.08,0.03", "kv_q=40"]).unwrap();
+        let sc = build("tan2004-boundary", &model, &set).unwrap();
+        let text = controller_config(&sc, &set).unwrap();
+        let table: toml::Table = toml::from_str(&text).unwrap();
+        let controllers = &table["controllers"];
+        let hybrid: Tan2004Params = controllers["hybrid"].clone().try_into().unwrap();
+        assert_eq!(hybrid, sc.params);
+        assert_eq!(hybrid.mu, [0.06, 0.08, 0.03]);
+        let kv: Vec<f64> = controllers["joint"]["kv"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_float().unwrap())
+            .collect();
+        assert_eq!(kv, vec![40.0; 6]);
+    }
 }
