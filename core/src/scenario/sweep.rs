@@ -28,8 +28,6 @@ pub enum SweepError {
         other: String,
         other_len: usize,
     },
-    #[error("sweep: {key} has an empty value list")]
-    Empty { key: String },
     #[error("sweep: {runs} runs is more than the limit of {limit}")]
     TooMany { runs: usize, limit: usize },
 }
@@ -64,12 +62,8 @@ pub fn expand_sweep<S: AsRef<str>>(
             .into());
         }
         let sep = if spec.kind.is_scalar() { ',' } else { '|' };
+        // `split` yields at least one item; an empty one fails to parse below, by name.
         let list: Vec<String> = values.split(sep).map(|v| v.trim().to_string()).collect();
-        if list.is_empty() {
-            return Err(SweepError::Empty {
-                key: key.to_string(),
-            });
-        }
         axes.push((key.to_string(), list));
     }
     let count = match mode {
