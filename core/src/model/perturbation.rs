@@ -269,6 +269,12 @@ mod tests {
         let p = m.perturbed(&ChainPerturbation::identity()).unwrap();
         assert_eq!(m.joints(), p.joints());
         assert_eq!(m.tool, p.tool);
+        // Non-DH joints (hyriso's augmented chain: prismatic joints built from a fixed
+        // transform), through the unchanged `to_scaled_dynamics(1.0)` as hyriso calls it.
+        let aug = crate::model::hyriso().augmented().clone();
+        assert_eq!(aug.to_scaled_dynamics(1.0).joints(), aug.joints());
+        let same = aug.perturbed(&ChainPerturbation::identity()).unwrap();
+        assert_eq!(same.joints(), aug.joints());
         for (q, qd) in states::<6>(20) {
             assert_eq!(m.mass_matrix(&q), p.mass_matrix(&q));
             assert_eq!(m.gravity(&q), p.gravity(&q));
