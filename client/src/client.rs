@@ -37,12 +37,13 @@ use std::time::{Duration, Instant};
 use armd_core::trajectory::{AbortReason, RejectCode, TrajectoryError, Waypoints};
 use armd_core::wire::{
     self, encode_header, encode_point, ControlPoint, ControlRequestHeader, DaemonState,
-    RequestKind, ServiceKind, Status, TrajectoryProgress, TrajectoryState, PROTOCOL_VERSION,
+    RequestKind, Status, TrajectoryProgress, TrajectoryState, PROTOCOL_VERSION,
 };
 use iceoryx2::prelude::*;
 
 use crate::cmd::status::{StatusError, StatusReader};
-use crate::service::{ConnectError, RequestClient};
+use armd_ipc::client::{ConnectError, RequestClient};
+use armd_ipc::services::{service_name, ServiceKind};
 
 /// The daemon's answer to a request.
 #[derive(Clone, Debug, PartialEq)]
@@ -229,11 +230,11 @@ impl ArmClient {
     /// A client of instance `instance`. Fails with [`ConnectError::NoDaemon`] when no daemon
     /// serves it; opens no port yet (each is opened on first use).
     pub fn connect(instance: &str) -> Result<Self, ConnectError> {
-        let node = crate::service::client_node()?;
-        if !crate::service::service_exists(instance, ServiceKind::Control)? {
+        let node = armd_ipc::client::client_node()?;
+        if !armd_ipc::client::service_exists(instance, ServiceKind::Control)? {
             return Err(ConnectError::NoDaemon {
                 instance: instance.into(),
-                service: wire::service_name(instance, ServiceKind::Control),
+                service: service_name(instance, ServiceKind::Control),
             });
         }
         Ok(Self {
@@ -270,7 +271,7 @@ impl ArmClient {
         if let Some(p) = cell.get() {
             return Ok(p);
         }
-        let port = crate::service::open_request_client(&self.node, &self.instance, kind)?;
+        let port = armd_ipc::client::open_request_client(&self.node, &self.instance, kind)?;
         Ok(cell.get_or_init(|| port))
     }
 
@@ -285,7 +286,7 @@ impl ArmClient {
     fn transport(&self, kind: ServiceKind, what: String) -> RequestError {
         RequestError::Transport {
             instance: self.instance.clone(),
-            service: wire::service_name(&self.instance, kind),
+            service: service_name(&self.instance, kind),
             what,
         }
     }
@@ -347,7 +348,7 @@ impl ArmClient {
             if start.elapsed() > self.timeout {
                 return Err(RequestError::NoAnswer {
                     instance: self.instance.clone(),
-                    service: wire::service_name(&self.instance, kind),
+                    service: service_name(&self.instance, kind),
                     seconds: self.timeout.as_secs_f64(),
                 });
             }

@@ -5,4 +5,3 @@ pub mod cmd;
 pub mod live_run;
 pub mod plot;
 pub mod recording;
-pub mod service;

@@ -48,9 +48,8 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    // iceoryx2 logs its own failures to stderr with internal type names; armctl reports every
-    // failure itself, in one line (IOX2_LOG_LEVEL still overrides, for debugging).
-    iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Fatal);
+    // armctl reports every failure itself, in one line (armd_ipc::logging).
+    armd_ipc::logging::init_client();
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Model(args) => cmd::model::run(args),

@@ -10,7 +10,7 @@ use armd_core::record::{
     decode_into_record, CycleRecord, RecordEvent, RecordStatus, RecordingMetadata, Topic,
     METADATA_NAME,
 };
-use armd_plant::bounded_read::{open_regular, ReadRefusal};
+use armd_ipc::bounded_read::{open_regular, ReadRefusal};
 use mcap::records::Record;
 use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use std::collections::HashMap;

@@ -2,6 +2,7 @@
 
 use std::path::PathBuf;
 
+use armd_ipc::cli::ProcessArgs;
 use clap::Parser;
 
 use crate::config::{check_f64, ConfigError, DaemonConfig, LoopMode};
@@ -16,15 +17,8 @@ const DURATION_MAX_S: f64 = 3.2e7;
     about = "armd: real-time motion-control daemon (1 kHz loop over iceoryx2)"
 )]
 pub struct DaemonArgs {
-    /// TOML configuration file (every key optional; defaults are built in).
-    #[arg(long)]
-    pub config: Option<PathBuf>,
-    /// Robot registry name (default puma560).
-    #[arg(long)]
-    pub robot: Option<String>,
-    /// Instance name: services armd/<instance>/... (default arm0).
-    #[arg(long)]
-    pub instance: Option<String>,
+    #[command(flatten)]
+    pub process: ProcessArgs,
     /// realtime: 1 ms absolute deadlines; fast: no sleeping, simulated time (stepped plant).
     #[arg(long, value_enum)]
     pub mode: Option<LoopMode>,
@@ -53,16 +47,12 @@ impl DaemonArgs {
     /// none are set. Range-checked ([`DaemonConfig::validate`]); the checks that need the
     /// robot model and other components' sections are [`DaemonConfig::check`].
     pub fn config(&self) -> Result<DaemonConfig, ConfigError> {
-        let mut cfg = match &self.config {
+        let mut cfg = match &self.process.config {
             Some(path) => DaemonConfig::from_file(path)?,
             None => DaemonConfig::default(),
         };
-        if let Some(r) = &self.robot {
-            cfg.robot = r.clone();
-        }
-        if let Some(i) = &self.instance {
-            cfg.instance = i.clone();
-        }
+        self.process
+            .override_identity(&mut cfg.robot, &mut cfg.instance);
         if let Some(m) = self.mode {
             cfg.mode = m;
         }

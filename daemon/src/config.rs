@@ -16,7 +16,7 @@
 use std::path::Path;
 
 use armd_core::model::{robot_by_name, JVec, RobotModel, RobotVisitor};
-use armd_plant::bounded_read::{read_input_to_string, BoundedReadError, InputFile};
+use armd_ipc::config_file::{self, ConfigFileError, OutOfRange};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -227,11 +227,10 @@ pub enum ConfigError {
     /// A `[control]` setting out of its range.
     #[error(transparent)]
     Control(#[from] crate::control_config::ControlConfigError),
-    /// The file was refused before parsing (not a regular file, too large, unreadable).
+    /// The file was refused before parsing (not a regular file, too large, unreadable) or is
+    /// not the expected TOML.
     #[error(transparent)]
-    Read(#[from] BoundedReadError),
-    #[error("{origin}: {message}")]
-    Parse { origin: String, message: String },
+    File(#[from] ConfigFileError),
     #[error("{key}: must be in {range}, got {value}")]
     OutOfRange {
         key: String,
@@ -288,27 +287,21 @@ pub enum ConfigError {
     Section { message: String },
 }
 
-/// A float for an error message: plain for ordinary magnitudes, exponent form otherwise
-/// (`1e308`, not 309 digits).
-pub fn fmt_value(v: f64) -> String {
-    let a = v.abs();
-    if v.is_finite() && v != 0.0 && !(1e-4..1e7).contains(&a) {
-        format!("{v:e}")
-    } else {
-        format!("{v}")
+pub use armd_ipc::config_file::fmt_value;
+
+impl From<OutOfRange> for ConfigError {
+    fn from(e: OutOfRange) -> Self {
+        ConfigError::OutOfRange {
+            key: e.key,
+            range: e.range,
+            value: e.value,
+        }
     }
 }
 
 /// `v` in `[min, max]` (NaN is outside every range).
 pub fn check_f64(key: &str, v: f64, min: f64, max: f64, unit: &str) -> Result<(), ConfigError> {
-    if !(v >= min && v <= max) {
-        return Err(ConfigError::OutOfRange {
-            key: key.to_owned(),
-            range: format!("[{}, {}]{unit}", fmt_value(min), fmt_value(max)),
-            value: fmt_value(v),
-        });
-    }
-    Ok(())
+    Ok(config_file::check_f64(key, v, min, max, unit)?)
 }
 
 /// Every value of a per-joint list in `[min, max]`; the key names the joint (1-based).
@@ -337,14 +330,7 @@ fn check_int<T: PartialOrd + std::fmt::Display>(
     max: T,
     unit: &str,
 ) -> Result<(), ConfigError> {
-    if !(v >= min && v <= max) {
-        return Err(ConfigError::OutOfRange {
-            key: key.to_owned(),
-            range: format!("{min}..={max}{unit}"),
-            value: v.to_string(),
-        });
-    }
-    Ok(())
+    Ok(config_file::check_int(key, v, min, max, unit)?)
 }
 
 /// Expands a per-joint setting: one value applies to every joint; otherwise exactly `n`.
@@ -398,7 +384,7 @@ pub mod range {
 }
 
 fn check_cpu(key: &'static str, cpu: i32) -> Result<(), ConfigError> {
-    let n = crate::rt::cpu_count();
+    let n = armd_ipc::rt::cpu_count();
     if cpu == -1 || (cpu >= 0 && (cpu as usize) < n) {
         return Ok(());
     }
@@ -428,14 +414,10 @@ impl DaemonConfig {
         toml::from_str(text)
     }
 
-    /// Reads and parses a configuration file (bounded: see
-    /// `armd_plant::bounded_read`) over the defaults. Not checked yet: see [`Self::check`].
+    /// Reads and parses a configuration file (bounded: see `armd_ipc::bounded_read`) over
+    /// the defaults. Not checked yet: see [`Self::check`].
     pub fn from_file(path: &Path) -> Result<Self, ConfigError> {
-        let text = read_input_to_string(path, InputFile::Config)?;
-        Self::from_toml(&text).map_err(|e| ConfigError::Parse {
-            origin: path.display().to_string(),
-            message: e.to_string().trim_end().to_owned(),
-        })
+        Ok(config_file::load(path)?)
     }
 
     /// The range checks that need neither the robot model nor other components' sections.
@@ -571,7 +553,7 @@ impl DaemonConfig {
     /// `[trajectory]`, `[executor]`).
     pub fn check(&self) -> Result<ConfigCheck, ConfigError> {
         self.validate()?;
-        if let Some(message) = armd_plant::config::instance_problem(&self.instance) {
+        if let Some(message) = armd_ipc::node::instance_problem(&self.instance) {
             return Err(ConfigError::Instance { message });
         }
         let robot = robot_by_name(&self.robot).map_err(|e| ConfigError::UnknownRobot {
@@ -835,7 +817,7 @@ mod tests {
             err("[rt]\ncpu = -5\n"),
             format!(
                 "rt.cpu: CPU -5 does not exist (this machine has CPUs 0..={}); -1 = no pinning",
-                crate::rt::cpu_count() - 1
+                armd_ipc::rt::cpu_count() - 1
             )
         );
         let e = err("[rt]\nhousekeeping_cpu = 4096\n");
@@ -925,16 +907,5 @@ mod tests {
             assert_eq!(c.controllers.hold.kp.len(), n, "{robot}");
             c.check().unwrap();
         }
-    }
-
-    #[test]
-    fn values_print_compactly() {
-        assert_eq!(fmt_value(1e308), "1e308");
-        assert_eq!(fmt_value(0.001), "0.001");
-        assert_eq!(fmt_value(1e-5), "1e-5");
-        assert_eq!(fmt_value(-2.5), "-2.5");
-        assert_eq!(fmt_value(f64::NAN), "NaN");
-        assert_eq!(fmt_value(f64::NEG_INFINITY), "-inf");
-        assert_eq!(fmt_value(0.0), "0");
     }
 }

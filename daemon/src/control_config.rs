@@ -9,6 +9,7 @@
 //! at least the port limit + 1 (the daemon's node); the defaults leave a few spare so that a
 //! process turned away gets the clearer port-limit error.
 
+use armd_ipc::services::ServiceLimits;
 use serde::{Deserialize, Serialize};
 
 /// Largest accepted port or node limit (iceoryx2 preallocates per slot; beyond this a typo
@@ -43,8 +44,8 @@ impl Default for ControlConfig {
             max_nodes: 20,
             safety_max_clients: 8,
             safety_max_nodes: 12,
-            status_max_subscribers: 16,
-            status_max_nodes: 20,
+            status_max_subscribers: armd_ipc::services::STATUS.max_subscribers,
+            status_max_nodes: armd_ipc::services::STATUS.max_nodes,
             validation_nice: 19,
         }
     }
@@ -74,6 +75,30 @@ pub enum ControlConfigError {
 }
 
 impl ControlConfig {
+    /// Capacity of `armd/<i>/control`.
+    pub fn control_limits(&self) -> ServiceLimits {
+        ServiceLimits {
+            max_ports: self.max_clients,
+            max_nodes: self.max_nodes,
+        }
+    }
+
+    /// Capacity of `armd/<i>/safety`.
+    pub fn safety_limits(&self) -> ServiceLimits {
+        ServiceLimits {
+            max_ports: self.safety_max_clients,
+            max_nodes: self.safety_max_nodes,
+        }
+    }
+
+    /// Capacity of `armd/<i>/status`.
+    pub fn status_limits(&self) -> ServiceLimits {
+        ServiceLimits {
+            max_ports: self.status_max_subscribers,
+            max_nodes: self.status_max_nodes,
+        }
+    }
+
     pub fn validate(&self) -> Result<(), ControlConfigError> {
         let pairs = [
             ("max_clients", self.max_clients, "max_nodes", self.max_nodes),

@@ -21,43 +21,32 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use anyhow::{anyhow, Context, Result};
+use anyhow::{Context, Result};
 use armd_core::model::{JVec, JointLimits, RobotModel};
 use armd_core::trajectory::{
     ExecutorConfig, RejectCode, SettingsError, TrajectoryError, ValidationConfig,
 };
 use armd_core::wire::{
     ControlPoint, ControlRequestHeader, ControlResponseHeader, DaemonState, Fault, Faults,
-    RequestKind, ServiceKind, Status, PROTOCOL_VERSION,
+    RequestKind, Status, PROTOCOL_VERSION,
 };
 use iceoryx2::active_request::ActiveRequest;
 use iceoryx2::prelude::*;
 
+use armd_ipc::node::{self, NodeRole};
+use armd_ipc::services::{create_request_server, service_name, ServiceKind};
+
 use crate::commands::{CommandSender, LoopCommand, SendError, ServerEnds, StopKind};
 use crate::daemon::ControlContext;
-use crate::plant_link::{node, service_name};
 use crate::recorder::RecorderHandle;
 use crate::shared::Shared;
 use crate::validation_worker::{
     Done, Job, JobError, PointsView, ValidationWorker, WorkerPlacement,
 };
 
-/// Response bytes a server port preallocates; longer answers (the GetConfig JSON) grow its
-/// segment (PowerOfTwo strategy).
-pub(crate) const RESPONSE_INITIAL_BYTES: usize = 4096;
-
 /// How long a hold, cancel or resume waits for the loop to take it before it is answered
 /// (then as queued): the loop takes commands every cycle while it controls a plant.
 const TAKE_WAIT: Duration = Duration::from_millis(100);
-
-/// The request-response service type shared with clients (control and safety services).
-pub type ControlService = iceoryx2::service::port_factory::request_response::PortFactory<
-    ipc::Service,
-    [ControlPoint],
-    ControlRequestHeader,
-    [u8],
-    ControlResponseHeader,
->;
 
 pub(crate) type Active =
     ActiveRequest<ipc::Service, [ControlPoint], ControlRequestHeader, [u8], ControlResponseHeader>;
@@ -144,43 +133,6 @@ impl Reply {
             text: e.to_string(),
         }
     }
-}
-
-/// Open (or create) one of the daemon's request-response services with explicit limits.
-pub(crate) fn open_request_service(
-    node: &Node<ipc::Service>,
-    instance: &str,
-    kind: ServiceKind,
-    max_clients: usize,
-    max_nodes: usize,
-) -> Result<ControlService> {
-    let name = service_name(instance, kind)?;
-    node.service_builder(&name)
-        .request_response::<[ControlPoint], [u8]>()
-        .request_user_header::<ControlRequestHeader>()
-        .response_user_header::<ControlResponseHeader>()
-        .max_servers(1)
-        .max_clients(max_clients)
-        .max_nodes(max_nodes)
-        .max_active_requests_per_client(2)
-        .max_response_buffer_size(2)
-        .open_or_create_with_attributes(&armd_plant::link::protocol_verifier()?)
-        .map_err(|e| {
-            use iceoryx2::service::builder::request_response::RequestResponseOpenError as O;
-            use iceoryx2::service::builder::request_response::RequestResponseOpenOrCreateError as E;
-            match e {
-                E::RequestResponseOpenError(
-                    O::DoesNotSupportRequestedAmountOfClients
-                    | O::DoesNotSupportRequestedAmountOfNodes
-                    | O::DoesNotSupportRequestedAmountOfServers,
-                ) => anyhow!(
-                    "opening service {name}: it still exists with smaller limits than [control] asks for, held open by clients of a previous armd; stop them (or keep the previous [control] limits) and start again"
-                ),
-                e => anyhow!(
-                    "opening service {name} (is another armd running as this instance?): {e}"
-                ),
-            }
-        })
 }
 
 /// Answer `active` (logged, not returned, on failure: the client then times out).
@@ -322,8 +274,7 @@ pub fn spawn<const N: usize>(
         instance: ctx.instance.clone(),
         sender: ctx.ends.commands.clone(),
         shared: ctx.shared.clone(),
-        max_clients: ctx.config.control.safety_max_clients,
-        max_nodes: ctx.config.control.safety_max_nodes,
+        limits: ctx.config.control.safety_limits(),
         housekeeping_cpu: ctx.config.rt.housekeeping_cpu,
     })?;
     std::thread::Builder::new()
@@ -373,24 +324,12 @@ fn run<const N: usize>(
     validation: ValidationConfig,
     recorder: Option<RecorderHandle>,
 ) -> Result<()> {
-    if let Err(e) = crate::rt::pin_current_thread(ctx.config.rt.housekeeping_cpu) {
+    if let Err(e) = armd_ipc::rt::pin_current_thread(ctx.config.rt.housekeeping_cpu) {
         tracing::debug!("control server not pinned: {e}");
     }
-    let node = node(&format!("armd-{}-control", ctx.instance))?;
-    let limits = &ctx.config.control;
-    let service = open_request_service(
-        &node,
-        &ctx.instance,
-        ServiceKind::Control,
-        limits.max_clients,
-        limits.max_nodes,
-    )?;
-    let server = service
-        .server_builder()
-        .initial_max_slice_len(RESPONSE_INITIAL_BYTES)
-        .allocation_strategy(AllocationStrategy::PowerOfTwo)
-        .create()
-        .map_err(|e| anyhow!("creating the control server port: {e}"))?;
+    let node = node::for_role(NodeRole::Control, &ctx.instance)?;
+    let limits = ctx.config.control.control_limits();
+    let server = create_request_server(&node, &ctx.instance, ServiceKind::Control, limits)?;
 
     let model = ctx.model.clone();
     let joint_limits: JointLimits<N> = *model.limits();
@@ -435,8 +374,8 @@ fn run<const N: usize>(
         tracing::warn!("control: command ring full, [executor] settings not applied");
     }
     tracing::info!(
-        service = %crate::plant_link::service_name(&s.instance, ServiceKind::Control)?,
-        max_clients = limits.max_clients,
+        service = %service_name(&s.instance, ServiceKind::Control),
+        max_clients = limits.max_ports,
         max_nodes = limits.max_nodes,
         "control server ready"
     );

@@ -149,9 +149,8 @@ pub fn build_table<const N: usize>(
 mod tests {
     use super::*;
     use armd_core::control::{ControlInput, Controller, JointReference, Reference};
-    use armd_core::model::{robot_by_name, RobotModel, ROBOT_NAMES};
+    use armd_core::model::{default_pose, robot_by_name, AnyRobot, RobotModel, ROBOT_NAMES};
     use armd_core::sim::{integrate_period, FreeSpace, PlantState};
-    use armd_plant::robots::{robot, Robot};
 
     #[test]
     fn every_built_in_robot_has_default_gains_of_its_joint_count() {
@@ -168,9 +167,10 @@ mod tests {
     fn planar_arm_hold_gains_follow_the_documented_inertia_rule() {
         // kp = M_ii w^2, kd = 2 zeta w M_ii, w = 15 rad/s, zeta = 0.7, two digits.
         for name in ["elbow2", "ddarm"] {
-            let Robot::N2(model, q0) = robot(name).unwrap() else {
+            let AnyRobot::Serial2(model) = robot_by_name(name).unwrap() else {
                 panic!("{name} has two joints")
             };
+            let q0 = default_pose(&model);
             let m = model.mass_matrix(&q0);
             let g = default_gains(name).unwrap();
             for i in 0..2 {
@@ -246,19 +246,18 @@ mod tests {
     #[test]
     fn regression_puma_gains_for_other_robots_default_gains_hold_every_built_in_robot() {
         for name in ROBOT_NAMES {
-            match robot(name).unwrap() {
-                Robot::N2(m, q0) => check_robot::<2>(name, m.as_ref(), q0),
-                Robot::N6(m, q0) => check_robot::<6>(name, m.as_ref(), q0),
-            }
+            let robot = robot_by_name(name).unwrap();
+            armd_core::with_robot!(&robot, m => check_robot(name, m, default_pose(m)));
         }
     }
 
     #[test]
     fn the_puma_hold_gains_diverge_on_hyriso() {
         // Why hyriso has gains of its own (kd * T * lambda_max(M^-1) = 4e-3 * 6.8e4 > 2).
-        let Robot::N6(model, q0) = robot("hyriso").unwrap() else {
+        let AnyRobot::Hyriso(model) = robot_by_name("hyriso").unwrap() else {
             panic!("hyriso has six variables")
         };
+        let q0 = default_pose(model.as_ref());
         let p = default_gains("puma560").unwrap();
         let mut hold = Hold::new(HoldGains {
             kp: JVec::<6>::from_column_slice(p.hold_kp),

@@ -10,10 +10,10 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use anyhow::{anyhow, Context, Result};
-use armd_core::model::RobotModel;
+use armd_core::model::{robot_by_name, OwnedRobotVisitor, RobotModel};
 use armd_core::record::CycleRecord;
 use armd_core::wire::Fault;
-use armd_plant::robots::{robot, Robot};
+use armd_ipc::node::{live_node_pid, NodeRole};
 
 use crate::cli::DaemonArgs;
 use crate::commands::{command_channel, ServerEnds};
@@ -87,14 +87,38 @@ pub fn run(args: &DaemonArgs) -> Result<Option<LoopSummary>> {
         duration: args.duration,
         ..Default::default()
     };
-    let overridden = !check.overrides.is_empty();
-    match robot(&cfg.robot)? {
-        Robot::N2(model, _) => {
-            run_robot::<2>(Arc::from(model), &cfg, overridden, args, opts).map(Some)
-        }
-        Robot::N6(model, _) => {
-            run_robot::<6>(Arc::from(model), &cfg, overridden, args, opts).map(Some)
-        }
+    let robot = robot_by_name(&cfg.robot).map_err(|e| ConfigError::UnknownRobot {
+        message: e.to_string(),
+    })?;
+    robot
+        .into_visit(RunRobot {
+            cfg: &cfg,
+            safety_override: !check.overrides.is_empty(),
+            args,
+            opts,
+        })
+        .map(Some)
+}
+
+/// [`run_robot`] for the configured robot's joint count.
+struct RunRobot<'a> {
+    cfg: &'a DaemonConfig,
+    safety_override: bool,
+    args: &'a DaemonArgs,
+    opts: RunOptions,
+}
+
+impl OwnedRobotVisitor for RunRobot<'_> {
+    type Output = Result<LoopSummary>;
+
+    fn visit_owned<const N: usize>(self, model: Box<dyn RobotModel<N>>) -> Self::Output {
+        run_robot::<N>(
+            Arc::from(model),
+            self.cfg,
+            self.safety_override,
+            self.args,
+            self.opts,
+        )
     }
 }
 
@@ -109,7 +133,7 @@ pub fn run_robot<const N: usize>(
 ) -> Result<LoopSummary> {
     // Before any service is touched: a second daemon on the same instance would fight the
     // first one for the robot (and publish a confusing status).
-    if let Some(pid) = crate::plant_link::live_node_pid(&format!("armd-{}-loop", cfg.instance)) {
+    if let Some(pid) = live_node_pid(&NodeRole::Loop.node_name(&cfg.instance)) {
         return Err(anyhow!(
             "another armd is already running as instance {:?} (pid {pid})",
             cfg.instance
@@ -159,7 +183,7 @@ pub fn run_robot<const N: usize>(
         watchdog_fraction: cfg.status.watchdog_fraction,
         shared: shared.clone(),
         housekeeping_cpu: cfg.rt.housekeeping_cpu,
-        limits: (&cfg.control).into(),
+        limits: cfg.control.status_limits(),
     })?;
 
     let setup = RunnerSetup {
@@ -213,7 +237,7 @@ pub fn run_robot<const N: usize>(
     let mut bad_state_log = crate::state_screen::BadStateLog::new(&cfg.robot, N);
     while !loop_thread.is_finished() {
         bad_state_log.poll(&shared.bad_state.read());
-        if armd_plant::signals::terminate_requested() && !shared.stop.load(Ordering::Relaxed) {
+        if armd_ipc::signals::terminate_requested() && !shared.stop.load(Ordering::Relaxed) {
             tracing::info!("termination requested: holding and stopping");
             shared.stop.store(true, Ordering::Relaxed);
         }

@@ -18,11 +18,8 @@ pub mod guard;
 pub mod histogram;
 pub mod loop_pool;
 pub mod motion;
-/// sd_notify lives in the plant crate (both processes use it).
-pub use armd_plant::notify;
 pub mod plant_link;
 pub mod recorder;
-pub mod rt;
 pub mod runner;
 pub mod safety_server;
 pub mod seqlock;

@@ -21,14 +21,8 @@ fn main() -> ExitCode {
         print!("{}", armd_daemon::config::DEFAULT_CONFIG_TOML);
         return ExitCode::SUCCESS;
     }
-    tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into()),
-        )
-        .with_writer(std::io::stderr)
-        .init();
-    iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
-    armd_plant::signals::install();
+    armd_ipc::logging::init_service();
+    armd_ipc::signals::install();
     match armd_daemon::daemon::run(&args) {
         Ok(summary) => {
             if let (true, Some(s)) = (args.summary, summary) {

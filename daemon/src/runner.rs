@@ -17,13 +17,14 @@ use std::time::Duration;
 use anyhow::{bail, Result};
 use armd_core::record::CycleRecord;
 use armd_core::wire::{Fault, Faults, JointState, Status};
-use armd_plant::clock::{monotonic_ns, sleep_until};
+use armd_ipc::clock::{monotonic_ns, sleep_until};
+use armd_ipc::link::LinkRobot;
+use armd_ipc::rt;
 
 use crate::commands::LoopEnds;
 use crate::config::LoopMode;
 use crate::control_loop::{ControlLoop, CycleTiming, LoopSetup};
-use crate::plant_link::{DaemonLink, Drain, LinkRobot};
-use crate::rt;
+use crate::plant_link::{DaemonLink, Drain};
 use crate::shared::Shared;
 
 /// Called on the loop thread after every cycle (tests use it to mark the steady state for the
@@ -135,7 +136,12 @@ impl<const N: usize> Cycle<'_, N> {
         let sent = match self.ctl.cycle(fresh, timing) {
             Some(cmd) => {
                 let control_end = monotonic_ns();
-                self.link.publish(cmd);
+                if self.link.publish(cmd).is_err() {
+                    // Counted here, logged by the status thread (the loop never logs).
+                    self.shared
+                        .command_publish_failures
+                        .fetch_add(1, Ordering::Relaxed);
+                }
                 Some(control_end - control_start)
             }
             None => None,

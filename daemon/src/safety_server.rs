@@ -14,14 +14,13 @@ use std::sync::atomic::Ordering;
 use std::sync::Arc;
 use std::time::Duration;
 
-use anyhow::{anyhow, Context, Result};
+use anyhow::{Context, Result};
 use armd_core::trajectory::RejectCode;
-use armd_core::wire::{service_name, ServiceKind};
-use iceoryx2::prelude::AllocationStrategy;
+use armd_ipc::node::{self, NodeRole};
+use armd_ipc::services::{create_request_server, service_name, ServiceKind, ServiceLimits};
 
 use crate::commands::CommandSender;
-use crate::control_server::{check_request, issue_safety, open_request_service, respond, Reply};
-use crate::plant_link::node;
+use crate::control_server::{check_request, issue_safety, respond, Reply};
 use crate::shared::Shared;
 
 /// How often the server looks for requests while idle (iceoryx2 request-response has no
@@ -33,8 +32,7 @@ pub struct SafetySetup<const N: usize> {
     pub instance: String,
     pub sender: CommandSender<N>,
     pub shared: Arc<Shared>,
-    pub max_clients: usize,
-    pub max_nodes: usize,
+    pub limits: ServiceLimits,
     pub housekeeping_cpu: i32,
 }
 
@@ -51,28 +49,16 @@ pub fn spawn<const N: usize>(setup: SafetySetup<N>) -> Result<std::thread::JoinH
 }
 
 fn run<const N: usize>(setup: SafetySetup<N>) -> Result<()> {
-    if let Err(e) = crate::rt::pin_current_thread(setup.housekeeping_cpu) {
+    if let Err(e) = armd_ipc::rt::pin_current_thread(setup.housekeeping_cpu) {
         tracing::debug!("safety server not pinned: {e}");
     }
-    let node = node(&format!("armd-{}-safety", setup.instance))?;
-    let service = open_request_service(
-        &node,
-        &setup.instance,
-        ServiceKind::Safety,
-        setup.max_clients,
-        setup.max_nodes,
-    )?;
-    let server = service
-        .server_builder()
-        .initial_max_slice_len(crate::control_server::RESPONSE_INITIAL_BYTES)
-        .allocation_strategy(AllocationStrategy::PowerOfTwo)
-        .create()
-        .map_err(|e| anyhow!("creating the safety server port: {e}"))?;
+    let node = node::for_role(NodeRole::Safety, &setup.instance)?;
+    let server = create_request_server(&node, &setup.instance, ServiceKind::Safety, setup.limits)?;
     let name = service_name(&setup.instance, ServiceKind::Safety);
     tracing::info!(
         service = %name,
-        max_clients = setup.max_clients,
-        max_nodes = setup.max_nodes,
+        max_clients = setup.limits.max_ports,
+        max_nodes = setup.limits.max_nodes,
         "safety server ready (hold, cancel, resume)"
     );
     while !setup.shared.loop_done.load(Ordering::Acquire) {

@@ -32,6 +32,9 @@ pub struct Shared {
     pub loop_done: AtomicBool,
     /// Cycle records the loop dropped because the recorder ring was full.
     pub recorder_drops: Arc<AtomicU64>,
+    /// Torque commands the loop could not publish (the plant then holds the previous torque
+    /// for a period); the status thread logs increases.
+    pub command_publish_failures: AtomicU64,
     /// `Fault` bits raised outside the loop (`recorder_error` by the recorder thread,
     /// `safety_override` at start); the status thread ORs them into every status.
     pub external_faults: Arc<AtomicU32>,
@@ -66,6 +69,7 @@ impl Shared {
             stop: AtomicBool::new(false),
             loop_done: AtomicBool::new(false),
             recorder_drops: Arc::new(AtomicU64::new(0)),
+            command_publish_failures: AtomicU64::new(0),
             external_faults: Arc::new(AtomicU32::new(0)),
             bad_state: SeqLock::new(BadStateNote::default()),
             fault_bits: AtomicU32::new(0),

@@ -8,17 +8,14 @@ use std::sync::atomic::Ordering;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use anyhow::{anyhow, Context, Result};
-use armd_core::wire::{
-    from_wire_name, DaemonState, Fault, Faults, ServiceKind, Status, TrajectoryState,
-};
-use armd_plant::clock::{monotonic_ns, sleep_until};
-use armd_plant::link::protocol_verifier;
-use iceoryx2::prelude::*;
+use anyhow::{Context, Result};
+use armd_core::wire::{from_wire_name, DaemonState, Fault, Faults, Status, TrajectoryState};
+use armd_ipc::clock::{monotonic_ns, sleep_until};
+use armd_ipc::node::{self, NodeRole};
+use armd_ipc::notify::Notifier;
+use armd_ipc::services::{create_status_publisher, ServiceLimits};
 
 use crate::histogram::BINS;
-use crate::notify::Notifier;
-use crate::plant_link::{node, service_name};
 use crate::shared::{FaultCounts, Shared};
 
 pub struct StatusThreadSetup {
@@ -28,23 +25,7 @@ pub struct StatusThreadSetup {
     pub shared: Arc<Shared>,
     pub housekeeping_cpu: i32,
     /// Subscriber and node limits of the status service (`[control]`).
-    pub limits: StatusLimits,
-}
-
-/// Capacity of `armd/<i>/status`, set explicitly when the service is created.
-#[derive(Clone, Copy, Debug)]
-pub struct StatusLimits {
-    pub max_subscribers: usize,
-    pub max_nodes: usize,
-}
-
-impl From<&crate::control_config::ControlConfig> for StatusLimits {
-    fn from(c: &crate::control_config::ControlConfig) -> Self {
-        Self {
-            max_subscribers: c.status_max_subscribers,
-            max_nodes: c.status_max_nodes,
-        }
-    }
+    pub limits: ServiceLimits,
 }
 
 /// Open the status service and spawn the thread; it ends once the loop is done (after
@@ -58,42 +39,11 @@ pub fn spawn(setup: StatusThreadSetup) -> Result<std::thread::JoinHandle<Result<
 }
 
 fn run(setup: StatusThreadSetup) -> Result<()> {
-    if let Err(e) = crate::rt::pin_current_thread(setup.housekeeping_cpu) {
+    if let Err(e) = armd_ipc::rt::pin_current_thread(setup.housekeeping_cpu) {
         tracing::debug!("status thread not pinned: {e}");
     }
-    let node = node(&format!("armd-{}-status", setup.instance))?;
-    let name = service_name(&setup.instance, ServiceKind::Status)?;
-    let service = node
-        .service_builder(&name)
-        .publish_subscribe::<Status>()
-        .max_publishers(2)
-        .max_subscribers(setup.limits.max_subscribers)
-        .max_nodes(setup.limits.max_nodes)
-        .history_size(1)
-        .subscriber_max_buffer_size(4)
-        .enable_safe_overflow(true)
-        .open_or_create_with_attributes(&protocol_verifier()?)
-        .map_err(|e| {
-            use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenError as O;
-            use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenOrCreateError as E;
-            match e {
-                E::PublishSubscribeOpenError(
-                    O::DoesNotSupportRequestedAmountOfSubscribers
-                    | O::DoesNotSupportRequestedAmountOfNodes
-                    | O::DoesNotSupportRequestedAmountOfPublishers,
-                ) => anyhow!(
-                    "opening service {name}: it still exists with smaller limits than [control] asks for, held open by clients of a previous armd (`armctl status --watch`?); stop them (or keep the previous [control] limits) and start again"
-                ),
-                e => anyhow!(
-                    "opening service {name} (is another armd running as this instance?): {e}"
-                ),
-            }
-        })?;
-    let publisher = service
-        .publisher_builder()
-        .backpressure_strategy(BackpressureStrategy::DiscardData)
-        .create()
-        .context("creating the status publisher")?;
+    let node = node::for_role(NodeRole::Status, &setup.instance)?;
+    let publisher = create_status_publisher(&node, &setup.instance, setup.limits)?;
 
     let notifier = Notifier::from_env();
     // `clamp` keeps NaN, and `mul_f64(NaN)` panics: a NaN fraction (refused by the config
@@ -109,6 +59,7 @@ fn run(setup: StatusThreadSetup) -> Result<()> {
     let mut ready_sent = false;
     let mut scratch = vec![0u32; BINS];
     let mut faults_seen = FaultLog::default();
+    let mut publish_failures_seen = 0u64;
     // At most 1 kHz, whatever the rate (a NaN or huge rate would make this 0: a busy loop).
     let period_ns = ((1e9 / setup.rate) as u64).max(1_000_000);
     let mut next = monotonic_ns();
@@ -123,6 +74,19 @@ fn run(setup: StatusThreadSetup) -> Result<()> {
         s.torque_step_max = setup.shared.take_torque_step_max();
         s.faults |= setup.shared.external_faults.load(Ordering::Relaxed);
         faults_seen.log_transitions(&setup.shared, &s);
+        let failures = setup
+            .shared
+            .command_publish_failures
+            .load(Ordering::Relaxed);
+        if failures > publish_failures_seen {
+            tracing::warn!(
+                "{} torque commands could not be published since the previous status ({failures} in all); the plant held the previous torque for those periods",
+                failures - publish_failures_seen
+            );
+            publish_failures_seen = failures;
+        }
+        // A status that cannot be published (no memory for the sample) is replaced by the
+        // next one a period later; subscribers see the newest.
         if let Ok(sample) = publisher.loan_uninit() {
             let _ = sample.write_payload(s).send();
         }

@@ -128,10 +128,10 @@ impl<const N: usize> ValidationWorker<N> {
         let thread = std::thread::Builder::new()
             .name("armd-validate".into())
             .spawn(move || {
-                if let Err(e) = crate::rt::pin_current_thread(placement.cpu) {
+                if let Err(e) = armd_ipc::rt::pin_current_thread(placement.cpu) {
                     tracing::debug!("validation worker not pinned: {e}");
                 }
-                if let Err(e) = crate::rt::set_current_thread_batch(placement.nice) {
+                if let Err(e) = armd_ipc::rt::set_current_thread_batch(placement.nice) {
                     tracing::warn!("validation worker keeps normal priority: {e}");
                 }
                 let validator = Validator::new(model.as_ref(), limits, config);

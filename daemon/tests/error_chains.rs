@@ -1,8 +1,8 @@
 //! Regression for "File exists (os error 17): File exists (os error 17)": an error whose
 //! message includes its cause must not also return that cause from `source()`, or anyhow's
 //! `{:#}` (used by every binary's `main`) prints the cause twice. Every error type of the
-//! workspace that wraps another error is checked here (the client's in
-//! client/tests/error_chains.rs).
+//! daemon that wraps another error is checked here (the client's in client/tests/error_chains.rs,
+//! the plant's configuration error in plant/src/config.rs).
 
 use std::error::Error;
 use std::io;
@@ -12,8 +12,8 @@ use armd_core::record::cdr::CdrError;
 use armd_core::record::MessageError;
 use armd_daemon::config::{ConfigError, DaemonConfig};
 use armd_daemon::recorder::{RecorderError, RecordingConfig};
-use armd_plant::bounded_read::{read_input, InputFile};
-use armd_plant::config::PlantConfigError;
+use armd_ipc::bounded_read::{read_input, InputFile};
+use armd_ipc::config_file::ConfigFileError;
 
 /// No error in the chain repeats the message of its own source.
 fn assert_cause_printed_once(e: &(dyn Error + 'static)) {
@@ -65,15 +65,12 @@ fn regression_file_exists_printed_twice_recorder_errors() {
 fn regression_file_exists_printed_twice_config_and_file_errors() {
     let e = read_input(Path::new("/nonexistent/armd.toml"), InputFile::Config).unwrap_err();
     assert_cause_printed_once(&e);
-    let e = ConfigError::from(e);
+    let e = ConfigError::from(ConfigFileError::from(e));
     assert_cause_printed_once(&e);
     assert_eq!(
         format!("{:#}", anyhow::Error::new(e)),
         "/nonexistent/armd.toml: cannot open configuration file: No such file or directory (os error 2)"
     );
-    let e = read_input(Path::new("/dev/zero"), InputFile::Config).unwrap_err();
-    let e = PlantConfigError::from(e);
-    assert_cause_printed_once(&e);
 
     let cfg = DaemonConfig::from_toml("[recording]\nrotate_secs = 1\n").unwrap();
     let e = RecordingConfig::from_section(cfg.extra.get("recording")).unwrap_err();

@@ -19,7 +19,7 @@ use armd_daemon::guard::TorqueGuard;
 use armd_daemon::motion::abort_reason;
 
 fn q0() -> JVec<6> {
-    armd_plant::robots::puma560_default_pose()
+    JVec::<6>::from(armd_core::model::PUMA560_DEFAULT_POSE)
 }
 
 fn rig() -> (ControlLoop<6>, ServerEnds<6>) {

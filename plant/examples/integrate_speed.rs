@@ -6,7 +6,7 @@ use armd_plant::{PlantConfig, SimPlant};
 
 fn main() {
     let model = armd_core::model::puma560();
-    let q0 = armd_plant::robots::puma560_default_pose();
+    let q0 = armd_core::model::JVec::<6>::from(armd_core::model::PUMA560_DEFAULT_POSE);
     let mut p = SimPlant::new(Box::new(model.clone()), q0, &PlantConfig::default());
     let mut cmd = TorqueCommand::zeroed(6);
     cmd.tau[..6].copy_from_slice(model.gravity(&q0).as_slice());

@@ -1,7 +1,6 @@
 //! Command line of armd-plant.
 
-use std::path::PathBuf;
-
+use armd_ipc::cli::ProcessArgs;
 use clap::Parser;
 
 use crate::config::{PlantConfig, PlantConfigError, PlantMode};
@@ -13,15 +12,8 @@ use crate::config::{PlantConfig, PlantConfigError, PlantMode};
     about = "Simulated robot for armd: integrates the plant model and exchanges joint states and torques over iceoryx2"
 )]
 pub struct PlantArgs {
-    /// TOML configuration file (every field optional; defaults are built in).
-    #[arg(long)]
-    pub config: Option<PathBuf>,
-    /// Robot registry name (default puma560).
-    #[arg(long)]
-    pub robot: Option<String>,
-    /// Instance name: services armd/<instance>/... (default arm0).
-    #[arg(long)]
-    pub instance: Option<String>,
+    #[command(flatten)]
+    pub process: ProcessArgs,
     /// stepped: advance one period per command; freerun: own 1 kHz clock.
     #[arg(long, value_enum)]
     pub mode: Option<PlantMode>,
@@ -33,16 +25,12 @@ pub struct PlantArgs {
 impl PlantArgs {
     /// The configuration: file (if any) on top of the defaults, then the flags; checked.
     pub fn config(&self) -> Result<PlantConfig, PlantConfigError> {
-        let mut cfg = match &self.config {
+        let mut cfg = match &self.process.config {
             Some(path) => PlantConfig::from_file(path)?,
             None => PlantConfig::default(),
         };
-        if let Some(r) = &self.robot {
-            cfg.robot = r.clone();
-        }
-        if let Some(i) = &self.instance {
-            cfg.instance = i.clone();
-        }
+        self.process
+            .override_identity(&mut cfg.robot, &mut cfg.instance);
         if let Some(m) = self.mode {
             cfg.mode = m;
         }

@@ -7,10 +7,10 @@
 use std::path::Path;
 
 use armd_core::model::{robot_by_name, RobotModel, RobotVisitor};
+use armd_ipc::config_file::{self, check_f64, fmt_value, ConfigFileError, OutOfRange};
+use armd_ipc::node::instance_problem;
 use serde::Deserialize;
 use thiserror::Error;
-
-use crate::bounded_read::{read_input_to_string, BoundedReadError, InputFile};
 
 /// How the plant advances time.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, clap::ValueEnum)]
@@ -121,17 +121,12 @@ pub struct FaultConfig {
 /// A plant configuration that cannot be used (exit code 2 in `armd-plant`).
 #[derive(Debug, Error)]
 pub enum PlantConfigError {
-    /// The file was refused before parsing (not a regular file, too large, unreadable).
+    /// The file was refused before parsing (not a regular file, too large, unreadable) or is
+    /// not the expected TOML.
     #[error(transparent)]
-    Read(#[from] BoundedReadError),
-    #[error("{origin}: {message}")]
-    Parse { origin: String, message: String },
-    #[error("{key}: must be in {range}, got {value}")]
-    OutOfRange {
-        key: String,
-        range: String,
-        value: String,
-    },
+    File(#[from] ConfigFileError),
+    #[error(transparent)]
+    OutOfRange(#[from] OutOfRange),
     #[error("{key}: {given} values given, robot {robot} has {joints} joints (give {expected})")]
     JointCount {
         key: &'static str,
@@ -172,55 +167,9 @@ pub mod range {
     pub const DELAY: (f64, f64) = (0.0, 1.0);
 }
 
-/// Why `instance` cannot name the iceoryx2 nodes and services of an armd instance
-/// (`armd-<instance>-control`, `armd/<instance>/status`, ...), if it cannot. Shared by the
-/// daemon's and the plant's configuration checks.
-pub fn instance_problem(instance: &str) -> Option<String> {
-    use armd_core::wire::{service_name, ServiceKind};
-    use iceoryx2::prelude::{NodeName, ServiceName};
-    if instance.is_empty() {
-        return Some("must not be empty".into());
-    }
-    // The longest node name any armd process builds from the instance.
-    let node = format!("armd-{instance}-control");
-    if let Err(e) = NodeName::new(&node) {
-        return Some(format!("{instance:?} cannot name an iceoryx2 node ({e:?})"));
-    }
-    for kind in [
-        ServiceKind::State,
-        ServiceKind::Command,
-        ServiceKind::Status,
-        ServiceKind::Control,
-    ] {
-        if let Err(e) = ServiceName::new(&service_name(instance, kind)) {
-            return Some(format!(
-                "{instance:?} cannot name an iceoryx2 service ({e:?})"
-            ));
-        }
-    }
-    None
-}
-
-/// A float for an error message: plain for ordinary magnitudes, exponent form otherwise.
-fn fmt_value(v: f64) -> String {
-    let a = v.abs();
-    if v.is_finite() && v != 0.0 && !(1e-4..1e7).contains(&a) {
-        format!("{v:e}")
-    } else {
-        format!("{v}")
-    }
-}
-
 /// `v` in `[min, max]` (NaN is outside every range).
 fn check(key: &str, v: f64, min: f64, max: f64, unit: &str) -> Result<(), PlantConfigError> {
-    if !(v >= min && v <= max) {
-        return Err(PlantConfigError::OutOfRange {
-            key: key.to_owned(),
-            range: format!("[{}, {}]{unit}", fmt_value(min), fmt_value(max)),
-            value: fmt_value(v),
-        });
-    }
-    Ok(())
+    Ok(check_f64(key, v, min, max, unit)?)
 }
 
 fn check_all(
@@ -242,13 +191,9 @@ impl PlantConfig {
         toml::from_str(text)
     }
 
-    /// Reads (bounded: see [`crate::bounded_read`]) and parses a configuration file.
+    /// Reads (bounded: see `armd_ipc::bounded_read`) and parses a configuration file.
     pub fn from_file(path: &Path) -> Result<Self, PlantConfigError> {
-        let text = read_input_to_string(path, InputFile::Config)?;
-        Self::from_toml(&text).map_err(|e| PlantConfigError::Parse {
-            origin: path.display().to_string(),
-            message: e.to_string().trim_end().to_owned(),
-        })
+        Ok(config_file::load(path)?)
     }
 
     /// Reject values that make no sense or disable the brake, naming the key and its range;
@@ -520,6 +465,18 @@ mod tests {
         assert_eq!(
             err("[environment]\nwrench = [0, 0, inf, 0, 0, 0]"),
             "environment.wrench[3]: must be in [-10000, 10000] N, N m, got inf"
+        );
+    }
+
+    #[test]
+    fn regression_file_exists_printed_twice_plant_config_errors() {
+        // The cause is part of the message and not also a `source()`: anyhow's `{:#}` would
+        // print it twice (docs/architecture.md, Conventions).
+        let e = PlantConfig::from_file(Path::new("/dev/zero")).unwrap_err();
+        assert!(std::error::Error::source(&e).is_none(), "{e}");
+        assert_eq!(
+            format!("{:#}", anyhow::Error::new(e)),
+            "/dev/zero: is a character device, not a regular file; a configuration file must be a regular file"
         );
     }
 

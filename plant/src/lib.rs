@@ -3,36 +3,55 @@
 //! Integrates the full plant model (armature, friction) with `armd_core::sim` under
 //! zero-order-hold torque, adds the environment (end-effector wrench, stiff wall measured by
 //! the force sensor), brakes when commands stop, injects faults for tests, and exchanges
-//! `JointState` / `TorqueCommand` with the daemon over iceoryx2. See docs/runtime.md.
+//! `JointState` / `TorqueCommand` with the daemon over the plant link of `armd_ipc`. See
+//! docs/runtime.md.
 
-pub mod bounded_read;
 pub mod cli;
-pub mod clock;
 pub mod config;
 pub mod environment;
 pub mod link;
 pub mod noise;
-pub mod notify;
-pub mod robots;
 pub mod run;
-pub mod signals;
 pub mod sim_plant;
 
 use anyhow::Result;
+use armd_core::model::{robot_by_name, OwnedRobotVisitor, RobotModel};
 
 pub use config::{PlantConfig, PlantMode};
 pub use sim_plant::SimPlant;
 
+/// The simulated plant of `cfg`'s robot at its configured initial pose (or the robot's
+/// default pose), not yet connected.
+pub struct BuildPlant<'a> {
+    pub cfg: &'a PlantConfig,
+}
+
+impl OwnedRobotVisitor for BuildPlant<'_> {
+    type Output = Result<(), run::InitialPoseError>;
+
+    fn visit_owned<const N: usize>(self, model: Box<dyn RobotModel<N>>) -> Self::Output {
+        let q0 = run::initial_pose(model.as_ref(), &self.cfg.q0)?;
+        SimPlant::new(model, q0, self.cfg);
+        Ok(())
+    }
+}
+
+/// Runs the plant of one robot until asked to stop.
+struct RunPlant<'a> {
+    cfg: &'a PlantConfig,
+}
+
+impl OwnedRobotVisitor for RunPlant<'_> {
+    type Output = Result<()>;
+
+    fn visit_owned<const N: usize>(self, model: Box<dyn RobotModel<N>>) -> Self::Output {
+        let q0 = run::initial_pose(model.as_ref(), &self.cfg.q0)?;
+        run::run(SimPlant::new(model, q0, self.cfg), self.cfg)
+    }
+}
+
 /// Build the configured robot and run the plant until asked to stop.
 pub fn run(cfg: &PlantConfig) -> Result<()> {
-    match robots::robot(&cfg.robot)? {
-        robots::Robot::N2(model, default_q0) => {
-            let q0 = run::initial_pose(model.as_ref(), &cfg.q0, default_q0)?;
-            run::run(SimPlant::new(model, q0, cfg), cfg)
-        }
-        robots::Robot::N6(model, default_q0) => {
-            let q0 = run::initial_pose(model.as_ref(), &cfg.q0, default_q0)?;
-            run::run(SimPlant::new(model, q0, cfg), cfg)
-        }
-    }
+    let robot = robot_by_name(&cfg.robot).map_err(|e| anyhow::anyhow!("robot: {e}"))?;
+    robot.into_visit(RunPlant { cfg })
 }

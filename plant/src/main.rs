@@ -9,14 +9,8 @@ use clap::Parser;
 
 fn main() -> ExitCode {
     let args = armd_plant::cli::PlantArgs::parse();
-    tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into()),
-        )
-        .with_writer(std::io::stderr)
-        .init();
-    iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
-    armd_plant::signals::install();
+    armd_ipc::logging::init_service();
+    armd_ipc::signals::install();
     let cfg = match args.config() {
         Ok(cfg) => cfg,
         Err(e) => {

@@ -3,43 +3,62 @@
 use std::time::Duration;
 
 use anyhow::{bail, Result};
-use armd_core::model::{JVec, RobotModel};
+use armd_core::model::{default_pose, JVec, RobotModel};
 use armd_core::wire::{JointState, TorqueCommand, WireError};
+use armd_ipc::clock::{monotonic_ns, sleep_until};
+use armd_ipc::link::LinkRobot;
+use armd_ipc::notify::Notifier;
+use armd_ipc::signals::terminate_requested;
 
-use crate::clock::{monotonic_ns, sleep_until};
 use crate::config::{PlantConfig, PlantMode};
-use crate::link::{LinkRobot, PlantLink};
-use crate::signals::terminate_requested;
+use crate::link::PlantLink;
 use crate::sim_plant::{IdleOutcome, SimPlant};
 
-/// Turns the configured initial pose into a joint vector, checking its length and limits.
+/// A configured initial pose the robot cannot start in.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum InitialPoseError {
+    #[error("q0: {given} values given, robot {robot} has {joints} joints")]
+    JointCount {
+        given: usize,
+        robot: String,
+        joints: usize,
+    },
+    #[error("q0: joint {joint}: {value:.3} rad outside the limits [{min:.3}, {max:.3}]")]
+    OutsideLimits {
+        joint: usize,
+        value: f64,
+        min: f64,
+        max: f64,
+    },
+}
+
+/// The configured initial pose as a joint vector, checking its length and limits; none
+/// configured: the robot's default pose (`armd_core::model::default_pose`).
 pub fn initial_pose<const N: usize>(
     model: &dyn RobotModel<N>,
     q0: &[f64],
-    default: JVec<N>,
-) -> Result<JVec<N>> {
+) -> Result<JVec<N>, InitialPoseError> {
     if q0.is_empty() {
-        return Ok(default);
+        return Ok(default_pose(model));
     }
     if q0.len() != N {
-        bail!(
-            "q0: {} values given, robot {} has {N} joints",
-            q0.len(),
-            model.name()
-        );
+        return Err(InitialPoseError::JointCount {
+            given: q0.len(),
+            robot: model.name().to_owned(),
+            joints: N,
+        });
     }
     let q = JVec::<N>::from_column_slice(q0);
     let l = model.limits();
     for i in 0..N {
         // Written so that NaN (and a NaN limit) fails the check.
         if !(q[i].is_finite() && q[i] >= l.q_min[i] && q[i] <= l.q_max[i]) {
-            bail!(
-                "q0: joint {}: {:.3} rad outside the limits [{:.3}, {:.3}]",
-                i + 1,
-                q[i],
-                l.q_min[i],
-                l.q_max[i]
-            );
+            return Err(InitialPoseError::OutsideLimits {
+                joint: i + 1,
+                value: q[i],
+                min: l.q_min[i],
+                max: l.q_max[i],
+            });
         }
     }
     Ok(q)
@@ -72,7 +91,7 @@ impl Publication {
         if self.delay_ns > 0 {
             sleep_until(monotonic_ns() + self.delay_ns);
         }
-        link.publish(s)
+        Ok(link.publish(s)?)
     }
 }
 
@@ -130,9 +149,9 @@ pub fn run<const N: usize>(mut plant: SimPlant<N>, cfg: &PlantConfig) -> Result<
     })?;
     // systemd: ready once the services are open; the watchdog is petted from this loop, so a
     // stuck plant stops petting.
-    let notifier = crate::notify::Notifier::from_env();
+    let notifier = Notifier::from_env();
     notifier.send("READY=1");
-    let watchdog_ns = crate::notify::Notifier::watchdog_interval().map(|w| w.as_nanos() as u64 / 2);
+    let watchdog_ns = Notifier::watchdog_interval().map(|w| w.as_nanos() as u64 / 2);
     let mut last_pet = monotonic_ns();
     let period_ns = (cfg.period * 1e9).round() as u64;
     let exit_after_ns = cfg.faults.exit_after.map(|t| (t * 1e9) as u64);

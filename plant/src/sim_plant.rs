@@ -25,7 +25,7 @@ pub fn new_session_id() -> u64 {
     let mut id = u64::from_le_bytes(bytes);
     if n != bytes.len() as isize || id == 0 {
         let mut x = (std::process::id() as u64) << 32
-            ^ crate::clock::monotonic_ns()
+            ^ armd_ipc::clock::monotonic_ns()
             ^ std::time::SystemTime::now()
                 .duration_since(std::time::UNIX_EPOCH)
                 .map_or(0, |d| d.as_nanos() as u64)

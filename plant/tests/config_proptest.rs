@@ -3,9 +3,8 @@
 //! `armd-plant`'s configuration go through parsing and [`PlantConfig::validate`]; the outcome
 //! is an error or Ok, never a panic, and an accepted configuration builds the simulated plant.
 
-use armd_plant::robots::{robot, Robot};
-use armd_plant::run::initial_pose;
-use armd_plant::{PlantConfig, SimPlant};
+use armd_core::model::robot_by_name;
+use armd_plant::{BuildPlant, PlantConfig};
 use proptest::prelude::*;
 
 /// `(section, key, array)`; section "" = top level.
@@ -129,16 +128,10 @@ fn config_text() -> impl Strategy<Value = String> {
 fn build(cfg: &PlantConfig) {
     assert!(cfg.substeps() >= 1 && cfg.substeps() <= 100);
     assert!(cfg.brake_after_periods() >= 1);
-    match robot(&cfg.robot).expect("validated robot") {
-        Robot::N2(m, q) => {
-            let q0 = initial_pose(m.as_ref(), &cfg.q0, q).expect("validated q0");
-            SimPlant::new(m, q0, cfg);
-        }
-        Robot::N6(m, q) => {
-            let q0 = initial_pose(m.as_ref(), &cfg.q0, q).expect("validated q0");
-            SimPlant::new(m, q0, cfg);
-        }
-    }
+    robot_by_name(&cfg.robot)
+        .expect("validated robot")
+        .into_visit(BuildPlant { cfg })
+        .expect("validated q0");
 }
 
 proptest! {

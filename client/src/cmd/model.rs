@@ -9,7 +9,7 @@ use std::process::ExitCode;
 
 use anyhow::Result;
 use armd_core::model::{robot_by_name, AnyRobot, RobotModel, RobotVisitor};
-use armd_plant::bounded_read::{read_input_to_string, InputFile};
+use armd_ipc::bounded_read::{read_input_to_string, InputFile};
 use clap::Args;
 use nalgebra::DMatrix;
 use serde::Serialize;

@@ -13,11 +13,10 @@ use std::process::ExitCode;
 
 use anyhow::{bail, Context, Result};
 use armd_core::control::{ControlInput, ControllerTable, JointReference, Reference, TaskReference};
-use armd_core::model::{JVec, RobotModel};
+use armd_core::model::{robot_by_name, JVec, RobotModel, RobotVisitor};
 use armd_core::record::{event_kind, CycleRecord, RecordEvent, RecordingMetadata};
 use armd_daemon::config::DaemonConfig;
 use armd_daemon::controllers::build_table;
-use armd_plant::robots::{robot, Robot};
 use clap::Args;
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector6};
 use serde_json::json;
@@ -742,9 +741,28 @@ fn verify(files: &[PathBuf]) -> Result<VerifyOutcome> {
             files[0].display()
         )
     })?;
-    match robot(&md.robot).with_context(|| format!("recorded robot {:?}", md.robot))? {
-        Robot::N2(model, _) => verify_n::<2>(files, model.as_ref(), &cfg, md),
-        Robot::N6(model, _) => verify_n::<6>(files, model.as_ref(), &cfg, md),
+    let robot = robot_by_name(&md.robot)
+        .map_err(|e| anyhow::anyhow!("robot: {e}"))
+        .with_context(|| format!("recorded robot {:?}", md.robot))?;
+    robot.visit(Verify {
+        files,
+        cfg: &cfg,
+        md,
+    })
+}
+
+/// [`verify_n`] for the recorded robot's joint count.
+struct Verify<'a> {
+    files: &'a [PathBuf],
+    cfg: &'a DaemonConfig,
+    md: RecordingMetadata,
+}
+
+impl RobotVisitor for Verify<'_> {
+    type Output = Result<VerifyOutcome>;
+
+    fn visit<const N: usize>(self, model: &dyn RobotModel<N>) -> Self::Output {
+        verify_n::<N>(self.files, model, self.cfg, self.md)
     }
 }
 

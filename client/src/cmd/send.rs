@@ -14,7 +14,7 @@ use std::time::Duration;
 use anyhow::Result;
 use armd_core::trajectory::{parse_trajectory, AbortReason, Space};
 use armd_core::wire::TrajectoryState;
-use armd_plant::bounded_read::{read_input, InputFile};
+use armd_ipc::bounded_read::{read_input, InputFile};
 
 use crate::client::{ArmClient, Outcome, Reply};
 

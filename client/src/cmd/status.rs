@@ -9,13 +9,13 @@ use std::time::{Duration, Instant};
 
 use anyhow::Result;
 use armd_core::wire::{
-    self, from_wire_name, DaemonState, Faults, ServiceKind, Status, TrajectoryState,
-    PROTOCOL_VERSION,
+    from_wire_name, DaemonState, Faults, Status, TrajectoryState, PROTOCOL_VERSION,
 };
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 
-use crate::service::ConnectError;
+use armd_ipc::client::ConnectError;
+use armd_ipc::services::{service_name, ServiceKind};
 
 #[derive(clap::Args, Debug)]
 pub struct StatusArgs {
@@ -80,8 +80,8 @@ pub struct StatusReader {
 impl StatusReader {
     /// Subscribe with a node of its own.
     pub fn open(instance: &str) -> Result<Self, ConnectError> {
-        let node = crate::service::client_node()?;
-        let subscriber = crate::service::open_status_subscriber(&node, instance)?;
+        let node = armd_ipc::client::client_node()?;
+        let subscriber = armd_ipc::client::open_status_subscriber(&node, instance)?;
         Ok(Self {
             subscriber,
             instance: instance.into(),
@@ -91,7 +91,7 @@ impl StatusReader {
 
     /// Subscribe on `node` (which must outlive the reader).
     pub fn open_on(node: &Node<ipc::Service>, instance: &str) -> Result<Self, ConnectError> {
-        let subscriber = crate::service::open_status_subscriber(node, instance)?;
+        let subscriber = armd_ipc::client::open_status_subscriber(node, instance)?;
         Ok(Self {
             subscriber,
             instance: instance.into(),
@@ -103,7 +103,7 @@ impl StatusReader {
     pub fn silent(&self) -> StatusError {
         StatusError::Silent {
             instance: self.instance.clone(),
-            service: wire::service_name(&self.instance, ServiceKind::Status),
+            service: service_name(&self.instance, ServiceKind::Status),
         }
     }
 

@@ -39,8 +39,8 @@ pub use limits::JointLimits;
 pub use linalg::{solve_lu, solve_spd};
 pub use puma560::{puma560, puma560_file, puma560_singular_conditions, PUMA560_TOML};
 pub use registry::{
-    joint_vector, robot_by_name, AnyRobot, AnyRobotFileError, RobotVisitor, UnknownRobotError,
-    ROBOT_NAMES,
+    default_pose, joint_vector, robot_by_name, AnyRobot, AnyRobotFileError, OwnedRobotVisitor,
+    RobotVisitor, UnknownRobotError, PUMA560_DEFAULT_POSE, ROBOT_NAMES,
 };
 pub use robot_file::{RobotFile, RobotFileError};
 pub use singular::SingularConditions;

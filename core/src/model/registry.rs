@@ -72,6 +72,40 @@ pub trait RobotVisitor {
     fn visit<const N: usize>(self, model: &dyn RobotModel<N>) -> Self::Output;
 }
 
+/// Code generic over the joint count that takes the model, run by [`AnyRobot::into_visit`]
+/// (a process that keeps the model for its lifetime: the plant, the daemon).
+pub trait OwnedRobotVisitor {
+    type Output;
+    fn visit_owned<const N: usize>(self, model: Box<dyn RobotModel<N>>) -> Self::Output;
+}
+
+/// The PUMA 560's default pose: Corke's nominal configuration `qn` = [0, pi/4, -pi, 0, pi/4,
+/// 0] (arm bent, wrist bent: away from the boundary, interior and wrist singularities).
+pub const PUMA560_DEFAULT_POSE: [f64; 6] = [
+    0.0,
+    std::f64::consts::FRAC_PI_4,
+    -std::f64::consts::PI,
+    0.0,
+    std::f64::consts::FRAC_PI_4,
+    0.0,
+];
+
+/// Documented default poses, by registry name.
+const DEFAULT_POSES: [(&str, &[f64]); 1] = [("puma560", &PUMA560_DEFAULT_POSE)];
+
+/// The pose a robot starts in when none is configured: its documented default pose (the
+/// PUMA 560's `qn`), or, for robots without one, zero moved inside the joint limits.
+pub fn default_pose<const N: usize>(model: &dyn RobotModel<N>) -> JVec<N> {
+    let documented = DEFAULT_POSES
+        .iter()
+        .find(|(name, _)| *name == model.name())
+        .and_then(|(_, q)| joint_vector::<N>(q));
+    documented.unwrap_or_else(|| {
+        let l = model.limits();
+        JVec::<N>::from_fn(|i, _| 0.0f64.clamp(l.q_min[i], l.q_max[i]))
+    })
+}
+
 impl AnyRobot {
     /// A robot from a robot file: a serial chain in the format of `core/data/puma560.toml`
     /// (2 or 6 revolute DH links; a six-link file named `puma560` gets the PUMA's singular
@@ -135,6 +169,16 @@ impl AnyRobot {
             AnyRobot::Hyriso(m) => visitor.visit::<6>(m.as_ref()),
         }
     }
+
+    /// Run generic code that takes the model (boxed: the one place where the shape becomes a
+    /// trait object).
+    pub fn into_visit<V: OwnedRobotVisitor>(self, visitor: V) -> V::Output {
+        match self {
+            AnyRobot::Serial2(m) => visitor.visit_owned::<2>(Box::new(m)),
+            AnyRobot::Serial6(m) => visitor.visit_owned::<6>(Box::new(m)),
+            AnyRobot::Hyriso(m) => visitor.visit_owned::<6>(m),
+        }
+    }
 }
 
 /// `with_robot!(robot_ref, m => expr)`: evaluate `expr` with `m` bound to the concrete model
@@ -158,4 +202,46 @@ macro_rules! with_robot {
 /// joints, or `None` when the slice has the wrong length.
 pub fn joint_vector<const N: usize>(values: &[f64]) -> Option<JVec<N>> {
     (values.len() == N).then(|| JVec::<N>::from_column_slice(values))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    struct Pose;
+    impl RobotVisitor for Pose {
+        type Output = Vec<f64>;
+        fn visit<const N: usize>(self, model: &dyn RobotModel<N>) -> Vec<f64> {
+            default_pose(model).as_slice().to_vec()
+        }
+    }
+
+    #[test]
+    fn default_poses_are_the_documented_ones_or_zero_inside_the_limits() {
+        let puma = robot_by_name("puma560").unwrap();
+        assert_eq!(puma.visit(Pose), PUMA560_DEFAULT_POSE);
+        for name in ["elbow2", "ddarm", "hyriso"] {
+            let robot = robot_by_name(name).unwrap();
+            let q = robot.visit(Pose);
+            assert_eq!(q.len(), robot.dof(), "{name}");
+            assert!(q.iter().all(|v| *v == 0.0), "{name}: {q:?}");
+        }
+    }
+
+    struct Dof;
+    impl OwnedRobotVisitor for Dof {
+        type Output = (usize, String);
+        fn visit_owned<const N: usize>(self, model: Box<dyn RobotModel<N>>) -> (usize, String) {
+            (N, model.name().to_owned())
+        }
+    }
+
+    #[test]
+    fn an_owned_visit_hands_over_the_model_of_each_shape() {
+        for name in ROBOT_NAMES {
+            let robot = robot_by_name(name).unwrap();
+            let dof = robot.dof();
+            assert_eq!(robot.into_visit(Dof), (dof, name.to_owned()));
+        }
+    }
 }

@@ -7,13 +7,13 @@
 //!
 //! The version is checked twice when peers connect: every service is opened with the iceoryx2
 //! attribute `armd.protocol = PROTOCOL_VERSION` (an old peer fails to open the service with a
-//! clear error), and every payload carries the version in its first field (a receiver drops
-//! and reports samples whose version differs).
+//! clear error; the services are defined in the `armd-ipc` crate), and every payload carries
+//! the version in its first field (a receiver drops and reports samples whose version
+//! differs).
 
 mod control;
 mod faults;
 mod joint_state;
-pub mod services;
 mod status;
 mod torque_command;
 
@@ -23,9 +23,6 @@ pub use control::{
 };
 pub use faults::{Fault, Faults};
 pub use joint_state::JointState;
-pub use services::{
-    service_name, ServiceKind, DOF_ATTRIBUTE_KEY, PROTOCOL_ATTRIBUTE_KEY, ROBOT_ATTRIBUTE_KEY,
-};
 pub use status::{
     DaemonState, Percentiles, Status, TimingStats, TrajectoryProgress, TrajectoryState,
 };

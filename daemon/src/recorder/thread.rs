@@ -208,11 +208,11 @@ impl Recorder {
         let join = std::thread::Builder::new()
             .name("armd-recorder".into())
             .spawn(move || {
-                if let Err(e) = crate::rt::pin_current_thread(cpu) {
+                if let Err(e) = armd_ipc::rt::pin_current_thread(cpu) {
                     tracing::warn!("recorder thread: not pinned: {e}");
                 }
-                if let Err(e) = crate::rt::set_current_thread_nice(RECORDER_NICE) {
-                    tracing::warn!("recorder thread: nice {RECORDER_NICE} not applied: {e}");
+                if let Err(e) = armd_ipc::rt::set_current_thread_nice(RECORDER_NICE) {
+                    tracing::warn!("recorder thread keeps normal priority: {e}");
                 }
                 state.run(cmd_rx, ev_rx)
             })

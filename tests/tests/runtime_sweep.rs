@@ -17,7 +17,7 @@ use armd_plant::{PlantConfig, SimPlant};
 #[test]
 fn joint_sweep_is_tracked_by_the_joint_controller() {
     let model = puma560();
-    let q0 = armd_plant::robots::puma560_default_pose();
+    let q0 = JVec::<6>::from(armd_core::model::PUMA560_DEFAULT_POSE);
     let mut plant = SimPlant::new(Box::new(model.clone()), q0, &PlantConfig::default());
     let model: Arc<dyn RobotModel<6>> = Arc::new(model);
     let controllers = build_table::<6>(&ControllersConfig::default(), "puma560").unwrap();

@@ -18,7 +18,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
-use armd_core::model::{puma560, RobotModel};
+use armd_core::model::{puma560, JVec, RobotModel};
 use armd_core::record::CycleRecord;
 use armd_daemon::commands::{command_channel, LoopCommand};
 use armd_daemon::config::{ControllersConfig, LoopMode};
@@ -110,7 +110,7 @@ fn run(mode: LoopMode, tag: &str, duration: f64) -> (u64, u64, u64) {
     plant_cfg.brake_after = 5.0;
     plant_cfg.faults.exit_after = Some(duration + 1.0);
     let model = puma560();
-    let q0 = armd_plant::robots::puma560_default_pose();
+    let q0 = JVec::<6>::from(armd_core::model::PUMA560_DEFAULT_POSE);
     let plant_model: Box<dyn RobotModel<6>> = Box::new(model.clone());
     let plant = std::thread::spawn(move || {
         armd_plant::run::run(SimPlant::new(plant_model, q0, &plant_cfg), &plant_cfg)
@@ -207,7 +207,7 @@ fn run_bad_states() -> (u64, u64) {
     use armd_core::wire::Fault;
     use armd_daemon::control_loop::{ControlLoop, CycleTiming};
     let model = puma560();
-    let q0 = armd_plant::robots::puma560_default_pose();
+    let q0 = JVec::<6>::from(armd_core::model::PUMA560_DEFAULT_POSE);
     let mut plant = SimPlant::new(Box::new(model.clone()), q0, &PlantConfig::default());
     let model: Arc<dyn RobotModel<6>> = Arc::new(model);
     let controllers = build_table::<6>(&ControllersConfig::default(), "puma560").unwrap();

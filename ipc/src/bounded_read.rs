@@ -8,9 +8,6 @@
 //! such as a watchdog), opened with `O_NONBLOCK` (a FIFO or terminal cannot block the open),
 //! checked again on the open descriptor, and read through a `take(limit + 1)` so that a file
 //! that grows while it is read is still refused.
-//!
-//! Lives in the plant crate because the daemon and the client depend on it today; it belongs
-//! to the shared transport crate once that exists.
 
 use std::fs::{File, Metadata};
 use std::io::{self, Read};

@@ -402,7 +402,7 @@ fn with_the_tracking_switch_off_hold_leaves_the_0_3_rad_move_short_of_its_goal()
     let last = records.last().unwrap();
     println!(
         "hold alone: joint 1 left {:.4} rad from the goal",
-        (last.q[0] - (armd_plant::robots::puma560_default_pose()[0] + 0.3)).abs()
+        (last.q[0] - (JVec::<6>::from(armd_core::model::PUMA560_DEFAULT_POSE)[0] + 0.3)).abs()
     );
     assert_eq!(progress.state, TrajectoryState::Aborted as u8);
     assert_eq!(
@@ -416,7 +416,7 @@ fn with_the_tracking_switch_off_hold_leaves_the_0_3_rad_move_short_of_its_goal()
 /// controller; returns the trajectory's final progress and every cycle record.
 fn move_0_3_rad(controllers: &ControllersConfig) -> (TrajectoryProgress, Vec<CycleRecord>) {
     let mut rig = Rig::new("hold", controllers);
-    let q0 = armd_plant::robots::puma560_default_pose();
+    let q0 = JVec::<6>::from(armd_core::model::PUMA560_DEFAULT_POSE);
     let mut plant = plant_at(q0, &PlantConfig::default());
     let mut q1 = q0;
     q1[0] += 0.3;

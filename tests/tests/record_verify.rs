@@ -16,7 +16,6 @@ use armd_daemon::controllers::build_table;
 use armd_daemon::guard::TorqueGuard;
 use armd_daemon::recorder::{daemon_metadata, ChunkOptions, RecordingWriter};
 use armd_plant::config::PlantConfig;
-use armd_plant::robots::{robot, Robot};
 use armd_plant::sim_plant::SimPlant;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
@@ -27,10 +26,10 @@ const CYCLES: u64 = 3000;
 const SWITCH_AT: u64 = 1000;
 
 fn puma() -> (Box<dyn armd_core::model::RobotModel<6>>, JVec<6>) {
-    match robot("puma560").unwrap() {
-        Robot::N6(m, q0) => (m, q0),
-        _ => panic!("puma560 has 6 joints"),
-    }
+    (
+        Box::new(armd_core::model::puma560()),
+        JVec::<6>::from(armd_core::model::PUMA560_DEFAULT_POSE),
+    )
 }
 
 /// Runs the loop against the simulator in fast mode; returns every cycle record.
@@ -122,7 +121,7 @@ fn write(path: &Path, cfg: &DaemonConfig, records: &[CycleRecord]) {
 }
 
 fn replay(args: &[&str]) -> (i32, serde_json::Value, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_armctl"))
+    let out = Command::new(armd_tests::bin("armctl"))
         .arg("replay")
         .args(args)
         .output()

@@ -20,7 +20,6 @@ use armd_daemon::controllers::build_table;
 use armd_daemon::guard::TorqueGuard;
 use armd_daemon::recorder::{daemon_metadata, CreateNew, Recorder, RecorderSetup, RecordingConfig};
 use armd_plant::config::PlantConfig;
-use armd_plant::robots::{robot, Robot};
 use armd_plant::sim_plant::SimPlant;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
@@ -54,10 +53,10 @@ fn sleep_until(ns: u64) {
 }
 
 fn puma() -> Result<(Box<dyn armd_core::model::RobotModel<6>>, JVec<6>)> {
-    match robot("puma560")? {
-        Robot::N6(m, q0) => Ok((m, q0)),
-        _ => bail!("puma560 has 6 joints"),
-    }
+    Ok((
+        Box::new(armd_core::model::puma560()),
+        JVec::<6>::from(armd_core::model::PUMA560_DEFAULT_POSE),
+    ))
 }
 
 fn main() -> Result<()> {

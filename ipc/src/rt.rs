@@ -14,12 +14,36 @@
 //! suffices because the loop allocates nothing after its start (the counting-allocator test,
 //! daemon/tests/runtime_alloc.rs) and maps nothing new. See docs/runtime.md.
 
+/// Why a piece of the real-time set-up was not had.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum RtError {
+    #[error("cpu {cpu} does not exist ({count} CPUs)")]
+    NoSuchCpu { cpu: i32, count: usize },
+    /// The system call refused (the OS error's text: "Operation not permitted (os error 1)").
+    #[error("{}", std::io::Error::from_raw_os_error(*errno))]
+    Os { errno: i32 },
+    #[error("SCHED_BATCH: {}", std::io::Error::from_raw_os_error(*errno))]
+    Batch { errno: i32 },
+    #[error("nice {nice}: {}", std::io::Error::from_raw_os_error(*errno))]
+    Nice { nice: i32, errno: i32 },
+    #[error("disabled in config")]
+    Disabled,
+}
+
+impl RtError {
+    fn last_os_error() -> Self {
+        RtError::Os {
+            errno: std::io::Error::last_os_error().raw_os_error().unwrap_or(0),
+        }
+    }
+}
+
 /// What could be set up. Failures are reported once, by the caller.
 #[derive(Clone, Debug)]
 pub struct RtReport {
-    pub pinned: Result<(), String>,
-    pub fifo: Result<(), String>,
-    pub mlocked: Result<(), String>,
+    pub pinned: Result<(), RtError>,
+    pub fifo: Result<(), RtError>,
+    pub mlocked: Result<(), RtError>,
 }
 
 impl RtReport {
@@ -44,10 +68,6 @@ impl RtReport {
     }
 }
 
-fn errno_text() -> String {
-    std::io::Error::last_os_error().to_string()
-}
-
 /// Number of CPUs configured on this machine (`_SC_NPROCESSORS_CONF`), independent of the
 /// calling thread's affinity mask.
 pub fn cpu_count() -> usize {
@@ -61,7 +81,7 @@ pub fn cpu_count() -> usize {
 }
 
 /// Pin the calling thread to `cpu`.
-pub fn pin_current_thread(cpu: i32) -> Result<(), String> {
+pub fn pin_current_thread(cpu: i32) -> Result<(), RtError> {
     if cpu < 0 {
         return Ok(());
     }
@@ -70,7 +90,7 @@ pub fn pin_current_thread(cpu: i32) -> Result<(), String> {
     // was refused as "does not exist" under such a unit).
     let ncpu = cpu_count();
     if cpu as usize >= ncpu {
-        return Err(format!("cpu {cpu} does not exist ({ncpu} CPUs)"));
+        return Err(RtError::NoSuchCpu { cpu, count: ncpu });
     }
     // SAFETY: cpu_set_t is plain data; CPU_SET writes inside it; sched_setaffinity(0) applies
     // to the calling thread.
@@ -78,31 +98,31 @@ pub fn pin_current_thread(cpu: i32) -> Result<(), String> {
         let mut set: libc::cpu_set_t = std::mem::zeroed();
         libc::CPU_SET(cpu as usize, &mut set);
         if libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set) != 0 {
-            return Err(errno_text());
+            return Err(RtError::last_os_error());
         }
     }
     Ok(())
 }
 
 /// SCHED_FIFO at `priority` for the calling thread.
-pub fn set_fifo(priority: i32) -> Result<(), String> {
+pub fn set_fifo(priority: i32) -> Result<(), RtError> {
     let param = libc::sched_param {
         sched_priority: priority,
     };
     // SAFETY: valid pointer to a sched_param for the calling thread.
     let rc = unsafe { libc::pthread_setschedparam(libc::pthread_self(), libc::SCHED_FIFO, &param) };
     if rc != 0 {
-        return Err(std::io::Error::from_raw_os_error(rc).to_string());
+        return Err(RtError::Os { errno: rc });
     }
     Ok(())
 }
 
 /// Lock every page mapped now (not future ones), then unlock the reservations; see the module
 /// docs. Reads /proc/self/maps: call before the loop's first cycle, never in it.
-pub fn lock_loop_memory() -> Result<(), String> {
+pub fn lock_loop_memory() -> Result<(), RtError> {
     // SAFETY: no pointers involved.
     if unsafe { libc::mlockall(libc::MCL_CURRENT) } != 0 {
-        return Err(errno_text());
+        return Err(RtError::last_os_error());
     }
     unlock_reservations();
     Ok(())
@@ -169,7 +189,7 @@ pub fn setup_realtime(cpu: i32, priority: i32, mlock: bool) -> RtReport {
     let mlocked = if mlock {
         lock_loop_memory()
     } else {
-        Err("disabled in config".into())
+        Err(RtError::Disabled)
     };
     let fifo = set_fifo(priority);
     RtReport {
@@ -182,7 +202,7 @@ pub fn setup_realtime(cpu: i32, priority: i32, mlock: bool) -> RtReport {
 /// Nice value for the calling thread (Linux keeps nice per thread). Background threads that
 /// share the housekeeping core with the plant (the recorder compressing a chunk) run at a
 /// positive nice so that the plant's 1 ms answer is not delayed behind them.
-pub fn set_current_thread_nice(nice: i32) -> Result<(), String> {
+pub fn set_current_thread_nice(nice: i32) -> Result<(), RtError> {
     // SAFETY: gettid has no preconditions; setpriority with PRIO_PROCESS and a thread id
     // changes only that thread's nice value.
     let rc = unsafe {
@@ -190,25 +210,25 @@ pub fn set_current_thread_nice(nice: i32) -> Result<(), String> {
         libc::setpriority(libc::PRIO_PROCESS, tid, nice)
     };
     if rc != 0 {
-        return Err(errno_text());
+        return Err(RtError::Nice {
+            nice,
+            errno: std::io::Error::last_os_error().raw_os_error().unwrap_or(0),
+        });
     }
     Ok(())
 }
 
 /// SCHED_BATCH at `nice` for the calling thread: a CPU-bound background thread (the validation
 /// worker) that the scheduler treats as such and that never preempts interactive ones.
-pub fn set_current_thread_batch(nice: i32) -> Result<(), String> {
+pub fn set_current_thread_batch(nice: i32) -> Result<(), RtError> {
     let param = libc::sched_param { sched_priority: 0 };
     // SAFETY: valid pointer to a sched_param for the calling thread.
     let rc =
         unsafe { libc::pthread_setschedparam(libc::pthread_self(), libc::SCHED_BATCH, &param) };
     if rc != 0 {
-        return Err(format!(
-            "SCHED_BATCH: {}",
-            std::io::Error::from_raw_os_error(rc)
-        ));
+        return Err(RtError::Batch { errno: rc });
     }
-    set_current_thread_nice(nice).map_err(|e| format!("nice {nice}: {e}"))
+    set_current_thread_nice(nice)
 }
 
 #[cfg(test)]

@@ -1,6 +1,6 @@
-//! What every client-side iceoryx2 connection starts with: a node, a service name, the
-//! protocol-version requirement, and opening the daemon's services and ports, with every
-//! failure turned into a [`ConnectError`] that says in one line what is wrong and what to do.
+//! The client side of the daemon's services: a node, opening the status, control and safety
+//! services (as defined in [`crate::services`]) and a port on each, with every failure turned
+//! into a [`ConnectError`] that says in one line what is wrong and what to do.
 //!
 //! No iceoryx2 type or variant name, and no `Debug` dump, reaches a user: each iceoryx2 error
 //! is matched here and described in our own words (a full service is `busy`, naming the limit
@@ -9,14 +9,16 @@
 
 use std::os::unix::fs::{MetadataExt, PermissionsExt};
 
-use armd_core::wire::{self, ServiceKind, Status, PROTOCOL_ATTRIBUTE_KEY, PROTOCOL_VERSION};
+use armd_core::wire::{ControlPoint, ControlRequestHeader, ControlResponseHeader};
+use armd_core::wire::{Status, PROTOCOL_VERSION};
 use iceoryx2::port::client::Client;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
-use iceoryx2::service::attribute::{AttributeKey, AttributeValue, AttributeVerifier};
+use iceoryx2::service::attribute::AttributeVerifier;
 use iceoryx2::service::messaging_pattern::MessagingPattern;
 
-use armd_core::wire::{ControlPoint, ControlRequestHeader, ControlResponseHeader};
+use crate::iceoryx;
+use crate::services::{iceoryx_service_name, service_name, ServiceKind, REQUEST};
 
 /// The client port of a request-response service (control or safety).
 pub type RequestClient =
@@ -102,10 +104,7 @@ fn limit_keys(kind: ServiceKind) -> (&'static str, &'static str) {
 
 /// A node for a client process (signals are left to the process).
 pub fn client_node() -> Result<Node<ipc::Service>, ConnectError> {
-    NodeBuilder::new()
-        .signal_handling_mode(SignalHandlingMode::Disabled)
-        .create::<ipc::Service>()
-        .map_err(|e| {
+    crate::node::anonymous().map_err(|e| {
             use iceoryx2::node::NodeCreationFailure as F;
             // iceoryx2 reports a directory it may not write as an internal error: look first.
             if let Some(problem) = permission_problem() {
@@ -125,7 +124,7 @@ pub fn client_node() -> Result<Node<ipc::Service>, ConnectError> {
 
 /// Why this process may not use the iceoryx2 directories of the daemon, if it may not.
 pub fn permission_problem() -> Option<String> {
-    let config = Config::global_config();
+    let config = iceoryx::config();
     let root = config.global.root_path().as_str().to_string();
     let dirs = [
         root.clone(),
@@ -173,32 +172,23 @@ fn user_name(uid: u32) -> String {
 }
 
 /// `armd/<instance>/<kind>` as an iceoryx2 service name.
-pub fn service_name(instance: &str, kind: ServiceKind) -> Result<ServiceName, ConnectError> {
-    let name = wire::service_name(instance, kind);
-    ServiceName::new(&name).map_err(|_| ConnectError::BadInstance {
+fn iceoryx_name(instance: &str, kind: ServiceKind) -> Result<ServiceName, ConnectError> {
+    iceoryx_service_name(instance, kind).ok_or_else(|| ConnectError::BadInstance {
         instance: instance.into(),
     })
 }
 
 /// Requires the service to speak this build's protocol version.
-pub fn protocol_verifier() -> Result<AttributeVerifier, ConnectError> {
-    let failed = ConnectError::NoNode("the protocol attribute is not representable");
-    let key = AttributeKey::try_from(PROTOCOL_ATTRIBUTE_KEY).map_err(|_| failed.clone())?;
-    let value = AttributeValue::try_from(PROTOCOL_VERSION.to_string().as_str())
-        .map_err(|_| failed.clone())?;
-    AttributeVerifier::new()
-        .require(&key, &value)
-        .map_err(|_| failed)
+fn protocol_verifier() -> Result<AttributeVerifier, ConnectError> {
+    crate::services::protocol_verifier()
+        .map_err(|_| ConnectError::NoNode("the protocol attribute is not representable"))
 }
 
 /// The node limit of an existing service (for the `busy` message), if it can be read.
 fn node_limit(name: &ServiceName, pattern: MessagingPattern) -> Option<usize> {
-    let details = <ipc::Service as iceoryx2::service::Service>::details(
-        name,
-        Config::global_config(),
-        pattern,
-    )
-    .ok()??;
+    let details =
+        <ipc::Service as iceoryx2::service::Service>::details(name, iceoryx::config(), pattern)
+            .ok()??;
     let s = &details.static_details;
     match pattern {
         MessagingPattern::RequestResponse => Some(s.request_response().max_nodes()),
@@ -217,7 +207,7 @@ impl Names {
     fn new(instance: &str, kind: ServiceKind) -> Self {
         Self {
             instance: instance.into(),
-            service: wire::service_name(instance, kind),
+            service: service_name(instance, kind),
             kind,
         }
     }
@@ -263,6 +253,96 @@ impl Names {
     }
 }
 
+/// Why opening one of the daemon's services failed: iceoryx2's two open-error types
+/// (request-response and publish-subscribe) in one, so that both are described by
+/// [`Names::open_failed`].
+enum OpenFailure {
+    DoesNotExist,
+    IncompatibleAttributes,
+    ExceedsMaxNumberOfNodes,
+    InsufficientPermissions,
+    IsMarkedForDestruction,
+    HangsInCreation,
+    IncompatibleTypes,
+    VersionMismatch,
+    ServiceInCorruptedState,
+    Other,
+}
+
+impl From<iceoryx2::service::builder::request_response::RequestResponseOpenError> for OpenFailure {
+    fn from(e: iceoryx2::service::builder::request_response::RequestResponseOpenError) -> Self {
+        use iceoryx2::service::builder::request_response::RequestResponseOpenError as E;
+        match e {
+            E::DoesNotExist => OpenFailure::DoesNotExist,
+            E::IncompatibleAttributes => OpenFailure::IncompatibleAttributes,
+            E::ExceedsMaxNumberOfNodes => OpenFailure::ExceedsMaxNumberOfNodes,
+            E::InsufficientPermissions => OpenFailure::InsufficientPermissions,
+            E::IsMarkedForDestruction => OpenFailure::IsMarkedForDestruction,
+            E::HangsInCreation => OpenFailure::HangsInCreation,
+            E::IncompatibleRequestOrResponseType | E::IncompatibleMessagingPattern => {
+                OpenFailure::IncompatibleTypes
+            }
+            E::VersionMismatch => OpenFailure::VersionMismatch,
+            E::ServiceInCorruptedState => OpenFailure::ServiceInCorruptedState,
+            _ => OpenFailure::Other,
+        }
+    }
+}
+
+impl From<iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenError>
+    for OpenFailure
+{
+    fn from(e: iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenError) -> Self {
+        use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenError as E;
+        match e {
+            E::DoesNotExist => OpenFailure::DoesNotExist,
+            E::IncompatibleAttributes => OpenFailure::IncompatibleAttributes,
+            E::ExceedsMaxNumberOfNodes => OpenFailure::ExceedsMaxNumberOfNodes,
+            E::InsufficientPermissions => OpenFailure::InsufficientPermissions,
+            E::IsMarkedForDestruction => OpenFailure::IsMarkedForDestruction,
+            E::HangsInCreation => OpenFailure::HangsInCreation,
+            E::IncompatibleTypes | E::IncompatibleMessagingPattern => {
+                OpenFailure::IncompatibleTypes
+            }
+            E::VersionMismatch => OpenFailure::VersionMismatch,
+            E::ServiceInCorruptedState => OpenFailure::ServiceInCorruptedState,
+            _ => OpenFailure::Other,
+        }
+    }
+}
+
+impl Names {
+    /// The error for a failed open of this service.
+    fn open_failed(&self, e: OpenFailure, name: &ServiceName) -> ConnectError {
+        match e {
+            OpenFailure::DoesNotExist => self.no_daemon(),
+            OpenFailure::IncompatibleAttributes => ConnectError::ProtocolMismatch {
+                instance: self.instance.clone(),
+            },
+            OpenFailure::ExceedsMaxNumberOfNodes => {
+                self.busy(false, node_limit(name, self.kind.pattern()))
+            }
+            OpenFailure::InsufficientPermissions => self.permission(),
+            OpenFailure::IsMarkedForDestruction => self.failed("the daemon is shutting down"),
+            OpenFailure::HangsInCreation => {
+                self.failed("the service is still being created; try again")
+            }
+            OpenFailure::IncompatibleTypes => self.failed(
+                "it carries other types than this armctl expects (another armd version?)",
+            ),
+            OpenFailure::VersionMismatch => {
+                self.failed("armd was built with another iceoryx2 version")
+            }
+            OpenFailure::ServiceInCorruptedState => self.failed(
+                "its shared-memory files are damaged (stop armd and remove its files under /dev/shm and /tmp/iceoryx2)",
+            ),
+            OpenFailure::Other => self.failed(
+                "the service exists but does not accept this armctl (another armd build?)",
+            ),
+        }
+    }
+}
+
 /// Open request-response service `kind` (control or safety) of `instance` and create a
 /// client port on it.
 pub fn open_request_client(
@@ -270,40 +350,20 @@ pub fn open_request_client(
     instance: &str,
     kind: ServiceKind,
 ) -> Result<RequestClient, ConnectError> {
-    use iceoryx2::service::builder::request_response::RequestResponseOpenError as E;
     use iceoryx2::service::port_factory::client::ClientCreateError as C;
     let names = Names::new(instance, kind);
-    let name = service_name(instance, kind)?;
+    let name = iceoryx_name(instance, kind)?;
     let service = node
         .service_builder(&name)
         .request_response::<[ControlPoint], [u8]>()
         .request_user_header::<ControlRequestHeader>()
         .response_user_header::<ControlResponseHeader>()
         .open_with_attributes(&protocol_verifier()?)
-        .map_err(|e| match e {
-            E::DoesNotExist => names.no_daemon(),
-            E::IncompatibleAttributes => ConnectError::ProtocolMismatch {
-                instance: instance.into(),
-            },
-            E::ExceedsMaxNumberOfNodes => {
-                names.busy(false, node_limit(&name, MessagingPattern::RequestResponse))
-            }
-            E::InsufficientPermissions => names.permission(),
-            E::IsMarkedForDestruction => names.failed("the daemon is shutting down"),
-            E::HangsInCreation => names.failed("the service is still being created; try again"),
-            E::IncompatibleRequestOrResponseType | E::IncompatibleMessagingPattern => {
-                names.failed("it carries other types than this armctl expects (another armd version?)")
-            }
-            E::VersionMismatch => names.failed("armd was built with another iceoryx2 version"),
-            E::ServiceInCorruptedState => names.failed(
-                "its shared-memory files are damaged (stop armd and remove its files under /dev/shm and /tmp/iceoryx2)",
-            ),
-            _ => names.failed("the service exists but does not accept this armctl (another armd build?)"),
-        })?;
+        .map_err(|e| names.open_failed(e.into(), &name))?;
     let max_clients = service.static_config().max_clients();
     service
         .client_builder()
-        .initial_max_slice_len(1024)
+        .initial_max_slice_len(REQUEST.initial_request_points)
         .allocation_strategy(AllocationStrategy::PowerOfTwo)
         .create()
         .map_err(|e| match e {
@@ -321,33 +381,13 @@ pub fn open_status_subscriber(
     instance: &str,
 ) -> Result<Subscriber<ipc::Service, Status, ()>, ConnectError> {
     use iceoryx2::port::subscriber::SubscriberCreateError as C;
-    use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenError as E;
     let names = Names::new(instance, ServiceKind::Status);
-    let name = service_name(instance, ServiceKind::Status)?;
+    let name = iceoryx_name(instance, ServiceKind::Status)?;
     let service = node
         .service_builder(&name)
         .publish_subscribe::<Status>()
         .open_with_attributes(&protocol_verifier()?)
-        .map_err(|e| match e {
-            E::DoesNotExist => names.no_daemon(),
-            E::IncompatibleAttributes => ConnectError::ProtocolMismatch {
-                instance: instance.into(),
-            },
-            E::ExceedsMaxNumberOfNodes => {
-                names.busy(false, node_limit(&name, MessagingPattern::PublishSubscribe))
-            }
-            E::InsufficientPermissions => names.permission(),
-            E::IsMarkedForDestruction => names.failed("the daemon is shutting down"),
-            E::HangsInCreation => names.failed("the service is still being created; try again"),
-            E::IncompatibleTypes | E::IncompatibleMessagingPattern => {
-                names.failed("it carries other types than this armctl expects (another armd version?)")
-            }
-            E::VersionMismatch => names.failed("armd was built with another iceoryx2 version"),
-            E::ServiceInCorruptedState => names.failed(
-                "its shared-memory files are damaged (stop armd and remove its files under /dev/shm and /tmp/iceoryx2)",
-            ),
-            _ => names.failed("the service exists but does not accept this armctl (another armd build?)"),
-        })?;
+        .map_err(|e| names.open_failed(e.into(), &name))?;
     let max_subscribers = service.static_config().max_subscribers();
     service.subscriber_builder().create().map_err(|e| match e {
         C::ExceedsMaxSupportedSubscribers => names.busy(true, Some(max_subscribers)),
@@ -357,15 +397,11 @@ pub fn open_status_subscriber(
 
 /// Whether `instance` serves `kind` (no port is created, so no capacity is taken).
 pub fn service_exists(instance: &str, kind: ServiceKind) -> Result<bool, ConnectError> {
-    let name = service_name(instance, kind)?;
-    let pattern = match kind {
-        ServiceKind::Control | ServiceKind::Safety => MessagingPattern::RequestResponse,
-        _ => MessagingPattern::PublishSubscribe,
-    };
+    let name = iceoryx_name(instance, kind)?;
     <ipc::Service as iceoryx2::service::Service>::does_exist(
         &name,
-        Config::global_config(),
-        pattern,
+        iceoryx::config(),
+        kind.pattern(),
     )
     .map_err(|_| {
         permission_problem().map_or_else(
