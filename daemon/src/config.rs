@@ -15,6 +15,7 @@
 
 use std::path::Path;
 
+use armd_core::control::registry::{self, build_table, RegistryError};
 use armd_core::model::{robot_by_name, JVec, RobotModel, RobotVisitor};
 use armd_ipc::config_file::{self, ConfigFileError, OutOfRange};
 use serde::{Deserialize, Serialize};
@@ -172,52 +173,7 @@ impl Default for StatusConfig {
     }
 }
 
-/// Gains of the controllers built at start. Other controllers add their own sub-tables.
-#[derive(Clone, Debug, Deserialize, Serialize)]
-#[serde(default)]
-pub struct ControllersConfig {
-    /// The controller a submitted trajectory runs on when the active controller does not
-    /// track trajectories (`hold`); the loop switches back when it ends. "" = off.
-    pub tracking: String,
-    pub hold: HoldConfig,
-    pub joint: JointConfig,
-    /// Sub-tables of other controllers (`[controllers.hybrid]`, ...), kept raw.
-    #[serde(flatten)]
-    pub extra: toml::Table,
-}
-
-impl Default for ControllersConfig {
-    fn default() -> Self {
-        Self {
-            tracking: "joint".into(),
-            hold: HoldConfig::default(),
-            joint: JointConfig::default(),
-            extra: toml::Table::new(),
-        }
-    }
-}
-
-/// `hold`: `tau = Kp (q_hold - q) - Kd qd + g(q)`. Empty gains = the robot's defaults
-/// (`crate::controllers::default_gains`).
-#[derive(Clone, Debug, Default, Deserialize, Serialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct HoldConfig {
-    /// N m/rad per joint (one value = all joints).
-    pub kp: Vec<f64>,
-    /// N m s/rad per joint (one value = all joints).
-    pub kd: Vec<f64>,
-}
-
-/// `joint`: computed torque, gains on the error acceleration. Empty gains = the robot's
-/// defaults.
-#[derive(Clone, Debug, Default, Deserialize, Serialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct JointConfig {
-    /// 1/s^2 per joint (one value = all joints).
-    pub kp: Vec<f64>,
-    /// 1/s per joint (one value = all joints).
-    pub kv: Vec<f64>,
-}
+pub use armd_core::control::registry::{ControllersConfig, HoldConfig, JointConfig};
 
 /// A configuration that cannot be used: unreadable, unparsable, or a value out of range.
 /// `armd` exits with code 2 on any of these. Messages name the key (as written in the TOML
@@ -237,12 +193,10 @@ pub enum ConfigError {
         range: String,
         value: String,
     },
-    #[error("{key}: {given} values given, the robot has {joints} joints (give 1 or {joints})")]
-    JointCount {
-        key: String,
-        given: usize,
-        joints: usize,
-    },
+    /// The controller table cannot be built (gains, `[controllers.hybrid]`, the tracking or
+    /// the initial controller).
+    #[error(transparent)]
+    Controllers(#[from] RegistryError),
     #[error(
         "guard.tau_max: joint {joint}: {value} N m is above robot {robot}'s limit of {limit} N m \
          (set [guard] allow_beyond_robot_limits = true to allow it)"
@@ -263,26 +217,10 @@ pub enum ConfigError {
     },
     #[error("robot: {message}")]
     UnknownRobot { message: String },
-    /// `[controllers] tracking` names no controller of the table.
-    #[error(
-        "controllers.tracking: unknown controller {name:?} (controllers that track \
-         trajectories: {trackers}; \"\" turns the switch off)"
-    )]
-    UnknownTracking { name: String, trackers: String },
-    /// `[controllers] tracking` names a controller that does not track trajectories.
-    #[error(
-        "controllers.tracking: {name:?} does not track trajectories (choose one of: \
-         {trackers}; \"\" turns the switch off)"
-    )]
-    NotTracking { name: String, trackers: String },
     #[error("instance: {message}")]
     Instance { message: String },
-    #[error("controller: unknown controller {name:?} (available: {available})")]
-    UnknownController { name: String, available: String },
-    #[error("{key}: no built-in default for robot {robot}; set {key}")]
-    NoDefault { key: String, robot: String },
-    /// A section parsed by another component (`[recording]`, `[trajectory]`, `[executor]`,
-    /// `[controllers.hybrid]`); the message names the key.
+    /// A section parsed by another component (`[recording]`, `[trajectory]`, `[executor]`);
+    /// the message names the key.
     #[error("{message}")]
     Section { message: String },
 }
@@ -335,15 +273,7 @@ fn check_int<T: PartialOrd + std::fmt::Display>(
 
 /// Expands a per-joint setting: one value applies to every joint; otherwise exactly `n`.
 pub fn per_joint(field: &str, values: &[f64], n: usize) -> Result<Vec<f64>, ConfigError> {
-    match values.len() {
-        1 => Ok(vec![values[0]; n]),
-        l if l == n => Ok(values.to_vec()),
-        l => Err(ConfigError::JointCount {
-            key: field.to_owned(),
-            given: l,
-            joints: n,
-        }),
-    }
+    Ok(registry::per_joint(field, values, n)?)
 }
 
 /// The documented ranges (docs/runtime.md, "Configuration"). Bounds that depend on the
@@ -576,17 +506,7 @@ impl DaemonConfig {
     /// Fills empty controller gains with the robot's built-in defaults, so that the
     /// effective configuration (recorded with every file) names the gains actually used.
     pub fn resolve_robot_defaults(&mut self) {
-        if let Some(d) = crate::controllers::default_gains(&self.robot) {
-            let fill = |v: &mut Vec<f64>, d: &[f64]| {
-                if v.is_empty() {
-                    *v = d.to_vec();
-                }
-            };
-            fill(&mut self.controllers.hold.kp, d.hold_kp);
-            fill(&mut self.controllers.hold.kd, d.hold_kd);
-            fill(&mut self.controllers.joint.kp, d.joint_kp);
-            fill(&mut self.controllers.joint.kv, d.joint_kv);
-        }
+        self.controllers.resolve_robot_defaults(&self.robot);
     }
 }
 
@@ -669,12 +589,13 @@ impl RobotVisitor for RobotChecks<'_> {
     fn visit<const N: usize>(self, model: &dyn RobotModel<N>) -> Self::Output {
         let cfg = self.cfg;
         let guard = cfg.guard.limits_for::<N>(model)?;
-        let table = crate::controllers::build_table::<N>(&cfg.controllers, &cfg.robot)?;
+        let table = build_table::<N>(&cfg.controllers, &cfg.robot)?;
         if table.index_of(&cfg.controller).is_none() {
-            return Err(ConfigError::UnknownController {
+            return Err(RegistryError::UnknownController {
                 name: cfg.controller.clone(),
                 available: table.names().collect::<Vec<_>>().join(", "),
-            });
+            }
+            .into());
         }
         Ok(ConfigCheck {
             overrides: guard.overrides,

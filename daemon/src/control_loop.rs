@@ -12,7 +12,7 @@ use armd_core::wire::{
     TorqueCommand, TrajectoryState, PROTOCOL_VERSION,
 };
 use armd_core::MAX_DOF;
-use nalgebra::{Isometry3, Vector6};
+use nalgebra::Vector6;
 
 use crate::commands::{LoopCommand, LoopEnds, Returned};
 use crate::guard::TorqueGuard;
@@ -559,7 +559,6 @@ impl<const N: usize> ControlLoop<N> {
         // 5. The record.
         self.fill_record(
             &q,
-            &qd,
             &reference,
             &goal,
             &tau_controller,
@@ -575,7 +574,6 @@ impl<const N: usize> ControlLoop<N> {
     fn fill_record(
         &mut self,
         q: &JVec<N>,
-        qd: &JVec<N>,
         reference: &Reference<N>,
         goal: &Reference<N>,
         tau_controller: &JVec<N>,
@@ -587,62 +585,19 @@ impl<const N: usize> ControlLoop<N> {
         let r = &mut self.record;
         r.cycle = self.cycle;
         r.t_ns = timing.t_ns;
-        r.state_seq = self.last.seq;
         r.dof = N as u8;
-        r.q = self.last.q;
-        r.qd = self.last.qd;
-        r.tau_measured = self.last.tau;
-        match reference {
-            Reference::Joint(j) => {
-                r.q_des = to_wire_array(j.q.as_slice());
-                r.qd_des = to_wire_array(j.qd.as_slice());
-                r.qdd_des = to_wire_array(j.qdd.as_slice());
-                r.task_twist_des = [f64::NAN; 6];
-                r.task_accel_des = [f64::NAN; 6];
-            }
-            Reference::Task(t) => {
-                r.q_des = [f64::NAN; MAX_DOF];
-                r.qd_des = [f64::NAN; MAX_DOF];
-                r.qdd_des = [f64::NAN; MAX_DOF];
-                r.task_twist_des = vec6(&t.twist);
-                r.task_accel_des = vec6(&t.accel);
-                // The task pose is a controller input: recorded even without FK poses.
-                write_pose(&t.pose, &mut r.ee_position_des, &mut r.ee_orientation_des);
-            }
-        }
-        match goal {
-            Reference::Joint(j) => {
-                r.goal_kind = CycleRecord::GOAL_JOINT;
-                r.goal_q = to_wire_array(j.q.as_slice());
-                r.goal_qd = to_wire_array(j.qd.as_slice());
-                r.goal_qdd = to_wire_array(j.qdd.as_slice());
-                r.goal_position = [f64::NAN; 3];
-                r.goal_orientation = [f64::NAN; 4];
-                r.goal_twist = [f64::NAN; 6];
-                r.goal_accel = [f64::NAN; 6];
-            }
-            Reference::Task(t) => {
-                r.goal_kind = CycleRecord::GOAL_TASK;
-                r.goal_q = [f64::NAN; MAX_DOF];
-                r.goal_qd = [f64::NAN; MAX_DOF];
-                r.goal_qdd = [f64::NAN; MAX_DOF];
-                write_pose(&t.pose, &mut r.goal_position, &mut r.goal_orientation);
-                r.goal_twist = vec6(&t.twist);
-                r.goal_accel = vec6(&t.accel);
-            }
-        }
+        r.set_measured(&self.last);
+        r.set_reference(reference);
+        r.set_goal(goal);
         r.tau_controller = to_wire_array(tau_controller.as_slice());
         r.tau_command = to_wire_array(tau.as_slice());
         if self.record_poses {
-            let pose = self.model.fk(q);
-            write_pose(&pose, &mut r.ee_position, &mut r.ee_orientation);
-            if let Reference::Joint(j) = reference {
-                let desired = self.model.fk(&j.q);
-                write_pose(&desired, &mut r.ee_position_des, &mut r.ee_orientation_des);
-            }
+            let desired = match reference {
+                Reference::Joint(j) => Some(self.model.fk(&j.q)),
+                Reference::Task(_) => None,
+            };
+            r.set_ee_poses(&self.model.fk(q), desired.as_ref());
         }
-        let _ = qd;
-        r.wrench = self.last.wrench;
         r.diagnostics = diagnostics;
         r.controller = self.active as u8;
         r.trajectory_id = self.motion.trajectory_id();
@@ -702,15 +657,4 @@ impl<const N: usize> ControlLoop<N> {
 /// `to_wire_name` without a heap: names are short ASCII.
 fn to_wire_name_static(name: &str) -> [u8; 16] {
     to_wire_name(name)
-}
-
-fn vec6(v: &Vector6<f64>) -> [f64; 6] {
-    [v[0], v[1], v[2], v[3], v[4], v[5]]
-}
-
-fn write_pose(pose: &Isometry3<f64>, p: &mut [f64; 3], o: &mut [f64; 4]) {
-    let t = pose.translation.vector;
-    *p = [t[0], t[1], t[2]];
-    let r = pose.rotation;
-    *o = [r.w, r.i, r.j, r.k];
 }

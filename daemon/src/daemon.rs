@@ -19,11 +19,11 @@ use crate::cli::DaemonArgs;
 use crate::commands::{command_channel, ServerEnds};
 use crate::config::{ConfigCheck, ConfigError, DaemonConfig, LoopMode};
 use crate::control_loop::LoopSetup;
-use crate::controllers::build_table;
 use crate::guard::TorqueGuard;
 use crate::runner::{run_loop, CycleObserver, LoopSummary, RunnerSetup};
 use crate::shared::Shared;
 use crate::status_thread::{self, StatusThreadSetup};
+use armd_core::control::registry::build_table;
 
 /// What the control server gets (seam (a) of docs/runtime.md).
 pub struct ControlContext<const N: usize> {

@@ -12,7 +12,6 @@ pub mod config;
 pub mod control_config;
 pub mod control_loop;
 pub mod control_server;
-pub mod controllers;
 pub mod daemon;
 pub mod guard;
 pub mod histogram;

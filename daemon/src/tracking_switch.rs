@@ -10,42 +10,8 @@
 //! switches are ordinary switches: the new controller is reset at the measured state and the
 //! cycle record carries its index and the reset flag, so `armctl replay --verify` re-runs
 //! them. A switch the user asks for while such a trajectory runs is respected: the loop then
-//! does not switch back when it ends.
-
-use armd_core::control::ControllerTable;
-
-use crate::config::ConfigError;
-
-/// Resolve `[controllers] tracking` (a controller name; empty: off) in `table` and designate
-/// it. The controller must exist and track trajectories.
-pub fn select_tracking_controller<const N: usize>(
-    table: &mut ControllerTable<N>,
-    name: &str,
-) -> Result<(), ConfigError> {
-    if name.is_empty() {
-        table.set_tracking(None);
-        return Ok(());
-    }
-    let trackers: Vec<&str> = (0..table.len())
-        .filter_map(|i| table.get(i))
-        .filter(|c| c.tracks_trajectories())
-        .map(|c| c.name())
-        .collect();
-    let index = table
-        .index_of(name)
-        .ok_or_else(|| ConfigError::UnknownTracking {
-            name: name.to_owned(),
-            trackers: trackers.join(", "),
-        })?;
-    if !table.get(index).is_some_and(|c| c.tracks_trajectories()) {
-        return Err(ConfigError::NotTracking {
-            name: name.to_owned(),
-            trackers: trackers.join(", "),
-        });
-    }
-    table.set_tracking(Some(index));
-    Ok(())
-}
+//! does not switch back when it ends. The tracking controller is designated when the table is
+//! built (`armd_core::control::registry::select_tracking_controller`).
 
 /// The loop's memory of the automatic switch. Plain data, used inside the loop.
 #[derive(Clone, Copy, Debug, Default)]

@@ -8,13 +8,13 @@
 
 use std::sync::Arc;
 
+use armd_core::control::registry::build_table;
+use armd_core::control::registry::ControllersConfig;
 use armd_core::model::{puma560, JVec, RobotModel};
 use armd_core::trajectory::Trajectory;
 use armd_core::wire::{DaemonState, Fault, Faults, JointState, Status, TrajectoryState};
 use armd_daemon::commands::{command_channel, LoopCommand, ServerEnds};
-use armd_daemon::config::ControllersConfig;
 use armd_daemon::control_loop::{ControlLoop, CycleTiming, LoopSetup};
-use armd_daemon::controllers::build_table;
 use armd_daemon::guard::TorqueGuard;
 use armd_daemon::motion::abort_reason;
 

@@ -1,8 +1,8 @@
 //! The daemon's controller table offers the Tan, Xi & Wang (2004) controllers, configured
 //! from `[controllers.hybrid]`, and rejects a bad section by name.
 
+use armd_core::control::registry::build_table;
 use armd_daemon::config::DaemonConfig;
-use armd_daemon::controllers::build_table;
 
 #[test]
 fn table_has_hybrid_task_and_dls_after_hold_and_joint() {

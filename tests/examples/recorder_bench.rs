@@ -11,12 +11,13 @@
 //! cycles, drops, bytes, bytes per hour, recorder CPU time and its share of one core.
 
 use anyhow::{bail, Context, Result};
+use armd_core::control::registry::build_table;
+use armd_core::control::registry::per_joint;
 use armd_core::model::JVec;
 use armd_core::record::CycleRecord;
 use armd_daemon::commands::{command_channel, LoopCommand};
-use armd_daemon::config::{per_joint, DaemonConfig};
+use armd_daemon::config::DaemonConfig;
 use armd_daemon::control_loop::{ControlLoop, CycleTiming, LoopSetup};
-use armd_daemon::controllers::build_table;
 use armd_daemon::guard::TorqueGuard;
 use armd_daemon::recorder::{daemon_metadata, CreateNew, Recorder, RecorderSetup, RecordingConfig};
 use armd_plant::config::PlantConfig;

@@ -184,9 +184,11 @@ fn regression_hold_is_answered_and_applied_while_a_million_point_trajectory_vali
         "order: validating {validating}, hold {hold}, superseded {superseded}, finished {finished}\n{}",
         rig.daemon.stderr_text()
     );
-    assert!(rig
-        .log_line("was superseded while it was validated; its result is discarded")
-        .is_some());
+    // Logged when the control server next polls the worker, just after the worker's line.
+    rig.wait_log_line(
+        "was superseded while it was validated; its result is discarded",
+        Duration::from_secs(30),
+    );
     // Nothing of it ran: the held trajectory is still the running one.
     let s = status(&rig.instance).unwrap();
     assert_eq!(s["trajectory"]["id"].as_u64(), Some(running), "{s}");

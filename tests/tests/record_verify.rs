@@ -7,12 +7,13 @@
 //! and written by the recorder's MCAP writer with the
 //! metadata the daemon writes. A controller switch (hold -> joint) happens mid-run.
 
+use armd_core::control::registry::build_table;
+use armd_core::control::registry::per_joint;
 use armd_core::model::JVec;
 use armd_core::record::CycleRecord;
 use armd_daemon::commands::{command_channel, LoopCommand};
-use armd_daemon::config::{per_joint, DaemonConfig, LoopMode};
+use armd_daemon::config::{DaemonConfig, LoopMode};
 use armd_daemon::control_loop::{ControlLoop, CycleTiming, LoopSetup};
-use armd_daemon::controllers::build_table;
 use armd_daemon::guard::TorqueGuard;
 use armd_daemon::recorder::{daemon_metadata, ChunkOptions, RecordingWriter};
 use armd_plant::config::PlantConfig;

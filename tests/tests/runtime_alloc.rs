@@ -18,12 +18,13 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
+use armd_core::control::registry::build_table;
+use armd_core::control::registry::ControllersConfig;
 use armd_core::model::{puma560, JVec, RobotModel};
 use armd_core::record::CycleRecord;
 use armd_daemon::commands::{command_channel, LoopCommand};
-use armd_daemon::config::{ControllersConfig, LoopMode};
+use armd_daemon::config::LoopMode;
 use armd_daemon::control_loop::LoopSetup;
-use armd_daemon::controllers::build_table;
 use armd_daemon::guard::TorqueGuard;
 use armd_daemon::loop_pool;
 use armd_daemon::runner::{run_loop, CycleObserver, RunnerSetup};

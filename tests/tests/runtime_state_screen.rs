@@ -9,6 +9,8 @@
 
 use std::sync::Arc;
 
+use armd_core::control::registry::build_table;
+use armd_core::control::registry::ControllersConfig;
 use armd_core::model::{puma560, JVec, RobotModel};
 use armd_core::record::CycleRecord;
 use armd_core::trajectory::AbortReason;
@@ -16,9 +18,8 @@ use armd_core::wire::{
     DaemonState, Fault, JointState, Status, TorqueCommand, TrajectoryProgress, TrajectoryState,
 };
 use armd_daemon::commands::{command_channel, LoopCommand, ServerEnds};
-use armd_daemon::config::{ControllersConfig, DaemonConfig};
+use armd_daemon::config::DaemonConfig;
 use armd_daemon::control_loop::{ControlLoop, CycleTiming, LoopSetup};
-use armd_daemon::controllers::build_table;
 use armd_daemon::guard::TorqueGuard;
 use armd_daemon::state_screen::BadStateReason;
 use armd_plant::{PlantConfig, SimPlant};

@@ -12,13 +12,10 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::{bail, Context, Result};
-use armd_core::control::{ControlInput, ControllerTable, JointReference, Reference, TaskReference};
-use armd_core::model::{robot_by_name, JVec, RobotModel, RobotVisitor};
+use armd_core::model::{robot_by_name, RobotModel, RobotVisitor};
+use armd_core::record::resim::{RecordedSetup, Replayed, Resim};
 use armd_core::record::{event_kind, CycleRecord, RecordEvent, RecordingMetadata};
-use armd_daemon::config::DaemonConfig;
-use armd_daemon::controllers::build_table;
 use clap::Args;
-use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector6};
 use serde_json::json;
 
 use crate::plot::{plot_panels, Panel, Series};
@@ -735,18 +732,14 @@ fn verify(files: &[PathBuf]) -> Result<VerifyOutcome> {
     )?;
     let md =
         metadata.with_context(|| format!("{}: no armd metadata record", files[0].display()))?;
-    let cfg = DaemonConfig::from_toml(&md.config_toml).with_context(|| {
-        format!(
-            "{}: the recorded configuration does not parse",
-            files[0].display()
-        )
-    })?;
+    let setup = RecordedSetup::from_toml(&md.config_toml)
+        .with_context(|| files[0].display().to_string())?;
     let robot = robot_by_name(&md.robot)
         .map_err(|e| anyhow::anyhow!("robot: {e}"))
         .with_context(|| format!("recorded robot {:?}", md.robot))?;
     robot.visit(Verify {
         files,
-        cfg: &cfg,
+        setup: &setup,
         md,
     })
 }
@@ -754,7 +747,7 @@ fn verify(files: &[PathBuf]) -> Result<VerifyOutcome> {
 /// [`verify_n`] for the recorded robot's joint count.
 struct Verify<'a> {
     files: &'a [PathBuf],
-    cfg: &'a DaemonConfig,
+    setup: &'a RecordedSetup,
     md: RecordingMetadata,
 }
 
@@ -762,90 +755,19 @@ impl RobotVisitor for Verify<'_> {
     type Output = Result<VerifyOutcome>;
 
     fn visit<const N: usize>(self, model: &dyn RobotModel<N>) -> Self::Output {
-        verify_n::<N>(self.files, model, self.cfg, self.md)
+        verify_n::<N>(self.files, model, self.setup, self.md)
     }
 }
 
-fn jvec<const N: usize>(v: &[f64]) -> JVec<N> {
-    JVec::<N>::from_column_slice(&v[..N])
-}
-
-fn pose(p: &[f64; 3], o: &[f64; 4]) -> Isometry3<f64> {
-    // The record's quaternion was a unit quaternion's (w, x, y, z): rebuilding it unchecked
-    // gives back the same bits (normalising again could round differently).
-    Isometry3::from_parts(
-        Translation3::new(p[0], p[1], p[2]),
-        UnitQuaternion::new_unchecked(Quaternion::new(o[0], o[1], o[2], o[3])),
-    )
-}
-
-/// The reference the loop handed the controller in cycle `r`, or why it cannot be rebuilt.
-fn recorded_reference<const N: usize>(r: &CycleRecord) -> Result<Reference<N>, &'static str> {
-    if r.q_des[..N].iter().all(|v| v.is_finite()) {
-        return Ok(Reference::Joint(JointReference {
-            q: jvec(&r.q_des),
-            qd: jvec(&r.qd_des),
-            qdd: jvec(&r.qdd_des),
-        }));
-    }
-    if r.task_twist_des
-        .iter()
-        .chain(&r.task_accel_des)
-        .any(|v| !v.is_finite())
-    {
-        return Err(
-            "task-space reference without its twist and acceleration (a recording \
-                    made before they were recorded)",
-        );
-    }
-    Ok(Reference::Task(TaskReference {
-        pose: pose(&r.ee_position_des, &r.ee_orientation_des),
-        twist: Vector6::from_column_slice(&r.task_twist_des),
-        accel: Vector6::from_column_slice(&r.task_accel_des),
-    }))
-}
-
-/// The goal the loop handed the controller in cycle `r` (`None`: not recorded).
-fn recorded_goal<const N: usize>(r: &CycleRecord) -> Option<Reference<N>> {
-    match r.goal_kind {
-        CycleRecord::GOAL_JOINT => Some(Reference::Joint(JointReference {
-            q: jvec(&r.goal_q),
-            qd: jvec(&r.goal_qd),
-            qdd: jvec(&r.goal_qdd),
-        })),
-        CycleRecord::GOAL_TASK => Some(Reference::Task(TaskReference {
-            pose: pose(&r.goal_position, &r.goal_orientation),
-            twist: Vector6::from_column_slice(&r.goal_twist),
-            accel: Vector6::from_column_slice(&r.goal_accel),
-        })),
-        _ => None,
-    }
-}
-
-/// Re-runs the controller table on the recorded inputs.
-///
-/// Per recorded cycle: the controller recorded as active is reset at the measured state
-/// where the loop reset it (`FLAG_CONTROLLER_RESET`: first cycle, plant return, switch,
-/// Resume after a fault; also at the first cycle of the file and wherever the recorded
-/// controller changes, for recordings made before the flag existed), stale cycles included;
-/// then, on cycles with a fresh state, stepped with the recorded time, measured state,
-/// measured torque and wrench, the recorded joint or task reference and the recorded goal.
-/// Stale-state cycles are not stepped (the loop repeats the previous torque).
+/// Re-runs the recorded controllers on the recorded inputs ([`Resim`]), reporting the first
+/// cycle that differs or cannot be re-run.
 fn verify_n<const N: usize>(
     files: &[PathBuf],
     model: &dyn RobotModel<N>,
-    cfg: &DaemonConfig,
+    setup: &RecordedSetup,
     md: RecordingMetadata,
 ) -> Result<VerifyOutcome> {
-    let mut table: ControllerTable<N> = build_table::<N>(&cfg.controllers, &cfg.robot)?;
-    let names: Vec<&str> = table.names().collect();
-    if names != md.controllers {
-        bail!(
-            "the recorded controller table [{}] differs from the one this armctl builds [{}]",
-            md.controllers.join(", "),
-            names.join(", ")
-        );
-    }
+    let mut resim = Resim::<N>::new(setup, &md.controllers)?;
     let mut out = VerifyOutcome {
         checked: 0,
         skipped_stale: 0,
@@ -862,8 +784,6 @@ fn verify_n<const N: usize>(
             md.timing_mode
         ));
     }
-    let period = cfg.cycle.period;
-    let mut active: Option<u8> = None;
     let mut warned_no_goal = false;
     let mut stats = Stats::default();
     stream(files, &mut stats, |r, _| {
@@ -877,73 +797,40 @@ fn verify_n<const N: usize>(
                 ));
             }
         }
-        if r.dof as usize != N {
-            out.unsupported = Some((r.cycle, format!("{} joints recorded, robot has {N}", r.dof)));
-            return ControlFlow::Break(());
-        }
-        let (q, qd) = (jvec::<N>(&r.q), jvec::<N>(&r.qd));
-        let Some(c) = table.get_mut(r.controller as usize) else {
-            out.unsupported = Some((
-                r.cycle,
-                format!("controller index {} is not in the table", r.controller),
-            ));
-            return ControlFlow::Break(());
-        };
-        if active != Some(r.controller) || r.flags & CycleRecord::FLAG_CONTROLLER_RESET != 0 {
-            c.reset(model, &q, &qd);
-            active = Some(r.controller);
-        }
-        if r.flags & CycleRecord::FLAG_STALE_STATE != 0 {
-            out.skipped_stale += 1;
-            return ControlFlow::Continue(());
-        }
-        if r.flags & CycleRecord::FLAG_FAULT_HOLD != 0
-            && r.tau_controller[..N].iter().any(|v| !v.is_finite())
-        {
-            out.unsupported = Some((
-                r.cycle,
-                "fault hold after a non-finite torque (the hold step is not recorded)".into(),
-            ));
-            return ControlFlow::Break(());
-        }
-        let reference = match recorded_reference::<N>(r) {
-            Ok(reference) => reference,
+        let replayed = match resim.cycle(model, r) {
+            Ok(Replayed::Stale) => {
+                out.skipped_stale += 1;
+                return ControlFlow::Continue(());
+            }
+            Ok(replayed) => replayed,
             Err(why) => {
-                out.unsupported = Some((r.cycle, why.into()));
+                out.unsupported = Some((r.cycle, why.to_string()));
                 return ControlFlow::Break(());
             }
         };
-        let goal = recorded_goal::<N>(r).unwrap_or_else(|| {
-            if !warned_no_goal {
-                warned_no_goal = true;
-                out.warnings.push(format!(
-                    "cycle {}: no goal and no reset flags recorded (an older recording): the \
-                     reference is passed as the goal, and controllers are reset only at the \
-                     first cycle and at switches",
-                    r.cycle
-                ));
+        if !r.goal_recorded() && !warned_no_goal {
+            warned_no_goal = true;
+            out.warnings.push(format!(
+                "cycle {}: no goal and no reset flags recorded (an older recording): the \
+                 reference is passed as the goal, and controllers are reset only at the \
+                 first cycle and at switches",
+                r.cycle
+            ));
+        }
+        match replayed {
+            Replayed::Differs {
+                joint,
+                recorded,
+                recomputed,
+            } => {
+                out.mismatch = Some((r.cycle, joint, recorded, recomputed));
+                ControlFlow::Break(())
             }
-            reference
-        });
-        let input = ControlInput {
-            t: r.t_ns as f64 * 1e-9,
-            dt: period,
-            q,
-            qd,
-            tau_measured: jvec(&r.tau_measured),
-            wrench: Vector6::from_column_slice(&r.wrench),
-            reference,
-            goal,
-        };
-        let tau = c.step(model, &input).tau;
-        for j in 0..N {
-            if tau[j].to_bits() != r.tau_controller[j].to_bits() {
-                out.mismatch = Some((r.cycle, j, r.tau_controller[j], tau[j]));
-                return ControlFlow::Break(());
+            _ => {
+                out.checked += 1;
+                ControlFlow::Continue(())
             }
         }
-        out.checked += 1;
-        ControlFlow::Continue(())
     })?;
     Ok(out)
 }

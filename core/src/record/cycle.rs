@@ -1,6 +1,15 @@
-//! The record of one control cycle, handed from the loop to the recorder thread.
+//! The record of one control cycle, handed from the loop to the recorder thread, and its
+//! conversions to and from what the controller was given: the measured state, the reference
+//! and the goal are written into a record here ([`CycleRecord::set_measured`],
+//! [`CycleRecord::set_reference`], [`CycleRecord::set_goal`], by the daemon's loop) and read
+//! back here ([`CycleRecord::control_input`], by the re-simulation of `armctl replay
+//! --verify`), so that both sides agree bit for bit.
 
-use crate::control::ControlDiagnostics;
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector6};
+
+use crate::control::{ControlDiagnostics, ControlInput, JointReference, Reference, TaskReference};
+use crate::model::JVec;
+use crate::wire::{to_wire_array, JointState};
 use crate::MAX_DOF;
 
 /// One control cycle, as pushed by the loop into the recorder ring. Plain `Copy` data with
@@ -90,4 +99,181 @@ impl CycleRecord {
     /// `goal_kind`: task-space goal in `goal_position`, `goal_orientation`, `goal_twist`,
     /// `goal_accel`.
     pub const GOAL_TASK: u8 = 2;
+}
+
+/// Why the controller input of a recorded cycle cannot be rebuilt.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum UnrecordedInput {
+    #[error(
+        "task-space reference without its twist and acceleration (a recording made before \
+         they were recorded)"
+    )]
+    TaskRates,
+}
+
+/// `[x, y, z]` and `[w, x, y, z]` of a pose.
+pub fn pose_arrays(pose: &Isometry3<f64>) -> ([f64; 3], [f64; 4]) {
+    let t = pose.translation.vector;
+    let r = pose.rotation;
+    ([t[0], t[1], t[2]], [r.w, r.i, r.j, r.k])
+}
+
+/// The pose of `[x, y, z]` and `[w, x, y, z]` as recorded. The quaternion was a unit
+/// quaternion's: rebuilding it unchecked gives back the same bits (normalising again could
+/// round differently).
+pub fn pose_from_arrays(p: &[f64; 3], o: &[f64; 4]) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        Translation3::new(p[0], p[1], p[2]),
+        UnitQuaternion::new_unchecked(Quaternion::new(o[0], o[1], o[2], o[3])),
+    )
+}
+
+fn vec6(v: &Vector6<f64>) -> [f64; 6] {
+    [v[0], v[1], v[2], v[3], v[4], v[5]]
+}
+
+fn jvec<const N: usize>(v: &[f64; MAX_DOF]) -> JVec<N> {
+    JVec::<N>::from_column_slice(&v[..N])
+}
+
+impl CycleRecord {
+    /// The measured joint state the cycle used (positions, velocities, torques, wrench).
+    pub fn set_measured(&mut self, s: &JointState) {
+        self.state_seq = s.seq;
+        self.q = s.q;
+        self.qd = s.qd;
+        self.tau_measured = s.tau;
+        self.wrench = s.wrench;
+    }
+
+    /// The reference handed to the controller: joint (`q_des`, `qd_des`, `qdd_des`; task
+    /// fields NaN) or task (the pose in `ee_*_des`, the twist and acceleration; joint fields
+    /// NaN). The desired pose of a joint reference (its FK) is the caller's to record
+    /// ([`CycleRecord::set_ee_poses`]).
+    pub fn set_reference<const N: usize>(&mut self, reference: &Reference<N>) {
+        match reference {
+            Reference::Joint(j) => {
+                self.q_des = to_wire_array(j.q.as_slice());
+                self.qd_des = to_wire_array(j.qd.as_slice());
+                self.qdd_des = to_wire_array(j.qdd.as_slice());
+                self.task_twist_des = [f64::NAN; 6];
+                self.task_accel_des = [f64::NAN; 6];
+            }
+            Reference::Task(t) => {
+                self.q_des = [f64::NAN; MAX_DOF];
+                self.qd_des = [f64::NAN; MAX_DOF];
+                self.qdd_des = [f64::NAN; MAX_DOF];
+                self.task_twist_des = vec6(&t.twist);
+                self.task_accel_des = vec6(&t.accel);
+                // The task pose is a controller input: recorded even without FK poses.
+                (self.ee_position_des, self.ee_orientation_des) = pose_arrays(&t.pose);
+            }
+        }
+    }
+
+    /// The goal handed to the controller (`ControlInput::goal`).
+    pub fn set_goal<const N: usize>(&mut self, goal: &Reference<N>) {
+        match goal {
+            Reference::Joint(j) => {
+                self.goal_kind = Self::GOAL_JOINT;
+                self.goal_q = to_wire_array(j.q.as_slice());
+                self.goal_qd = to_wire_array(j.qd.as_slice());
+                self.goal_qdd = to_wire_array(j.qdd.as_slice());
+                self.goal_position = [f64::NAN; 3];
+                self.goal_orientation = [f64::NAN; 4];
+                self.goal_twist = [f64::NAN; 6];
+                self.goal_accel = [f64::NAN; 6];
+            }
+            Reference::Task(t) => {
+                self.goal_kind = Self::GOAL_TASK;
+                self.goal_q = [f64::NAN; MAX_DOF];
+                self.goal_qd = [f64::NAN; MAX_DOF];
+                self.goal_qdd = [f64::NAN; MAX_DOF];
+                (self.goal_position, self.goal_orientation) = pose_arrays(&t.pose);
+                self.goal_twist = vec6(&t.twist);
+                self.goal_accel = vec6(&t.accel);
+            }
+        }
+    }
+
+    /// The measured end-effector pose and, for a joint reference, the desired one (FK of the
+    /// reference); only worth computing when recording.
+    pub fn set_ee_poses(&mut self, measured: &Isometry3<f64>, desired: Option<&Isometry3<f64>>) {
+        (self.ee_position, self.ee_orientation) = pose_arrays(measured);
+        if let Some(d) = desired {
+            (self.ee_position_des, self.ee_orientation_des) = pose_arrays(d);
+        }
+    }
+
+    /// The measured joint positions and velocities.
+    pub fn measured<const N: usize>(&self) -> (JVec<N>, JVec<N>) {
+        (jvec(&self.q), jvec(&self.qd))
+    }
+
+    /// The reference the loop handed the controller, or why it cannot be rebuilt.
+    pub fn reference<const N: usize>(&self) -> Result<Reference<N>, UnrecordedInput> {
+        if self.q_des[..N].iter().all(|v| v.is_finite()) {
+            return Ok(Reference::Joint(JointReference {
+                q: jvec(&self.q_des),
+                qd: jvec(&self.qd_des),
+                qdd: jvec(&self.qdd_des),
+            }));
+        }
+        if self
+            .task_twist_des
+            .iter()
+            .chain(&self.task_accel_des)
+            .any(|v| !v.is_finite())
+        {
+            return Err(UnrecordedInput::TaskRates);
+        }
+        Ok(Reference::Task(TaskReference {
+            pose: pose_from_arrays(&self.ee_position_des, &self.ee_orientation_des),
+            twist: Vector6::from_column_slice(&self.task_twist_des),
+            accel: Vector6::from_column_slice(&self.task_accel_des),
+        }))
+    }
+
+    /// Whether the goal was recorded (recordings made before it was give none).
+    pub fn goal_recorded(&self) -> bool {
+        matches!(self.goal_kind, Self::GOAL_JOINT | Self::GOAL_TASK)
+    }
+
+    /// The goal the loop handed the controller (`None`: not recorded).
+    pub fn goal<const N: usize>(&self) -> Option<Reference<N>> {
+        match self.goal_kind {
+            Self::GOAL_JOINT => Some(Reference::Joint(JointReference {
+                q: jvec(&self.goal_q),
+                qd: jvec(&self.goal_qd),
+                qdd: jvec(&self.goal_qdd),
+            })),
+            Self::GOAL_TASK => Some(Reference::Task(TaskReference {
+                pose: pose_from_arrays(&self.goal_position, &self.goal_orientation),
+                twist: Vector6::from_column_slice(&self.goal_twist),
+                accel: Vector6::from_column_slice(&self.goal_accel),
+            })),
+            _ => None,
+        }
+    }
+
+    /// What the controller was given this cycle, for a loop of period `dt` s: the recorded
+    /// time, measured state, measured torque and wrench, reference and goal (the reference
+    /// where no goal was recorded).
+    pub fn control_input<const N: usize>(
+        &self,
+        dt: f64,
+    ) -> Result<ControlInput<N>, UnrecordedInput> {
+        let (q, qd) = self.measured::<N>();
+        let reference = self.reference::<N>()?;
+        Ok(ControlInput {
+            t: self.t_ns as f64 * 1e-9,
+            dt,
+            q,
+            qd,
+            tau_measured: jvec(&self.tau_measured),
+            wrench: Vector6::from_column_slice(&self.wrench),
+            reference,
+            goal: self.goal::<N>().unwrap_or(reference),
+        })
+    }
 }

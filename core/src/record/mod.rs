@@ -1,16 +1,17 @@
-//! Cycle records and their MCAP schemas and encodings.
+//! Cycle records, their MCAP schemas and encodings, and re-simulation.
 //!
 //! Pure: no files, no clocks. The daemon's recorder writes these bytes into MCAP files and
-//! `armctl replay` reads them back; see `docs/recording.md`.
+//! `armctl replay` reads them back and re-runs them ([`resim`]); see `docs/recording.md`.
 
 pub mod cdr;
 mod cycle;
 mod message;
 mod metadata;
+pub mod resim;
 pub mod schema;
 mod topic;
 
-pub use cycle::CycleRecord;
+pub use cycle::{pose_arrays, pose_from_arrays, CycleRecord, UnrecordedInput};
 pub use message::{
     decode_into_record, decode_joint_state, event_kind, ns_from_stamp, stamp_from_ns, CycleEncoder,
     JointStateMsg, MessageError, RecordEvent, RecordStatus, BASE_FRAME,

@@ -1,72 +1,22 @@
-//! The controller table, built once before the loop starts (switching selects an index and
-//! never allocates). Controllers from other components are added here, after `hold` and
-//! `joint`; `hold` must stay in the table (it is the fault hold).
-//!
-//! Gains left empty in the configuration are the robot's built-in defaults
-//! ([`default_gains`]), so every built-in robot runs without a configuration file.
+//! Building the controller table from `[controllers]`: `hold` and `joint` first (`hold` must
+//! stay in the table: it is the fault hold), then the Tan, Xi & Wang (2004) controllers, then
+//! the tracking controller is designated.
 
-use armd_core::control::{
-    ControllerTable, Hold, HoldGains, JointComputedTorque, JointGains, Tan2004Params,
-};
-use armd_core::model::JVec;
+use super::{default_gains, ControllerTable, ControllersConfig, RegistryError, RobotGains};
+use crate::control::{Hold, HoldGains, JointComputedTorque, JointGains, Tan2004Params};
+use crate::model::JVec;
+use crate::trajectory::Compact;
 
-use crate::config::{per_joint, ConfigError, ControllersConfig};
-
-/// Default gains of the built-in controllers for one robot, per joint.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RobotGains {
-    /// `hold` position gain, N m/rad.
-    pub hold_kp: &'static [f64],
-    /// `hold` damping, N m s/rad.
-    pub hold_kd: &'static [f64],
-    /// `joint` (computed torque) gain on the position error, 1/s^2.
-    pub joint_kp: &'static [f64],
-    /// `joint` gain on the velocity error, 1/s.
-    pub joint_kv: &'static [f64],
-}
-
-/// The built-in default gains of robot `robot` (a registry name), if it has any.
-///
-/// - `puma560`: `hold` as before (about 10-20 rad/s against the diagonal of M at Corke's
-///   `qn`), `joint` the paper's KPq and KVq (Tan, Xi & Wang 2004, Section 5).
-/// - `elbow2`, `ddarm`: `hold` from the diagonal of the mass matrix at the default pose,
-///   `kp = M_ii w^2`, `kd = 2 zeta w M_ii` with w = 15 rad/s, zeta = 0.7, rounded to two
-///   digits; `joint` kp = 400 1/s^2, kv = 40 1/s (w = 20 rad/s, critically damped).
-/// - `hyriso`: its inertia is strongly coupled (M's smallest eigenvalue is 1.5e-5 kg m^2
-///   at q = 0, the largest of M^-1 6.8e4), and a joint PD held over a 1 ms period is stable
-///   only while `kd * T * lambda_max(M^-1) < 2`: the diagonal rule above diverges. `hold`
-///   uses uniform kd = 0.014 N m s/rad (0.95 of that bound) and kp = 5 N m/rad; it holds the
-///   pose but damps the light distal modes slowly (docs/runtime.md). `joint` (computed
-///   torque, which multiplies by M) uses kp = 400, kv = 40 like the planar arms.
-pub fn default_gains(robot: &str) -> Option<RobotGains> {
-    match robot {
-        "puma560" => Some(RobotGains {
-            hold_kp: &[400.0, 600.0, 400.0, 40.0, 40.0, 40.0],
-            hold_kd: &[40.0, 60.0, 40.0, 4.0, 4.0, 4.0],
-            joint_kp: &[2400.0, 2400.0, 2400.0, 1100.0, 1100.0, 1100.0],
-            joint_kv: &[50.2, 50.5, 50.1, 36.0, 36.0, 36.0],
+/// Expands a per-joint setting: one value applies to every joint; otherwise exactly `n`.
+pub fn per_joint(key: &str, values: &[f64], n: usize) -> Result<Vec<f64>, RegistryError> {
+    match values.len() {
+        1 => Ok(vec![values[0]; n]),
+        l if l == n => Ok(values.to_vec()),
+        l => Err(RegistryError::JointCount {
+            key: key.to_owned(),
+            given: l,
+            joints: n,
         }),
-        // M at q = 0: diag(24.25, 3.5) kg m^2.
-        "elbow2" => Some(RobotGains {
-            hold_kp: &[5500.0, 790.0],
-            hold_kd: &[510.0, 74.0],
-            joint_kp: &[400.0, 400.0],
-            joint_kv: &[40.0, 40.0],
-        }),
-        // M at q = 0: diag(1.878, 0.1967) kg m^2.
-        "ddarm" => Some(RobotGains {
-            hold_kp: &[420.0, 44.0],
-            hold_kd: &[39.0, 4.1],
-            joint_kp: &[400.0, 400.0],
-            joint_kv: &[40.0, 40.0],
-        }),
-        "hyriso" => Some(RobotGains {
-            hold_kp: &[5.0; 6],
-            hold_kd: &[0.014; 6],
-            joint_kp: &[400.0; 6],
-            joint_kv: &[40.0; 6],
-        }),
-        _ => None,
     }
 }
 
@@ -79,11 +29,11 @@ fn gains<const N: usize>(
     configured: &[f64],
     robot: &str,
     default: impl Fn(&RobotGains) -> &'static [f64],
-) -> Result<JVec<N>, ConfigError> {
+) -> Result<JVec<N>, RegistryError> {
     let values = if configured.is_empty() {
         default_gains(robot)
             .map(|g| default(&g))
-            .ok_or_else(|| ConfigError::NoDefault {
+            .ok_or_else(|| RegistryError::NoDefault {
                 key: key.to_owned(),
                 robot: robot.to_owned(),
             })?
@@ -93,10 +43,10 @@ fn gains<const N: usize>(
     let v = per_joint(key, values, N)?;
     for (i, x) in v.iter().enumerate() {
         if !(x.is_finite() && *x >= 0.0) {
-            return Err(ConfigError::OutOfRange {
+            return Err(RegistryError::OutOfRange {
                 key: format!("{key}[{}]", i + 1),
                 range: "finite values >= 0".into(),
-                value: crate::config::fmt_value(*x),
+                value: Compact(*x).to_string(),
             });
         }
     }
@@ -108,7 +58,7 @@ fn gains<const N: usize>(
 pub fn build_table<const N: usize>(
     cfg: &ControllersConfig,
     robot: &str,
-) -> Result<ControllerTable<N>, ConfigError> {
+) -> Result<ControllerTable<N>, RegistryError> {
     let mut table = ControllerTable::default();
     table.push(Box::new(Hold::new(HoldGains {
         kp: gains("controllers.hold.kp", &cfg.hold.kp, robot, |g| g.hold_kp)?,
@@ -124,33 +74,64 @@ pub fn build_table<const N: usize>(
         Some(v) => v
             .clone()
             .try_into()
-            .map_err(|e: toml::de::Error| ConfigError::Section {
-                message: format!("[controllers.hybrid]: {}", e.to_string().trim_end()),
+            .map_err(|e: toml::de::Error| RegistryError::Hybrid {
+                message: e.to_string().trim_end().to_owned(),
             })?,
         None => Tan2004Params::default(),
     };
-    hybrid.validate().map_err(|e| ConfigError::Section {
-        message: format!("[controllers.hybrid]: {e}"),
+    hybrid.validate().map_err(|e| RegistryError::Hybrid {
+        message: e.to_string(),
     })?;
     // The replanning IK runs inside a control cycle: its iteration count bounds that cycle.
     if !(1..=HYBRID_IK_ITERATIONS_MAX).contains(&hybrid.ik_iterations) {
-        return Err(ConfigError::OutOfRange {
+        return Err(RegistryError::OutOfRange {
             key: "controllers.hybrid.ik_iterations".into(),
             range: format!("1..={HYBRID_IK_ITERATIONS_MAX} (it runs inside a control cycle)"),
             value: hybrid.ik_iterations.to_string(),
         });
     }
-    armd_core::control::tan2004::register(&mut table, &hybrid);
-    crate::tracking_switch::select_tracking_controller(&mut table, &cfg.tracking)?;
+    crate::control::tan2004::register(&mut table, &hybrid);
+    select_tracking_controller(&mut table, &cfg.tracking)?;
     Ok(table)
+}
+
+/// Resolve `[controllers] tracking` (a controller name; empty: off) in `table` and designate
+/// it. The controller must exist and track trajectories.
+pub fn select_tracking_controller<const N: usize>(
+    table: &mut ControllerTable<N>,
+    name: &str,
+) -> Result<(), RegistryError> {
+    if name.is_empty() {
+        table.set_tracking(None);
+        return Ok(());
+    }
+    let trackers: Vec<&str> = (0..table.len())
+        .filter_map(|i| table.get(i))
+        .filter(|c| c.tracks_trajectories())
+        .map(|c| c.name())
+        .collect();
+    let index = table
+        .index_of(name)
+        .ok_or_else(|| RegistryError::UnknownTracking {
+            name: name.to_owned(),
+            trackers: trackers.join(", "),
+        })?;
+    if !table.get(index).is_some_and(|c| c.tracks_trajectories()) {
+        return Err(RegistryError::NotTracking {
+            name: name.to_owned(),
+            trackers: trackers.join(", "),
+        });
+    }
+    table.set_tracking(Some(index));
+    Ok(())
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use armd_core::control::{ControlInput, Controller, JointReference, Reference};
-    use armd_core::model::{default_pose, robot_by_name, AnyRobot, RobotModel, ROBOT_NAMES};
-    use armd_core::sim::{integrate_period, FreeSpace, PlantState};
+    use crate::control::{ControlInput, Controller, JointReference, Reference};
+    use crate::model::{default_pose, robot_by_name, AnyRobot, RobotModel, ROBOT_NAMES};
+    use crate::sim::{integrate_period, FreeSpace, PlantState};
 
     #[test]
     fn every_built_in_robot_has_default_gains_of_its_joint_count() {
@@ -247,7 +228,7 @@ mod tests {
     fn regression_puma_gains_for_other_robots_default_gains_hold_every_built_in_robot() {
         for name in ROBOT_NAMES {
             let robot = robot_by_name(name).unwrap();
-            armd_core::with_robot!(&robot, m => check_robot(name, m, default_pose(m)));
+            crate::with_robot!(&robot, m => check_robot(name, m, default_pose(m)));
         }
     }
 

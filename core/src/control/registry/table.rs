@@ -1,9 +1,6 @@
-//! Controllers by name.
-//!
-//! The daemon builds every available controller once, at start, into a table
-//! ([`ControllerTable`]); switching at run time selects an index and never allocates.
+//! The table of preconstructed controllers.
 
-use super::Controller;
+use crate::control::Controller;
 
 /// One named, preconstructed controller.
 pub struct ControllerEntry<const N: usize> {

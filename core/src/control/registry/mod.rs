@@ -1,0 +1,17 @@
+//! Controllers by name: the table the daemon builds once before its loop starts (switching
+//! selects an index and never allocates), and building it from the `[controllers]`
+//! configuration. The same table is rebuilt offline from a recording's configuration by
+//! `armctl replay --verify` ([`crate::record::resim`]), so that both run identical
+//! controllers.
+
+mod build;
+mod config;
+mod error;
+mod gains;
+mod table;
+
+pub use build::{build_table, per_joint, select_tracking_controller, HYBRID_IK_ITERATIONS_MAX};
+pub use config::{ControllersConfig, HoldConfig, JointConfig};
+pub use error::RegistryError;
+pub use gains::{default_gains, RobotGains};
+pub use table::{ControllerEntry, ControllerTable};

@@ -1,0 +1,178 @@
+//! Re-simulation: a recording's controllers re-run on its recorded inputs, cycle by cycle,
+//! and compared bit for bit with the torque each one asked for (`armctl replay --verify`).
+//!
+//! The controller table is rebuilt from the recorded configuration exactly as the daemon
+//! built it ([`crate::control::registry::build_table`] on `[controllers]`), and every cycle
+//! is replayed as the loop ran it:
+//! - the controller recorded as active is reset at the measured state where the loop reset it
+//!   (`FLAG_CONTROLLER_RESET`: first cycle, plant return, switch, Resume after a fault; also
+//!   at the first cycle replayed and wherever the recorded controller changes, for recordings
+//!   made before the flag existed), stale cycles included;
+//! - on cycles with a fresh state it is stepped with the recorded time, measured state,
+//!   measured torque and wrench, reference and goal ([`CycleRecord::control_input`]);
+//! - stale-state cycles are not stepped (the loop repeats the previous torque).
+
+use serde::Deserialize;
+
+use super::cycle::{CycleRecord, UnrecordedInput};
+use crate::control::registry::{build_table, ControllersConfig, RegistryError};
+use crate::control::ControllerTable;
+use crate::model::RobotModel;
+
+/// What the re-simulation needs of a recording's configuration (the daemon's effective
+/// configuration, recorded as TOML in the metadata): the robot, the loop period and
+/// `[controllers]`. Every other key is ignored.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(default)]
+pub struct RecordedSetup {
+    pub robot: String,
+    #[serde(rename = "loop")]
+    pub cycle: RecordedLoop,
+    pub controllers: ControllersConfig,
+}
+
+/// `[loop]` of a recorded configuration.
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(default)]
+pub struct RecordedLoop {
+    /// Control period, s.
+    pub period: f64,
+}
+
+impl Default for RecordedLoop {
+    fn default() -> Self {
+        Self { period: 1e-3 }
+    }
+}
+
+impl Default for RecordedSetup {
+    fn default() -> Self {
+        Self {
+            robot: "puma560".into(),
+            cycle: RecordedLoop::default(),
+            controllers: ControllersConfig::default(),
+        }
+    }
+}
+
+/// Why a recording cannot be re-simulated at all.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ResimError {
+    #[error("the recorded configuration does not parse: {message}")]
+    Config { message: String },
+    #[error("the recorded controllers cannot be rebuilt: {0}")]
+    Controllers(RegistryError),
+    #[error(
+        "the recorded controller table [{recorded}] differs from the one this armctl builds [{built}]"
+    )]
+    TableDiffers { recorded: String, built: String },
+}
+
+impl RecordedSetup {
+    /// The setup of a recorded configuration.
+    pub fn from_toml(text: &str) -> Result<Self, ResimError> {
+        toml::from_str(text).map_err(|e: toml::de::Error| ResimError::Config {
+            message: e.to_string().trim_end().to_owned(),
+        })
+    }
+}
+
+/// Why one recorded cycle cannot be re-run (the re-simulation stops there).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum Unsupported {
+    #[error("{recorded} joints recorded, robot has {robot}")]
+    JointCount { recorded: u8, robot: usize },
+    #[error("controller index {0} is not in the table")]
+    UnknownController(u8),
+    #[error("fault hold after a non-finite torque (the hold step is not recorded)")]
+    FaultHoldStep,
+    #[error(transparent)]
+    Input(#[from] UnrecordedInput),
+}
+
+/// What re-running one recorded cycle found.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Replayed {
+    /// The recomputed torque equals the recorded one, bit for bit.
+    Agreed,
+    /// A stale-state cycle: the loop did not step the controller (nor does this).
+    Stale,
+    /// The recomputed torque of `joint` (0-based) differs from the recorded one.
+    Differs {
+        joint: usize,
+        recorded: f64,
+        recomputed: f64,
+    },
+}
+
+/// The controllers of one recording, re-running its cycles in order.
+pub struct Resim<const N: usize> {
+    table: ControllerTable<N>,
+    period: f64,
+    /// The controller of the previous cycle replayed.
+    active: Option<u8>,
+}
+
+impl<const N: usize> Resim<N> {
+    /// The controllers of `setup` for an `N`-joint robot, checked against the names the
+    /// recording lists (`RecordingMetadata::controllers`), in table order.
+    pub fn new(setup: &RecordedSetup, recorded_names: &[String]) -> Result<Self, ResimError> {
+        let table =
+            build_table::<N>(&setup.controllers, &setup.robot).map_err(ResimError::Controllers)?;
+        let built: Vec<&str> = table.names().collect();
+        if built != recorded_names {
+            return Err(ResimError::TableDiffers {
+                recorded: recorded_names.join(", "),
+                built: built.join(", "),
+            });
+        }
+        Ok(Self {
+            table,
+            period: setup.cycle.period,
+            active: None,
+        })
+    }
+
+    /// Re-run recorded cycle `r` (cycles in recorded order) on `model`.
+    pub fn cycle(
+        &mut self,
+        model: &dyn RobotModel<N>,
+        r: &CycleRecord,
+    ) -> Result<Replayed, Unsupported> {
+        if r.dof as usize != N {
+            return Err(Unsupported::JointCount {
+                recorded: r.dof,
+                robot: N,
+            });
+        }
+        let controller = self
+            .table
+            .get_mut(r.controller as usize)
+            .ok_or(Unsupported::UnknownController(r.controller))?;
+        if self.active != Some(r.controller) || r.flags & CycleRecord::FLAG_CONTROLLER_RESET != 0 {
+            let (q, qd) = r.measured::<N>();
+            controller.reset(model, &q, &qd);
+            self.active = Some(r.controller);
+        }
+        if r.flags & CycleRecord::FLAG_STALE_STATE != 0 {
+            return Ok(Replayed::Stale);
+        }
+        if r.flags & CycleRecord::FLAG_FAULT_HOLD != 0
+            && r.tau_controller[..N].iter().any(|v| !v.is_finite())
+        {
+            return Err(Unsupported::FaultHoldStep);
+        }
+        let input = r.control_input::<N>(self.period)?;
+        let tau = controller.step(model, &input).tau;
+        for j in 0..N {
+            if tau[j].to_bits() != r.tau_controller[j].to_bits() {
+                return Ok(Replayed::Differs {
+                    joint: j,
+                    recorded: r.tau_controller[j],
+                    recomputed: tau[j],
+                });
+            }
+        }
+        Ok(Replayed::Agreed)
+    }
+}
