@@ -45,6 +45,8 @@ fn sample_record(cycle: u64) -> CycleRecord {
     r.controller = 1;
     r.trajectory_id = 42;
     r.trajectory_progress = 0.25;
+    r.trajectory_state = Some(armd_core::wire::TrajectoryState::Aborted);
+    r.abort_reason = armd_core::wire::AbortReason::PathTolerance;
     r.wake_latency_ns = 45_000;
     r.compute_ns = 12_000;
     r.flags = CycleRecord::FLAG_DEADLINE_MISS
@@ -181,6 +183,8 @@ fn bits_equal(a: &CycleRecord, b: &CycleRecord) -> bool {
         && a.controller == b.controller
         && a.trajectory_id == b.trajectory_id
         && a.trajectory_progress.to_bits() == b.trajectory_progress.to_bits()
+        && a.trajectory_state == b.trajectory_state
+        && a.abort_reason == b.abort_reason
         && a.wake_latency_ns == b.wake_latency_ns
         && a.compute_ns == b.compute_ns
         && a.flags == b.flags
@@ -222,6 +226,29 @@ fn a_joint_desired_message_without_task_reference_and_goal_still_decodes() {
         .iter()
         .chain(&rec.task_accel_des)
         .all(|v| v.is_nan()));
+}
+
+#[test]
+fn a_controller_message_without_trajectory_state_still_decodes() {
+    // The /controller layout before the trajectory state and abort reason were added: the
+    // message of this build without its last two bytes.
+    let rec = sample_record(3);
+    let mut buf = Vec::new();
+    encoder().encode(Topic::Controller, &rec, &mut buf);
+    let old = &buf[..buf.len() - 2];
+    let mut back = CycleRecord {
+        dof: 6,
+        trajectory_state: Some(armd_core::wire::TrajectoryState::Executing),
+        ..Default::default()
+    };
+    decode_into_record(Topic::Controller, old, &mut back).unwrap();
+    assert_eq!(back.trajectory_id, 42);
+    assert_eq!(back.trajectory_state, None);
+    assert_eq!(back.abort_reason, armd_core::wire::AbortReason::None);
+    let text = Topic::Controller.message_type().schema_text();
+    for line in ["uint8 trajectory_state\n", "uint8 abort_reason\n"] {
+        assert!(text.contains(line), "{line:?} missing from\n{text}");
+    }
 }
 
 #[test]
@@ -316,6 +343,8 @@ fn damaged_messages_give_errors_that_name_the_field() {
         dof: 6,
         ..Default::default()
     };
+    // The last two bytes are the trajectory state and abort reason (after an 8-byte
+    // progress): cutting three cuts into the progress.
     let cut = &buf[..buf.len() - 3];
     let err = decode_into_record(Topic::Controller, cut, &mut back).unwrap_err();
     assert_eq!(
@@ -323,8 +352,18 @@ fn damaged_messages_give_errors_that_name_the_field() {
         format!(
             "/controller: CDR message ends at byte {} but trajectory_progress needs 8 bytes at offset {}",
             cut.len(),
-            buf.len() - 8
+            buf.len() - 10
         )
+    );
+    // An unknown trajectory state is named.
+    let mut bad = buf.clone();
+    let n = bad.len();
+    bad[n - 2] = 9;
+    assert_eq!(
+        decode_into_record(Topic::Controller, &bad, &mut back)
+            .unwrap_err()
+            .to_string(),
+        "/controller: unknown trajectory_state value 9"
     );
 
     let err = CdrReader::new(&[0, 0, 0, 0]).err().unwrap();

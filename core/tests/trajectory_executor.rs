@@ -16,7 +16,7 @@
 use armd_core::control::{ControlInput, Controller, JointComputedTorque, JointGains, Reference};
 use armd_core::model::{puma560, JVec, RobotModel, SerialChain};
 use armd_core::sim::{integrate_period, FreeSpace, PlantState};
-use armd_core::trajectory::{AbortReason, ExecutionState, Executor, ExecutorConfig, Trajectory};
+use armd_core::trajectory::{AbortReason, Executor, ExecutorConfig, Trajectory, TrajectoryState};
 use nalgebra::Vector6;
 
 const Q0: [f64; 6] = [0.0, 0.7, -2.0, 0.0, 0.6, 0.0];
@@ -124,7 +124,7 @@ fn a_trajectory_executes_and_succeeds() {
     let p = rig.exec.progress();
     assert_eq!(
         (p.id, p.state, p.fraction),
-        (1, ExecutionState::Succeeded, 1.0)
+        (1, TrajectoryState::Succeeded, 1.0)
     );
     assert!((rig.plant.q - moved([0.4, -0.2, 0.3, 0.0, 0.0, 0.0])).amax() < 0.02);
 }
@@ -149,7 +149,7 @@ fn preemption_starts_from_the_current_desired_state_without_a_torque_jump() {
     let old = rig.exec.start(&rig.model, b, rig.t);
     assert_eq!(old.map(|t| t.id()), Some(1));
     let after = rig.run_for(3.0);
-    assert_eq!(rig.exec.progress().state, ExecutionState::Succeeded);
+    assert_eq!(rig.exec.progress().state, TrajectoryState::Succeeded);
     assert_eq!(rig.exec.progress().id, 2);
     // Reference continuity across the switch: position, velocity and acceleration.
     let (r0, r1) = (desired, joint(&after[0].0));
@@ -218,7 +218,7 @@ fn cancel_decelerates_along_the_path_and_holds() {
     rig.exec.cancel(rig.t);
     let stop = rig.run_for(2.0);
     let p = rig.exec.progress();
-    assert_eq!(p.state, ExecutionState::Cancelled);
+    assert_eq!(p.state, TrajectoryState::Cancelled);
     assert!(
         p.fraction > 0.5 && p.fraction < 0.95,
         "stopped at {}",
@@ -250,7 +250,7 @@ fn hold_pauses_and_resume_continues_to_success() {
     rig.exec.hold(rig.t);
     rig.run_for(1.0);
     let paused = rig.exec.progress();
-    assert!(paused.held && paused.state == ExecutionState::Executing);
+    assert!(paused.held && paused.state == TrajectoryState::Executing);
     rig.run_for(1.0);
     assert_eq!(
         rig.exec.progress().fraction,
@@ -259,7 +259,7 @@ fn hold_pauses_and_resume_continues_to_success() {
     );
     rig.exec.resume(rig.t);
     rig.run_for(2.5);
-    assert_eq!(rig.exec.progress().state, ExecutionState::Succeeded);
+    assert_eq!(rig.exec.progress().state, TrajectoryState::Succeeded);
     assert!(rig.max_step < 5.0, "torque step {}", rig.max_step);
 }
 
@@ -278,7 +278,7 @@ fn path_and_goal_tolerances_abort_with_the_reason() {
     let p = exec.progress();
     assert_eq!(
         (p.state, p.abort_reason),
-        (ExecutionState::Aborted, AbortReason::PathTolerance)
+        (TrajectoryState::Aborted, AbortReason::PathTolerance)
     );
     // Goal: the robot follows within the path tolerance but stops 0.1 rad short.
     let config = ExecutorConfig::default();
@@ -296,7 +296,7 @@ fn path_and_goal_tolerances_abort_with_the_reason() {
     let p = exec.progress();
     assert_eq!(
         (p.state, p.abort_reason),
-        (ExecutionState::Aborted, AbortReason::GoalTolerance)
+        (TrajectoryState::Aborted, AbortReason::GoalTolerance)
     );
     assert!(
         (t - (1.0 + config.goal_time)).abs() < 0.01,
@@ -370,7 +370,7 @@ fn regression_nan_path_tolerance_a_1_rad_step_can_no_longer_succeed() {
     // which the settings validation refuses too) lets the step run to success (26.5 rad/s
     // peak here: this rig has no torque guard; the daemon's clamp gave 3.78 rad/s).
     let (unchecked, speed, _) = run(f64::INFINITY);
-    assert_eq!(unchecked.state, ExecutionState::Succeeded);
+    assert_eq!(unchecked.state, TrajectoryState::Succeeded);
     println!("1 rad step without a path check: succeeded, peak joint 1 speed {speed:.2} rad/s");
     assert!(speed > 1.0, "the step is a violent motion ({speed} rad/s)");
 
@@ -378,7 +378,7 @@ fn regression_nan_path_tolerance_a_1_rad_step_can_no_longer_succeed() {
         let (p, speed, t) = run(tolerance);
         assert_eq!(
             (p.state, p.abort_reason),
-            (ExecutionState::Aborted, AbortReason::PathTolerance),
+            (TrajectoryState::Aborted, AbortReason::PathTolerance),
             "path_tolerance {tolerance}"
         );
         assert!(t <= 2.0 * DT, "aborted at the first cycle, not at {t} s");

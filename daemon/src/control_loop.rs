@@ -8,15 +8,15 @@ use armd_core::control::{ControlDiagnostics, ControlInput, ControllerTable, Refe
 use armd_core::model::{JVec, RobotModel};
 use armd_core::record::CycleRecord;
 use armd_core::wire::{
-    to_wire_array, to_wire_name, DaemonState, Fault, Faults, JointState, Status, TimingStats,
-    TorqueCommand, TrajectoryState, PROTOCOL_VERSION,
+    to_wire_array, to_wire_name, AbortReason, DaemonState, Fault, Faults, JointState, Status,
+    TimingStats, TorqueCommand, TrajectoryState, PROTOCOL_VERSION,
 };
 use armd_core::MAX_DOF;
 use nalgebra::Vector6;
 
 use crate::commands::{LoopCommand, LoopEnds, Returned};
 use crate::guard::TorqueGuard;
-use crate::motion::{abort_reason, Motion};
+use crate::motion::Motion;
 use crate::state_screen::{BadStateNote, BadStateReason, StateScreen, Verdict};
 use crate::tracking_switch::TrackingSwitch;
 
@@ -245,7 +245,7 @@ impl<const N: usize> ControlLoop<N> {
         let (q, qd) = (self.q(), self.qd());
         let old = self
             .motion
-            .hold_at(q, TrajectoryState::Aborted, abort_reason::PLANT_LOST);
+            .hold_at(q, TrajectoryState::Aborted, AbortReason::PlantLost);
         self.give_back(old);
         if let Some(c) = self.controllers.get_mut(self.active) {
             c.reset(self.model.as_ref(), &q, &qd);
@@ -286,9 +286,9 @@ impl<const N: usize> ControlLoop<N> {
                     // the fault as reason) rather than dropped, so that a client following
                     // it learns at once that it cannot succeed.
                     let refused = if self.faults.contains(Fault::PlantLost) {
-                        Some(abort_reason::PLANT_LOST)
+                        Some(AbortReason::PlantLost)
                     } else if self.in_fault_hold() || self.faults.contains(Fault::BadState) {
-                        Some(abort_reason::FAULT)
+                        Some(AbortReason::Fault)
                     } else {
                         None
                     };
@@ -313,7 +313,9 @@ impl<const N: usize> ControlLoop<N> {
                     self.faults.remove(Fault::BadState);
                     self.bad_state_hold = false;
                     let q = self.q();
-                    let old = self.motion.hold_at(q, TrajectoryState::Cancelled, 0);
+                    let old = self
+                        .motion
+                        .hold_at(q, TrajectoryState::Cancelled, AbortReason::None);
                     self.give_back(old);
                     let qd = self.qd();
                     if let Some(c) = self.controllers.get_mut(self.active) {
@@ -352,7 +354,7 @@ impl<const N: usize> ControlLoop<N> {
             let q = self.q();
             let old = self
                 .motion
-                .hold_at(q, TrajectoryState::Aborted, abort_reason::FAULT);
+                .hold_at(q, TrajectoryState::Aborted, AbortReason::Fault);
             self.give_back(old);
         }
     }
@@ -362,7 +364,7 @@ impl<const N: usize> ControlLoop<N> {
         self.stopping = true;
         let old = self
             .motion
-            .hold_here(TrajectoryState::Aborted, abort_reason::SHUTDOWN);
+            .hold_here(TrajectoryState::Aborted, AbortReason::Shutdown);
         self.give_back(old);
     }
 
@@ -433,7 +435,7 @@ impl<const N: usize> ControlLoop<N> {
                 self.plant_lost_cycle = self.cycle;
                 let old = self
                     .motion
-                    .hold_here(TrajectoryState::Aborted, abort_reason::PLANT_LOST);
+                    .hold_here(TrajectoryState::Aborted, AbortReason::PlantLost);
                 self.give_back(old);
             }
         }
@@ -489,7 +491,7 @@ impl<const N: usize> ControlLoop<N> {
                 self.faults.insert(Fault::NonFiniteTorque);
                 let old = self
                     .motion
-                    .hold_at(q, TrajectoryState::Aborted, abort_reason::FAULT);
+                    .hold_at(q, TrajectoryState::Aborted, AbortReason::Fault);
                 self.give_back(old);
                 self.active = self.hold_controller;
                 self.tracking_switch.forced_hold();
@@ -602,6 +604,8 @@ impl<const N: usize> ControlLoop<N> {
         r.controller = self.active as u8;
         r.trajectory_id = self.motion.trajectory_id();
         r.trajectory_progress = self.motion.progress().fraction;
+        r.trajectory_state = Some(self.motion.progress().state);
+        r.abort_reason = self.motion.progress().abort_reason;
         r.wake_latency_ns = timing.wake_latency_ns.min(u32::MAX as u64) as u32;
         r.compute_ns = 0;
         r.deadline_misses = timing.missed_deadlines.min(u32::MAX as u64) as u32;
@@ -639,7 +643,7 @@ impl<const N: usize> ControlLoop<N> {
         s.q = self.last.q;
         s.qd = self.last.qd;
         s.tau = self.command.tau;
-        s.trajectory = *self.motion.progress();
+        s.trajectory = self.motion.status_progress();
         let p = (
             s.timing.wake_latency_ns,
             s.timing.compute_ns,

@@ -5,37 +5,26 @@
 //! `Trajectory`, the loop takes it through the command ring and this wrapper hands it to the
 //! trajectory component's [`Executor`] (armd_core::trajectory::executor: time-scaled hold,
 //! resume and cancel along the path, blended preemption and bumpless re-anchoring, goal and
-//! path tolerances). `Motion` keeps the loop's view: status progress bytes, the runtime's
-//! abort reasons, and the trajectories to give back.
+//! path tolerances). `Motion` keeps the loop's view: the status's progress bytes, the stops
+//! the runtime imposes (plant lost, fault, shutdown), and the trajectories to give back.
 
 use std::sync::Arc;
 
 use armd_core::control::Reference;
 use armd_core::model::{JVec, RobotModel};
-use armd_core::trajectory::{AbortReason, Executor, ExecutorConfig, Trajectory};
-use armd_core::wire::{TrajectoryProgress, TrajectoryState};
-
-/// Abort reasons reported in `TrajectoryProgress::abort_reason` by the runtime (the same
-/// numbering as `armd_core::trajectory::AbortReason`, which adds path and goal tolerance).
-pub mod abort_reason {
-    /// The plant stopped answering.
-    pub const PLANT_LOST: u8 = 1;
-    /// A fault hold: the controller produced a non-finite torque (`nonfinite_torque`), or the
-    /// loop refused the plant's joint states (`bad_state`). Status names it `fault`.
-    pub const FAULT: u8 = 2;
-    /// The daemon is shutting down.
-    pub const SHUTDOWN: u8 = 3;
-}
+use armd_core::trajectory::{Executor, ExecutorConfig, Progress, Trajectory};
+use armd_core::wire::{AbortReason, TrajectoryProgress, TrajectoryState};
 
 pub struct Motion<const N: usize> {
     exec: Executor<N>,
     model: Arc<dyn RobotModel<N>>,
-    progress: TrajectoryProgress,
+    progress: Progress,
     /// A trajectory the executor finished with, waiting to be given back by the loop.
     retired: Option<Box<Trajectory<N>>>,
 }
 
-fn progress_bytes(p: &armd_core::trajectory::Progress) -> TrajectoryProgress {
+/// The status's form of `p` (bytes in shared memory).
+fn progress_bytes(p: &Progress) -> TrajectoryProgress {
     TrajectoryProgress {
         id: p.id,
         state: p.state as u8,
@@ -52,7 +41,7 @@ impl<const N: usize> Motion<N> {
     /// acceleration limits.
     pub fn new(model: Arc<dyn RobotModel<N>>, config: ExecutorConfig, q: JVec<N>) -> Self {
         let exec = Executor::new(config, model.limits().qdd_max, q);
-        let progress = progress_bytes(&exec.progress());
+        let progress = exec.progress();
         Self {
             exec,
             model,
@@ -66,8 +55,14 @@ impl<const N: usize> Motion<N> {
         Self::new(model, ExecutorConfig::default(), q)
     }
 
-    pub fn progress(&self) -> &TrajectoryProgress {
+    /// The most recent trajectory's progress.
+    pub fn progress(&self) -> &Progress {
         &self.progress
+    }
+
+    /// The same, as the status carries it.
+    pub fn status_progress(&self) -> TrajectoryProgress {
+        progress_bytes(&self.progress)
     }
 
     pub fn executing(&self) -> bool {
@@ -98,7 +93,7 @@ impl<const N: usize> Motion<N> {
     /// the preempted trajectory (to give back).
     pub fn execute(&mut self, traj: Box<Trajectory<N>>, t: f64) -> Option<Box<Trajectory<N>>> {
         let old = self.exec.start(self.model.as_ref(), traj, t);
-        self.progress = progress_bytes(&self.exec.progress());
+        self.progress = self.exec.progress();
         old
     }
 
@@ -128,13 +123,13 @@ impl<const N: usize> Motion<N> {
         &mut self,
         q: JVec<N>,
         end_state: TrajectoryState,
-        reason: u8,
+        reason: AbortReason,
     ) -> Option<Box<Trajectory<N>>> {
         let was_executing = self.executing();
-        let old = self.exec.abort(AbortReason::from_u8(reason), &q);
+        let old = self.exec.abort(reason, &q);
         if was_executing {
-            self.progress = progress_bytes(&self.exec.progress());
-            self.progress.state = end_state as u8;
+            self.progress = self.exec.progress();
+            self.progress.state = end_state;
             self.progress.abort_reason = reason;
         }
         old
@@ -145,7 +140,7 @@ impl<const N: usize> Motion<N> {
     pub fn hold_here(
         &mut self,
         end_state: TrajectoryState,
-        reason: u8,
+        reason: AbortReason,
     ) -> Option<Box<Trajectory<N>>> {
         let q = self.exec.desired_q();
         self.hold_at(q, end_state, reason)
@@ -166,7 +161,7 @@ impl<const N: usize> Motion<N> {
                 std::mem::forget(finished);
             }
         }
-        self.progress = progress_bytes(&out.progress);
+        self.progress = out.progress;
         (out.reference, out.goal)
     }
 
@@ -201,7 +196,7 @@ mod tests {
         assert!((r.q[0] - 0.5).abs() < 1e-9);
         assert!(m.executing());
         m.sample(11.0, &q1);
-        assert_eq!(m.progress().state, TrajectoryState::Succeeded as u8);
+        assert_eq!(m.progress().state, TrajectoryState::Succeeded);
         assert!(m.take_retired().is_some());
         let (Reference::Joint(r), _) = m.sample(12.0, &q1) else {
             panic!()
@@ -220,10 +215,10 @@ mod tests {
             0.0,
         );
         m.sample(0.5, &JVec::<2>::new(0.5, 0.5));
-        let old = m.hold_here(TrajectoryState::Aborted, abort_reason::PLANT_LOST);
+        let old = m.hold_here(TrajectoryState::Aborted, AbortReason::PlantLost);
         assert!(old.is_some());
-        assert_eq!(m.progress().state, TrajectoryState::Aborted as u8);
-        assert_eq!(m.progress().abort_reason, abort_reason::PLANT_LOST);
+        assert_eq!(m.progress().state, TrajectoryState::Aborted);
+        assert_eq!(m.progress().abort_reason, AbortReason::PlantLost);
         let (Reference::Joint(r), _) = m.sample(0.6, &q0) else {
             panic!()
         };

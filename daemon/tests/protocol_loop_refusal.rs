@@ -12,11 +12,12 @@ use armd_core::control::registry::build_table;
 use armd_core::control::registry::ControllersConfig;
 use armd_core::model::{puma560, JVec, RobotModel};
 use armd_core::trajectory::Trajectory;
-use armd_core::wire::{DaemonState, Fault, Faults, JointState, Status, TrajectoryState};
+use armd_core::wire::{
+    AbortReason, DaemonState, Fault, Faults, JointState, Status, TrajectoryState,
+};
 use armd_daemon::commands::{command_channel, LoopCommand, ServerEnds};
 use armd_daemon::control_loop::{ControlLoop, CycleTiming, LoopSetup};
 use armd_daemon::guard::TorqueGuard;
-use armd_daemon::motion::abort_reason;
 
 fn q0() -> JVec<6> {
     JVec::<6>::from(armd_core::model::PUMA560_DEFAULT_POSE)
@@ -87,7 +88,7 @@ fn regression_a_trajectory_taken_while_plant_lost_is_reported_aborted() {
     assert_eq!(s.state, DaemonState::FaultHold as u8);
     assert_eq!(s.trajectory.id, 7);
     assert_eq!(s.trajectory.state, TrajectoryState::Aborted as u8);
-    assert_eq!(s.trajectory.abort_reason, abort_reason::PLANT_LOST);
+    assert_eq!(s.trajectory.abort_reason, AbortReason::PlantLost as u8);
     // It stays so on the following cycles, and its box came back to be freed by the server.
     ctl.cycle(None, timing(k + 1));
     let s = status(&ctl);
@@ -121,7 +122,7 @@ fn regression_a_trajectory_taken_in_a_fault_hold_is_reported_aborted() {
     let s = status(&ctl);
     assert_eq!(s.trajectory.id, 9);
     assert_eq!(s.trajectory.state, TrajectoryState::Aborted as u8);
-    assert_eq!(s.trajectory.abort_reason, abort_reason::FAULT);
+    assert_eq!(s.trajectory.abort_reason, AbortReason::Fault as u8);
     // After `resume` the loop takes trajectories again.
     assert!(server.send(LoopCommand::Resume).is_ok());
     ctl.cycle(Some(&state(4)), timing(3));

@@ -349,15 +349,20 @@ fn trajectory_life_cycle_events_are_derived_from_the_records() {
     for c in 0..400u64 {
         let mut r = record(c);
         r.controller = 0;
-        // 0..100 idle; 100..200 trajectory 7 runs to completion; 200..250 idle at its end;
-        // 250..300 trajectory 8 runs to 40 %, then trajectory 9 preempts it and finishes.
-        (r.trajectory_id, r.trajectory_progress) = match c {
-            0..=99 => (0, 0.0),
-            100..=199 => (7, ((c - 100) as f64 / 99.0).min(1.0)),
-            200..=249 => (7, 1.0),
-            250..=299 => (8, (c - 250) as f64 / 125.0),
-            _ => (9, ((c - 300) as f64 / 50.0).min(1.0)),
+        // 0..100 idle; 100..200 trajectory 7 runs and succeeds at 199 (its goal reached);
+        // 200..250 idle at its end; 250..300 trajectory 8 runs to 40 %, then trajectory 9
+        // preempts it and succeeds at 350.
+        use armd_core::wire::TrajectoryState::{Executing, Succeeded};
+        let (id, progress, state) = match c {
+            0..=99 => (0, 0.0, armd_core::wire::TrajectoryState::None),
+            100..=198 => (7, (c - 100) as f64 / 99.0, Executing),
+            199..=249 => (7, 1.0, Succeeded),
+            250..=299 => (8, (c - 250) as f64 / 125.0, Executing),
+            300..=349 => (9, (c - 300) as f64 / 50.0, Executing),
+            _ => (9, 1.0, Succeeded),
         };
+        (r.trajectory_id, r.trajectory_progress) = (id, progress);
+        r.trajectory_state = Some(state);
         while producer.push(r).is_err() {
             std::thread::yield_now();
         }
@@ -377,7 +382,11 @@ fn trajectory_life_cycle_events_are_derived_from_the_records() {
         (100, "trajectory_accepted", "trajectory 7 started"),
         (199, "trajectory_finished", "trajectory 7"),
         (250, "trajectory_accepted", "trajectory 8 started"),
-        (300, "trajectory_aborted", "trajectory 8 at 39.2 %"),
+        (
+            300,
+            "trajectory_aborted",
+            "trajectory 8 preempted at 39.2 %",
+        ),
         (300, "trajectory_accepted", "trajectory 9 started"),
         (350, "trajectory_finished", "trajectory 9"),
     ]

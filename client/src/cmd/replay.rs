@@ -467,6 +467,7 @@ impl CsvExport {
                     let _ = write!(h, ",{name}{i}");
                 }
             }
+            h.push_str(",trajectory_state,abort_reason");
             writeln!(w, "{h}")?;
         }
         let mut line = format!(
@@ -533,6 +534,9 @@ impl CsvExport {
         {
             let _ = write!(line, ",{v}");
         }
+        // Empty for recordings made before the state was recorded.
+        let state = r.trajectory_state.map_or("", |s| s.name());
+        let _ = write!(line, ",{state},{}", r.abort_reason.name());
         writeln!(w, "{line}")?;
         Ok(())
     }

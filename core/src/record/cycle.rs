@@ -9,7 +9,7 @@ use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector6};
 
 use crate::control::{ControlDiagnostics, ControlInput, JointReference, Reference, TaskReference};
 use crate::model::JVec;
-use crate::wire::{to_wire_array, JointState};
+use crate::wire::{to_wire_array, AbortReason, JointState, TrajectoryState};
 use crate::MAX_DOF;
 
 /// One control cycle, as pushed by the loop into the recorder ring. Plain `Copy` data with
@@ -64,6 +64,10 @@ pub struct CycleRecord {
     /// Active trajectory id (0 = none) and its progress in [0, 1].
     pub trajectory_id: u64,
     pub trajectory_progress: f64,
+    /// Where that trajectory stands (`None`: not recorded, a recording made before the state
+    /// was recorded) and why it was aborted.
+    pub trajectory_state: Option<TrajectoryState>,
+    pub abort_reason: AbortReason,
     /// Wake-up latency and compute time of this cycle, ns.
     pub wake_latency_ns: u32,
     pub compute_ns: u32,

@@ -8,11 +8,16 @@ use super::cdr::{CdrError, CdrReader, CdrWriter};
 use super::cycle::CycleRecord;
 use super::topic::Topic;
 use crate::control::{ControlMode, Region};
+use crate::wire::{AbortReason, TrajectoryState};
 use crate::MAX_DOF;
 use thiserror::Error;
 
 /// Frame id of every pose and wrench: the robot base.
 pub const BASE_FRAME: &str = "base";
+
+/// `/controller` `trajectory_state` of a record whose state is not known (one decoded from a
+/// recording made before the state was recorded); the daemon never writes it.
+const TRAJECTORY_UNKNOWN: u8 = 255;
 
 /// Why a recorded message could not be decoded. (The CDR error is part of the message, not
 /// also a `source()`, so that `{:#}` prints it once.)
@@ -164,6 +169,10 @@ impl CycleEncoder {
                 w.f64_seq(&rec.tau_controller[..dof]);
                 w.u64(rec.trajectory_id);
                 w.f64(rec.trajectory_progress);
+                // The loop always records the state; `None` (a record decoded from an older
+                // recording) is written as TRAJECTORY_UNKNOWN so that it reads back as `None`.
+                w.u8(rec.trajectory_state.map_or(TRAJECTORY_UNKNOWN, |s| s as u8));
+                w.u8(rec.abort_reason as u8);
             }
             Topic::Timing => {
                 write_header(&mut w, rec.t_ns, "");
@@ -365,6 +374,32 @@ pub fn decode_into_record(
             )?;
             rec.trajectory_id = r.u64("trajectory_id").map_err(&e)?;
             rec.trajectory_progress = r.f64("trajectory_progress").map_err(&e)?;
+            if r.at_end() {
+                // Recorded before the trajectory state and abort reason were.
+                rec.trajectory_state = None;
+                rec.abort_reason = AbortReason::None;
+            } else {
+                let state = r.u8("trajectory_state").map_err(&e)?;
+                rec.trajectory_state = match state {
+                    TRAJECTORY_UNKNOWN => None,
+                    s => Some(
+                        TrajectoryState::from_u8(s).ok_or(MessageError::UnknownEnum {
+                            topic: topic.name(),
+                            what: "trajectory_state",
+                            value: s,
+                        })?,
+                    ),
+                };
+                let reason = r.u8("abort_reason").map_err(&e)?;
+                rec.abort_reason = AbortReason::from_u8(reason);
+                if rec.abort_reason as u8 != reason {
+                    return Err(MessageError::UnknownEnum {
+                        topic: topic.name(),
+                        what: "abort_reason",
+                        value: reason,
+                    });
+                }
+            }
         }
         Topic::Timing => {
             rec.cycle = r.u64("cycle").map_err(&e)?;

@@ -5,6 +5,7 @@
 
 pub mod cdr;
 mod cycle;
+mod events;
 mod message;
 mod metadata;
 pub mod resim;
@@ -12,6 +13,7 @@ pub mod schema;
 mod topic;
 
 pub use cycle::{pose_arrays, pose_from_arrays, CycleRecord, UnrecordedInput};
+pub use events::{controller_name, derived_events};
 pub use message::{
     decode_into_record, decode_joint_state, event_kind, ns_from_stamp, stamp_from_ns, CycleEncoder,
     JointStateMsg, MessageError, RecordEvent, RecordStatus, BASE_FRAME,

@@ -67,6 +67,19 @@ uint8 REGION_NONE=0
 uint8 REGION_OMEGA0=1
 uint8 REGION_OMEGA1=2
 uint8 REGION_OMEGA2=3
+uint8 TRAJECTORY_NONE=0
+uint8 TRAJECTORY_EXECUTING=1
+uint8 TRAJECTORY_SUCCEEDED=2
+uint8 TRAJECTORY_ABORTED=3
+uint8 TRAJECTORY_PREEMPTED=4
+uint8 TRAJECTORY_CANCELLED=5
+uint8 TRAJECTORY_UNKNOWN=255
+uint8 ABORT_NONE=0
+uint8 ABORT_PLANT_LOST=1
+uint8 ABORT_FAULT=2
+uint8 ABORT_SHUTDOWN=3
+uint8 ABORT_PATH_TOLERANCE=4
+uint8 ABORT_GOAL_TOLERANCE=5
 std_msgs/Header header
 # Registry name of the active controller and its index in the daemon's controller table.
 string controller
@@ -89,6 +102,11 @@ float64[] tau_requested
 # Active trajectory (0 = none) and its progress in [0, 1].
 uint64 trajectory_id
 float64 trajectory_progress
+# Where that trajectory stands (TRAJECTORY_*; UNKNOWN only in files re-written from a
+# recording that did not record it) and, when aborted, why (ABORT_*). Recordings made before
+# these were recorded end after trajectory_progress.
+uint8 trajectory_state
+uint8 abort_reason
 ";
 
 const CYCLE_TIMING: &str = "\

@@ -25,61 +25,8 @@ use super::validated::Trajectory;
 use super::waypoint::Space;
 use crate::control::{JointReference, Reference, TaskReference};
 use crate::model::{JVec, RobotModel, TaskSpace};
+use crate::wire::{AbortReason, TrajectoryState};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3, Vector6};
-
-/// Where the current (or most recent) trajectory stands. Same numbering as
-/// `armd_core::wire::TrajectoryState` (the status byte).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[repr(u8)]
-pub enum ExecutionState {
-    None = 0,
-    Executing = 1,
-    Succeeded = 2,
-    Aborted = 3,
-    Preempted = 4,
-    Cancelled = 5,
-}
-
-/// Why a trajectory was aborted (`abort_reason` byte of the status).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[repr(u8)]
-pub enum AbortReason {
-    None = 0,
-    /// The plant stopped answering (the runtime's `abort_reason::PLANT_LOST`).
-    PlantLost = 1,
-    /// The controller produced a non-finite torque; fault hold.
-    Fault = 2,
-    /// The daemon is shutting down.
-    Shutdown = 3,
-    /// The tracking error exceeded the path tolerance.
-    PathTolerance = 4,
-    /// The goal was not reached within the goal tolerance in the goal time.
-    GoalTolerance = 5,
-}
-
-impl AbortReason {
-    pub fn from_u8(v: u8) -> Self {
-        match v {
-            1 => AbortReason::PlantLost,
-            2 => AbortReason::Fault,
-            3 => AbortReason::Shutdown,
-            4 => AbortReason::PathTolerance,
-            5 => AbortReason::GoalTolerance,
-            _ => AbortReason::None,
-        }
-    }
-
-    pub fn name(self) -> &'static str {
-        match self {
-            AbortReason::None => "none",
-            AbortReason::PathTolerance => "path_tolerance",
-            AbortReason::GoalTolerance => "goal_tolerance",
-            AbortReason::PlantLost => "plant_lost",
-            AbortReason::Fault => "fault",
-            AbortReason::Shutdown => "shutdown",
-        }
-    }
-}
 
 /// Executor settings (daemon config section `[executor]`).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize, serde::Serialize)]
@@ -124,7 +71,7 @@ impl Default for ExecutorConfig {
 pub struct Progress {
     /// Trajectory id (0 = none yet).
     pub id: u64,
-    pub state: ExecutionState,
+    pub state: TrajectoryState,
     pub abort_reason: AbortReason,
     /// Fraction of the duration done, in [0, 1].
     pub fraction: f64,
@@ -271,7 +218,7 @@ impl<const N: usize> Executor<N> {
             last_t: 0.0,
             progress: Progress {
                 id: 0,
-                state: ExecutionState::None,
+                state: TrajectoryState::None,
                 abort_reason: AbortReason::None,
                 fraction: 0.0,
                 tracking_error: 0.0,
@@ -330,7 +277,7 @@ impl<const N: usize> Executor<N> {
         self.goal_window_start = None;
         self.progress = Progress {
             id: self.active.as_ref().map_or(0, |a| a.id()),
-            state: ExecutionState::Executing,
+            state: TrajectoryState::Executing,
             abort_reason: AbortReason::None,
             fraction: 0.0,
             tracking_error: 0.0,
@@ -404,7 +351,7 @@ impl<const N: usize> Executor<N> {
     pub fn abort(&mut self, reason: AbortReason, q: &JVec<N>) -> Option<Box<Trajectory<N>>> {
         let old = self.active.take();
         if old.is_some() {
-            self.progress.state = ExecutionState::Aborted;
+            self.progress.state = TrajectoryState::Aborted;
             self.progress.abort_reason = reason;
         }
         self.hold_ref = Reference::Joint(JointReference::at_rest(*q));
@@ -482,7 +429,7 @@ impl<const N: usize> Executor<N> {
             if !(max_joint_error >= 0.0 && max_joint_error <= path_tol) {
                 let hold = JointReference::at_rest(*q);
                 finished = self.finish(
-                    ExecutionState::Aborted,
+                    TrajectoryState::Aborted,
                     AbortReason::PathTolerance,
                     Reference::Joint(hold),
                 );
@@ -493,14 +440,14 @@ impl<const N: usize> Executor<N> {
                 self.last_output = Some((hold, None));
             } else if self.cancelling && self.ramp.finished(t) {
                 let stop = at_rest(&reference);
-                finished = self.finish(ExecutionState::Cancelled, AbortReason::None, stop);
+                finished = self.finish(TrajectoryState::Cancelled, AbortReason::None, stop);
             } else if tau >= traj.duration() {
                 let start = *self.goal_window_start.get_or_insert(t);
                 if max_joint_error <= goal_tol && self.blend_done(t) {
-                    finished = self.finish(ExecutionState::Succeeded, AbortReason::None, goal);
+                    finished = self.finish(TrajectoryState::Succeeded, AbortReason::None, goal);
                 } else if !(t >= start && t - start <= self.config.goal_time) {
                     finished =
-                        self.finish(ExecutionState::Aborted, AbortReason::GoalTolerance, goal);
+                        self.finish(TrajectoryState::Aborted, AbortReason::GoalTolerance, goal);
                 }
             }
         }
@@ -522,13 +469,13 @@ impl<const N: usize> Executor<N> {
 
     fn finish(
         &mut self,
-        state: ExecutionState,
+        state: TrajectoryState,
         reason: AbortReason,
         hold: Reference<N>,
     ) -> Option<Box<Trajectory<N>>> {
         self.progress.state = state;
         self.progress.abort_reason = reason;
-        if state == ExecutionState::Succeeded {
+        if state == TrajectoryState::Succeeded {
             self.progress.fraction = 1.0;
         }
         self.hold_ref = hold;

@@ -19,10 +19,11 @@ mod validate;
 mod validated;
 mod waypoint;
 
+/// How a trajectory ends and why it was aborted: the status's enums (`crate::wire`), used by
+/// the executor as they are.
+pub use crate::wire::{AbortReason, TrajectoryState};
 pub use error::{Between, Quantity, RejectCode, TrajectoryError};
-pub use executor::{
-    AbortReason, ExecutionState, Executor, ExecutorConfig, ExecutorOutput, Progress,
-};
+pub use executor::{Executor, ExecutorConfig, ExecutorOutput, Progress};
 pub use file::{joint_csv, parse_trajectory, task_csv, FileError};
 pub use ik::{solve_ik, IkConfig, IkFailure};
 pub use number::Compact;

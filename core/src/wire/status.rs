@@ -75,6 +75,50 @@ impl TrajectoryState {
     }
 }
 
+/// Why a trajectory was aborted (`TrajectoryProgress::abort_reason`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[repr(u8)]
+pub enum AbortReason {
+    #[default]
+    None = 0,
+    /// The plant stopped answering.
+    PlantLost = 1,
+    /// A fault hold: the controller produced a non-finite torque (`nonfinite_torque`), or the
+    /// loop refused the plant's joint states (`bad_state`). Status names it `fault`.
+    Fault = 2,
+    /// The daemon is shutting down.
+    Shutdown = 3,
+    /// The tracking error exceeded the path tolerance.
+    PathTolerance = 4,
+    /// The goal was not reached within the goal tolerance in the goal time.
+    GoalTolerance = 5,
+}
+
+impl AbortReason {
+    /// The reason of a status byte (an unknown value reads as `None`).
+    pub fn from_u8(v: u8) -> Self {
+        match v {
+            1 => AbortReason::PlantLost,
+            2 => AbortReason::Fault,
+            3 => AbortReason::Shutdown,
+            4 => AbortReason::PathTolerance,
+            5 => AbortReason::GoalTolerance,
+            _ => AbortReason::None,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            AbortReason::None => "none",
+            AbortReason::PathTolerance => "path_tolerance",
+            AbortReason::GoalTolerance => "goal_tolerance",
+            AbortReason::PlantLost => "plant_lost",
+            AbortReason::Fault => "fault",
+            AbortReason::Shutdown => "shutdown",
+        }
+    }
+}
+
 /// Progress of the most recent trajectory.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
@@ -83,7 +127,7 @@ pub struct TrajectoryProgress {
     pub id: u64,
     /// [`TrajectoryState`] as `u8`.
     pub state: u8,
-    /// Reason code when aborted (meaning defined by the control protocol; 0 = none).
+    /// [`AbortReason`] as `u8` when aborted (0 = none).
     pub abort_reason: u8,
     /// 1 while a hold (pause) is in effect on the executing trajectory (protocol 2).
     pub held: u8,

@@ -8,8 +8,11 @@
 use super::config::RecordingConfig;
 use super::file_name::{recording_file_name, unix_now_ns, utc_timestamp};
 use super::writer::{ChunkOptions, RecordingWriter};
-use armd_core::record::{event_kind, CycleRecord, RecordEvent, RecordStatus, RecordingMetadata};
-use armd_core::wire::Fault;
+use armd_core::record::{
+    controller_name, derived_events, event_kind, CycleRecord, RecordEvent, RecordStatus,
+    RecordingMetadata,
+};
+use armd_core::wire::{Fault, TrajectoryState};
 use std::fs::File;
 use std::io::{self, BufWriter, Seek, Write};
 use std::path::{Path, PathBuf};
@@ -557,16 +560,8 @@ impl State {
         }
     }
 
-    fn controller_name(&self, index: u8) -> String {
-        self.metadata
-            .controllers
-            .get(index as usize)
-            .cloned()
-            .unwrap_or_else(|| format!("#{index}"))
-    }
-
-    /// Events the recorder derives from consecutive records: controller switches, fault-hold
-    /// and stale-state edges, new ring drops.
+    /// Events derived from consecutive records (`armd_core::record::derived_events`), and
+    /// new ring drops.
     fn derived_events(&mut self, rec: &CycleRecord) {
         let drops = self.drops.load(Ordering::Relaxed);
         if drops > self.drops_seen {
@@ -583,59 +578,8 @@ impl State {
             self.write_event(&ev);
         }
         let Some(prev) = self.prev else { return };
-        if prev.controller != rec.controller {
-            let detail = format!(
-                "{} -> {}",
-                self.controller_name(prev.controller),
-                self.controller_name(rec.controller)
-            );
-            self.write_event(&RecordEvent::new(
-                rec.t_ns,
-                rec.cycle,
-                event_kind::CONTROLLER_SWITCH,
-                detail,
-            ));
-        }
-        // Stale samples (late or missing) are counted per cycle in /timing, not evented: a
-        // realtime run against a stepped plant has many.
-        let was = prev.flags & CycleRecord::FLAG_FAULT_HOLD != 0;
-        let is = rec.flags & CycleRecord::FLAG_FAULT_HOLD != 0;
-        if is != was {
-            let kind = if is {
-                event_kind::FAULT
-            } else {
-                event_kind::FAULT_CLEARED
-            };
-            self.write_event(&RecordEvent::new(rec.t_ns, rec.cycle, kind, "fault_hold"));
-        }
-        // Trajectory life cycle from the record's id and progress: a new non-zero id started
-        // executing; progress reaching 1 finished it; an id replaced before reaching 1 was
-        // aborted (preempted, cancelled, or the plant was lost).
-        let (pid, id) = (prev.trajectory_id, rec.trajectory_id);
-        let mut events = Vec::new();
-        if pid != id && pid != 0 && prev.trajectory_progress < 1.0 {
-            events.push((
-                event_kind::TRAJECTORY_ABORTED,
-                format!(
-                    "trajectory {pid} at {:.1} %",
-                    100.0 * prev.trajectory_progress
-                ),
-            ));
-        }
-        if pid != id && id != 0 {
-            events.push((
-                event_kind::TRAJECTORY_ACCEPTED,
-                format!("trajectory {id} started"),
-            ));
-        }
-        if id != 0
-            && rec.trajectory_progress >= 1.0
-            && (pid != id || prev.trajectory_progress < 1.0)
-        {
-            events.push((event_kind::TRAJECTORY_FINISHED, format!("trajectory {id}")));
-        }
-        for (kind, detail) in events {
-            self.write_event(&RecordEvent::new(rec.t_ns, rec.cycle, kind, detail));
+        for ev in derived_events(&prev, rec, &self.metadata.controllers) {
+            self.write_event(&ev);
         }
     }
 
@@ -652,7 +596,7 @@ impl State {
         }
         let state = if !faults.is_empty() {
             faults[0].clone()
-        } else if rec.trajectory_id != 0 && rec.trajectory_progress < 1.0 {
+        } else if rec.trajectory_state == Some(TrajectoryState::Executing) {
             "tracking".to_owned()
         } else {
             "running".to_owned()
@@ -661,7 +605,7 @@ impl State {
             t_ns: rec.t_ns,
             cycles: rec.cycle + 1,
             state,
-            controller: self.controller_name(rec.controller),
+            controller: controller_name(&self.metadata.controllers, rec.controller),
             faults,
             deadline_misses: self.deadline_misses,
             recorder_drops: self.drops_seen,
