@@ -18,12 +18,51 @@ use super::{
     HyrisoFileError, JVec, RobotFile, RobotFileError, RobotModel, SerialChain,
 };
 
+/// One built-in robot: its name, its model, and its documented default pose (if it has one).
+struct Registered {
+    name: &'static str,
+    build: fn() -> AnyRobot,
+    default_pose: Option<&'static [f64]>,
+}
+
+/// The built-in robots, in the order listed in errors and help texts.
+const REGISTRY: [Registered; 4] = [
+    Registered {
+        name: "puma560",
+        build: || AnyRobot::Serial6(puma560()),
+        default_pose: Some(&PUMA560_DEFAULT_POSE),
+    },
+    Registered {
+        name: "elbow2",
+        build: || AnyRobot::Serial2(elbow2()),
+        default_pose: None,
+    },
+    Registered {
+        name: "ddarm",
+        build: || AnyRobot::Serial2(ddarm()),
+        default_pose: None,
+    },
+    Registered {
+        name: "hyriso",
+        build: || AnyRobot::Hyriso(Box::new(hyriso())),
+        default_pose: None,
+    },
+];
+
 /// Every name [`robot_by_name`] accepts, in the order listed in errors and help texts.
-pub const ROBOT_NAMES: [&str; 4] = ["puma560", "elbow2", "ddarm", "hyriso"];
+pub const ROBOT_NAMES: [&str; REGISTRY.len()] = {
+    let mut names = [""; REGISTRY.len()];
+    let mut i = 0;
+    while i < REGISTRY.len() {
+        names[i] = REGISTRY[i].name;
+        i += 1;
+    }
+    names
+};
 
 /// A robot name that is not in [`ROBOT_NAMES`].
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("unknown robot '{name}' (known robots: puma560, elbow2, ddarm, hyriso)")]
+#[error("unknown robot '{name}' (known robots: {})", ROBOT_NAMES.join(", "))]
 pub struct UnknownRobotError {
     pub name: String,
 }
@@ -55,15 +94,13 @@ pub enum AnyRobot {
 
 /// The model registered under `name`.
 pub fn robot_by_name(name: &str) -> Result<AnyRobot, UnknownRobotError> {
-    match name {
-        "puma560" => Ok(AnyRobot::Serial6(puma560())),
-        "elbow2" => Ok(AnyRobot::Serial2(elbow2())),
-        "ddarm" => Ok(AnyRobot::Serial2(ddarm())),
-        "hyriso" => Ok(AnyRobot::Hyriso(Box::new(hyriso()))),
-        _ => Err(UnknownRobotError {
+    REGISTRY
+        .iter()
+        .find(|r| r.name == name)
+        .map(|r| (r.build)())
+        .ok_or_else(|| UnknownRobotError {
             name: name.to_string(),
-        }),
-    }
+        })
 }
 
 /// Code generic over the joint count, run by [`AnyRobot::visit`].
@@ -90,16 +127,15 @@ pub const PUMA560_DEFAULT_POSE: [f64; 6] = [
     0.0,
 ];
 
-/// Documented default poses, by registry name.
-const DEFAULT_POSES: [(&str, &[f64]); 1] = [("puma560", &PUMA560_DEFAULT_POSE)];
-
-/// The pose a robot starts in when none is configured: its documented default pose (the
-/// PUMA 560's `qn`), or, for robots without one, zero moved inside the joint limits.
+/// The pose a robot starts in when none is configured: its documented default pose in the
+/// registry (the PUMA 560's `qn`), or, for robots without one, zero moved inside the joint
+/// limits.
 pub fn default_pose<const N: usize>(model: &dyn RobotModel<N>) -> JVec<N> {
-    let documented = DEFAULT_POSES
+    let documented = REGISTRY
         .iter()
-        .find(|(name, _)| *name == model.name())
-        .and_then(|(_, q)| joint_vector::<N>(q));
+        .find(|r| r.name == model.name())
+        .and_then(|r| r.default_pose)
+        .and_then(joint_vector::<N>);
     documented.unwrap_or_else(|| {
         let l = model.limits();
         JVec::<N>::from_fn(|i, _| 0.0f64.clamp(l.q_min[i], l.q_max[i]))
