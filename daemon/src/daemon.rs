@@ -5,7 +5,7 @@
 //! server and the recorder (see docs/runtime.md for their hooks). The main thread only waits
 //! and relays signals.
 
-use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::atomic::Ordering;
 use std::sync::Arc;
 use std::time::Duration;
 
@@ -15,39 +15,17 @@ use armd_core::record::CycleRecord;
 use armd_core::wire::Fault;
 use armd_ipc::node::{live_node_pid, NodeRole};
 
-use crate::cli::DaemonArgs;
 use crate::commands::{command_channel, ServerEnds};
+use crate::config::cli::DaemonArgs;
 use crate::config::{ConfigCheck, ConfigError, DaemonConfig, LoopMode};
+use crate::control_loop::guard::TorqueGuard;
+use crate::control_loop::runner::{run_loop, CycleObserver, LoopSummary, RunnerSetup};
 use crate::control_loop::LoopSetup;
-use crate::guard::TorqueGuard;
-use crate::runner::{run_loop, CycleObserver, LoopSummary, RunnerSetup};
+use crate::recorder::RecorderContext;
+use crate::server::control::ControlContext;
+use crate::server::status::{self, StatusContext};
 use crate::shared::Shared;
-use crate::status_thread::{self, StatusThreadSetup};
 use armd_core::control::registry::build_table;
-
-/// What the control server gets (seam (a) of docs/runtime.md).
-pub struct ControlContext<const N: usize> {
-    pub instance: String,
-    pub model: Arc<dyn RobotModel<N>>,
-    /// Controller names, in table order (`SwitchController(index)`).
-    pub controller_names: Vec<&'static str>,
-    pub ends: ServerEnds<N>,
-    /// The loop's status snapshot (current q, trajectory progress, faults).
-    pub shared: Arc<Shared>,
-    pub config: DaemonConfig,
-}
-
-/// What the recorder gets (seam (b)): the consumer side of the cycle ring.
-pub struct RecorderContext {
-    pub consumer: rtrb::Consumer<CycleRecord>,
-    /// Records the loop dropped (ring full); the loop increments it.
-    pub drops: Arc<std::sync::atomic::AtomicU64>,
-    pub record_dir: Option<std::path::PathBuf>,
-    pub config: DaemonConfig,
-    /// Fault bits raised outside the loop (`Shared::external_faults`): the recorder raises
-    /// `recorder_error` here.
-    pub faults: Arc<AtomicU32>,
-}
 
 /// Options for running the daemon in-process (tests, benchmarks).
 #[derive(Default)]
@@ -140,7 +118,7 @@ pub fn run_robot<const N: usize>(
         ));
     }
     // [trajectory] / [executor] ranges, before any thread starts (issue 9 §1).
-    crate::control_server::trajectory_configs(&cfg.extra, cfg.cycle.period)?;
+    crate::config::trajectory::trajectory_configs(&cfg.extra, cfg.cycle.period)?;
     let controllers = build_table::<N>(&cfg.controllers, &cfg.robot)?;
     let names: Vec<&'static str> = controllers.names().collect();
     let initial = controllers.index_of(&cfg.controller).ok_or_else(|| {
@@ -177,7 +155,7 @@ pub fn run_robot<const N: usize>(
     let recorder = start_recorder(recorder, N, &names)?;
     let recorder_running = recorder.is_some();
 
-    let status = status_thread::spawn(StatusThreadSetup {
+    let status = status::spawn(StatusContext {
         instance: cfg.instance.clone(),
         rate: cfg.status.rate,
         watchdog_fraction: cfg.status.watchdog_fraction,
@@ -234,7 +212,7 @@ pub fn run_robot<const N: usize>(
     let mut kept_ends = start_control_server(ctx, recorder.as_ref().map(|r| r.handle()))?;
 
     tracing::info!(instance = %cfg.instance, mode = ?cfg.mode, controller = %cfg.controller, "armd started");
-    let mut bad_state_log = crate::state_screen::BadStateLog::new(&cfg.robot, N);
+    let mut bad_state_log = crate::control_loop::state_screen::BadStateLog::new(&cfg.robot, N);
     while !loop_thread.is_finished() {
         bad_state_log.poll(&shared.bad_state.read());
         if armd_ipc::signals::terminate_requested() && !shared.stop.load(Ordering::Relaxed) {
@@ -281,7 +259,7 @@ fn start_control_server<const N: usize>(
     recorder: Option<crate::recorder::RecorderHandle>,
 ) -> Result<Option<ServerEnds<N>>> {
     // The server thread owns the ends from here on and exits once the loop is done.
-    crate::control_server::spawn(ctx, recorder)?;
+    crate::server::control::spawn(ctx, recorder)?;
     Ok(None)
 }
 

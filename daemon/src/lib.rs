@@ -1,32 +1,26 @@
 //! armd: the real-time control daemon.
 //!
-//! A pinned SCHED_FIFO loop thread (`runner`) runs one [`control_loop::ControlLoop`] cycle
-//! per millisecond against a plant process over iceoryx2 (`plant_link`); a status thread
-//! publishes [`armd_core::wire::Status`] and talks to systemd; the control server and the
-//! recorder plug in through lock-free rings (`commands`, the cycle-record ring). See
-//! docs/runtime.md.
+//! Folders by concern:
+//! - [`control_loop`]: the loop thread: the clock of the two timing modes and the plant link
+//!   ([`control_loop::runner`]) around one control cycle ([`control_loop::ControlLoop`]:
+//!   joint-state screening, commands, trajectory sampling, controller step, torque guard,
+//!   cycle record), and the loop's allocation pool;
+//! - [`server`]: the non-real-time threads that talk to clients and systemd: the control
+//!   server (with its validation worker), the safety server, the status thread;
+//! - [`recorder`]: the thread that drains the loop's cycle records into MCAP files;
+//! - [`commands`]: the rings between the servers and the loop; [`shared`]: the state the
+//!   loop publishes to the other threads, lock-free;
+//! - [`config`]: the configuration file and command line; [`daemon`]: start-up and shutdown.
+//!
+//! See docs/runtime.md and docs/architecture.md.
 
-pub mod cli;
 pub mod commands;
 pub mod config;
-pub mod control_config;
 pub mod control_loop;
-pub mod control_server;
 pub mod daemon;
-pub mod guard;
-pub mod histogram;
-pub mod loop_pool;
-pub mod motion;
-pub mod plant_link;
 pub mod recorder;
-pub mod runner;
-pub mod safety_server;
-pub mod seqlock;
+pub mod server;
 pub mod shared;
-pub mod state_screen;
-pub mod status_thread;
-pub mod tracking_switch;
-pub mod validation_worker;
 
-pub use cli::DaemonArgs;
+pub use config::cli::DaemonArgs;
 pub use config::DaemonConfig;

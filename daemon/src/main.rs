@@ -8,9 +8,10 @@ use std::process::ExitCode;
 use clap::Parser;
 
 /// Serves the loop thread's per-sample iceoryx2 allocations from a fixed pool (see
-/// `armd_daemon::loop_pool`).
+/// `armd_daemon::control_loop::loop_pool`).
 #[global_allocator]
-static ALLOCATOR: armd_daemon::loop_pool::LoopPool = armd_daemon::loop_pool::LoopPool;
+static ALLOCATOR: armd_daemon::control_loop::loop_pool::LoopPool =
+    armd_daemon::control_loop::loop_pool::LoopPool;
 
 /// Exit code for a configuration that cannot be used.
 const EXIT_BAD_CONFIG: u8 = 2;

@@ -16,8 +16,8 @@ use armd_core::wire::{
     AbortReason, DaemonState, Fault, Faults, JointState, Status, TrajectoryState,
 };
 use armd_daemon::commands::{command_channel, LoopCommand, ServerEnds};
+use armd_daemon::control_loop::guard::TorqueGuard;
 use armd_daemon::control_loop::{ControlLoop, CycleTiming, LoopSetup};
-use armd_daemon::guard::TorqueGuard;
 
 fn q0() -> JVec<6> {
     JVec::<6>::from(armd_core::model::PUMA560_DEFAULT_POSE)

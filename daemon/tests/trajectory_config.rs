@@ -6,7 +6,7 @@
 use std::sync::Arc;
 
 use armd_core::model::{puma560, RobotModel};
-use armd_daemon::control_server::{trajectory_configs, TrajectoryConfigError};
+use armd_daemon::config::trajectory::{trajectory_configs, TrajectoryConfigError};
 use armd_daemon::daemon::{run_robot, RunOptions};
 use armd_daemon::{DaemonArgs, DaemonConfig};
 use clap::Parser;

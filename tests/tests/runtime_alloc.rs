@@ -24,10 +24,10 @@ use armd_core::model::{puma560, JVec, RobotModel};
 use armd_core::record::CycleRecord;
 use armd_daemon::commands::{command_channel, LoopCommand};
 use armd_daemon::config::LoopMode;
+use armd_daemon::control_loop::guard::TorqueGuard;
+use armd_daemon::control_loop::loop_pool;
+use armd_daemon::control_loop::runner::{run_loop, CycleObserver, RunnerSetup};
 use armd_daemon::control_loop::LoopSetup;
-use armd_daemon::guard::TorqueGuard;
-use armd_daemon::loop_pool;
-use armd_daemon::runner::{run_loop, CycleObserver, RunnerSetup};
 use armd_daemon::shared::Shared;
 use armd_plant::{PlantConfig, SimPlant};
 

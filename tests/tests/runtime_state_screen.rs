@@ -19,9 +19,9 @@ use armd_core::wire::{
 };
 use armd_daemon::commands::{command_channel, LoopCommand, ServerEnds};
 use armd_daemon::config::DaemonConfig;
+use armd_daemon::control_loop::guard::TorqueGuard;
+use armd_daemon::control_loop::state_screen::BadStateReason;
 use armd_daemon::control_loop::{ControlLoop, CycleTiming, LoopSetup};
-use armd_daemon::guard::TorqueGuard;
-use armd_daemon::state_screen::BadStateReason;
 use armd_plant::{PlantConfig, SimPlant};
 
 const PERIOD_NS: u64 = 1_000_000;

@@ -10,8 +10,8 @@ use armd_core::control::registry::ControllersConfig;
 use armd_core::model::{puma560, JVec, RobotModel};
 use armd_core::trajectory::Trajectory;
 use armd_daemon::commands::{command_channel, LoopCommand};
+use armd_daemon::control_loop::guard::TorqueGuard;
 use armd_daemon::control_loop::{ControlLoop, CycleTiming, LoopSetup};
-use armd_daemon::guard::TorqueGuard;
 use armd_plant::{PlantConfig, SimPlant};
 
 #[test]

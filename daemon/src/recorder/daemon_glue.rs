@@ -3,9 +3,22 @@
 use super::config::RecordingConfig;
 use super::thread::{CreateNew, Recorder, RecorderSetup};
 use crate::config::{DaemonConfig, LoopMode};
-use crate::daemon::RecorderContext;
 use anyhow::{Context, Result};
-use armd_core::record::RecordingMetadata;
+use armd_core::record::{CycleRecord, RecordingMetadata};
+use std::sync::atomic::{AtomicU32, AtomicU64};
+use std::sync::Arc;
+
+/// What the recorder gets (seam (b)): the consumer side of the cycle ring.
+pub struct RecorderContext {
+    pub consumer: rtrb::Consumer<CycleRecord>,
+    /// Records the loop dropped (ring full); the loop increments it.
+    pub drops: Arc<AtomicU64>,
+    pub record_dir: Option<std::path::PathBuf>,
+    pub config: DaemonConfig,
+    /// Fault bits raised outside the loop (`Shared::external_faults`): the recorder raises
+    /// `recorder_error` here.
+    pub faults: Arc<AtomicU32>,
+}
 
 /// The daemon's effective configuration (file, defaults and command-line flags merged) as
 /// TOML text: what a recording needs to be re-run (`armctl replay --verify`).

@@ -20,7 +20,7 @@ use armd_ipc::node::{self, NodeRole};
 use armd_ipc::services::{create_request_server, service_name, ServiceKind, ServiceLimits};
 
 use crate::commands::CommandSender;
-use crate::control_server::{check_request, issue_safety, respond, Reply};
+use crate::server::reply::{check_request, issue_safety, respond, Reply, SafetyCommand};
 use crate::shared::Shared;
 
 /// How often the server looks for requests while idle (iceoryx2 request-response has no
@@ -28,7 +28,7 @@ use crate::shared::Shared;
 /// before it is forwarded. 1 ms costs ~1.5 % of a core when idle (docs/runtime.md).
 const POLL: Duration = Duration::from_millis(1);
 
-pub struct SafetySetup<const N: usize> {
+pub struct SafetyContext<const N: usize> {
     pub instance: String,
     pub sender: CommandSender<N>,
     pub shared: Arc<Shared>,
@@ -37,7 +37,7 @@ pub struct SafetySetup<const N: usize> {
 }
 
 /// Open the service and start the thread; it ends once the loop is done.
-pub fn spawn<const N: usize>(setup: SafetySetup<N>) -> Result<std::thread::JoinHandle<()>> {
+pub fn spawn<const N: usize>(setup: SafetyContext<N>) -> Result<std::thread::JoinHandle<()>> {
     std::thread::Builder::new()
         .name("armd-safety".into())
         .spawn(move || {
@@ -48,7 +48,7 @@ pub fn spawn<const N: usize>(setup: SafetySetup<N>) -> Result<std::thread::JoinH
         .context("spawning the safety server thread")
 }
 
-fn run<const N: usize>(setup: SafetySetup<N>) -> Result<()> {
+fn run<const N: usize>(setup: SafetyContext<N>) -> Result<()> {
     if let Err(e) = armd_ipc::rt::pin_current_thread(setup.housekeeping_cpu) {
         tracing::debug!("safety server not pinned: {e}");
     }
@@ -68,12 +68,12 @@ fn run<const N: usize>(setup: SafetySetup<N>) -> Result<()> {
                 Ok(Some(active)) => {
                     busy = true;
                     let h = *active.user_header();
-                    let reply = match check_request(&h) {
+                    let reply = match check_request(&h).map(|k| (k, SafetyCommand::of(k))) {
                         Err(reply) => reply,
-                        Ok(kind) if kind.is_safety() => {
-                            issue_safety(&setup.sender, &setup.shared, kind)
+                        Ok((_, Some(command))) => {
+                            issue_safety(&setup.sender, &setup.shared, command)
                         }
-                        Ok(kind) => Reply::rejected(
+                        Ok((kind, None)) => Reply::rejected(
                             RejectCode::Malformed,
                             format!(
                                 "{name} takes hold, cancel and resume only; send {} to {}",

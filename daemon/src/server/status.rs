@@ -15,10 +15,10 @@ use armd_ipc::node::{self, NodeRole};
 use armd_ipc::notify::Notifier;
 use armd_ipc::services::{create_status_publisher, ServiceLimits};
 
-use crate::histogram::BINS;
+use crate::shared::histogram::BINS;
 use crate::shared::{FaultCounts, Shared};
 
-pub struct StatusThreadSetup {
+pub struct StatusContext {
     pub instance: String,
     pub rate: f64,
     pub watchdog_fraction: f64,
@@ -30,7 +30,7 @@ pub struct StatusThreadSetup {
 
 /// Open the status service and spawn the thread; it ends once the loop is done (after
 /// publishing the final status).
-pub fn spawn(setup: StatusThreadSetup) -> Result<std::thread::JoinHandle<Result<()>>> {
+pub fn spawn(setup: StatusContext) -> Result<std::thread::JoinHandle<Result<()>>> {
     let handle = std::thread::Builder::new()
         .name("armd-status".into())
         .spawn(move || run(setup))
@@ -38,7 +38,7 @@ pub fn spawn(setup: StatusThreadSetup) -> Result<std::thread::JoinHandle<Result<
     Ok(handle)
 }
 
-fn run(setup: StatusThreadSetup) -> Result<()> {
+fn run(setup: StatusContext) -> Result<()> {
     if let Err(e) = armd_ipc::rt::pin_current_thread(setup.housekeeping_cpu) {
         tracing::debug!("status thread not pinned: {e}");
     }

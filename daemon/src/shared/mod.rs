@@ -8,9 +8,12 @@ use std::sync::Arc;
 
 use armd_core::wire::Status;
 
-use crate::histogram::Histogram;
-use crate::seqlock::SeqLock;
-use crate::state_screen::BadStateNote;
+pub mod histogram;
+pub mod seqlock;
+
+use crate::control_loop::state_screen::BadStateNote;
+use histogram::Histogram;
+use seqlock::SeqLock;
 
 pub struct Shared {
     /// The loop's latest status (timing percentiles are filled in by the status thread).

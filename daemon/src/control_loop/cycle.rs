@@ -15,10 +15,10 @@ use armd_core::MAX_DOF;
 use nalgebra::Vector6;
 
 use crate::commands::{LoopCommand, LoopEnds, Returned};
-use crate::guard::TorqueGuard;
-use crate::motion::Motion;
-use crate::state_screen::{BadStateNote, BadStateReason, StateScreen, Verdict};
-use crate::tracking_switch::TrackingSwitch;
+use crate::control_loop::guard::TorqueGuard;
+use crate::control_loop::motion::Motion;
+use crate::control_loop::state_screen::{BadStateNote, BadStateReason, StateScreen, Verdict};
+use crate::control_loop::tracking_switch::TrackingSwitch;
 
 /// Everything the loop needs, built before it starts.
 pub struct LoopSetup<const N: usize> {

@@ -23,8 +23,8 @@ use armd_ipc::rt;
 
 use crate::commands::LoopEnds;
 use crate::config::LoopMode;
+use crate::control_loop::plant_link::{DaemonLink, Drain};
 use crate::control_loop::{ControlLoop, CycleTiming, LoopSetup};
-use crate::plant_link::{DaemonLink, Drain};
 use crate::shared::Shared;
 
 /// Called on the loop thread after every cycle (tests use it to mark the steady state for the
@@ -248,7 +248,7 @@ pub fn run_loop<const N: usize>(mut setup: RunnerSetup<N>) -> Result<LoopSummary
             tracing::warn!("locking the loop's memory at its start: {e}");
         }
     }
-    crate::loop_pool::enter_loop();
+    crate::control_loop::loop_pool::enter_loop();
     let mut loop_t_ns = 0u64;
 
     match setup.mode {
@@ -330,7 +330,7 @@ pub fn run_loop<const N: usize>(mut setup: RunnerSetup<N>) -> Result<LoopSummary
             }
         }
     }
-    crate::loop_pool::leave_loop();
+    crate::control_loop::loop_pool::leave_loop();
     if let Some(o) = c.observer.as_mut() {
         o.loop_ended();
     }

@@ -13,6 +13,10 @@
 //! unless `[guard] allow_beyond_robot_limits = true`; the daemon then logs each such setting
 //! and raises the `safety_override` warning flag in its status.
 
+pub mod cli;
+pub mod control;
+pub mod trajectory;
+
 use std::path::Path;
 
 use armd_core::control::registry::{self, build_table, RegistryError};
@@ -22,7 +26,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 /// The configuration documented in docs/runtime.md, as a file a user can start from.
-pub const DEFAULT_CONFIG_TOML: &str = include_str!("../../systemd/armd.toml");
+pub const DEFAULT_CONFIG_TOML: &str = include_str!("../../../systemd/armd.toml");
 
 /// How the loop is clocked.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize, clap::ValueEnum)]
@@ -51,7 +55,7 @@ pub struct DaemonConfig {
     pub status: StatusConfig,
     pub controllers: ControllersConfig,
     /// `[control]`: client-facing service limits, validation worker priority.
-    pub control: crate::control_config::ControlConfig,
+    pub control: crate::config::control::ControlConfig,
     /// Sections owned by other components (recording, trajectory, ...), kept raw.
     #[serde(flatten)]
     pub extra: toml::Table,
@@ -69,7 +73,7 @@ impl Default for DaemonConfig {
             guard: GuardConfig::default(),
             status: StatusConfig::default(),
             controllers: ControllersConfig::default(),
-            control: crate::control_config::ControlConfig::default(),
+            control: crate::config::control::ControlConfig::default(),
             extra: toml::Table::new(),
         }
     }
@@ -182,7 +186,7 @@ pub use armd_core::control::registry::{ControllersConfig, HoldConfig, JointConfi
 pub enum ConfigError {
     /// A `[control]` setting out of its range.
     #[error(transparent)]
-    Control(#[from] crate::control_config::ControlConfigError),
+    Control(#[from] crate::config::control::ControlConfigError),
     /// The file was refused before parsing (not a regular file, too large, unreadable) or is
     /// not the expected TOML.
     #[error(transparent)]
@@ -495,7 +499,7 @@ impl DaemonConfig {
                 message: e.to_string(),
             },
         )?;
-        crate::control_server::trajectory_configs(&self.extra, self.cycle.period).map_err(|e| {
+        trajectory::trajectory_configs(&self.extra, self.cycle.period).map_err(|e| {
             ConfigError::Section {
                 message: format!("{e:#}"),
             }

@@ -3,12 +3,12 @@
 //! Runs on its own normal-priority thread and stays responsive whatever is submitted: a
 //! submission is checked in O(1) here (its point count against `[trajectory] max_points`
 //! *before anything is decoded or allocated*, then the daemon's state), and decoded, validated
-//! and built by the validation worker ([`crate::validation_worker`], SCHED_BATCH, nice 19);
+//! and built by the validation worker ([`crate::server::validation_worker`], SCHED_BATCH, nice 19);
 //! the valid trajectory is handed to the loop as a boxed [`Trajectory`] through the command
 //! ring (seam (a) of docs/runtime.md) and the boxes the loop hands back are freed here.
 //!
 //! Hold, cancel and resume have a path of their own: the safety server
-//! ([`crate::safety_server`], `armd/<instance>/safety`) with its own thread, client limits and
+//! ([`crate::server::safety`], `armd/<instance>/safety`) with its own thread, client limits and
 //! reserved ring slots. A hold or cancel *supersedes* every submission not yet handed to the
 //! loop: it is answered `superseded` at once and never executed (a hold means "stop moving";
 //! a trajectory accepted behind it would start the arm again). A newer submission supersedes
@@ -19,207 +19,35 @@
 
 use std::path::PathBuf;
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use anyhow::{Context, Result};
 use armd_core::model::{JVec, JointLimits, RobotModel};
-use armd_core::trajectory::{
-    ExecutorConfig, RejectCode, SettingsError, TrajectoryError, ValidationConfig,
-};
-use armd_core::wire::{
-    ControlPoint, ControlRequestHeader, ControlResponseHeader, DaemonState, Fault, Faults,
-    RequestKind, Status, PROTOCOL_VERSION,
-};
-use iceoryx2::active_request::ActiveRequest;
-use iceoryx2::prelude::*;
-
+use armd_core::trajectory::{ExecutorConfig, RejectCode, TrajectoryError, ValidationConfig};
+use armd_core::wire::{DaemonState, Fault, Faults, RequestKind, Status, PROTOCOL_VERSION};
 use armd_ipc::node::{self, NodeRole};
 use armd_ipc::services::{create_request_server, service_name, ServiceKind};
 
-use crate::commands::{CommandSender, LoopCommand, SendError, ServerEnds, StopKind};
-use crate::daemon::ControlContext;
+use crate::commands::{LoopCommand, SendError, ServerEnds, StopKind};
+use crate::config::trajectory::trajectory_configs;
+use crate::config::DaemonConfig;
 use crate::recorder::RecorderHandle;
-use crate::shared::Shared;
-use crate::validation_worker::{
+use crate::server::reply::{check_request, issue_safety, respond, Active, Reply, SafetyCommand};
+use crate::server::validation_worker::{
     Done, Job, JobError, PointsView, ValidationWorker, WorkerPlacement,
 };
+use crate::shared::Shared;
 
-/// How long a hold, cancel or resume waits for the loop to take it before it is answered
-/// (then as queued): the loop takes commands every cycle while it controls a plant.
-const TAKE_WAIT: Duration = Duration::from_millis(100);
-
-pub(crate) type Active =
-    ActiveRequest<ipc::Service, [ControlPoint], ControlRequestHeader, [u8], ControlResponseHeader>;
-
-/// A `[trajectory]` or `[executor]` section the daemon refuses. The message carries the
-/// whole cause (no `source()`), so `{:#}` does not repeat it.
-#[derive(Debug, thiserror::Error)]
-pub enum TrajectoryConfigError {
-    /// Not the expected shape (unknown key, wrong type).
-    #[error("config [{section}]: {error}")]
-    Parse {
-        section: &'static str,
-        error: toml::de::Error,
-    },
-    /// A value outside its range (names the key, the value and the range).
-    #[error("config: {0}")]
-    OutOfRange(SettingsError),
-}
-
-impl From<SettingsError> for TrajectoryConfigError {
-    fn from(e: SettingsError) -> Self {
-        TrajectoryConfigError::OutOfRange(e)
-    }
-}
-
-/// Trajectory settings of the daemon config: `[trajectory]` (validation) and `[executor]`
-/// (tolerances, blends), both optional (defaults in `armd_core::trajectory`), each setting
-/// range-checked for a loop of period `period` s (no segment, blend or ramp shorter than a
-/// cycle; no tolerance NaN, zero or beyond its bound). Called at start-up, before any thread
-/// runs, so that a bad section stops the daemon instead of disabling a check.
-pub fn trajectory_configs(
-    extra: &toml::Table,
-    period: f64,
-) -> Result<(ValidationConfig, ExecutorConfig), TrajectoryConfigError> {
-    let validation: ValidationConfig = match extra.get("trajectory") {
-        Some(v) => v
-            .clone()
-            .try_into()
-            .map_err(|error| TrajectoryConfigError::Parse {
-                section: "trajectory",
-                error,
-            })?,
-        None => ValidationConfig::default(),
-    };
-    let executor: ExecutorConfig = match extra.get("executor") {
-        Some(v) => v
-            .clone()
-            .try_into()
-            .map_err(|error| TrajectoryConfigError::Parse {
-                section: "executor",
-                error,
-            })?,
-        None => ExecutorConfig::default(),
-    };
-    validation.validate(period)?;
-    executor.validate(period)?;
-    Ok((validation, executor))
-}
-
-/// An answer to one request.
-pub(crate) struct Reply {
-    header: ControlResponseHeader,
-    text: String,
-}
-
-impl Reply {
-    pub(crate) fn accepted(id: u64, text: impl Into<String>) -> Self {
-        Self {
-            header: ControlResponseHeader::accepted(id),
-            text: text.into(),
-        }
-    }
-
-    pub(crate) fn rejected(code: RejectCode, text: impl Into<String>) -> Self {
-        Self {
-            header: ControlResponseHeader::rejected(code, None, None),
-            text: text.into(),
-        }
-    }
-
-    fn from_error(e: &TrajectoryError) -> Self {
-        Self {
-            header: ControlResponseHeader::from_error(e),
-            text: e.to_string(),
-        }
-    }
-}
-
-/// Answer `active` (logged, not returned, on failure: the client then times out).
-pub(crate) fn respond(active: &Active, reply: &Reply) {
-    let bytes = reply.text.as_bytes();
-    let sent = active
-        .loan_slice_uninit(bytes.len())
-        .map_err(|e| e.to_string())
-        .and_then(|mut response| {
-            *response.user_header_mut() = reply.header;
-            response
-                .write_from_slice(bytes)
-                .send()
-                .map_err(|e| e.to_string())
-        });
-    if let Err(e) = sent {
-        tracing::warn!("control: could not answer a request: {e}");
-    }
-}
-
-/// The rejection for a request that speaks another protocol version or kind, if any.
-pub(crate) fn check_request(h: &ControlRequestHeader) -> Result<RequestKind, Reply> {
-    if h.protocol != PROTOCOL_VERSION {
-        return Err(Reply::rejected(
-            RejectCode::Malformed,
-            format!(
-                "request speaks armd protocol version {}, this daemon speaks {PROTOCOL_VERSION}",
-                h.protocol
-            ),
-        ));
-    }
-    RequestKind::from_u32(h.kind).ok_or_else(|| {
-        Reply::rejected(
-            RejectCode::Malformed,
-            format!("unknown request kind {}", h.kind),
-        )
-    })
-}
-
-/// Issue a hold, cancel or resume and wait (at most [`TAKE_WAIT`]) until the loop has taken it,
-/// so that "accepted" means applied. Shared by the safety server and, for older clients, the
-/// control server.
-pub(crate) fn issue_safety<const N: usize>(
-    sender: &CommandSender<N>,
-    shared: &Shared,
-    kind: RequestKind,
-) -> Reply {
-    let (command, name, doing) = match kind {
-        RequestKind::Hold => (LoopCommand::Hold, "hold", "holding"),
-        RequestKind::Cancel => (LoopCommand::Cancel, "cancel", "cancelling"),
-        _ => (LoopCommand::Resume, "resume", "resuming"),
-    };
-    let stamp = match sender.send(command) {
-        Ok(stamp) => stamp,
-        Err(_) => {
-            tracing::warn!("{name}: the loop's command ring is full, safety slots included");
-            return Reply::rejected(
-                RejectCode::Busy,
-                "the loop's command ring is full, its slots reserved for hold/cancel/resume included: the loop is not taking commands",
-            );
-        }
-    };
-    let deadline = Instant::now() + TAKE_WAIT;
-    while sender.taken() < stamp && Instant::now() < deadline {
-        std::thread::sleep(Duration::from_micros(100));
-    }
-    let status = shared.status.read();
-    let id = status.trajectory.id;
-    if sender.taken() >= stamp {
-        tracing::info!(
-            command = name,
-            cycle = status.cycles,
-            "{name}: taken by the loop"
-        );
-        Reply::accepted(id, doing)
-    } else {
-        let state = DaemonState::from_u8(status.state).map_or("unknown", DaemonState::name);
-        tracing::info!(
-            command = name,
-            state,
-            "{name}: queued, not yet taken by the loop"
-        );
-        Reply::accepted(
-            id,
-            format!("{doing}: queued; the loop has not taken it yet (state {state})"),
-        )
-    }
+/// What the control server gets from start-up (seam (a) of docs/runtime.md).
+pub struct ControlContext<const N: usize> {
+    pub instance: String,
+    pub model: Arc<dyn RobotModel<N>>,
+    /// Controller names, in table order (`SwitchController(index)`).
+    pub controller_names: Vec<&'static str>,
+    pub ends: ServerEnds<N>,
+    /// The loop's status snapshot (current q, trajectory progress, faults).
+    pub shared: Arc<Shared>,
+    pub config: DaemonConfig,
 }
 
 /// Why the loop cannot execute a trajectory now (checked when a submission arrives and again
@@ -270,7 +98,7 @@ pub fn spawn<const N: usize>(
     recorder: Option<RecorderHandle>,
 ) -> Result<std::thread::JoinHandle<()>> {
     let (validation, _) = trajectory_configs(&ctx.config.extra, ctx.config.cycle.period)?;
-    let safety = crate::safety_server::spawn(crate::safety_server::SafetySetup {
+    let safety = crate::server::safety::spawn(crate::server::safety::SafetyContext {
         instance: ctx.instance.clone(),
         sender: ctx.ends.commands.clone(),
         shared: ctx.shared.clone(),
@@ -450,7 +278,8 @@ impl<const N: usize> Server<N> {
         let reply = match kind {
             RequestKind::SubmitTrajectory => return self.receive_submission(active),
             RequestKind::Cancel | RequestKind::Hold | RequestKind::Resume => {
-                let reply = issue_safety(&self.ends.commands, &self.shared, kind);
+                let command = SafetyCommand::of(kind).expect("a safety request");
+                let reply = issue_safety(&self.ends.commands, &self.shared, command);
                 // Answer submissions a hold or cancel superseded before this one's reply.
                 self.supersede_on_stop();
                 reply
