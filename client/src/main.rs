@@ -3,6 +3,7 @@
 use std::process::ExitCode;
 
 use armctl::cmd;
+use armctl::cmd::safety::SafetyVerb;
 use clap::{Parser, Subcommand};
 
 #[derive(Parser)]
@@ -36,11 +37,11 @@ enum Command {
     /// Submit a trajectory file (CSV or JSON); --wait follows it to the end.
     Send(cmd::send::SendArgs),
     /// Decelerate along the path and wait there.
-    Hold(cmd::hold::HoldArgs),
+    Hold(cmd::safety::SafetyArgs),
     /// Continue after a hold.
-    Resume(cmd::resume::ResumeArgs),
+    Resume(cmd::safety::SafetyArgs),
     /// Stop the running trajectory smoothly and hold.
-    Cancel(cmd::cancel::CancelArgs),
+    Cancel(cmd::safety::SafetyArgs),
     /// Bumpless switch to another controller.
     Switch(cmd::switch::SwitchArgs),
     /// Summarise, plot, export or re-verify MCAP recordings offline.
@@ -58,13 +59,12 @@ fn main() -> ExitCode {
         Command::Status(args) => cmd::status::run(args, &cli.instance),
         Command::Demo(args) => cmd::demo::run(args, &cli.instance),
         Command::Send(args) => cmd::send::run(args, &cli.instance),
-        Command::Hold(args) => cmd::hold::run(args, &cli.instance),
-        Command::Resume(args) => cmd::resume::run(args, &cli.instance),
-        Command::Cancel(args) => cmd::cancel::run(args, &cli.instance),
+        Command::Hold(args) => cmd::safety::run(SafetyVerb::Hold, args, &cli.instance),
+        Command::Resume(args) => cmd::safety::run(SafetyVerb::Resume, args, &cli.instance),
+        Command::Cancel(args) => cmd::safety::run(SafetyVerb::Cancel, args, &cli.instance),
         Command::Switch(args) => cmd::switch::run(args, &cli.instance),
         Command::Replay(args) => cmd::replay::run(args),
     };
-    let _ = &cli.instance;
     match result {
         Ok(code) => code,
         Err(err) => {

@@ -1,13 +1,12 @@
-//! One module per armctl subcommand; each exposes its clap `Args` and a `run` function
-//! returning the process exit code.
+//! One module per armctl subcommand (`hold`, `resume` and `cancel` share [`safety`]; `replay`
+//! is a folder); each exposes its clap `Args` and a `run` function returning the process exit
+//! code.
 
 pub mod bench;
-pub mod cancel;
 pub mod demo;
-pub mod hold;
 pub mod model;
 pub mod replay;
-pub mod resume;
+pub mod safety;
 pub mod scenario;
 pub mod scenario_live;
 pub mod send;
