@@ -11,6 +11,7 @@
 //! - The inertia matrix includes reflected motor inertia (`Jm G^2`) unless the model was
 //!   built rigid ([`RobotModel::rigid`]).
 
+mod augmented;
 mod chain;
 mod ddarm;
 mod dynamics;
@@ -26,14 +27,15 @@ mod singular;
 mod soft_segment;
 mod spatial;
 
+pub use augmented::{AugmentedCoordinate, AugmentedState, HybridRobot};
 pub use chain::{Dh, Drive, Inertial, Joint, JointKind, SerialChain, SingularFn};
 pub use ddarm::{ddarm, ddarm_file, DDARM_TOML};
 pub use elbow2::{
     elbow2, elbow2_estimated, elbow2_file, Elbow2Disturbance, ELBOW2_ESTIMATE_GAIN, ELBOW2_TOML,
 };
 pub use hyriso::{
-    hyriso, hyriso_from, AugmentedCoordinate, AugmentedState, HybridRobot, Hyriso, HyrisoFile,
-    HyrisoFileError, HyrisoParams, HYRISO_COORDINATES, HYRISO_TOML,
+    hyriso, hyriso_from, Hyriso, HyrisoFile, HyrisoFileError, HyrisoParams, HyrisoParamsError,
+    HYRISO_COORDINATES, HYRISO_TOML,
 };
 pub use limits::JointLimits;
 pub use linalg::{solve_lu, solve_spd};
