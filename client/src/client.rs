@@ -528,7 +528,7 @@ impl ArmClient {
                 outcome.state = TrajectoryState::Preempted;
                 return Ok(outcome);
             }
-            let stopping = s.state == DaemonState::Stopping as u8;
+            let stopping = DaemonState::from_u8(s.state) == Some(DaemonState::Stopping);
             if p.id < id {
                 // The loop has not taken it yet (it takes commands every cycle, and reports
                 // a trajectory it refuses as aborted); a stopping daemon never will.

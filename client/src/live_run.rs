@@ -124,7 +124,9 @@ pub fn running_status(instance: &str, timeout: Duration) -> Option<Status> {
         match &reader {
             Some(r) => {
                 if let Ok(Some(s)) = r.next(Duration::from_millis(200)) {
-                    if s.state == armd_core::wire::DaemonState::Running as u8 {
+                    if armd_core::wire::DaemonState::from_u8(s.state)
+                        == Some(armd_core::wire::DaemonState::Running)
+                    {
                         return Some(s);
                     }
                 }

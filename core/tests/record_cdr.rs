@@ -66,11 +66,11 @@ fn sample_record(cycle: u64) -> CycleRecord {
         r.goal_accel[i] = if task { -x / 7.0 } else { f64::NAN };
     }
     if task {
-        r.goal_kind = CycleRecord::GOAL_TASK;
+        r.goal_kind = armd_core::record::GoalKind::Task;
         r.goal_position = [0.4, 0.05, -0.3];
         r.goal_orientation = [0.0, 0.6, 0.0, 0.8];
     } else {
-        r.goal_kind = CycleRecord::GOAL_JOINT;
+        r.goal_kind = armd_core::record::GoalKind::Joint;
         r.goal_position = [f64::NAN; 3];
         r.goal_orientation = [f64::NAN; 4];
     }
@@ -214,13 +214,13 @@ fn a_joint_desired_message_without_task_reference_and_goal_still_decodes() {
     w.f64_seq(&[0.5, 0.6]);
     let mut rec = CycleRecord {
         dof: 2,
-        goal_kind: CycleRecord::GOAL_JOINT,
+        goal_kind: armd_core::record::GoalKind::Joint,
         ..Default::default()
     };
     decode_into_record(Topic::JointDesired, &buf, &mut rec).unwrap();
     assert_eq!(rec.t_ns, 3_000_000_500);
     assert_eq!(&rec.qdd_des[..2], &[0.5, 0.6]);
-    assert_eq!(rec.goal_kind, CycleRecord::GOAL_NOT_RECORDED);
+    assert_eq!(rec.goal_kind, armd_core::record::GoalKind::NotRecorded);
     assert!(rec
         .task_twist_des
         .iter()

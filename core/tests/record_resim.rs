@@ -107,7 +107,7 @@ fn a_recorded_cycle_gives_back_the_controller_input_bit_for_bit() {
     assert_eq!(input.goal, task);
     assert_eq!(input.t, 1.234);
     // A recording without the goal: the reference stands in for it.
-    r.goal_kind = CycleRecord::GOAL_NOT_RECORDED;
+    r.goal_kind = armd_core::record::GoalKind::NotRecorded;
     assert!(!r.goal_recorded());
     assert_eq!(r.control_input::<2>(1e-3).unwrap().goal, joint);
 }

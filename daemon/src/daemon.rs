@@ -17,7 +17,7 @@ use armd_ipc::node::{live_node_pid, NodeRole};
 
 use crate::commands::{command_channel, ServerEnds};
 use crate::config::cli::DaemonArgs;
-use crate::config::{ConfigCheck, ConfigError, DaemonConfig, LoopMode};
+use crate::config::{ConfigCheck, ConfigError, DaemonConfig};
 use crate::control_loop::guard::TorqueGuard;
 use crate::control_loop::runner::{run_loop, CycleObserver, LoopSummary, RunnerSetup};
 use crate::control_loop::LoopSetup;
@@ -174,7 +174,7 @@ pub fn run_robot<const N: usize>(
             period,
             plant_lost_after: cfg.cycle.plant_lost_after,
             record_poses: recorder_running,
-            mode: if cfg.mode == LoopMode::Fast { 1 } else { 0 },
+            mode: cfg.mode.timing(),
             rt_active: false,
         },
         commands: Some(loop_ends),

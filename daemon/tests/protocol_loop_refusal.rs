@@ -38,7 +38,7 @@ fn rig() -> (ControlLoop<6>, ServerEnds<6>) {
         period: 1e-3,
         plant_lost_after: 3,
         record_poses: false,
-        mode: 1,
+        mode: armd_core::wire::TimingMode::Fast,
         rt_active: false,
     };
     (ControlLoop::new(setup, Some(ends)), server)

@@ -108,7 +108,7 @@ fn main() -> Result<()> {
         period,
         plant_lost_after: cfg.cycle.plant_lost_after,
         record_poses: true,
-        mode: 0,
+        mode: armd_core::wire::TimingMode::Realtime,
         rt_active: false,
     };
     let (mut server, ends) = command_channel::<6>(16);

@@ -74,7 +74,7 @@ fn fast_run_script(
         period,
         plant_lost_after: cfg.cycle.plant_lost_after,
         record_poses: true,
-        mode: 1,
+        mode: armd_core::wire::TimingMode::Fast,
         rt_active: false,
     };
     let (mut server, ends) = command_channel::<6>(16);
@@ -323,7 +323,7 @@ fn verify_re_runs_the_hybrid_controller_on_a_task_space_trajectory_bit_exactly()
         during.task_twist_des.iter().any(|v| v.abs() > 1e-3),
         "{during:?}"
     );
-    assert_eq!(during.goal_kind, CycleRecord::GOAL_TASK);
+    assert_eq!(during.goal_kind, armd_core::record::GoalKind::Task);
     assert!(
         records.iter().any(|r| r.diagnostics.ms2 > 0.5),
         "the hybrid controller never reached joint level"

@@ -50,7 +50,7 @@ impl Rig {
                 period: 1e-3,
                 plant_lost_after: 5,
                 record_poses: false,
-                mode: 1,
+                mode: armd_core::wire::TimingMode::Fast,
                 rt_active: false,
             },
             Some(ends),

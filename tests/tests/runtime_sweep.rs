@@ -34,7 +34,7 @@ fn joint_sweep_is_tracked_by_the_joint_controller() {
             period: 1e-3,
             plant_lost_after: 5,
             record_poses: false,
-            mode: 1,
+            mode: armd_core::wire::TimingMode::Fast,
             rt_active: false,
         },
         Some(ends),

@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::Result;
 use armd_core::wire::{
-    from_wire_name, DaemonState, Faults, Status, TrajectoryState, PROTOCOL_VERSION,
+    from_wire_name, DaemonState, Faults, Status, TimingMode, TrajectoryState, PROTOCOL_VERSION,
 };
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
@@ -162,7 +162,7 @@ pub fn status_json(s: &Status) -> serde_json::Value {
         "controller": from_wire_name(&s.controller),
         "controller_index": s.controller_index,
         "robot": from_wire_name(&s.robot),
-        "mode": if s.mode == 1 { "fast" } else { "realtime" },
+        "mode": TimingMode::from_u8(s.mode).map_or("unknown", TimingMode::name),
         "rt_active": s.rt_active != 0,
         "cycles": s.cycles,
         "t": s.t_ns as f64 * 1e-9,
@@ -218,7 +218,7 @@ pub fn status_text(s: &Status) -> String {
          wake latency us p50 {:.1} p99 {:.1} p99.9 {:.1} max {:.1} | compute us p50 {:.1} p99 {:.1} max {:.1} | cycle us p50 {:.1} p99 {:.1}\n\
          deadline misses {} | missing samples {} | skipped {} | recorder drops {}",
         from_wire_name(&s.robot),
-        if s.mode == 1 { "fast" } else { "realtime" },
+        TimingMode::from_u8(s.mode).map_or("unknown", TimingMode::name),
         DaemonState::from_u8(s.state).map_or("unknown", DaemonState::name),
         from_wire_name(&s.controller),
         s.cycles,

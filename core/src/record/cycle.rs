@@ -36,10 +36,10 @@ pub struct CycleRecord {
     /// pose is `ee_position_des`/`ee_orientation_des`.
     pub task_twist_des: [f64; 6],
     pub task_accel_des: [f64; 6],
-    /// The goal handed to the controller (`ControlInput::goal`): `GOAL_*` kind, then the
-    /// joint goal (NaN for a task goal) or the task goal (NaN for a joint goal); pose as
-    /// position (m) and unit quaternion (w, x, y, z).
-    pub goal_kind: u8,
+    /// The goal handed to the controller (`ControlInput::goal`): its kind, then the joint goal
+    /// (NaN for a task goal) or the task goal (NaN for a joint goal); pose as position (m) and
+    /// unit quaternion (w, x, y, z).
+    pub goal_kind: GoalKind,
     pub goal_q: [f64; MAX_DOF],
     pub goal_qd: [f64; MAX_DOF],
     pub goal_qdd: [f64; MAX_DOF],
@@ -95,14 +95,30 @@ impl CycleRecord {
     /// The joint state received this cycle was refused (invalid, from a second plant, out of
     /// sequence, or an impossible jump): the loop raised `bad_state` and did not use it.
     pub const FLAG_STATE_REFUSED: u32 = 1 << 6;
+}
 
-    /// `goal_kind`: no goal recorded (recordings made before the goal was recorded).
-    pub const GOAL_NOT_RECORDED: u8 = 0;
-    /// `goal_kind`: joint-space goal in `goal_q`, `goal_qd`, `goal_qdd`.
-    pub const GOAL_JOINT: u8 = 1;
-    /// `goal_kind`: task-space goal in `goal_position`, `goal_orientation`, `goal_twist`,
-    /// `goal_accel`.
-    pub const GOAL_TASK: u8 = 2;
+/// Which goal a cycle record holds (`CycleRecord::goal_kind`; the `/joint_desired` byte).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[repr(u8)]
+pub enum GoalKind {
+    /// No goal recorded (recordings made before the goal was recorded).
+    #[default]
+    NotRecorded = 0,
+    /// Joint-space goal in `goal_q`, `goal_qd`, `goal_qdd`.
+    Joint = 1,
+    /// Task-space goal in `goal_position`, `goal_orientation`, `goal_twist`, `goal_accel`.
+    Task = 2,
+}
+
+impl GoalKind {
+    pub fn from_u8(v: u8) -> Option<Self> {
+        match v {
+            0 => Some(GoalKind::NotRecorded),
+            1 => Some(GoalKind::Joint),
+            2 => Some(GoalKind::Task),
+            _ => None,
+        }
+    }
 }
 
 /// Why the controller input of a recorded cycle cannot be rebuilt.
@@ -179,7 +195,7 @@ impl CycleRecord {
     pub fn set_goal<const N: usize>(&mut self, goal: &Reference<N>) {
         match goal {
             Reference::Joint(j) => {
-                self.goal_kind = Self::GOAL_JOINT;
+                self.goal_kind = GoalKind::Joint;
                 self.goal_q = to_wire_array(j.q.as_slice());
                 self.goal_qd = to_wire_array(j.qd.as_slice());
                 self.goal_qdd = to_wire_array(j.qdd.as_slice());
@@ -189,7 +205,7 @@ impl CycleRecord {
                 self.goal_accel = [f64::NAN; 6];
             }
             Reference::Task(t) => {
-                self.goal_kind = Self::GOAL_TASK;
+                self.goal_kind = GoalKind::Task;
                 self.goal_q = [f64::NAN; MAX_DOF];
                 self.goal_qd = [f64::NAN; MAX_DOF];
                 self.goal_qdd = [f64::NAN; MAX_DOF];
@@ -240,23 +256,23 @@ impl CycleRecord {
 
     /// Whether the goal was recorded (recordings made before it was give none).
     pub fn goal_recorded(&self) -> bool {
-        matches!(self.goal_kind, Self::GOAL_JOINT | Self::GOAL_TASK)
+        self.goal_kind != GoalKind::NotRecorded
     }
 
     /// The goal the loop handed the controller (`None`: not recorded).
     pub fn goal<const N: usize>(&self) -> Option<Reference<N>> {
         match self.goal_kind {
-            Self::GOAL_JOINT => Some(Reference::Joint(JointReference {
+            GoalKind::Joint => Some(Reference::Joint(JointReference {
                 q: jvec(&self.goal_q),
                 qd: jvec(&self.goal_qd),
                 qdd: jvec(&self.goal_qdd),
             })),
-            Self::GOAL_TASK => Some(Reference::Task(TaskReference {
+            GoalKind::Task => Some(Reference::Task(TaskReference {
                 pose: pose_from_arrays(&self.goal_position, &self.goal_orientation),
                 twist: Vector6::from_column_slice(&self.goal_twist),
                 accel: Vector6::from_column_slice(&self.goal_accel),
             })),
-            _ => None,
+            GoalKind::NotRecorded => None,
         }
     }
 

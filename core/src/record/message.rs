@@ -5,7 +5,7 @@
 //! [`CycleRecord`] (for replay).
 
 use super::cdr::{CdrError, CdrReader, CdrWriter};
-use super::cycle::CycleRecord;
+use super::cycle::{CycleRecord, GoalKind};
 use super::topic::Topic;
 use crate::control::{ControlMode, Region};
 use crate::wire::{AbortReason, TrajectoryState};
@@ -121,7 +121,7 @@ impl CycleEncoder {
                 w.f64_seq(&rec.qdd_des[..dof]);
                 w.f64_array(&rec.task_twist_des);
                 w.f64_array(&rec.task_accel_des);
-                w.u8(rec.goal_kind);
+                w.u8(rec.goal_kind as u8);
                 w.f64_seq(&rec.goal_q[..dof]);
                 w.f64_seq(&rec.goal_qd[..dof]);
                 w.f64_seq(&rec.goal_qdd[..dof]);
@@ -287,14 +287,19 @@ pub fn decode_into_record(
                 // Written before the task reference and the goal were recorded.
                 rec.task_twist_des = [f64::NAN; 6];
                 rec.task_accel_des = [f64::NAN; 6];
-                rec.goal_kind = CycleRecord::GOAL_NOT_RECORDED;
+                rec.goal_kind = GoalKind::NotRecorded;
                 return Ok(());
             }
             r.f64_array("task_twist", &mut rec.task_twist_des)
                 .map_err(&e)?;
             r.f64_array("task_accel", &mut rec.task_accel_des)
                 .map_err(&e)?;
-            rec.goal_kind = r.u8("goal_kind").map_err(&e)?;
+            let kind = r.u8("goal_kind").map_err(&e)?;
+            rec.goal_kind = GoalKind::from_u8(kind).ok_or(MessageError::UnknownEnum {
+                topic: topic.name(),
+                what: "goal_kind",
+                value: kind,
+            })?;
             check(
                 "goal_position",
                 r.f64_seq_into("goal_position", &mut rec.goal_q)

@@ -12,7 +12,7 @@ pub mod resim;
 pub mod schema;
 mod topic;
 
-pub use cycle::{pose_arrays, pose_from_arrays, CycleRecord, UnrecordedInput};
+pub use cycle::{pose_arrays, pose_from_arrays, CycleRecord, GoalKind, UnrecordedInput};
 pub use events::{controller_name, derived_events};
 pub use message::{
     decode_into_record, decode_joint_state, event_kind, ns_from_stamp, stamp_from_ns, CycleEncoder,

@@ -177,7 +177,8 @@ pub fn run_with<C: Controller<6>, M: RobotModel<6>>(
     let duration = config.duration.unwrap_or(scenario.duration);
     let cycles = (duration / dt).round() as usize;
     let limits = *plant.limits();
-    let joint_level = kind == ScenarioController::Joint;
+    // A controller that takes no task references is run on the joint-space reference.
+    let joint_level = !controller.takes_task_references();
     let goal_position = scenario
         .path
         .task_reference(nominal, scenario.path.end_time())

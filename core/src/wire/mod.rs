@@ -24,7 +24,8 @@ pub use control::{
 pub use faults::{Fault, Faults};
 pub use joint_state::JointState;
 pub use status::{
-    AbortReason, DaemonState, Percentiles, Status, TimingStats, TrajectoryProgress, TrajectoryState,
+    AbortReason, DaemonState, Percentiles, Status, TimingMode, TimingStats, TrajectoryProgress,
+    TrajectoryState,
 };
 pub use torque_command::TorqueCommand;
 

@@ -39,6 +39,34 @@ impl DaemonState {
     }
 }
 
+/// How the daemon's loop is clocked (`Status::mode`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u8)]
+pub enum TimingMode {
+    /// Absolute deadlines every period.
+    Realtime = 0,
+    /// No sleeping: each cycle waits for the plant's answer; simulated time.
+    Fast = 1,
+}
+
+impl TimingMode {
+    pub fn from_u8(v: u8) -> Option<Self> {
+        match v {
+            0 => Some(TimingMode::Realtime),
+            1 => Some(TimingMode::Fast),
+            _ => None,
+        }
+    }
+
+    /// `realtime`, `fast` (as in the configuration and the recordings' metadata).
+    pub fn name(self) -> &'static str {
+        match self {
+            TimingMode::Realtime => "realtime",
+            TimingMode::Fast => "fast",
+        }
+    }
+}
+
 /// Where the active trajectory stands.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[repr(u8)]
@@ -192,6 +220,7 @@ pub struct Status {
     /// [`DaemonState`] as `u8`.
     pub state: u8,
     /// 0 = realtime, 1 = fast.
+    /// [`TimingMode`] as `u8`.
     pub mode: u8,
     /// Index of the active controller in the daemon's table.
     pub controller_index: u8,

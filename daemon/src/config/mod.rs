@@ -21,6 +21,7 @@ use std::path::Path;
 
 use armd_core::control::registry::{self, build_table, RegistryError};
 use armd_core::model::{robot_by_name, JVec, RobotModel, RobotVisitor};
+use armd_core::wire::TimingMode;
 use armd_ipc::config_file::{self, ConfigFileError, OutOfRange};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -36,6 +37,16 @@ pub enum LoopMode {
     Realtime,
     /// No sleeping: wait for the plant's answer to every command. Simulated time.
     Fast,
+}
+
+impl LoopMode {
+    /// The mode as the status and the recordings name it.
+    pub fn timing(self) -> TimingMode {
+        match self {
+            LoopMode::Realtime => TimingMode::Realtime,
+            LoopMode::Fast => TimingMode::Fast,
+        }
+    }
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize)]

@@ -9,7 +9,7 @@ use armd_core::model::{JVec, RobotModel};
 use armd_core::record::CycleRecord;
 use armd_core::wire::{
     to_wire_array, to_wire_name, AbortReason, DaemonState, Fault, Faults, JointState, Status,
-    TimingStats, TorqueCommand, TrajectoryState, PROTOCOL_VERSION,
+    TimingMode, TimingStats, TorqueCommand, TrajectoryState, PROTOCOL_VERSION,
 };
 use armd_core::MAX_DOF;
 use nalgebra::Vector6;
@@ -35,8 +35,8 @@ pub struct LoopSetup<const N: usize> {
     pub plant_lost_after: u32,
     /// Compute end-effector poses for the cycle record (only worth it when recording).
     pub record_poses: bool,
-    /// 0 = realtime, 1 = fast (reported in status).
-    pub mode: u8,
+    /// How the runner clocks the loop (reported in status).
+    pub mode: TimingMode,
     pub rt_active: bool,
 }
 
@@ -94,7 +94,7 @@ pub struct ControlLoop<const N: usize> {
     /// The active controller was reset this cycle before its step (`FLAG_CONTROLLER_RESET`).
     reset_this_cycle: bool,
     stopping: bool,
-    mode: u8,
+    mode: TimingMode,
     rt_active: bool,
 }
 
@@ -625,7 +625,7 @@ impl<const N: usize> ControlLoop<N> {
         } else {
             DaemonState::Running
         } as u8;
-        s.mode = self.mode;
+        s.mode = self.mode as u8;
         s.controller_index = self.active as u8;
         s.rt_active = self.rt_active as u8;
         s.faults = self.faults.0;

@@ -2,7 +2,7 @@
 
 use super::config::RecordingConfig;
 use super::thread::{CreateNew, Recorder, RecorderSetup};
-use crate::config::{DaemonConfig, LoopMode};
+use crate::config::DaemonConfig;
 use anyhow::{Context, Result};
 use armd_core::record::{CycleRecord, RecordingMetadata};
 use std::sync::atomic::{AtomicU32, AtomicU64};
@@ -40,11 +40,7 @@ pub fn daemon_metadata(
         joint_names: (1..=dof).map(|i| format!("joint{i}")).collect(),
         controllers: controllers.iter().map(|s| (*s).to_owned()).collect(),
         config_toml: effective_config_toml(cfg)?,
-        timing_mode: match cfg.mode {
-            LoopMode::Realtime => "realtime",
-            LoopMode::Fast => "fast",
-        }
-        .to_owned(),
+        timing_mode: cfg.mode.timing().name().to_owned(),
         period_ns: (cfg.cycle.period * 1e9).round() as u64,
         instance: cfg.instance.clone(),
         start_unix_ns: 0,
@@ -80,6 +76,7 @@ pub fn spawn_daemon_recorder(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::config::LoopMode;
 
     #[test]
     fn effective_config_round_trips_through_toml() {

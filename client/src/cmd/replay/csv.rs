@@ -122,7 +122,7 @@ impl CsvExport {
         for v in r.task_twist_des.iter().chain(&r.task_accel_des) {
             let _ = write!(line, ",{v}");
         }
-        let _ = write!(line, ",{}", r.goal_kind);
+        let _ = write!(line, ",{}", r.goal_kind as u8);
         for arr in [&r.goal_q, &r.goal_qd, &r.goal_qdd] {
             for v in &arr[..n] {
                 let _ = write!(line, ",{v}");
