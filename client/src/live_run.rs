@@ -51,7 +51,13 @@ fn build_siblings(dir: &Path) {
         "building armd and armd-plant ({}) ...",
         if release { "release" } else { "debug" }
     );
-    let _ = cmd.status();
+    // A failed build leaves the binary missing, which the caller reports with what to do;
+    // say here why it is missing.
+    match cmd.status() {
+        Ok(status) if status.success() => {}
+        Ok(status) => eprintln!("armctl: building armd and armd-plant failed ({status})"),
+        Err(e) => eprintln!("armctl: cannot run cargo to build armd and armd-plant: {e}"),
+    }
 }
 
 /// Children started by a live run, stopped with SIGTERM (then SIGKILL) on drop.
@@ -94,6 +100,7 @@ impl Children {
             match status {
                 Some(s) => report.push(format!("{name}: exited ({s})")),
                 None => {
+                    // Already gone between the wait and the kill: nothing left to stop.
                     let _ = child.kill();
                     let _ = child.wait();
                     report.push(format!(
@@ -119,6 +126,7 @@ pub fn running_status(instance: &str, timeout: Duration) -> Option<Status> {
     let mut reader = None;
     while start.elapsed() < timeout {
         if reader.is_none() {
+            // Not there yet (the daemon is starting): try again until the timeout.
             reader = StatusReader::open(instance).ok();
         }
         match &reader {

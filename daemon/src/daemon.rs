@@ -10,12 +10,14 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use anyhow::{anyhow, Context, Result};
+use armd_core::control::registry::RegistryError;
 use armd_core::model::{robot_by_name, OwnedRobotVisitor, RobotModel};
 use armd_core::record::CycleRecord;
 use armd_core::wire::Fault;
+use armd_ipc::link::LinkError;
 use armd_ipc::node::{live_node_pid, NodeRole};
 
-use crate::commands::{command_channel, ServerEnds};
+use crate::commands::command_channel;
 use crate::config::cli::DaemonArgs;
 use crate::config::{ConfigCheck, ConfigError, DaemonConfig};
 use crate::control_loop::guard::TorqueGuard;
@@ -32,8 +34,6 @@ use armd_core::control::registry::build_table;
 pub struct RunOptions {
     pub duration: Option<f64>,
     pub observer: Option<Box<dyn CycleObserver>>,
-    /// Keep the command ring's server end for the caller instead of starting a control server.
-    pub take_server_ends: bool,
 }
 
 /// The configuration of `args`, completely checked: a [`ConfigError`] (exit code 2 in
@@ -112,22 +112,23 @@ pub fn run_robot<const N: usize>(
     // Before any service is touched: a second daemon on the same instance would fight the
     // first one for the robot (and publish a confusing status).
     if let Some(pid) = live_node_pid(&NodeRole::Loop.node_name(&cfg.instance)) {
-        return Err(anyhow!(
-            "another armd is already running as instance {:?} (pid {pid})",
-            cfg.instance
-        ));
+        return Err(LinkError::AnotherDaemon {
+            instance: cfg.instance.clone(),
+            pid,
+        }
+        .into());
     }
     // [trajectory] / [executor] ranges, before any thread starts (issue 9 §1).
     crate::config::trajectory::trajectory_configs(&cfg.extra, cfg.cycle.period)?;
     let controllers = build_table::<N>(&cfg.controllers, &cfg.robot)?;
     let names: Vec<&'static str> = controllers.names().collect();
-    let initial = controllers.index_of(&cfg.controller).ok_or_else(|| {
-        anyhow!(
-            "controller: unknown controller {:?} (available: {})",
-            cfg.controller,
-            names.join(", ")
-        )
-    })?;
+    let initial =
+        controllers
+            .index_of(&cfg.controller)
+            .ok_or_else(|| RegistryError::UnknownController {
+                name: cfg.controller.clone(),
+                available: names.join(", "),
+            })?;
     let hold = controllers
         .index_of("hold")
         .ok_or_else(|| anyhow!("the hold controller is missing from the table"))?;
@@ -152,8 +153,7 @@ pub fn run_robot<const N: usize>(
         config: cfg.clone(),
         faults: shared.external_faults.clone(),
     };
-    let recorder = start_recorder(recorder, N, &names)?;
-    let recorder_running = recorder.is_some();
+    let recorder = crate::recorder::spawn_daemon_recorder(recorder, N, &names)?;
 
     let status = status::spawn(StatusContext {
         instance: cfg.instance.clone(),
@@ -173,16 +173,12 @@ pub fn run_robot<const N: usize>(
             guard: TorqueGuard::new(guard.tau_max, guard.tau_rate_max, period),
             period,
             plant_lost_after: cfg.cycle.plant_lost_after,
-            record_poses: recorder_running,
+            record_poses: true,
             mode: cfg.mode.timing(),
             rt_active: false,
         },
         commands: Some(loop_ends),
-        recorder: if recorder_running {
-            Some(producer)
-        } else {
-            None
-        },
+        recorder: Some(producer),
         shared: shared.clone(),
         instance: cfg.instance.clone(),
         mode: cfg.mode,
@@ -199,8 +195,8 @@ pub fn run_robot<const N: usize>(
         .spawn(move || run_loop(setup))
         .context("spawning the loop thread")?;
 
-    // Seam (a): the control server takes `server_ends`. Until it exists, the main thread keeps
-    // them and frees whatever the loop hands back.
+    // Seam (a): the control server takes `server_ends` (and frees what the loop hands back); it
+    // exits once the loop is done.
     let ctx = ControlContext {
         instance: cfg.instance.clone(),
         model,
@@ -209,7 +205,7 @@ pub fn run_robot<const N: usize>(
         shared: shared.clone(),
         config: cfg.clone(),
     };
-    let mut kept_ends = start_control_server(ctx, recorder.as_ref().map(|r| r.handle()))?;
+    crate::server::control::spawn(ctx, Some(recorder.handle()))?;
 
     tracing::info!(instance = %cfg.instance, mode = ?cfg.mode, controller = %cfg.controller, "armd started");
     let mut bad_state_log = crate::control_loop::state_screen::BadStateLog::new(&cfg.robot, N);
@@ -219,9 +215,6 @@ pub fn run_robot<const N: usize>(
             tracing::info!("termination requested: holding and stopping");
             shared.stop.store(true, Ordering::Relaxed);
         }
-        if let Some(ends) = kept_ends.as_mut() {
-            ends.collect_returns();
-        }
         std::thread::sleep(Duration::from_millis(5));
     }
     let summary = loop_thread
@@ -229,38 +222,17 @@ pub fn run_robot<const N: usize>(
         .map_err(|_| anyhow!("the loop thread panicked"))?;
     // The loop has dropped its end of the ring: drain it and finish the file (summary, index).
     // A recorder fault was logged when it happened (once); it is not repeated here.
-    if let Some(r) = recorder {
-        r.shutdown();
-    }
+    recorder.shutdown();
     // The status thread exits after publishing the final state.
     shared.loop_done.store(true, Ordering::Release);
     match status.join() {
-        Ok(Err(e)) => tracing::warn!("status thread: {e:#}"),
+        Ok(Err(e)) => tracing::warn!("status thread: {e}"),
         Err(_) => tracing::warn!("status thread panicked"),
         Ok(Ok(())) => {}
     }
     let summary = summary?;
     tracing::info!(cycles = summary.cycles, "armd stopped");
     Ok(summary)
-}
-
-/// Seam (b): start the recorder thread on `ctx.consumer`; returns whether one runs.
-fn start_recorder(
-    ctx: RecorderContext,
-    dof: usize,
-    controller_names: &[&str],
-) -> Result<Option<crate::recorder::Recorder>> {
-    crate::recorder::spawn_daemon_recorder(ctx, dof, controller_names).map(Some)
-}
-
-/// Seam (a): start the control server on `ctx.ends`; returns the ends if nobody took them.
-fn start_control_server<const N: usize>(
-    ctx: ControlContext<N>,
-    recorder: Option<crate::recorder::RecorderHandle>,
-) -> Result<Option<ServerEnds<N>>> {
-    // The server thread owns the ends from here on and exits once the loop is done.
-    crate::server::control::spawn(ctx, recorder)?;
-    Ok(None)
 }
 
 /// The `--summary` line.

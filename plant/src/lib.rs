@@ -14,8 +14,9 @@ pub mod noise;
 pub mod run;
 pub mod sim_plant;
 
-use anyhow::Result;
 use armd_core::model::{robot_by_name, OwnedRobotVisitor, RobotModel};
+
+pub use run::PlantError;
 
 pub use config::{PlantConfig, PlantMode};
 pub use sim_plant::SimPlant;
@@ -42,7 +43,7 @@ struct RunPlant<'a> {
 }
 
 impl OwnedRobotVisitor for RunPlant<'_> {
-    type Output = Result<()>;
+    type Output = Result<(), PlantError>;
 
     fn visit_owned<const N: usize>(self, model: Box<dyn RobotModel<N>>) -> Self::Output {
         let q0 = run::initial_pose(model.as_ref(), &self.cfg.q0)?;
@@ -51,7 +52,6 @@ impl OwnedRobotVisitor for RunPlant<'_> {
 }
 
 /// Build the configured robot and run the plant until asked to stop.
-pub fn run(cfg: &PlantConfig) -> Result<()> {
-    let robot = robot_by_name(&cfg.robot).map_err(|e| anyhow::anyhow!("robot: {e}"))?;
-    robot.into_visit(RunPlant { cfg })
+pub fn run(cfg: &PlantConfig) -> Result<(), PlantError> {
+    robot_by_name(&cfg.robot)?.into_visit(RunPlant { cfg })
 }

@@ -21,7 +21,7 @@ fn main() -> ExitCode {
     match armd_plant::run(&cfg) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("armd-plant: {e:#}");
+            eprintln!("armd-plant: {:#}", anyhow::Error::new(e));
             ExitCode::from(1)
         }
     }

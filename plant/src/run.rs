@@ -2,17 +2,34 @@
 
 use std::time::Duration;
 
-use anyhow::{bail, Result};
-use armd_core::model::{default_pose, JVec, RobotModel};
+use armd_core::model::{default_pose, JVec, RobotModel, UnknownRobotError};
 use armd_core::wire::{JointState, TorqueCommand, WireError};
 use armd_ipc::clock::{monotonic_ns, sleep_until};
-use armd_ipc::link::LinkRobot;
+use armd_ipc::link::{LinkError, LinkRobot};
 use armd_ipc::notify::Notifier;
 use armd_ipc::signals::terminate_requested;
 
 use crate::config::{PlantConfig, PlantMode};
-use crate::link::PlantLink;
+use crate::link::{PlantLink, PlantLinkError};
 use crate::sim_plant::{IdleOutcome, SimPlant};
+
+/// Why the plant stopped with an error (exit code 1).
+#[derive(Debug, thiserror::Error)]
+pub enum PlantError {
+    #[error("robot: {0}")]
+    UnknownRobot(#[from] UnknownRobotError),
+    #[error(transparent)]
+    InitialPose(#[from] InitialPoseError),
+    #[error(transparent)]
+    Link(#[from] LinkError),
+    #[error(transparent)]
+    Transport(#[from] PlantLinkError),
+    #[error(
+        "the simulation diverged at plant time {t:.3} s (joint state not finite): check the \
+         [environment] and [faults] settings"
+    )]
+    Diverged { t: f64 },
+}
 
 /// A configured initial pose the robot cannot start in.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -74,7 +91,7 @@ struct Publication {
 }
 
 impl Publication {
-    fn publish(&mut self, link: &PlantLink, s: &JointState) -> Result<()> {
+    fn publish(&mut self, link: &PlantLink, s: &JointState) -> Result<(), PlantLinkError> {
         if let Some(stop) = self.stop_after_ns {
             if s.t_ns >= stop {
                 if !self.stopped_logged {
@@ -91,7 +108,7 @@ impl Publication {
         if self.delay_ns > 0 {
             sleep_until(monotonic_ns() + self.delay_ns);
         }
-        Ok(link.publish(s)?)
+        link.publish(s)
     }
 }
 
@@ -140,7 +157,7 @@ impl Refusals {
 }
 
 /// Run the plant until SIGTERM/SIGINT or `faults.exit_after`.
-pub fn run<const N: usize>(mut plant: SimPlant<N>, cfg: &PlantConfig) -> Result<()> {
+pub fn run<const N: usize>(mut plant: SimPlant<N>, cfg: &PlantConfig) -> Result<(), PlantError> {
     let link = PlantLink::open(&LinkRobot {
         instance: &cfg.instance,
         name: plant.model().name(),
@@ -180,11 +197,7 @@ pub fn run<const N: usize>(mut plant: SimPlant<N>, cfg: &PlantConfig) -> Result<
         if plant.diverged() {
             // Publishing would only feed the daemon states it refuses (bad_state); a robot
             // driver whose sensors fail stops the same way.
-            bail!(
-                "the simulation diverged at plant time {:.3} s (joint state not finite): check \
-                 the [environment] and [faults] settings",
-                plant.state().t
-            );
+            return Err(PlantError::Diverged { t: plant.state().t });
         }
         if let Some(limit) = exit_after_ns {
             if (plant.state().t * 1e9) as u64 >= limit {

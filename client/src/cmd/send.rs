@@ -167,6 +167,7 @@ pub fn progress_bar(fraction: f64, error: f64) {
         100.0 * fraction,
         error
     );
+    // A progress bar that cannot be flushed is only shown late.
     let _ = std::io::stderr().flush();
 }
 

@@ -148,6 +148,8 @@ impl AnyRobot {
     /// conditions), or a hybrid rigid-soft robot in the format of `core/data/hyriso.toml`
     /// (recognised by its top-level `kind` key).
     pub fn from_toml_str(text: &str) -> Result<AnyRobot, AnyRobotFileError> {
+        // Text that is no TOML table is no hybrid file: the serial-chain parser below reports
+        // the syntax error with its position.
         let has_kind = text
             .parse::<toml::Table>()
             .map(|t| t.contains_key("kind"))

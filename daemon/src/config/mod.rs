@@ -2,7 +2,7 @@
 //! embedded, so the daemon starts without any file.
 //!
 //! Sections owned by other parts of the daemon are added next to these (`[recording]`,
-//! `[trajectory]`, `[controller.hybrid]`, ...). Unknown sections are kept as raw TOML in
+//! `[trajectory]`, `[controllers.hybrid]`, ...). Unknown sections are kept as raw TOML in
 //! [`DaemonConfig::extra`] so that a section added by a newer component never makes an older
 //! build refuse the file; unknown keys inside a known section are errors.
 //!

@@ -14,11 +14,10 @@ use std::sync::atomic::Ordering;
 use std::sync::Arc;
 use std::time::Duration;
 
-use anyhow::{bail, Result};
 use armd_core::record::CycleRecord;
 use armd_core::wire::{Fault, Faults, JointState, Status};
 use armd_ipc::clock::{monotonic_ns, sleep_until};
-use armd_ipc::link::LinkRobot;
+use armd_ipc::link::{LinkError, LinkRobot};
 use armd_ipc::rt;
 
 use crate::commands::LoopEnds;
@@ -33,6 +32,15 @@ pub trait CycleObserver: Send {
     fn after_cycle(&mut self, cycle: u64);
     /// The loop has left its last cycle (teardown follows).
     fn loop_ended(&mut self) {}
+}
+
+/// Why the loop did not run.
+#[derive(Debug, thiserror::Error)]
+pub enum LoopError {
+    #[error("real-time scheduling not available ({problems}); refusing to run (--strict-rt)")]
+    StrictRt { problems: String },
+    #[error(transparent)]
+    Link(#[from] LinkError),
 }
 
 /// Everything the loop thread needs.
@@ -180,7 +188,7 @@ impl<const N: usize> Cycle<'_, N> {
 }
 
 /// Run the loop on the calling thread until stopped. Call on a dedicated thread.
-pub fn run_loop<const N: usize>(mut setup: RunnerSetup<N>) -> Result<LoopSummary> {
+pub fn run_loop<const N: usize>(mut setup: RunnerSetup<N>) -> Result<LoopSummary, LoopError> {
     let rt_report = match setup.mode {
         LoopMode::Realtime => Some(rt::setup_realtime(
             setup.cpu,
@@ -195,10 +203,9 @@ pub fn run_loop<const N: usize>(mut setup: RunnerSetup<N>) -> Result<LoopSummary
     if let Some(r) = &rt_report {
         if !rt_active || r.pinned.is_err() {
             if setup.strict_rt {
-                bail!(
-                    "real-time scheduling not available ({}); refusing to run (--strict-rt)",
-                    r.problems()
-                );
+                return Err(LoopError::StrictRt {
+                    problems: r.problems(),
+                });
             }
             tracing::warn!(
                 "running without full real-time scheduling: {}",

@@ -1,9 +1,8 @@
 //! Starting the recorder from the daemon (seam (b) of docs/runtime.md).
 
-use super::config::RecordingConfig;
-use super::thread::{CreateNew, Recorder, RecorderSetup};
+use super::config::{RecordingConfig, RecordingConfigError};
+use super::thread::{CreateNew, Recorder, RecorderError, RecorderSetup};
 use crate::config::DaemonConfig;
-use anyhow::{Context, Result};
 use armd_core::record::{CycleRecord, RecordingMetadata};
 use std::sync::atomic::{AtomicU32, AtomicU64};
 use std::sync::Arc;
@@ -20,10 +19,21 @@ pub struct RecorderContext {
     pub faults: Arc<AtomicU32>,
 }
 
+/// Why the daemon's recorder did not start.
+#[derive(Debug, thiserror::Error)]
+pub enum RecorderStartError {
+    #[error(transparent)]
+    Config(#[from] RecordingConfigError),
+    #[error("serialising the effective configuration to TOML: {0}")]
+    EffectiveConfig(toml::ser::Error),
+    #[error(transparent)]
+    Recorder(#[from] RecorderError),
+}
+
 /// The daemon's effective configuration (file, defaults and command-line flags merged) as
 /// TOML text: what a recording needs to be re-run (`armctl replay --verify`).
-pub fn effective_config_toml(cfg: &DaemonConfig) -> Result<String> {
-    toml::to_string(cfg).context("serialising the effective configuration to TOML")
+pub fn effective_config_toml(cfg: &DaemonConfig) -> Result<String, RecorderStartError> {
+    toml::to_string(cfg).map_err(RecorderStartError::EffectiveConfig)
 }
 
 /// The metadata template of every file this daemon records.
@@ -31,7 +41,7 @@ pub fn daemon_metadata(
     cfg: &DaemonConfig,
     dof: usize,
     controllers: &[&str],
-) -> Result<RecordingMetadata> {
+) -> Result<RecordingMetadata, RecorderStartError> {
     Ok(RecordingMetadata {
         armd_version: env!("CARGO_PKG_VERSION").to_owned(),
         git_revision: super::git_revision().to_owned(),
@@ -55,7 +65,7 @@ pub fn spawn_daemon_recorder(
     ctx: RecorderContext,
     dof: usize,
     controllers: &[&str],
-) -> Result<Recorder> {
+) -> Result<Recorder, RecorderStartError> {
     let mut config = RecordingConfig::from_section(ctx.config.extra.get("recording"))?;
     if let Some(dir) = ctx.record_dir {
         config.dir = Some(dir);

@@ -10,6 +10,7 @@ mod writer;
 pub use config::{RecordingConfig, RecordingConfigError};
 pub use daemon_glue::{
     daemon_metadata, effective_config_toml, spawn_daemon_recorder, RecorderContext,
+    RecorderStartError,
 };
 pub use file_name::{recording_file_name, unix_now_ns, utc_timestamp};
 pub use thread::{

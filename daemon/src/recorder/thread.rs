@@ -176,6 +176,7 @@ impl RecorderHandle {
 
     /// Records an event (trajectory accepted, fault, ...), stamped with the newest cycle.
     pub fn event(&self, kind: &'static str, detail: impl Into<String>) {
+        // A recorder thread that has stopped records nothing more; there is nothing to tell.
         let _ = self.events.send(PendingEvent {
             kind,
             detail: detail.into(),
@@ -184,7 +185,10 @@ impl RecorderHandle {
     }
 
     pub fn status(&self) -> RecorderStatus {
-        self.status.lock().map(|s| s.clone()).unwrap_or_default()
+        // A recorder thread that panicked holding the lock left the last status it wrote.
+        self.status
+            .lock()
+            .map_or_else(|poisoned| poisoned.into_inner().clone(), |s| s.clone())
     }
 }
 
@@ -241,6 +245,8 @@ impl Recorder {
     }
 
     fn stop_thread(&mut self) {
+        // A thread that has already ended (panicked or shut down) has nothing to finish: its
+        // file was finished or its failure logged when it happened.
         let _ = self.handle.commands.send(Command::Shutdown);
         if let Some(j) = self.join.take() {
             let _ = j.join();
@@ -337,6 +343,7 @@ impl State {
                     match commands.try_recv() {
                         Ok(c) => Some(c),
                         Err(_) => {
+                            // close_file logs its own failure and raises the fault.
                             let _ = self.close_file(None);
                             self.publish_status();
                             // Keep answering commands until shutdown, recording nothing.
@@ -373,6 +380,7 @@ impl State {
                     None => self.open_file(&dir, 0),
                 };
                 self.publish_status();
+                // The requester may have given up waiting; the outcome is in the status.
                 let _ = reply.send(r);
             }
             Command::Stop { reply } => {
@@ -387,6 +395,7 @@ impl State {
                     Err(e) => Err(e),
                 };
                 self.publish_status();
+                // As for Start: the outcome is in the status either way.
                 let _ = reply.send(r);
             }
             Command::Shutdown => {
@@ -394,6 +403,7 @@ impl State {
                     self.on_record(&rec);
                 }
                 self.drain_events(events);
+                // close_file logs its own failure and raises the fault.
                 let _ = self.close_file(Some("shutdown"));
                 self.publish_status();
                 return false;
@@ -685,8 +695,10 @@ impl State {
         } else {
             self.faults.fetch_and(!bit, Ordering::Relaxed);
         }
-        if let Ok(mut s) = self.status.lock() {
-            s.clone_from(&self.local);
-        }
+        let mut s = self
+            .status
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner());
+        s.clone_from(&self.local);
     }
 }

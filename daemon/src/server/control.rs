@@ -21,7 +21,6 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Duration;
 
-use anyhow::{Context, Result};
 use armd_core::model::{JVec, JointLimits, RobotModel};
 use armd_core::trajectory::{ExecutorConfig, RejectCode, TrajectoryError, ValidationConfig};
 use armd_core::wire::{DaemonState, Fault, Faults, RequestKind, Status, PROTOCOL_VERSION};
@@ -36,6 +35,7 @@ use crate::server::reply::{check_request, issue_safety, respond, Active, Reply, 
 use crate::server::validation_worker::{
     Done, Job, JobError, PointsView, ValidationWorker, WorkerPlacement,
 };
+use crate::server::{spawn_thread, ServerError};
 use crate::shared::Shared;
 
 /// What the control server gets from start-up (seam (a) of docs/runtime.md).
@@ -96,7 +96,7 @@ pub fn trajectory_blocker(s: &Status) -> Option<(RejectCode, String)> {
 pub fn spawn<const N: usize>(
     ctx: ControlContext<N>,
     recorder: Option<RecorderHandle>,
-) -> Result<std::thread::JoinHandle<()>> {
+) -> Result<std::thread::JoinHandle<()>, ServerError> {
     let (validation, _) = trajectory_configs(&ctx.config.extra, ctx.config.cycle.period)?;
     let safety = crate::server::safety::spawn(crate::server::safety::SafetyContext {
         instance: ctx.instance.clone(),
@@ -105,17 +105,14 @@ pub fn spawn<const N: usize>(
         limits: ctx.config.control.safety_limits(),
         housekeeping_cpu: ctx.config.rt.housekeeping_cpu,
     })?;
-    std::thread::Builder::new()
-        .name("armd-control".into())
-        .spawn(move || {
-            if let Err(e) = run(ctx, validation, recorder) {
-                tracing::error!("control server stopped: {e:#}");
-            }
-            if safety.join().is_err() {
-                tracing::error!("the safety server thread panicked");
-            }
-        })
-        .context("spawning the control server thread")
+    spawn_thread("armd-control", move || {
+        if let Err(e) = run(ctx, validation, recorder) {
+            tracing::error!("control server stopped: {e}");
+        }
+        if safety.join().is_err() {
+            tracing::error!("the safety server thread panicked");
+        }
+    })
 }
 
 /// A submission the server holds: its request (the payload the worker reads lives in it), the
@@ -151,7 +148,7 @@ fn run<const N: usize>(
     ctx: ControlContext<N>,
     validation: ValidationConfig,
     recorder: Option<RecorderHandle>,
-) -> Result<()> {
+) -> Result<(), ServerError> {
     if let Err(e) = armd_ipc::rt::pin_current_thread(ctx.config.rt.housekeeping_cpu) {
         tracing::debug!("control server not pinned: {e}");
     }
@@ -571,6 +568,8 @@ impl<const N: usize> Server<N> {
                 sub.answered = true;
             }
         }
+        // The last job's result is not wanted (its request was answered just above); only
+        // the wait matters, so that the request memory outlives the worker's reading of it.
         let _ = self.worker.shutdown();
         self.in_flight = None;
         self.ends.collect_returns();

@@ -9,3 +9,39 @@ pub mod reply;
 pub mod safety;
 pub mod status;
 pub mod validation_worker;
+
+use armd_ipc::node::NodeError;
+use armd_ipc::services::CreateError;
+
+use crate::config::trajectory::TrajectoryConfigError;
+
+/// Why a server thread could not start or stopped serving (logged once by the thread, or
+/// returned to start-up).
+#[derive(Debug, thiserror::Error)]
+pub enum ServerError {
+    #[error("cannot start the {thread} thread: {error}")]
+    Spawn {
+        thread: &'static str,
+        error: std::io::Error,
+    },
+    #[error(transparent)]
+    Node(#[from] NodeError),
+    #[error(transparent)]
+    Service(#[from] CreateError),
+    #[error(transparent)]
+    Config(#[from] TrajectoryConfigError),
+}
+
+/// Start thread `name` running `f`.
+pub(crate) fn spawn_thread<T: Send + 'static>(
+    name: &'static str,
+    f: impl FnOnce() -> T + Send + 'static,
+) -> Result<std::thread::JoinHandle<T>, ServerError> {
+    std::thread::Builder::new()
+        .name(name.into())
+        .spawn(f)
+        .map_err(|error| ServerError::Spawn {
+            thread: name,
+            error,
+        })
+}

@@ -14,13 +14,13 @@ use std::sync::atomic::Ordering;
 use std::sync::Arc;
 use std::time::Duration;
 
-use anyhow::{Context, Result};
 use armd_core::trajectory::RejectCode;
 use armd_ipc::node::{self, NodeRole};
 use armd_ipc::services::{create_request_server, service_name, ServiceKind, ServiceLimits};
 
 use crate::commands::CommandSender;
 use crate::server::reply::{check_request, issue_safety, respond, Reply, SafetyCommand};
+use crate::server::{spawn_thread, ServerError};
 use crate::shared::Shared;
 
 /// How often the server looks for requests while idle (iceoryx2 request-response has no
@@ -37,18 +37,17 @@ pub struct SafetyContext<const N: usize> {
 }
 
 /// Open the service and start the thread; it ends once the loop is done.
-pub fn spawn<const N: usize>(setup: SafetyContext<N>) -> Result<std::thread::JoinHandle<()>> {
-    std::thread::Builder::new()
-        .name("armd-safety".into())
-        .spawn(move || {
-            if let Err(e) = run(setup) {
-                tracing::error!("safety server stopped: {e:#}");
-            }
-        })
-        .context("spawning the safety server thread")
+pub fn spawn<const N: usize>(
+    setup: SafetyContext<N>,
+) -> Result<std::thread::JoinHandle<()>, ServerError> {
+    spawn_thread("armd-safety", move || {
+        if let Err(e) = run(setup) {
+            tracing::error!("safety server stopped: {e}");
+        }
+    })
 }
 
-fn run<const N: usize>(setup: SafetyContext<N>) -> Result<()> {
+fn run<const N: usize>(setup: SafetyContext<N>) -> Result<(), ServerError> {
     if let Err(e) = armd_ipc::rt::pin_current_thread(setup.housekeeping_cpu) {
         tracing::debug!("safety server not pinned: {e}");
     }

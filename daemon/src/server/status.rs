@@ -8,13 +8,13 @@ use std::sync::atomic::Ordering;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use anyhow::{Context, Result};
 use armd_core::wire::{from_wire_name, DaemonState, Fault, Faults, Status, TrajectoryState};
 use armd_ipc::clock::{monotonic_ns, sleep_until};
 use armd_ipc::node::{self, NodeRole};
 use armd_ipc::notify::Notifier;
 use armd_ipc::services::{create_status_publisher, ServiceLimits};
 
+use crate::server::{spawn_thread, ServerError};
 use crate::shared::histogram::BINS;
 use crate::shared::{FaultCounts, Shared};
 
@@ -30,15 +30,13 @@ pub struct StatusContext {
 
 /// Open the status service and spawn the thread; it ends once the loop is done (after
 /// publishing the final status).
-pub fn spawn(setup: StatusContext) -> Result<std::thread::JoinHandle<Result<()>>> {
-    let handle = std::thread::Builder::new()
-        .name("armd-status".into())
-        .spawn(move || run(setup))
-        .context("spawning the status thread")?;
-    Ok(handle)
+pub fn spawn(
+    setup: StatusContext,
+) -> Result<std::thread::JoinHandle<Result<(), ServerError>>, ServerError> {
+    spawn_thread("armd-status", move || run(setup))
 }
 
-fn run(setup: StatusContext) -> Result<()> {
+fn run(setup: StatusContext) -> Result<(), ServerError> {
     if let Err(e) = armd_ipc::rt::pin_current_thread(setup.housekeeping_cpu) {
         tracing::debug!("status thread not pinned: {e}");
     }

@@ -17,10 +17,11 @@ use std::sync::mpsc::{self, Receiver, SyncSender, TryRecvError};
 use std::sync::Arc;
 use std::time::Instant;
 
-use anyhow::{Context, Result};
 use armd_core::model::{JVec, JointLimits, RobotModel};
 use armd_core::trajectory::{Trajectory, TrajectoryError, ValidationConfig, Validator};
 use armd_core::wire::{decode_trajectory, ControlPoint, ControlRequestHeader};
+
+use crate::server::{spawn_thread, ServerError};
 
 /// The points of a request, borrowed from its shared memory across threads.
 pub struct PointsView {
@@ -122,46 +123,43 @@ impl<const N: usize> ValidationWorker<N> {
         limits: JointLimits<N>,
         config: ValidationConfig,
         placement: WorkerPlacement,
-    ) -> Result<Self> {
+    ) -> Result<Self, ServerError> {
         let (jobs, job_rx) = mpsc::sync_channel::<Job<N>>(1);
         let (done_tx, done) = mpsc::sync_channel::<Done<N>>(1);
-        let thread = std::thread::Builder::new()
-            .name("armd-validate".into())
-            .spawn(move || {
-                if let Err(e) = armd_ipc::rt::pin_current_thread(placement.cpu) {
-                    tracing::debug!("validation worker not pinned: {e}");
-                }
-                if let Err(e) = armd_ipc::rt::set_current_thread_batch(placement.nice) {
-                    tracing::warn!("validation worker keeps normal priority: {e}");
-                }
-                let validator = Validator::new(model.as_ref(), limits, config);
-                while let Ok(job) = job_rx.recv() {
-                    let (ticket, points) = (job.ticket, job.points.len());
-                    let started = Instant::now();
-                    // A panic must not take the worker (and every later submission) with it.
-                    let done = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                        run_job(&validator, job)
-                    }))
-                    .unwrap_or_else(|panic| {
-                        let what = panic
-                            .downcast_ref::<&str>()
-                            .map(|s| s.to_string())
-                            .or_else(|| panic.downcast_ref::<String>().cloned())
-                            .unwrap_or_else(|| "unknown panic".into());
-                        tracing::error!(submission = ticket, "validation panicked: {what}");
-                        Done {
-                            ticket,
-                            points,
-                            result: Err(JobError::Panicked(what)),
-                            validation_ms: started.elapsed().as_secs_f64() * 1e3,
-                        }
-                    });
-                    if done_tx.send(done).is_err() {
-                        break;
+        let thread = spawn_thread("armd-validate", move || {
+            if let Err(e) = armd_ipc::rt::pin_current_thread(placement.cpu) {
+                tracing::debug!("validation worker not pinned: {e}");
+            }
+            if let Err(e) = armd_ipc::rt::set_current_thread_batch(placement.nice) {
+                tracing::warn!("validation worker keeps normal priority: {e}");
+            }
+            let validator = Validator::new(model.as_ref(), limits, config);
+            while let Ok(job) = job_rx.recv() {
+                let (ticket, points) = (job.ticket, job.points.len());
+                let started = Instant::now();
+                // A panic must not take the worker (and every later submission) with it.
+                let done = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                    run_job(&validator, job)
+                }))
+                .unwrap_or_else(|panic| {
+                    let what = panic
+                        .downcast_ref::<&str>()
+                        .map(|s| s.to_string())
+                        .or_else(|| panic.downcast_ref::<String>().cloned())
+                        .unwrap_or_else(|| "unknown panic".into());
+                    tracing::error!(submission = ticket, "validation panicked: {what}");
+                    Done {
+                        ticket,
+                        points,
+                        result: Err(JobError::Panicked(what)),
+                        validation_ms: started.elapsed().as_secs_f64() * 1e3,
                     }
+                });
+                if done_tx.send(done).is_err() {
+                    break;
                 }
-            })
-            .context("spawning the validation worker thread")?;
+            }
+        })?;
         Ok(Self {
             jobs: Some(jobs),
             done,
@@ -219,6 +217,8 @@ impl<const N: usize> ValidationWorker<N> {
             None
         };
         if let Some(t) = self.thread.take() {
+            // A panic was caught per job and answered (the thread itself ends cleanly); the
+            // join only waits for it to end.
             let _ = t.join();
         }
         last

@@ -1,6 +1,7 @@
 //! `--export csv DIR`: `cycles.csv` (one row per cycle, every recorded field) and
 //! `events.csv`.
 
+// `write!` into a `String` cannot fail: the `let _ =` below drop an `Ok`.
 use std::fmt::Write as _;
 use std::fs::File;
 use std::io::{BufWriter, Write};

@@ -1,6 +1,7 @@
 //! The summary of a recording (`--summary`, the default): statistics accumulated while the
 //! cycles stream, printed as text or JSON.
 
+// `write!` into a `String` cannot fail: the `let _ =` below drop an `Ok`.
 use std::fmt::Write as _;
 
 use armd_core::record::{controller_name, event_kind, CycleRecord, RecordEvent, RecordingMetadata};

@@ -1,6 +1,7 @@
 //! `--verify`: the recorded controllers re-run on the recorded inputs
 //! (`armd_core::record::resim`), reporting the first cycle that differs or cannot be re-run.
 
+// `write!` into a `String` cannot fail: the `let _ =` below drop an `Ok`.
 use std::fmt::Write as _;
 use std::ops::ControlFlow;
 use std::path::PathBuf;
