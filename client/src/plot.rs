@@ -2,10 +2,15 @@
 //! axis, each with several labelled lines and optional dashed threshold lines. Used by
 //! `armctl scenario run` and by `armctl replay --plot`; the caller turns its data into
 //! [`Panel`]s, this module only draws.
+//!
+//! Text is rendered by plotters' pure-Rust `ab_glyph` path with DejaVu Sans (the `dejavu`
+//! crate's bundled TTF, Bitstream Vera / DejaVu licence), registered as `sans-serif`: no
+//! fontconfig or freetype is needed on the machine.
 
 use std::path::Path;
 
 use plotters::prelude::*;
+use plotters::style::register_font;
 
 /// One line of a panel: a label and one value per sample of the figure's time vector.
 #[derive(Clone, Debug, PartialEq)]
@@ -86,6 +91,17 @@ pub enum PlotError {
     Empty { file: String },
     #[error("plot {file}: {message}")]
     Draw { file: String, message: String },
+    #[error("plot {file}: the bundled font (DejaVu Sans) was not accepted by the renderer")]
+    Font { file: String },
+}
+
+/// Registers the bundled font as `sans-serif` (normal and bold), once per process.
+fn register_fonts() -> bool {
+    static REGISTERED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *REGISTERED.get_or_init(|| {
+        register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular()).is_ok()
+            && register_font("sans-serif", FontStyle::Bold, dejavu::sans::bold()).is_ok()
+    })
 }
 
 const THRESHOLD_COLORS: [RGBColor; 3] = [
@@ -118,6 +134,9 @@ pub fn plot_panels(
     let file = path.display().to_string();
     if t.is_empty() {
         return Err(PlotError::Empty { file });
+    }
+    if !register_fonts() {
+        return Err(PlotError::Font { file });
     }
     for panel in panels {
         for s in &panel.series {

@@ -6,8 +6,9 @@
 use armd_core::control::tan2004::{HybridController, Tan2004Params};
 use armd_core::control::{ControlInput, Controller, Reference, TaskReference};
 use armd_core::model::{puma560, JVec, RobotModel};
-use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::Vector6;
+use std::hint::black_box;
 
 fn input(m: &dyn RobotModel<6>, q: JVec<6>, goal: JVec<6>) -> ControlInput<6> {
     let reference = TaskReference::at_rest(m.fk(&q));
