@@ -102,7 +102,7 @@ impl Publication {
             }
         }
         self.published += 1;
-        if self.drop_every > 0 && self.published % self.drop_every == 0 {
+        if self.drop_every > 0 && self.published.is_multiple_of(self.drop_every) {
             return Ok(());
         }
         if self.delay_ns > 0 {

@@ -177,10 +177,12 @@ fn regression_hold_is_answered_and_applied_while_a_million_point_trajectory_vali
     );
     let hold = rig.log_line("hold: taken by the loop").unwrap();
     let superseded = rig.log_line("superseded by a hold (answered)").unwrap();
-    // The order of events: validation started, hold applied and the submission answered,
-    // all before the validation ended.
+    // The order of events: validation started, then the hold applied and the submission
+    // answered, both before the validation ended. The hold's "taken by the loop" line (safety
+    // server) and the "superseded" line (control server) come from two threads that both
+    // react to the same hold, so their order between themselves is not fixed.
     assert!(
-        validating < hold && hold < superseded && superseded < finished,
+        validating < hold && validating < superseded && hold < finished && superseded < finished,
         "order: validating {validating}, hold {hold}, superseded {superseded}, finished {finished}\n{}",
         rig.daemon.stderr_text()
     );

@@ -23,7 +23,7 @@ impl PlotData {
         if self.stride == 0 {
             self.stride = 1;
         }
-        if self.seen % self.stride == 0 {
+        if self.seen.is_multiple_of(self.stride) {
             self.all.push(*r);
             if self.all.len() >= 2 * Self::MAX_POINTS {
                 // Halve the resolution: keep every other sample, double the stride.
