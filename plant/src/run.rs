@@ -2,44 +2,80 @@
 
 use std::time::Duration;
 
-use anyhow::{bail, Result};
-use armd_core::model::{JVec, RobotModel};
+use armd_core::model::{default_pose, JVec, RobotModel, UnknownRobotError};
 use armd_core::wire::{JointState, TorqueCommand, WireError};
+use armd_ipc::clock::{monotonic_ns, sleep_until};
+use armd_ipc::link::{LinkError, LinkRobot};
+use armd_ipc::notify::Notifier;
+use armd_ipc::signals::terminate_requested;
 
-use crate::clock::{monotonic_ns, sleep_until};
 use crate::config::{PlantConfig, PlantMode};
-use crate::link::{LinkRobot, PlantLink};
-use crate::signals::terminate_requested;
+use crate::link::{PlantLink, PlantLinkError};
 use crate::sim_plant::{IdleOutcome, SimPlant};
 
-/// Turns the configured initial pose into a joint vector, checking its length and limits.
+/// Why the plant stopped with an error (exit code 1).
+#[derive(Debug, thiserror::Error)]
+pub enum PlantError {
+    #[error("robot: {0}")]
+    UnknownRobot(#[from] UnknownRobotError),
+    #[error(transparent)]
+    InitialPose(#[from] InitialPoseError),
+    #[error(transparent)]
+    Link(#[from] LinkError),
+    #[error(transparent)]
+    Transport(#[from] PlantLinkError),
+    #[error(
+        "the simulation diverged at plant time {t:.3} s (joint state not finite): check the \
+         [environment] and [faults] settings"
+    )]
+    Diverged { t: f64 },
+}
+
+/// A configured initial pose the robot cannot start in.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum InitialPoseError {
+    #[error("q0: {given} values given, robot {robot} has {joints} joints")]
+    JointCount {
+        given: usize,
+        robot: String,
+        joints: usize,
+    },
+    #[error("q0: joint {joint}: {value:.3} rad outside the limits [{min:.3}, {max:.3}]")]
+    OutsideLimits {
+        joint: usize,
+        value: f64,
+        min: f64,
+        max: f64,
+    },
+}
+
+/// The configured initial pose as a joint vector, checking its length and limits; none
+/// configured: the robot's default pose (`armd_core::model::default_pose`).
 pub fn initial_pose<const N: usize>(
     model: &dyn RobotModel<N>,
     q0: &[f64],
-    default: JVec<N>,
-) -> Result<JVec<N>> {
+) -> Result<JVec<N>, InitialPoseError> {
     if q0.is_empty() {
-        return Ok(default);
+        return Ok(default_pose(model));
     }
     if q0.len() != N {
-        bail!(
-            "q0: {} values given, robot {} has {N} joints",
-            q0.len(),
-            model.name()
-        );
+        return Err(InitialPoseError::JointCount {
+            given: q0.len(),
+            robot: model.name().to_owned(),
+            joints: N,
+        });
     }
     let q = JVec::<N>::from_column_slice(q0);
     let l = model.limits();
     for i in 0..N {
         // Written so that NaN (and a NaN limit) fails the check.
         if !(q[i].is_finite() && q[i] >= l.q_min[i] && q[i] <= l.q_max[i]) {
-            bail!(
-                "q0: joint {}: {:.3} rad outside the limits [{:.3}, {:.3}]",
-                i + 1,
-                q[i],
-                l.q_min[i],
-                l.q_max[i]
-            );
+            return Err(InitialPoseError::OutsideLimits {
+                joint: i + 1,
+                value: q[i],
+                min: l.q_min[i],
+                max: l.q_max[i],
+            });
         }
     }
     Ok(q)
@@ -55,7 +91,7 @@ struct Publication {
 }
 
 impl Publication {
-    fn publish(&mut self, link: &PlantLink, s: &JointState) -> Result<()> {
+    fn publish(&mut self, link: &PlantLink, s: &JointState) -> Result<(), PlantLinkError> {
         if let Some(stop) = self.stop_after_ns {
             if s.t_ns >= stop {
                 if !self.stopped_logged {
@@ -66,7 +102,7 @@ impl Publication {
             }
         }
         self.published += 1;
-        if self.drop_every > 0 && self.published % self.drop_every == 0 {
+        if self.drop_every > 0 && self.published.is_multiple_of(self.drop_every) {
             return Ok(());
         }
         if self.delay_ns > 0 {
@@ -121,7 +157,7 @@ impl Refusals {
 }
 
 /// Run the plant until SIGTERM/SIGINT or `faults.exit_after`.
-pub fn run<const N: usize>(mut plant: SimPlant<N>, cfg: &PlantConfig) -> Result<()> {
+pub fn run<const N: usize>(mut plant: SimPlant<N>, cfg: &PlantConfig) -> Result<(), PlantError> {
     let link = PlantLink::open(&LinkRobot {
         instance: &cfg.instance,
         name: plant.model().name(),
@@ -130,9 +166,9 @@ pub fn run<const N: usize>(mut plant: SimPlant<N>, cfg: &PlantConfig) -> Result<
     })?;
     // systemd: ready once the services are open; the watchdog is petted from this loop, so a
     // stuck plant stops petting.
-    let notifier = crate::notify::Notifier::from_env();
+    let notifier = Notifier::from_env();
     notifier.send("READY=1");
-    let watchdog_ns = crate::notify::Notifier::watchdog_interval().map(|w| w.as_nanos() as u64 / 2);
+    let watchdog_ns = Notifier::watchdog_interval().map(|w| w.as_nanos() as u64 / 2);
     let mut last_pet = monotonic_ns();
     let period_ns = (cfg.period * 1e9).round() as u64;
     let exit_after_ns = cfg.faults.exit_after.map(|t| (t * 1e9) as u64);
@@ -161,11 +197,7 @@ pub fn run<const N: usize>(mut plant: SimPlant<N>, cfg: &PlantConfig) -> Result<
         if plant.diverged() {
             // Publishing would only feed the daemon states it refuses (bad_state); a robot
             // driver whose sensors fail stops the same way.
-            bail!(
-                "the simulation diverged at plant time {:.3} s (joint state not finite): check \
-                 the [environment] and [faults] settings",
-                plant.state().t
-            );
+            return Err(PlantError::Diverged { t: plant.state().t });
         }
         if let Some(limit) = exit_after_ns {
             if (plant.state().t * 1e9) as u64 >= limit {

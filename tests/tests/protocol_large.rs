@@ -177,16 +177,20 @@ fn regression_hold_is_answered_and_applied_while_a_million_point_trajectory_vali
     );
     let hold = rig.log_line("hold: taken by the loop").unwrap();
     let superseded = rig.log_line("superseded by a hold (answered)").unwrap();
-    // The order of events: validation started, hold applied and the submission answered,
-    // all before the validation ended.
+    // The order of events: validation started, then the hold applied and the submission
+    // answered, both before the validation ended. The hold's "taken by the loop" line (safety
+    // server) and the "superseded" line (control server) come from two threads that both
+    // react to the same hold, so their order between themselves is not fixed.
     assert!(
-        validating < hold && hold < superseded && superseded < finished,
+        validating < hold && validating < superseded && hold < finished && superseded < finished,
         "order: validating {validating}, hold {hold}, superseded {superseded}, finished {finished}\n{}",
         rig.daemon.stderr_text()
     );
-    assert!(rig
-        .log_line("was superseded while it was validated; its result is discarded")
-        .is_some());
+    // Logged when the control server next polls the worker, just after the worker's line.
+    rig.wait_log_line(
+        "was superseded while it was validated; its result is discarded",
+        Duration::from_secs(30),
+    );
     // Nothing of it ran: the held trajectory is still the running one.
     let s = status(&rig.instance).unwrap();
     assert_eq!(s["trajectory"]["id"].as_u64(), Some(running), "{s}");

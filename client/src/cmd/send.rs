@@ -14,7 +14,7 @@ use std::time::Duration;
 use anyhow::Result;
 use armd_core::trajectory::{parse_trajectory, AbortReason, Space};
 use armd_core::wire::TrajectoryState;
-use armd_plant::bounded_read::{read_input, InputFile};
+use armd_ipc::bounded_read::{read_input, InputFile};
 
 use crate::client::{ArmClient, Outcome, Reply};
 
@@ -167,6 +167,7 @@ pub fn progress_bar(fraction: f64, error: f64) {
         100.0 * fraction,
         error
     );
+    // A progress bar that cannot be flushed is only shown late.
     let _ = std::io::stderr().flush();
 }
 

@@ -11,6 +11,7 @@
 //! - The inertia matrix includes reflected motor inertia (`Jm G^2`) unless the model was
 //!   built rigid ([`RobotModel::rigid`]).
 
+mod augmented;
 mod chain;
 mod ddarm;
 mod dynamics;
@@ -26,21 +27,22 @@ mod singular;
 mod soft_segment;
 mod spatial;
 
+pub use augmented::{AugmentedCoordinate, AugmentedState, HybridRobot};
 pub use chain::{Dh, Drive, Inertial, Joint, JointKind, SerialChain, SingularFn};
 pub use ddarm::{ddarm, ddarm_file, DDARM_TOML};
 pub use elbow2::{
     elbow2, elbow2_estimated, elbow2_file, Elbow2Disturbance, ELBOW2_ESTIMATE_GAIN, ELBOW2_TOML,
 };
 pub use hyriso::{
-    hyriso, hyriso_from, AugmentedCoordinate, AugmentedState, HybridRobot, Hyriso, HyrisoFile,
-    HyrisoFileError, HyrisoParams, HYRISO_COORDINATES, HYRISO_TOML,
+    hyriso, hyriso_from, Hyriso, HyrisoFile, HyrisoFileError, HyrisoParams, HyrisoParamsError,
+    HYRISO_COORDINATES, HYRISO_TOML,
 };
 pub use limits::JointLimits;
 pub use linalg::{solve_lu, solve_spd};
 pub use puma560::{puma560, puma560_file, puma560_singular_conditions, PUMA560_TOML};
 pub use registry::{
-    joint_vector, robot_by_name, AnyRobot, AnyRobotFileError, RobotVisitor, UnknownRobotError,
-    ROBOT_NAMES,
+    default_pose, joint_vector, robot_by_name, AnyRobot, AnyRobotFileError, OwnedRobotVisitor,
+    RobotVisitor, UnknownRobotError, PUMA560_DEFAULT_POSE, ROBOT_NAMES,
 };
 pub use robot_file::{RobotFile, RobotFileError};
 pub use singular::SingularConditions;

@@ -5,14 +5,19 @@
 //! [`CycleRecord`] (for replay).
 
 use super::cdr::{CdrError, CdrReader, CdrWriter};
-use super::cycle::CycleRecord;
+use super::cycle::{CycleRecord, GoalKind};
 use super::topic::Topic;
 use crate::control::{ControlMode, Region};
+use crate::wire::{AbortReason, TrajectoryState};
 use crate::MAX_DOF;
 use thiserror::Error;
 
 /// Frame id of every pose and wrench: the robot base.
 pub const BASE_FRAME: &str = "base";
+
+/// `/controller` `trajectory_state` of a record whose state is not known (one decoded from a
+/// recording made before the state was recorded); the daemon never writes it.
+const TRAJECTORY_UNKNOWN: u8 = 255;
 
 /// Why a recorded message could not be decoded. (The CDR error is part of the message, not
 /// also a `source()`, so that `{:#}` prints it once.)
@@ -116,7 +121,7 @@ impl CycleEncoder {
                 w.f64_seq(&rec.qdd_des[..dof]);
                 w.f64_array(&rec.task_twist_des);
                 w.f64_array(&rec.task_accel_des);
-                w.u8(rec.goal_kind);
+                w.u8(rec.goal_kind as u8);
                 w.f64_seq(&rec.goal_q[..dof]);
                 w.f64_seq(&rec.goal_qd[..dof]);
                 w.f64_seq(&rec.goal_qdd[..dof]);
@@ -164,6 +169,10 @@ impl CycleEncoder {
                 w.f64_seq(&rec.tau_controller[..dof]);
                 w.u64(rec.trajectory_id);
                 w.f64(rec.trajectory_progress);
+                // The loop always records the state; `None` (a record decoded from an older
+                // recording) is written as TRAJECTORY_UNKNOWN so that it reads back as `None`.
+                w.u8(rec.trajectory_state.map_or(TRAJECTORY_UNKNOWN, |s| s as u8));
+                w.u8(rec.abort_reason as u8);
             }
             Topic::Timing => {
                 write_header(&mut w, rec.t_ns, "");
@@ -278,14 +287,19 @@ pub fn decode_into_record(
                 // Written before the task reference and the goal were recorded.
                 rec.task_twist_des = [f64::NAN; 6];
                 rec.task_accel_des = [f64::NAN; 6];
-                rec.goal_kind = CycleRecord::GOAL_NOT_RECORDED;
+                rec.goal_kind = GoalKind::NotRecorded;
                 return Ok(());
             }
             r.f64_array("task_twist", &mut rec.task_twist_des)
                 .map_err(&e)?;
             r.f64_array("task_accel", &mut rec.task_accel_des)
                 .map_err(&e)?;
-            rec.goal_kind = r.u8("goal_kind").map_err(&e)?;
+            let kind = r.u8("goal_kind").map_err(&e)?;
+            rec.goal_kind = GoalKind::from_u8(kind).ok_or(MessageError::UnknownEnum {
+                topic: topic.name(),
+                what: "goal_kind",
+                value: kind,
+            })?;
             check(
                 "goal_position",
                 r.f64_seq_into("goal_position", &mut rec.goal_q)
@@ -365,6 +379,32 @@ pub fn decode_into_record(
             )?;
             rec.trajectory_id = r.u64("trajectory_id").map_err(&e)?;
             rec.trajectory_progress = r.f64("trajectory_progress").map_err(&e)?;
+            if r.at_end() {
+                // Recorded before the trajectory state and abort reason were.
+                rec.trajectory_state = None;
+                rec.abort_reason = AbortReason::None;
+            } else {
+                let state = r.u8("trajectory_state").map_err(&e)?;
+                rec.trajectory_state = match state {
+                    TRAJECTORY_UNKNOWN => None,
+                    s => Some(
+                        TrajectoryState::from_u8(s).ok_or(MessageError::UnknownEnum {
+                            topic: topic.name(),
+                            what: "trajectory_state",
+                            value: s,
+                        })?,
+                    ),
+                };
+                let reason = r.u8("abort_reason").map_err(&e)?;
+                rec.abort_reason = AbortReason::from_u8(reason);
+                if rec.abort_reason as u8 != reason {
+                    return Err(MessageError::UnknownEnum {
+                        topic: topic.name(),
+                        what: "abort_reason",
+                        value: reason,
+                    });
+                }
+            }
         }
         Topic::Timing => {
             rec.cycle = r.u64("cycle").map_err(&e)?;
