@@ -5,57 +5,35 @@
 //! server and the recorder (see docs/runtime.md for their hooks). The main thread only waits
 //! and relays signals.
 
-use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::atomic::Ordering;
 use std::sync::Arc;
 use std::time::Duration;
 
 use anyhow::{anyhow, Context, Result};
-use armd_core::model::RobotModel;
+use armd_core::control::registry::RegistryError;
+use armd_core::model::{robot_by_name, OwnedRobotVisitor, RobotModel};
 use armd_core::record::CycleRecord;
 use armd_core::wire::Fault;
-use armd_plant::robots::{robot, Robot};
+use armd_ipc::link::LinkError;
+use armd_ipc::node::{live_node_pid, NodeRole};
 
-use crate::cli::DaemonArgs;
-use crate::commands::{command_channel, ServerEnds};
-use crate::config::{ConfigCheck, ConfigError, DaemonConfig, LoopMode};
+use crate::commands::command_channel;
+use crate::config::cli::DaemonArgs;
+use crate::config::{ConfigCheck, ConfigError, DaemonConfig};
+use crate::control_loop::guard::TorqueGuard;
+use crate::control_loop::runner::{run_loop, CycleObserver, LoopSummary, RunnerSetup};
 use crate::control_loop::LoopSetup;
-use crate::controllers::build_table;
-use crate::guard::TorqueGuard;
-use crate::runner::{run_loop, CycleObserver, LoopSummary, RunnerSetup};
+use crate::recorder::RecorderContext;
+use crate::server::control::ControlContext;
+use crate::server::status::{self, StatusContext};
 use crate::shared::Shared;
-use crate::status_thread::{self, StatusThreadSetup};
-
-/// What the control server gets (seam (a) of docs/runtime.md).
-pub struct ControlContext<const N: usize> {
-    pub instance: String,
-    pub model: Arc<dyn RobotModel<N>>,
-    /// Controller names, in table order (`SwitchController(index)`).
-    pub controller_names: Vec<&'static str>,
-    pub ends: ServerEnds<N>,
-    /// The loop's status snapshot (current q, trajectory progress, faults).
-    pub shared: Arc<Shared>,
-    pub config: DaemonConfig,
-}
-
-/// What the recorder gets (seam (b)): the consumer side of the cycle ring.
-pub struct RecorderContext {
-    pub consumer: rtrb::Consumer<CycleRecord>,
-    /// Records the loop dropped (ring full); the loop increments it.
-    pub drops: Arc<std::sync::atomic::AtomicU64>,
-    pub record_dir: Option<std::path::PathBuf>,
-    pub config: DaemonConfig,
-    /// Fault bits raised outside the loop (`Shared::external_faults`): the recorder raises
-    /// `recorder_error` here.
-    pub faults: Arc<AtomicU32>,
-}
+use armd_core::control::registry::build_table;
 
 /// Options for running the daemon in-process (tests, benchmarks).
 #[derive(Default)]
 pub struct RunOptions {
     pub duration: Option<f64>,
     pub observer: Option<Box<dyn CycleObserver>>,
-    /// Keep the command ring's server end for the caller instead of starting a control server.
-    pub take_server_ends: bool,
 }
 
 /// The configuration of `args`, completely checked: a [`ConfigError`] (exit code 2 in
@@ -87,14 +65,38 @@ pub fn run(args: &DaemonArgs) -> Result<Option<LoopSummary>> {
         duration: args.duration,
         ..Default::default()
     };
-    let overridden = !check.overrides.is_empty();
-    match robot(&cfg.robot)? {
-        Robot::N2(model, _) => {
-            run_robot::<2>(Arc::from(model), &cfg, overridden, args, opts).map(Some)
-        }
-        Robot::N6(model, _) => {
-            run_robot::<6>(Arc::from(model), &cfg, overridden, args, opts).map(Some)
-        }
+    let robot = robot_by_name(&cfg.robot).map_err(|e| ConfigError::UnknownRobot {
+        message: e.to_string(),
+    })?;
+    robot
+        .into_visit(RunRobot {
+            cfg: &cfg,
+            safety_override: !check.overrides.is_empty(),
+            args,
+            opts,
+        })
+        .map(Some)
+}
+
+/// [`run_robot`] for the configured robot's joint count.
+struct RunRobot<'a> {
+    cfg: &'a DaemonConfig,
+    safety_override: bool,
+    args: &'a DaemonArgs,
+    opts: RunOptions,
+}
+
+impl OwnedRobotVisitor for RunRobot<'_> {
+    type Output = Result<LoopSummary>;
+
+    fn visit_owned<const N: usize>(self, model: Box<dyn RobotModel<N>>) -> Self::Output {
+        run_robot::<N>(
+            Arc::from(model),
+            self.cfg,
+            self.safety_override,
+            self.args,
+            self.opts,
+        )
     }
 }
 
@@ -109,23 +111,24 @@ pub fn run_robot<const N: usize>(
 ) -> Result<LoopSummary> {
     // Before any service is touched: a second daemon on the same instance would fight the
     // first one for the robot (and publish a confusing status).
-    if let Some(pid) = crate::plant_link::live_node_pid(&format!("armd-{}-loop", cfg.instance)) {
-        return Err(anyhow!(
-            "another armd is already running as instance {:?} (pid {pid})",
-            cfg.instance
-        ));
+    if let Some(pid) = live_node_pid(&NodeRole::Loop.node_name(&cfg.instance)) {
+        return Err(LinkError::AnotherDaemon {
+            instance: cfg.instance.clone(),
+            pid,
+        }
+        .into());
     }
     // [trajectory] / [executor] ranges, before any thread starts (issue 9 §1).
-    crate::control_server::trajectory_configs(&cfg.extra, cfg.cycle.period)?;
+    crate::config::trajectory::trajectory_configs(&cfg.extra, cfg.cycle.period)?;
     let controllers = build_table::<N>(&cfg.controllers, &cfg.robot)?;
     let names: Vec<&'static str> = controllers.names().collect();
-    let initial = controllers.index_of(&cfg.controller).ok_or_else(|| {
-        anyhow!(
-            "controller: unknown controller {:?} (available: {})",
-            cfg.controller,
-            names.join(", ")
-        )
-    })?;
+    let initial =
+        controllers
+            .index_of(&cfg.controller)
+            .ok_or_else(|| RegistryError::UnknownController {
+                name: cfg.controller.clone(),
+                available: names.join(", "),
+            })?;
     let hold = controllers
         .index_of("hold")
         .ok_or_else(|| anyhow!("the hold controller is missing from the table"))?;
@@ -150,16 +153,15 @@ pub fn run_robot<const N: usize>(
         config: cfg.clone(),
         faults: shared.external_faults.clone(),
     };
-    let recorder = start_recorder(recorder, N, &names)?;
-    let recorder_running = recorder.is_some();
+    let recorder = crate::recorder::spawn_daemon_recorder(recorder, N, &names)?;
 
-    let status = status_thread::spawn(StatusThreadSetup {
+    let status = status::spawn(StatusContext {
         instance: cfg.instance.clone(),
         rate: cfg.status.rate,
         watchdog_fraction: cfg.status.watchdog_fraction,
         shared: shared.clone(),
         housekeeping_cpu: cfg.rt.housekeeping_cpu,
-        limits: (&cfg.control).into(),
+        limits: cfg.control.status_limits(),
     })?;
 
     let setup = RunnerSetup {
@@ -171,16 +173,12 @@ pub fn run_robot<const N: usize>(
             guard: TorqueGuard::new(guard.tau_max, guard.tau_rate_max, period),
             period,
             plant_lost_after: cfg.cycle.plant_lost_after,
-            record_poses: recorder_running,
-            mode: if cfg.mode == LoopMode::Fast { 1 } else { 0 },
+            record_poses: true,
+            mode: cfg.mode.timing(),
             rt_active: false,
         },
         commands: Some(loop_ends),
-        recorder: if recorder_running {
-            Some(producer)
-        } else {
-            None
-        },
+        recorder: Some(producer),
         shared: shared.clone(),
         instance: cfg.instance.clone(),
         mode: cfg.mode,
@@ -197,8 +195,8 @@ pub fn run_robot<const N: usize>(
         .spawn(move || run_loop(setup))
         .context("spawning the loop thread")?;
 
-    // Seam (a): the control server takes `server_ends`. Until it exists, the main thread keeps
-    // them and frees whatever the loop hands back.
+    // Seam (a): the control server takes `server_ends` (and frees what the loop hands back); it
+    // exits once the loop is done.
     let ctx = ControlContext {
         instance: cfg.instance.clone(),
         model,
@@ -207,18 +205,15 @@ pub fn run_robot<const N: usize>(
         shared: shared.clone(),
         config: cfg.clone(),
     };
-    let mut kept_ends = start_control_server(ctx, recorder.as_ref().map(|r| r.handle()))?;
+    crate::server::control::spawn(ctx, Some(recorder.handle()))?;
 
     tracing::info!(instance = %cfg.instance, mode = ?cfg.mode, controller = %cfg.controller, "armd started");
-    let mut bad_state_log = crate::state_screen::BadStateLog::new(&cfg.robot, N);
+    let mut bad_state_log = crate::control_loop::state_screen::BadStateLog::new(&cfg.robot, N);
     while !loop_thread.is_finished() {
         bad_state_log.poll(&shared.bad_state.read());
-        if armd_plant::signals::terminate_requested() && !shared.stop.load(Ordering::Relaxed) {
+        if armd_ipc::signals::terminate_requested() && !shared.stop.load(Ordering::Relaxed) {
             tracing::info!("termination requested: holding and stopping");
             shared.stop.store(true, Ordering::Relaxed);
-        }
-        if let Some(ends) = kept_ends.as_mut() {
-            ends.collect_returns();
         }
         std::thread::sleep(Duration::from_millis(5));
     }
@@ -227,38 +222,17 @@ pub fn run_robot<const N: usize>(
         .map_err(|_| anyhow!("the loop thread panicked"))?;
     // The loop has dropped its end of the ring: drain it and finish the file (summary, index).
     // A recorder fault was logged when it happened (once); it is not repeated here.
-    if let Some(r) = recorder {
-        r.shutdown();
-    }
+    recorder.shutdown();
     // The status thread exits after publishing the final state.
     shared.loop_done.store(true, Ordering::Release);
     match status.join() {
-        Ok(Err(e)) => tracing::warn!("status thread: {e:#}"),
+        Ok(Err(e)) => tracing::warn!("status thread: {e}"),
         Err(_) => tracing::warn!("status thread panicked"),
         Ok(Ok(())) => {}
     }
     let summary = summary?;
     tracing::info!(cycles = summary.cycles, "armd stopped");
     Ok(summary)
-}
-
-/// Seam (b): start the recorder thread on `ctx.consumer`; returns whether one runs.
-fn start_recorder(
-    ctx: RecorderContext,
-    dof: usize,
-    controller_names: &[&str],
-) -> Result<Option<crate::recorder::Recorder>> {
-    crate::recorder::spawn_daemon_recorder(ctx, dof, controller_names).map(Some)
-}
-
-/// Seam (a): start the control server on `ctx.ends`; returns the ends if nobody took them.
-fn start_control_server<const N: usize>(
-    ctx: ControlContext<N>,
-    recorder: Option<crate::recorder::RecorderHandle>,
-) -> Result<Option<ServerEnds<N>>> {
-    // The server thread owns the ends from here on and exits once the loop is done.
-    crate::control_server::spawn(ctx, recorder)?;
-    Ok(None)
 }
 
 /// The `--summary` line.

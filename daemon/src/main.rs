@@ -8,9 +8,10 @@ use std::process::ExitCode;
 use clap::Parser;
 
 /// Serves the loop thread's per-sample iceoryx2 allocations from a fixed pool (see
-/// `armd_daemon::loop_pool`).
+/// `armd_daemon::control_loop::loop_pool`).
 #[global_allocator]
-static ALLOCATOR: armd_daemon::loop_pool::LoopPool = armd_daemon::loop_pool::LoopPool;
+static ALLOCATOR: armd_daemon::control_loop::loop_pool::LoopPool =
+    armd_daemon::control_loop::loop_pool::LoopPool;
 
 /// Exit code for a configuration that cannot be used.
 const EXIT_BAD_CONFIG: u8 = 2;
@@ -21,14 +22,8 @@ fn main() -> ExitCode {
         print!("{}", armd_daemon::config::DEFAULT_CONFIG_TOML);
         return ExitCode::SUCCESS;
     }
-    tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into()),
-        )
-        .with_writer(std::io::stderr)
-        .init();
-    iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
-    armd_plant::signals::install();
+    armd_ipc::logging::init_service();
+    armd_ipc::signals::install();
     match armd_daemon::daemon::run(&args) {
         Ok(summary) => {
             if let (true, Some(s)) = (args.summary, summary) {

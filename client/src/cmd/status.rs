@@ -9,13 +9,13 @@ use std::time::{Duration, Instant};
 
 use anyhow::Result;
 use armd_core::wire::{
-    self, from_wire_name, DaemonState, Faults, ServiceKind, Status, TrajectoryState,
-    PROTOCOL_VERSION,
+    from_wire_name, DaemonState, Faults, Status, TimingMode, TrajectoryState, PROTOCOL_VERSION,
 };
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 
-use crate::service::ConnectError;
+use armd_ipc::client::ConnectError;
+use armd_ipc::services::{service_name, ServiceKind};
 
 #[derive(clap::Args, Debug)]
 pub struct StatusArgs {
@@ -80,8 +80,8 @@ pub struct StatusReader {
 impl StatusReader {
     /// Subscribe with a node of its own.
     pub fn open(instance: &str) -> Result<Self, ConnectError> {
-        let node = crate::service::client_node()?;
-        let subscriber = crate::service::open_status_subscriber(&node, instance)?;
+        let node = armd_ipc::client::client_node()?;
+        let subscriber = armd_ipc::client::open_status_subscriber(&node, instance)?;
         Ok(Self {
             subscriber,
             instance: instance.into(),
@@ -91,7 +91,7 @@ impl StatusReader {
 
     /// Subscribe on `node` (which must outlive the reader).
     pub fn open_on(node: &Node<ipc::Service>, instance: &str) -> Result<Self, ConnectError> {
-        let subscriber = crate::service::open_status_subscriber(node, instance)?;
+        let subscriber = armd_ipc::client::open_status_subscriber(node, instance)?;
         Ok(Self {
             subscriber,
             instance: instance.into(),
@@ -103,7 +103,7 @@ impl StatusReader {
     pub fn silent(&self) -> StatusError {
         StatusError::Silent {
             instance: self.instance.clone(),
-            service: wire::service_name(&self.instance, ServiceKind::Status),
+            service: service_name(&self.instance, ServiceKind::Status),
         }
     }
 
@@ -162,7 +162,7 @@ pub fn status_json(s: &Status) -> serde_json::Value {
         "controller": from_wire_name(&s.controller),
         "controller_index": s.controller_index,
         "robot": from_wire_name(&s.robot),
-        "mode": if s.mode == 1 { "fast" } else { "realtime" },
+        "mode": TimingMode::from_u8(s.mode).map_or("unknown", TimingMode::name),
         "rt_active": s.rt_active != 0,
         "cycles": s.cycles,
         "t": s.t_ns as f64 * 1e-9,
@@ -218,7 +218,7 @@ pub fn status_text(s: &Status) -> String {
          wake latency us p50 {:.1} p99 {:.1} p99.9 {:.1} max {:.1} | compute us p50 {:.1} p99 {:.1} max {:.1} | cycle us p50 {:.1} p99 {:.1}\n\
          deadline misses {} | missing samples {} | skipped {} | recorder drops {}",
         from_wire_name(&s.robot),
-        if s.mode == 1 { "fast" } else { "realtime" },
+        TimingMode::from_u8(s.mode).map_or("unknown", TimingMode::name),
         DaemonState::from_u8(s.state).map_or("unknown", DaemonState::name),
         from_wire_name(&s.controller),
         s.cycles,

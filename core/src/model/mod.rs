@@ -11,6 +11,7 @@
 //! - The inertia matrix includes reflected motor inertia (`Jm G^2`) unless the model was
 //!   built rigid ([`RobotModel::rigid`]).
 
+mod augmented;
 mod bounds;
 mod chain;
 mod ddarm;
@@ -30,6 +31,7 @@ mod soft_segment;
 mod spatial;
 mod symmetric_eigen;
 
+pub use augmented::{AugmentedCoordinate, AugmentedState, HybridRobot};
 pub use bounds::{
     model_bounds, model_pair_bounds, BoundsConfig, BoundsError, CoriolisBounds, FrictionBounds,
     GravityBounds, InfEstimate, MassBounds, ModelBounds, ModelPairBounds, SupEstimate,
@@ -40,8 +42,8 @@ pub use elbow2::{
     elbow2, elbow2_estimated, elbow2_file, Elbow2Disturbance, ELBOW2_ESTIMATE_GAIN, ELBOW2_TOML,
 };
 pub use hyriso::{
-    hyriso, hyriso_from, AugmentedCoordinate, AugmentedState, HybridRobot, Hyriso, HyrisoFile,
-    HyrisoFileError, HyrisoParams, HYRISO_COORDINATES, HYRISO_TOML,
+    hyriso, hyriso_from, Hyriso, HyrisoFile, HyrisoFileError, HyrisoParams, HyrisoParamsError,
+    HYRISO_COORDINATES, HYRISO_TOML,
 };
 pub use limits::JointLimits;
 pub use linalg::{solve_lu, solve_spd};
@@ -49,8 +51,8 @@ pub use perturbation::{ChainPerturbation, Factor, PerturbationError, Perturbatio
 pub use point_jacobian::{LinkPoint, PointJacobianError, PointKinematics};
 pub use puma560::{puma560, puma560_file, puma560_singular_conditions, PUMA560_TOML};
 pub use registry::{
-    joint_vector, robot_by_name, AnyRobot, AnyRobotFileError, RobotVisitor, UnknownRobotError,
-    ROBOT_NAMES,
+    default_pose, joint_vector, robot_by_name, AnyRobot, AnyRobotFileError, OwnedRobotVisitor,
+    RobotVisitor, UnknownRobotError, PUMA560_DEFAULT_POSE, ROBOT_NAMES,
 };
 pub use robot_file::{RobotFile, RobotFileError};
 pub use singular::SingularConditions;

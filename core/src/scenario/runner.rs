@@ -250,6 +250,8 @@ pub fn run_with<C: Controller<6>, M: RobotModel<6>>(
     let duration = config.duration.unwrap_or(scenario.duration);
     let cycles = (duration / dt).round() as usize;
     let limits = *plant.limits();
+    // A controller that takes no task references is run on the joint-space reference.
+    let joint_level = !controller.takes_task_references();
     let goal_position = scenario
         .path
         .task_reference(nominal, scenario.path.end_time())
@@ -260,7 +262,7 @@ pub fn run_with<C: Controller<6>, M: RobotModel<6>>(
         scenario,
         plant,
         nominal,
-        joint_level: kind == ScenarioController::Joint,
+        joint_level,
         warm: scenario.q0,
         config,
         trace: Vec::with_capacity(cycles),

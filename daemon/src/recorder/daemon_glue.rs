@@ -1,16 +1,39 @@
 //! Starting the recorder from the daemon (seam (b) of docs/runtime.md).
 
-use super::config::RecordingConfig;
-use super::thread::{CreateNew, Recorder, RecorderSetup};
-use crate::config::{DaemonConfig, LoopMode};
-use crate::daemon::RecorderContext;
-use anyhow::{Context, Result};
-use armd_core::record::RecordingMetadata;
+use super::config::{RecordingConfig, RecordingConfigError};
+use super::thread::{CreateNew, Recorder, RecorderError, RecorderSetup};
+use crate::config::DaemonConfig;
+use armd_core::record::{CycleRecord, RecordingMetadata};
+use std::sync::atomic::{AtomicU32, AtomicU64};
+use std::sync::Arc;
+
+/// What the recorder gets (seam (b)): the consumer side of the cycle ring.
+pub struct RecorderContext {
+    pub consumer: rtrb::Consumer<CycleRecord>,
+    /// Records the loop dropped (ring full); the loop increments it.
+    pub drops: Arc<AtomicU64>,
+    pub record_dir: Option<std::path::PathBuf>,
+    pub config: DaemonConfig,
+    /// Fault bits raised outside the loop (`Shared::external_faults`): the recorder raises
+    /// `recorder_error` here.
+    pub faults: Arc<AtomicU32>,
+}
+
+/// Why the daemon's recorder did not start.
+#[derive(Debug, thiserror::Error)]
+pub enum RecorderStartError {
+    #[error(transparent)]
+    Config(#[from] RecordingConfigError),
+    #[error("serialising the effective configuration to TOML: {0}")]
+    EffectiveConfig(toml::ser::Error),
+    #[error(transparent)]
+    Recorder(#[from] RecorderError),
+}
 
 /// The daemon's effective configuration (file, defaults and command-line flags merged) as
 /// TOML text: what a recording needs to be re-run (`armctl replay --verify`).
-pub fn effective_config_toml(cfg: &DaemonConfig) -> Result<String> {
-    toml::to_string(cfg).context("serialising the effective configuration to TOML")
+pub fn effective_config_toml(cfg: &DaemonConfig) -> Result<String, RecorderStartError> {
+    toml::to_string(cfg).map_err(RecorderStartError::EffectiveConfig)
 }
 
 /// The metadata template of every file this daemon records.
@@ -18,7 +41,7 @@ pub fn daemon_metadata(
     cfg: &DaemonConfig,
     dof: usize,
     controllers: &[&str],
-) -> Result<RecordingMetadata> {
+) -> Result<RecordingMetadata, RecorderStartError> {
     Ok(RecordingMetadata {
         armd_version: env!("CARGO_PKG_VERSION").to_owned(),
         git_revision: super::git_revision().to_owned(),
@@ -27,11 +50,7 @@ pub fn daemon_metadata(
         joint_names: (1..=dof).map(|i| format!("joint{i}")).collect(),
         controllers: controllers.iter().map(|s| (*s).to_owned()).collect(),
         config_toml: effective_config_toml(cfg)?,
-        timing_mode: match cfg.mode {
-            LoopMode::Realtime => "realtime",
-            LoopMode::Fast => "fast",
-        }
-        .to_owned(),
+        timing_mode: cfg.mode.timing().name().to_owned(),
         period_ns: (cfg.cycle.period * 1e9).round() as u64,
         instance: cfg.instance.clone(),
         start_unix_ns: 0,
@@ -46,7 +65,7 @@ pub fn spawn_daemon_recorder(
     ctx: RecorderContext,
     dof: usize,
     controllers: &[&str],
-) -> Result<Recorder> {
+) -> Result<Recorder, RecorderStartError> {
     let mut config = RecordingConfig::from_section(ctx.config.extra.get("recording"))?;
     if let Some(dir) = ctx.record_dir {
         config.dir = Some(dir);
@@ -67,6 +86,7 @@ pub fn spawn_daemon_recorder(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::config::LoopMode;
 
     #[test]
     fn effective_config_round_trips_through_toml() {
