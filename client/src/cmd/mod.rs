@@ -5,10 +5,12 @@
 pub mod bench;
 pub mod demo;
 pub mod model;
+pub mod model_bounds;
 pub mod replay;
 pub mod safety;
 pub mod scenario;
 pub mod scenario_live;
+pub mod scenario_sweep;
 pub mod send;
 pub mod status;
 pub mod switch;

@@ -12,6 +12,7 @@
 //!   built rigid ([`RobotModel::rigid`]).
 
 mod augmented;
+mod bounds;
 mod chain;
 mod ddarm;
 mod dynamics;
@@ -20,14 +21,21 @@ mod hyriso;
 mod kinematics;
 mod limits;
 mod linalg;
+mod perturbation;
+mod point_jacobian;
 mod puma560;
 mod registry;
 mod robot_file;
 mod singular;
 mod soft_segment;
 mod spatial;
+mod symmetric_eigen;
 
 pub use augmented::{AugmentedCoordinate, AugmentedState, HybridRobot};
+pub use bounds::{
+    model_bounds, model_pair_bounds, BoundsConfig, BoundsError, CoriolisBounds, FrictionBounds,
+    GravityBounds, InfEstimate, MassBounds, ModelBounds, ModelPairBounds, SupEstimate,
+};
 pub use chain::{Dh, Drive, Inertial, Joint, JointKind, SerialChain, SingularFn};
 pub use ddarm::{ddarm, ddarm_file, DDARM_TOML};
 pub use elbow2::{
@@ -39,6 +47,8 @@ pub use hyriso::{
 };
 pub use limits::JointLimits;
 pub use linalg::{solve_lu, solve_spd};
+pub use perturbation::{ChainPerturbation, Factor, PerturbationError, PerturbationFactors};
+pub use point_jacobian::{LinkPoint, PointJacobianError, PointKinematics};
 pub use puma560::{puma560, puma560_file, puma560_singular_conditions, PUMA560_TOML};
 pub use registry::{
     default_pose, joint_vector, robot_by_name, AnyRobot, AnyRobotFileError, OwnedRobotVisitor,
@@ -48,6 +58,7 @@ pub use robot_file::{RobotFile, RobotFileError};
 pub use singular::SingularConditions;
 pub use soft_segment::{half_chord, tip_position, HalfChord};
 pub use spatial::SpatialInertia;
+pub use symmetric_eigen::{max_eigenvalue, min_eigenvalue, spectral_norm, symmetric_eigenvalues};
 
 use nalgebra::{Isometry3, SMatrix, SVector, Vector6};
 
