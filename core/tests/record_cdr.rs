@@ -1,7 +1,7 @@
 //! CDR encoding of recorded messages: byte layout against the XCDR1 rules, round trips of
 //! every per-cycle topic, and clear errors on damaged messages.
 
-use armd_core::control::{ControlDiagnostics, ControlMode, Region};
+use armd_core::control::{ControlDiagnostics, ControlMode, Region, DIAGNOSTIC_SLOTS};
 use armd_core::record::cdr::{CdrError, CdrReader, CdrWriter};
 use armd_core::record::{
     decode_into_record, decode_joint_state, CycleEncoder, CycleRecord, RecordEvent, RecordStatus,
@@ -41,7 +41,11 @@ fn sample_record(cycle: u64) -> CycleRecord {
         lambda: 0.0125,
         task_error: 1e-4,
         joint_error: 2e-4,
+        ..Default::default()
     };
+    // Controller 1 (`tan2004` in `encoder()`) names two diagnostic slots; the rest stay 0.
+    r.diagnostics.extra[0] = -0.75;
+    r.diagnostics.extra[1] = f64::NAN;
     r.controller = 1;
     r.trajectory_id = 42;
     r.trajectory_progress = 0.25;
@@ -78,6 +82,16 @@ fn sample_record(cycle: u64) -> CycleRecord {
 }
 
 fn encoder() -> CycleEncoder {
+    CycleEncoder::new(
+        (1..=6).map(|i| format!("joint{i}")).collect(),
+        vec!["hold".into(), "tan2004".into()],
+    )
+    .with_diagnostics(vec![vec![], vec!["w1_nm".into(), "z_norm".into()]])
+}
+
+/// The encoder of a controller table that names no diagnostic slots: `/controller` ends with
+/// an empty `extra` (a 4-byte count after 2 bytes of padding).
+fn encoder_without_diagnostics() -> CycleEncoder {
     CycleEncoder::new(
         (1..=6).map(|i| format!("joint{i}")).collect(),
         vec!["hold".into(), "tan2004".into()],
@@ -180,6 +194,7 @@ fn bits_equal(a: &CycleRecord, b: &CycleRecord) -> bool {
             b.diagnostics.joint_error,
         ])
         && f(&a.diagnostics.gamma) == f(&b.diagnostics.gamma)
+        && f(&a.diagnostics.extra) == f(&b.diagnostics.extra)
         && a.controller == b.controller
         && a.trajectory_id == b.trajectory_id
         && a.trajectory_progress.to_bits() == b.trajectory_progress.to_bits()
@@ -231,11 +246,12 @@ fn a_joint_desired_message_without_task_reference_and_goal_still_decodes() {
 #[test]
 fn a_controller_message_without_trajectory_state_still_decodes() {
     // The /controller layout before the trajectory state and abort reason were added: the
-    // message of this build without its last two bytes.
+    // message of this build (with an empty `extra`) without its last eight bytes (state,
+    // reason, 2 bytes of padding, the count of `extra`).
     let rec = sample_record(3);
     let mut buf = Vec::new();
-    encoder().encode(Topic::Controller, &rec, &mut buf);
-    let old = &buf[..buf.len() - 2];
+    encoder_without_diagnostics().encode(Topic::Controller, &rec, &mut buf);
+    let old = &buf[..buf.len() - 8];
     let mut back = CycleRecord {
         dof: 6,
         trajectory_state: Some(armd_core::wire::TrajectoryState::Executing),
@@ -249,6 +265,62 @@ fn a_controller_message_without_trajectory_state_still_decodes() {
     for line in ["uint8 trajectory_state\n", "uint8 abort_reason\n"] {
         assert!(text.contains(line), "{line:?} missing from\n{text}");
     }
+}
+
+#[test]
+fn a_controller_message_without_diagnostic_slots_still_decodes() {
+    // The /controller layout before `extra` was added ended with the abort reason.
+    let rec = sample_record(3);
+    let mut buf = Vec::new();
+    encoder_without_diagnostics().encode(Topic::Controller, &rec, &mut buf);
+    assert_eq!(
+        &buf[buf.len() - 4..],
+        &0u32.to_le_bytes(),
+        "an empty extra ends it"
+    );
+    let old = &buf[..buf.len() - 6];
+    let mut back = CycleRecord {
+        dof: 6,
+        ..Default::default()
+    };
+    back.diagnostics.extra[0] = 9.0;
+    decode_into_record(Topic::Controller, old, &mut back).unwrap();
+    assert_eq!(
+        back.abort_reason,
+        armd_core::wire::AbortReason::PathTolerance
+    );
+    assert_eq!(back.diagnostics.extra, [0.0; DIAGNOSTIC_SLOTS]);
+    assert!(Topic::Controller
+        .message_type()
+        .schema_text()
+        .contains("float64[] extra\n"));
+}
+
+#[test]
+fn the_controller_records_only_the_slots_its_controller_names() {
+    let mut rec = sample_record(3);
+    rec.diagnostics.extra[5] = 4.0; // not named by controller 1: not recorded
+    let mut buf = Vec::new();
+    encoder().encode(Topic::Controller, &rec, &mut buf);
+    let mut back = CycleRecord {
+        dof: 6,
+        ..Default::default()
+    };
+    decode_into_record(Topic::Controller, &buf, &mut back).unwrap();
+    assert_eq!(back.diagnostics.extra[0], -0.75);
+    assert!(back.diagnostics.extra[1].is_nan());
+    assert_eq!(back.diagnostics.extra[2..], [0.0; DIAGNOSTIC_SLOTS - 2]);
+    // Controller 0 names none: its message carries an empty `extra`.
+    rec.controller = 0;
+    let mut short = Vec::new();
+    encoder().encode(Topic::Controller, &rec, &mut short);
+    assert_eq!(short.len(), buf.len() - 16);
+    // A table naming more slots than a record holds records at most DIAGNOSTIC_SLOTS.
+    let wide = encoder().with_diagnostics(vec![
+        vec![],
+        (0..=DIAGNOSTIC_SLOTS).map(|i| format!("s{i}")).collect(),
+    ]);
+    assert_eq!(wide.diagnostic_count(1), DIAGNOSTIC_SLOTS);
 }
 
 #[test]
@@ -323,8 +395,17 @@ fn events_status_and_metadata_round_trip() {
         start_unix_ns: 1_700_000_000_000_000_000,
         file_index: 2,
         previous_recorder_error: None,
+        controller_diagnostics: Vec::new(),
     };
     assert_eq!(RecordingMetadata::from_map(&md.to_map()).unwrap(), md);
+    assert!(!md.to_map().contains_key("controller_diagnostics"));
+    // Diagnostic slot names, one group per controller of the table (the first names none).
+    let named = RecordingMetadata {
+        controller_diagnostics: vec![vec![], vec!["w1_nm".into(), "z_norm".into()]],
+        ..md.clone()
+    };
+    assert_eq!(named.to_map()["controller_diagnostics"], ";w1_nm,z_norm");
+    assert_eq!(RecordingMetadata::from_map(&named.to_map()).unwrap(), named);
     let mut m = md.to_map();
     m.remove("robot");
     assert_eq!(
@@ -335,7 +416,7 @@ fn events_status_and_metadata_round_trip() {
 
 #[test]
 fn damaged_messages_give_errors_that_name_the_field() {
-    let enc = encoder();
+    let enc = encoder_without_diagnostics();
     let rec = sample_record(3);
     let mut buf = Vec::new();
     enc.encode(Topic::Controller, &rec, &mut buf);
@@ -343,27 +424,38 @@ fn damaged_messages_give_errors_that_name_the_field() {
         dof: 6,
         ..Default::default()
     };
-    // The last two bytes are the trajectory state and abort reason (after an 8-byte
-    // progress): cutting three cuts into the progress.
-    let cut = &buf[..buf.len() - 3];
+    // The message ends with the 8-byte progress, the trajectory state, the abort reason, 2
+    // bytes of padding and the 4-byte count of an empty `extra`: cutting eleven bytes cuts
+    // into the progress.
+    let cut = &buf[..buf.len() - 11];
     let err = decode_into_record(Topic::Controller, cut, &mut back).unwrap_err();
     assert_eq!(
         err.to_string(),
         format!(
             "/controller: CDR message ends at byte {} but trajectory_progress needs 8 bytes at offset {}",
             cut.len(),
-            buf.len() - 10
+            buf.len() - 16
         )
     );
     // An unknown trajectory state is named.
     let mut bad = buf.clone();
     let n = bad.len();
-    bad[n - 2] = 9;
+    bad[n - 8] = 9;
     assert_eq!(
         decode_into_record(Topic::Controller, &bad, &mut back)
             .unwrap_err()
             .to_string(),
         "/controller: unknown trajectory_state value 9"
+    );
+    // A count of `extra` beyond the message is named.
+    let mut bad = buf.clone();
+    let n = bad.len();
+    bad[n - 4..].copy_from_slice(&2u32.to_le_bytes());
+    assert_eq!(
+        decode_into_record(Topic::Controller, &bad, &mut back)
+            .unwrap_err()
+            .to_string(),
+        "/controller: CDR sequence extra claims 2 elements but only 0 bytes remain"
     );
 
     let err = CdrReader::new(&[0, 0, 0, 0]).err().unwrap();

@@ -71,6 +71,7 @@ fn main() -> Result<()> {
         start_unix_ns: 0,
         file_index: 0,
         previous_recorder_error: None,
+        controller_diagnostics: Vec::new(),
     };
     let config = RecordingConfig {
         dir: Some(dir),

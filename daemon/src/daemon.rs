@@ -153,7 +153,10 @@ pub fn run_robot<const N: usize>(
         config: cfg.clone(),
         faults: shared.external_faults.clone(),
     };
-    let recorder = crate::recorder::spawn_daemon_recorder(recorder, N, &names)?;
+    let diagnostics: Vec<&[&str]> = (0..controllers.len())
+        .map(|i| controllers.get(i).map_or(&[][..], |c| c.diagnostic_names()))
+        .collect();
+    let recorder = crate::recorder::spawn_daemon_recorder(recorder, N, &names, &diagnostics)?;
 
     let status = status::spawn(StatusContext {
         instance: cfg.instance.clone(),

@@ -35,6 +35,7 @@ fn metadata() -> RecordingMetadata {
         start_unix_ns: 0,
         file_index: 0,
         previous_recorder_error: None,
+        controller_diagnostics: Vec::new(),
     }
 }
 

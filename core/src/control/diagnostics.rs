@@ -26,6 +26,9 @@ pub enum Region {
     Omega2 = 3,
 }
 
+/// Number of controller-specific diagnostic slots in [`ControlDiagnostics::extra`].
+pub const DIAGNOSTIC_SLOTS: usize = 16;
+
 /// Values a controller reports each cycle. Plain data, `Copy`, no allocation.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct ControlDiagnostics {
@@ -43,4 +46,8 @@ pub struct ControlDiagnostics {
     pub task_error: f64,
     /// Norm of the joint position error, rad (NaN if not computed).
     pub joint_error: f64,
+    /// Controller-specific values: slot `i` is named by the controller's
+    /// [`Controller::diagnostic_names`](crate::control::Controller::diagnostic_names)`[i]`
+    /// (its unit in the name, e.g. `w1_nm`); slots past those names are not recorded.
+    pub extra: [f64; DIAGNOSTIC_SLOTS],
 }

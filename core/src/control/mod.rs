@@ -18,7 +18,7 @@ pub mod tan2004;
 
 pub use boundary_layer::{RobustForm, RobustTerm};
 pub use compliance_filter::ComplianceFilter;
-pub use diagnostics::{ControlDiagnostics, ControlMode, Region};
+pub use diagnostics::{ControlDiagnostics, ControlMode, Region, DIAGNOSTIC_SLOTS};
 pub use first_order_filter::FirstOrderFilter;
 pub use friction_compensation::{friction_at_reference, FRICTION_BLEND_VELOCITY};
 pub use hold::{Hold, HoldGains};
@@ -77,6 +77,13 @@ pub trait Controller<const N: usize>: Send {
     /// configured tracking controller instead (`[controllers] tracking`, docs/runtime.md).
     fn tracks_trajectories(&self) -> bool {
         true
+    }
+    /// Names of the controller-specific diagnostic slots it fills in
+    /// [`ControlDiagnostics::extra`], in slot order, snake_case with the unit (`w1_nm`); at
+    /// most [`DIAGNOSTIC_SLOTS`]. Recorded in `/controller` (`extra`), named in the recording's
+    /// metadata (`controller_diagnostics`), exported as columns by `armctl replay --export csv`.
+    fn diagnostic_names(&self) -> &'static [&'static str] {
+        &[]
     }
     /// Whether the controller takes task-space references (task trajectories are then passed
     /// on as such; otherwise the loop hands it their joint-space companion).

@@ -7,7 +7,7 @@
 use super::cdr::{CdrError, CdrReader, CdrWriter};
 use super::cycle::{CycleRecord, GoalKind};
 use super::topic::Topic;
-use crate::control::{ControlMode, Region};
+use crate::control::{ControlMode, Region, DIAGNOSTIC_SLOTS};
 use crate::wire::{AbortReason, TrajectoryState};
 use crate::MAX_DOF;
 use thiserror::Error;
@@ -76,6 +76,9 @@ pub struct CycleEncoder {
     pub joint_names: Vec<String>,
     /// Controller table names, by index.
     pub controller_names: Vec<String>,
+    /// Names of each controller's diagnostic slots, by the same index (how many of
+    /// `ControlDiagnostics::extra` `/controller` carries); missing entries carry none.
+    pub controller_diagnostics: Vec<Vec<String>>,
 }
 
 impl CycleEncoder {
@@ -83,7 +86,22 @@ impl CycleEncoder {
         Self {
             joint_names,
             controller_names,
+            controller_diagnostics: Vec::new(),
         }
+    }
+
+    /// The same encoder, recording the diagnostic slots `diagnostics[i]` names for controller
+    /// `i` (the recording metadata's `controller_diagnostics`).
+    pub fn with_diagnostics(mut self, diagnostics: Vec<Vec<String>>) -> Self {
+        self.controller_diagnostics = diagnostics;
+        self
+    }
+
+    /// How many diagnostic slots controller `index` fills (at most `DIAGNOSTIC_SLOTS`).
+    pub fn diagnostic_count(&self, index: u8) -> usize {
+        self.controller_diagnostics
+            .get(index as usize)
+            .map_or(0, |d| d.len().min(DIAGNOSTIC_SLOTS))
     }
 
     fn names(&self, dof: usize) -> &[String] {
@@ -173,6 +191,7 @@ impl CycleEncoder {
                 // recording) is written as TRAJECTORY_UNKNOWN so that it reads back as `None`.
                 w.u8(rec.trajectory_state.map_or(TRAJECTORY_UNKNOWN, |s| s as u8));
                 w.u8(rec.abort_reason as u8);
+                w.f64_seq(&d.extra[..self.diagnostic_count(rec.controller)]);
             }
             Topic::Timing => {
                 write_header(&mut w, rec.t_ns, "");
@@ -404,6 +423,12 @@ pub fn decode_into_record(
                         value: reason,
                     });
                 }
+            }
+            // Recordings made before the diagnostic slots end here; unrecorded slots read 0.
+            rec.diagnostics.extra = [0.0; DIAGNOSTIC_SLOTS];
+            if !r.at_end() {
+                r.f64_seq_into("extra", &mut rec.diagnostics.extra)
+                    .map_err(&e)?;
             }
         }
         Topic::Timing => {

@@ -33,6 +33,11 @@ pub struct RecordingMetadata {
     pub joint_names: Vec<String>,
     /// The controller table, by index (the `controller_index` of `/controller`).
     pub controllers: Vec<String>,
+    /// Names of each controller's diagnostic slots (the `extra` of `/controller`), by the
+    /// same index. Key `controller_diagnostics`: one `;`-separated group per controller, each
+    /// a `,`-separated list (`;w1_nm,w2_nm` for a table `hold`, `sharifi2015`). Empty (and
+    /// absent in files of older builds, where no controller had any).
+    pub controller_diagnostics: Vec<Vec<String>>,
     /// The daemon's full effective configuration as TOML text.
     pub config_toml: String,
     /// `realtime` or `fast`.
@@ -74,6 +79,14 @@ impl RecordingMetadata {
         put("robot", self.robot.clone());
         put("joint_names", list(&self.joint_names));
         put("controllers", list(&self.controllers));
+        if !self.controller_diagnostics.is_empty() {
+            let groups: Vec<String> = self
+                .controller_diagnostics
+                .iter()
+                .map(|d| list(d))
+                .collect();
+            put("controller_diagnostics", groups.join(";"));
+        }
         put("config_toml", self.config_toml.clone());
         put("timing_mode", self.timing_mode.clone());
         put("period_ns", self.period_ns.to_string());
@@ -105,6 +118,10 @@ impl RecordingMetadata {
             robot: get("robot")?.to_owned(),
             joint_names: unlist(get("joint_names")?),
             controllers: unlist(get("controllers")?),
+            controller_diagnostics: m
+                .get("controller_diagnostics")
+                .map(|s| s.split(';').map(unlist).collect())
+                .unwrap_or_default(),
             config_toml: get("config_toml")?.to_owned(),
             timing_mode: get("timing_mode")?.to_owned(),
             period_ns: num("period_ns", get("period_ns")?)?,

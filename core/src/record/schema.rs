@@ -107,6 +107,10 @@ float64 trajectory_progress
 # these were recorded end after trajectory_progress.
 uint8 trajectory_state
 uint8 abort_reason
+# Controller-specific diagnostics, in the order the recording metadata's
+# controller_diagnostics names them for this controller_index (empty when it names none).
+# Recordings made before these were recorded end after abort_reason.
+float64[] extra
 ";
 
 const CYCLE_TIMING: &str = "\

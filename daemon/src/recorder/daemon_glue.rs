@@ -56,21 +56,28 @@ pub fn daemon_metadata(
         start_unix_ns: 0,
         file_index: 0,
         previous_recorder_error: None,
+        controller_diagnostics: Vec::new(),
     })
 }
 
 /// Starts the recorder thread on the loop's ring. Records from start when `--record DIR` or
-/// `[recording].dir` is given; otherwise waits for StartRecording.
+/// `[recording].dir` is given; otherwise waits for StartRecording. `diagnostics[i]` names the
+/// diagnostic slots of `controllers[i]` (`Controller::diagnostic_names`).
 pub fn spawn_daemon_recorder(
     ctx: RecorderContext,
     dof: usize,
     controllers: &[&str],
+    diagnostics: &[&[&str]],
 ) -> Result<Recorder, RecorderStartError> {
     let mut config = RecordingConfig::from_section(ctx.config.extra.get("recording"))?;
     if let Some(dir) = ctx.record_dir {
         config.dir = Some(dir);
     }
-    let metadata = daemon_metadata(&ctx.config, dof, controllers)?;
+    let mut metadata = daemon_metadata(&ctx.config, dof, controllers)?;
+    metadata.controller_diagnostics = diagnostics
+        .iter()
+        .map(|names| names.iter().map(|n| (*n).to_owned()).collect())
+        .collect();
     let recorder = Recorder::spawn(RecorderSetup {
         config,
         metadata,

@@ -121,7 +121,8 @@ impl<W: Write + Seek> RecordingWriter<W> {
         Ok(Self {
             mcap,
             channels,
-            encoder: CycleEncoder::new(metadata.joint_names.clone(), metadata.controllers.clone()),
+            encoder: CycleEncoder::new(metadata.joint_names.clone(), metadata.controllers.clone())
+                .with_diagnostics(metadata.controller_diagnostics.clone()),
             buf: Vec::with_capacity(1024),
             bytes,
             cycles: 0,

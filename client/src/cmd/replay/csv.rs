@@ -1,5 +1,10 @@
 //! `--export csv DIR`: `cycles.csv` (one row per cycle, every recorded field) and
 //! `events.csv`.
+//!
+//! The controllers' own diagnostic slots (`/controller` `extra`) become the last columns, one
+//! per distinct slot name of the recording's controller table (metadata
+//! `controller_diagnostics`), in table order; a row fills the columns of the controller that
+//! ran that cycle and leaves the others empty.
 
 // `write!` into a `String` cannot fail: the `let _ =` below drop an `Ok`.
 use std::fmt::Write as _;
@@ -8,7 +13,7 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
-use armd_core::record::CycleRecord;
+use armd_core::record::{CycleRecord, RecordingMetadata};
 
 use super::summary::Stats;
 
@@ -16,6 +21,29 @@ pub(super) struct CsvExport {
     dir: PathBuf,
     cycles: BufWriter<File>,
     header_written: bool,
+    /// Column (among the diagnostic columns) of each controller's slot `i`, by controller index.
+    slot_columns: Vec<Vec<usize>>,
+    diagnostic_columns: usize,
+}
+
+/// The diagnostic columns' names and, per controller index, the column of each of its slots.
+fn diagnostic_columns(metadata: Option<&RecordingMetadata>) -> (Vec<String>, Vec<Vec<usize>>) {
+    let mut names: Vec<String> = Vec::new();
+    let mut slots = Vec::new();
+    for group in metadata.map_or(&[][..], |m| &m.controller_diagnostics[..]) {
+        let columns = group
+            .iter()
+            .map(|n| match names.iter().position(|x| x == n) {
+                Some(i) => i,
+                None => {
+                    names.push(n.clone());
+                    names.len() - 1
+                }
+            })
+            .collect();
+        slots.push(columns);
+    }
+    (names, slots)
 }
 
 impl CsvExport {
@@ -27,14 +55,25 @@ impl CsvExport {
             dir: dir.to_owned(),
             cycles: BufWriter::new(f),
             header_written: false,
+            slot_columns: Vec::new(),
+            diagnostic_columns: 0,
         })
     }
 
-    pub(super) fn cycle(&mut self, r: &CycleRecord) -> Result<()> {
+    /// Writes one row; `metadata` (the recording's, read before its first cycle) names the
+    /// diagnostic columns when the header is written.
+    pub(super) fn cycle(
+        &mut self,
+        r: &CycleRecord,
+        metadata: Option<&RecordingMetadata>,
+    ) -> Result<()> {
         let n = r.dof as usize;
         let w = &mut self.cycles;
         if !self.header_written {
             self.header_written = true;
+            let (names, slots) = diagnostic_columns(metadata);
+            self.slot_columns = slots;
+            self.diagnostic_columns = names.len();
             let mut h = String::from("cycle,t_s,state_seq,controller,mode,region,flags");
             for name in [
                 "q",
@@ -72,6 +111,9 @@ impl CsvExport {
                 }
             }
             h.push_str(",trajectory_state,abort_reason");
+            for name in &names {
+                let _ = write!(h, ",{name}");
+            }
             writeln!(w, "{h}")?;
         }
         let mut line = format!(
@@ -141,6 +183,20 @@ impl CsvExport {
         // Empty for recordings made before the state was recorded.
         let state = r.trajectory_state.map_or("", |s| s.name());
         let _ = write!(line, ",{state},{}", r.abort_reason.name());
+        let mut cells = vec![None; self.diagnostic_columns];
+        if let Some(columns) = self.slot_columns.get(r.controller as usize) {
+            for (slot, &c) in columns.iter().enumerate() {
+                cells[c] = r.diagnostics.extra.get(slot).copied();
+            }
+        }
+        for cell in cells {
+            match cell {
+                Some(v) => {
+                    let _ = write!(line, ",{v}");
+                }
+                None => line.push(','),
+            }
+        }
         writeln!(w, "{line}")?;
         Ok(())
     }
@@ -164,5 +220,59 @@ impl CsvExport {
         }
         w.flush()?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn diagnostic_columns_are_the_distinct_slot_names_in_table_order() {
+        let metadata = RecordingMetadata {
+            controllers: vec!["hold".into(), "a".into(), "b".into()],
+            controller_diagnostics: vec![
+                vec![],
+                vec!["w1_nm".into(), "z_norm".into()],
+                vec!["z_norm".into(), "phi".into()],
+            ],
+            ..Default::default()
+        };
+        let (names, slots) = diagnostic_columns(Some(&metadata));
+        assert_eq!(names, ["w1_nm", "z_norm", "phi"]);
+        assert_eq!(slots, vec![vec![], vec![0, 1], vec![1, 2]]);
+        assert_eq!(diagnostic_columns(None), (vec![], vec![]));
+    }
+
+    #[test]
+    fn a_row_fills_the_columns_of_its_controller_and_leaves_the_others_empty() {
+        let dir = std::env::temp_dir().join(format!("armctl-csv-{}", std::process::id()));
+        let metadata = RecordingMetadata {
+            controllers: vec!["a".into(), "b".into()],
+            controller_diagnostics: vec![vec!["x".into()], vec!["y".into(), "x".into()]],
+            ..Default::default()
+        };
+        let mut export = CsvExport::create(&dir).unwrap();
+        let mut r = CycleRecord {
+            dof: 1,
+            controller: 1,
+            ..Default::default()
+        };
+        r.diagnostics.extra[..2].copy_from_slice(&[2.5, -1.0]);
+        export.cycle(&r, Some(&metadata)).unwrap();
+        r.controller = 0;
+        r.diagnostics.extra[0] = 7.0;
+        export.cycle(&r, Some(&metadata)).unwrap();
+        export.finish(&Stats::default()).unwrap();
+        let text = std::fs::read_to_string(dir.join("cycles.csv")).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        assert!(
+            lines[0].ends_with(",trajectory_state,abort_reason,x,y"),
+            "{}",
+            lines[0]
+        );
+        assert!(lines[1].ends_with(",-1,2.5"), "{}", lines[1]);
+        assert!(lines[2].ends_with(",7,"), "{}", lines[2]);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -141,9 +141,9 @@ pub fn run(args: &ReplayArgs) -> Result<ExitCode> {
         };
         let mut plot = args.plot.as_ref().map(|_| PlotData::default());
         let mut csv_err = None;
-        stream(&args.files, &mut stats, |c, _| {
+        stream(&args.files, &mut stats, |c, stats| {
             if let Some(x) = csv.as_mut() {
-                if let Err(e) = x.cycle(c) {
+                if let Err(e) = x.cycle(c, stats.metadata.as_ref()) {
                     csv_err = Some(e);
                     return ControlFlow::Break(());
                 }

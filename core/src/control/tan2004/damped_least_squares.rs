@@ -175,6 +175,7 @@ impl<const N: usize> Controller<N> for DampedLeastSquares {
                 lambda,
                 task_error,
                 joint_error: f64::NAN,
+                ..ControlDiagnostics::default()
             },
         }
     }

@@ -179,6 +179,7 @@ impl<const N: usize> Controller<N> for HybridController<N> {
                     lambda: 0.0,
                     task_error: f64::NAN,
                     joint_error: (r.q - input.q).norm(),
+                    ..ControlDiagnostics::default()
                 },
             };
         }
@@ -235,6 +236,7 @@ impl<const N: usize> Controller<N> for HybridController<N> {
                 lambda,
                 task_error,
                 joint_error: f64::NAN,
+                ..ControlDiagnostics::default()
             },
         }
     }

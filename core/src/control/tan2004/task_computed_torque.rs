@@ -170,6 +170,7 @@ impl<const N: usize> Controller<N> for TaskComputedTorque {
                 lambda: 0.0,
                 task_error: e1.fixed_rows::<3>(0).norm(),
                 joint_error: f64::NAN,
+                ..ControlDiagnostics::default()
             },
         }
     }
