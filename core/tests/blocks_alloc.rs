@@ -2,9 +2,6 @@
 //! first-order and compliance filters, point kinematics, the symmetric eigenvalues and the
 //! offline torque guard (counting global allocator around many calls, NaN inputs included).
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-
 use armd_core::control::{ComplianceFilter, FirstOrderFilter, RobustTerm};
 use armd_core::model::{
     min_eigenvalue, puma560, spectral_norm, symmetric_eigenvalues, JVec, LinkPoint,
@@ -13,27 +10,11 @@ use armd_core::model::{
 use armd_core::scenario::guard_torque;
 use nalgebra::{Vector3, Vector6};
 
-struct Counting;
-
-static COUNTING: AtomicBool = AtomicBool::new(false);
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if COUNTING.load(Ordering::Relaxed) {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        }
-        // SAFETY: forwarded unchanged to the system allocator.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: forwarded unchanged to the system allocator.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
+#[path = "support/counting_alloc.rs"]
+mod counting_alloc;
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: counting_alloc::Counting = counting_alloc::Counting;
 
 #[test]
 fn loop_blocks_allocate_nothing() {
@@ -53,7 +34,8 @@ fn loop_blocks_allocate_nothing() {
         .link_point_kinematics(&JVec::zeros(), &JVec::zeros(), &points[0])
         .unwrap(); 3];
     let mut sink = 0.0;
-    COUNTING.store(true, Ordering::SeqCst);
+    counting_alloc::reset();
+    counting_alloc::start();
     for k in 0..2000 {
         let x = k as f64 * 1e-3;
         let mut z = JVec::<6>::from_fn(|i, _| (x * (i + 1) as f64).sin() * 0.05);
@@ -73,7 +55,41 @@ fn loop_blocks_allocate_nothing() {
         sink += guard_torque(&z, &m.limits().tau_max)[0];
         sink += Vector6::repeat(x).norm();
     }
-    COUNTING.store(false, Ordering::SeqCst);
+    counting_alloc::stop();
     std::hint::black_box(sink);
-    assert_eq!(ALLOCATIONS.load(Ordering::SeqCst), 0);
+    assert_eq!(counting_alloc::allocations(), 0);
+}
+
+#[test]
+fn regression_blocks_alloc_counted_the_harness_threads() {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    // This thread's allocation is counted.
+    counting_alloc::reset();
+    counting_alloc::start();
+    let v = std::hint::black_box(vec![1u8; 64]);
+    counting_alloc::stop();
+    drop(v);
+    assert_eq!(counting_alloc::allocations(), 1);
+    // Another thread's 100 allocations, made while this thread counts, are not.
+    static GO: AtomicBool = AtomicBool::new(false);
+    static DONE: AtomicBool = AtomicBool::new(false);
+    let other = std::thread::spawn(|| {
+        while !GO.load(Ordering::SeqCst) {
+            std::hint::spin_loop();
+        }
+        let n: usize = (0..100)
+            .map(|i| std::hint::black_box(vec![i as u8; 64]).len())
+            .sum();
+        DONE.store(true, Ordering::SeqCst);
+        n
+    });
+    counting_alloc::reset();
+    counting_alloc::start();
+    GO.store(true, Ordering::SeqCst);
+    while !DONE.load(Ordering::SeqCst) {
+        std::hint::spin_loop();
+    }
+    counting_alloc::stop();
+    assert_eq!(counting_alloc::allocations(), 0);
+    assert_eq!(other.join().unwrap(), 6400);
 }

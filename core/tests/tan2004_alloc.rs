@@ -1,9 +1,6 @@
 //! The hybrid controller's step never allocates, including the cycles that switch regions
 //! and replan (counting global allocator around the steps of a whole scenario).
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-
 use armd_core::control::tan2004::HybridController;
 use armd_core::control::{ControlInput, Controller, Reference};
 use armd_core::model::{puma560, JVec, RobotModel};
@@ -11,27 +8,11 @@ use armd_core::scenario::scenario;
 use armd_core::sim::{integrate_period, FreeSpace, PlantState};
 use nalgebra::Vector6;
 
-struct Counting;
-
-static COUNTING: AtomicBool = AtomicBool::new(false);
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if COUNTING.load(Ordering::Relaxed) {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        }
-        // SAFETY: forwarded unchanged to the system allocator.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: forwarded unchanged to the system allocator.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
+#[path = "support/counting_alloc.rs"]
+mod counting_alloc;
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: counting_alloc::Counting = counting_alloc::Counting;
 
 #[test]
 fn hybrid_step_allocates_nothing_through_a_whole_scenario() {
@@ -54,13 +35,13 @@ fn hybrid_step_allocates_nothing_through_a_whole_scenario() {
                 reference: Reference::Task(sc.path.task_reference(&m, t)),
                 goal: sc.path.goal(&m, t, false),
             };
-            COUNTING.store(true, Ordering::SeqCst);
+            counting_alloc::start();
             let out = c.step(&m, &input);
-            COUNTING.store(false, Ordering::SeqCst);
+            counting_alloc::stop();
             let tau = out.tau.zip_map(&m.limits().tau_max, |t, l| t.clamp(-l, l));
             integrate_period(&m, &FreeSpace, &mut state, &tau, sc.params.period, 2);
         }
         assert!(c.replans() >= 1, "{name}: the run never switched");
     }
-    assert_eq!(ALLOCATIONS.load(Ordering::SeqCst), 0);
+    assert_eq!(counting_alloc::allocations(), 0);
 }

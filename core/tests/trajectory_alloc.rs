@@ -3,35 +3,16 @@
 //! and the tolerance checks. Trajectories are built (allocated) before counting starts, as the
 //! control server does.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-
 use armd_core::model::{puma560, JVec, RobotModel};
 use armd_core::trajectory::{
     Executor, ExecutorConfig, TaskWaypoint, Trajectory, ValidationConfig, Validator, Waypoints,
 };
 
-struct Counting;
-static COUNTING: AtomicBool = AtomicBool::new(false);
-static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if COUNTING.load(Ordering::Relaxed) {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        }
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        if COUNTING.load(Ordering::Relaxed) {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        }
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
+#[path = "support/counting_alloc.rs"]
+mod counting_alloc;
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: counting_alloc::Counting = counting_alloc::Counting;
 
 #[test]
 fn executor_cycles_do_not_allocate() {
@@ -69,8 +50,8 @@ fn executor_cycles_do_not_allocate() {
     let mut returned = Vec::with_capacity(8);
     let (mut a, mut b, mut c, mut d) = (Some(a), Some(b), Some(c), Some(d));
     let mut q = q0;
-    ALLOCATIONS.store(0, Ordering::Relaxed);
-    COUNTING.store(true, Ordering::Relaxed);
+    counting_alloc::reset();
+    counting_alloc::start();
     for k in 0..12_000 {
         let t = k as f64 * 1e-3;
         match k {
@@ -98,8 +79,8 @@ fn executor_cycles_do_not_allocate() {
             returned.retain(|r| r.is_some());
         }
     }
-    COUNTING.store(false, Ordering::Relaxed);
-    let n = ALLOCATIONS.load(Ordering::Relaxed);
+    counting_alloc::stop();
+    let n = counting_alloc::allocations() + counting_alloc::deallocations();
     assert_eq!(n, 0, "{n} allocations in 12 000 executor cycles");
     assert!(
         returned.iter().flatten().count() >= 2,
