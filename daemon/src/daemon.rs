@@ -185,6 +185,7 @@ pub fn run_robot<const N: usize>(
         cpu: cfg.rt.cpu,
         priority: cfg.rt.priority,
         mlockall: cfg.rt.mlockall,
+        cpu_dma_latency_us: cfg.rt.settings().cpu_dma_latency_us,
         strict_rt: cfg.rt.strict,
         fast_sample_timeout: Duration::from_secs_f64(cfg.cycle.fast_sample_timeout),
         duration: opts.duration,
@@ -250,6 +251,8 @@ pub fn summary_json(s: &LoopSummary) -> String {
         "q_bits": s.final_state.q[..n].iter().map(|v| format!("{:016x}", v.to_bits())).collect::<Vec<_>>(),
         "rt_active": s.rt_active,
         "deadline_misses": s.deadline_misses,
+        "missing_samples": s.missing_samples,
+        "skipped_samples": s.skipped_samples,
         "faults": s.faults.names().collect::<Vec<_>>(),
     })
     .to_string()

@@ -12,7 +12,8 @@
 //!   plant side and for the daemon side;
 //! - [`client`]: the client side of the status, control and safety services, every failure
 //!   described in one line;
-//! - [`clock`], [`signals`], [`notify`] (sd_notify), [`rt`] (pinning, SCHED_FIFO, mlockall);
+//! - [`clock`], [`signals`], [`notify`] (sd_notify), [`rt`] (pinning, SCHED_FIFO, mlockall),
+//!   [`cpu_latency`] (the `/dev/cpu_dma_latency` request);
 //! - [`bounded_read`], [`config_file`], [`cli`]: reading input and configuration files, and
 //!   the command-line flags every process shares; [`logging`]: log set-up of the binaries.
 
@@ -21,6 +22,7 @@ pub mod cli;
 pub mod client;
 pub mod clock;
 pub mod config_file;
+pub mod cpu_latency;
 pub mod iceoryx;
 pub mod link;
 pub mod logging;

@@ -14,6 +14,8 @@
 //! suffices because the loop allocates nothing after its start (the counting-allocator test,
 //! daemon/tests/runtime_alloc.rs) and maps nothing new. See docs/runtime.md.
 
+use crate::cpu_latency::CpuLatencyRequest;
+
 /// Why a piece of the real-time set-up was not had.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum RtError {
@@ -28,6 +30,8 @@ pub enum RtError {
     Nice { nice: i32, errno: i32 },
     #[error("disabled in config")]
     Disabled,
+    #[error(transparent)]
+    CpuLatency(#[from] crate::cpu_latency::CpuLatencyError),
 }
 
 impl RtError {
@@ -44,12 +48,27 @@ pub struct RtReport {
     pub pinned: Result<(), RtError>,
     pub fifo: Result<(), RtError>,
     pub mlocked: Result<(), RtError>,
+    /// The CPU idle-latency request (`Disabled` when `rt.cpu_dma_latency_us = -1`).
+    pub cpu_latency: Result<(), RtError>,
 }
 
 impl RtReport {
     /// SCHED_FIFO and mlockall both in effect.
     pub fn active(&self) -> bool {
         self.fifo.is_ok() && self.mlocked.is_ok()
+    }
+
+    /// Active, but pinning or the configured CPU idle-latency request is missing (status
+    /// flag `rt_degraded`). A request turned off in the configuration is not a degradation.
+    pub fn degraded(&self) -> bool {
+        self.active()
+            && (self.pinned.is_err()
+                || matches!(self.cpu_latency, Err(ref e) if *e != RtError::Disabled))
+    }
+
+    /// Everything asked for was had (nothing to warn about, nothing for `--strict-rt`).
+    pub fn complete(&self) -> bool {
+        self.active() && !self.degraded()
     }
 
     /// The problems, one line.
@@ -63,6 +82,10 @@ impl RtReport {
         }
         if let Err(e) = &self.mlocked {
             v.push(format!("mlockall: {e}"));
+        }
+        match &self.cpu_latency {
+            Err(RtError::Disabled) | Ok(()) => {}
+            Err(e) => v.push(format!("CPU idle-latency request: {e}")),
         }
         v.join("; ")
     }
@@ -181,22 +204,67 @@ pub fn prefault_stack() {
     std::hint::black_box(&buf);
 }
 
-/// Full real-time setup for the loop thread (realtime mode).
-pub fn setup_realtime(cpu: i32, priority: i32, mlock: bool) -> RtReport {
-    let pinned = pin_current_thread(cpu);
+/// The real-time settings of a process's real-time thread (`[rt]` of the daemon and the plant).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RtSettings {
+    /// CPU to pin the thread to (`-1`: no pinning).
+    pub cpu: i32,
+    /// SCHED_FIFO priority.
+    pub priority: i32,
+    pub mlockall: bool,
+    /// CPU idle-latency request, us (`None`: none).
+    pub cpu_dma_latency_us: Option<i32>,
+}
+
+/// What [`setup_realtime`] got: the report, and the idle-latency request to keep alive (the
+/// kernel drops the request when it is dropped).
+#[derive(Debug)]
+pub struct RtSetup {
+    pub report: RtReport,
+    pub cpu_latency: Option<CpuLatencyRequest>,
+}
+
+/// Full real-time setup for the calling thread (realtime mode): pin, prefault the stack, lock
+/// memory, SCHED_FIFO, and the CPU idle-latency request.
+pub fn setup_realtime(s: &RtSettings) -> RtSetup {
+    let pinned = pin_current_thread(s.cpu);
     // Prefault first, so that the stack pages the loop uses are resident and locked.
     prefault_stack();
-    let mlocked = if mlock {
+    let mlocked = if s.mlockall {
         lock_loop_memory()
     } else {
         Err(RtError::Disabled)
     };
-    let fifo = set_fifo(priority);
-    RtReport {
-        pinned,
-        fifo,
-        mlocked,
+    let fifo = set_fifo(s.priority);
+    let (cpu_latency, request) = match s.cpu_dma_latency_us {
+        None => (Err(RtError::Disabled), None),
+        Some(us) => match CpuLatencyRequest::hold(us) {
+            Ok(r) => (Ok(()), Some(r)),
+            Err(e) => (Err(RtError::CpuLatency(e)), None),
+        },
+    };
+    RtSetup {
+        report: RtReport {
+            pinned,
+            fifo,
+            mlocked,
+            cpu_latency,
+        },
+        cpu_latency: request,
     }
+}
+
+/// SCHED_OTHER (nice 0) for the calling thread: a real-time thread that is about to spin (the
+/// plant driven faster than real time) leaves SCHED_FIFO, so that it cannot starve its core.
+pub fn set_normal() -> Result<(), RtError> {
+    let param = libc::sched_param { sched_priority: 0 };
+    // SAFETY: valid pointer to a sched_param for the calling thread.
+    let rc =
+        unsafe { libc::pthread_setschedparam(libc::pthread_self(), libc::SCHED_OTHER, &param) };
+    if rc != 0 {
+        return Err(RtError::Os { errno: rc });
+    }
+    Ok(())
 }
 
 /// Nice value for the calling thread (Linux keeps nice per thread). Background threads that

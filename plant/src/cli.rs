@@ -20,6 +20,10 @@ pub struct PlantArgs {
     /// Initial joint positions, rad, comma separated.
     #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     pub q0: Option<Vec<f64>>,
+    /// Refuse to run without the full real-time set-up of `[rt]` (pinning, SCHED_FIFO,
+    /// memory locking, the CPU idle-latency request).
+    #[arg(long)]
+    pub strict_rt: bool,
 }
 
 impl PlantArgs {
@@ -36,6 +40,9 @@ impl PlantArgs {
         }
         if let Some(q) = &self.q0 {
             cfg.q0 = q.clone();
+        }
+        if self.strict_rt {
+            cfg.rt.strict = true;
         }
         cfg.validate()?;
         Ok(cfg)

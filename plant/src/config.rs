@@ -12,6 +12,8 @@ use armd_ipc::node::instance_problem;
 use serde::Deserialize;
 use thiserror::Error;
 
+use crate::rt_config::PlantRtConfig;
+
 /// How the plant advances time.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
@@ -42,6 +44,8 @@ pub struct PlantConfig {
     pub brake_damping: Vec<f64>,
     pub environment: EnvironmentConfig,
     pub faults: FaultConfig,
+    /// Real-time set-up of the step thread (`[rt]`, `crate::rt_config`).
+    pub rt: PlantRtConfig,
 }
 
 impl Default for PlantConfig {
@@ -57,6 +61,7 @@ impl Default for PlantConfig {
             brake_damping: vec![200.0],
             environment: EnvironmentConfig::default(),
             faults: FaultConfig::default(),
+            rt: PlantRtConfig::default(),
         }
     }
 }
@@ -323,6 +328,7 @@ impl PlantConfig {
                 message,
             });
         }
+        self.rt.validate()?;
         let robot = robot_by_name(&self.robot).map_err(|e| PlantConfigError::UnknownRobot {
             message: e.to_string(),
         })?;
@@ -411,6 +417,7 @@ mod tests {
         );
         assert_eq!(c.brake_damping, d.brake_damping);
         assert_eq!(c.mode, d.mode);
+        assert_eq!(c.rt, d.rt);
     }
 
     #[test]

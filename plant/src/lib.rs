@@ -11,6 +11,7 @@ pub mod config;
 pub mod environment;
 pub mod link;
 pub mod noise;
+pub mod rt_config;
 pub mod run;
 pub mod sim_plant;
 

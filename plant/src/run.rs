@@ -7,6 +7,7 @@ use armd_core::wire::{JointState, TorqueCommand, WireError};
 use armd_ipc::clock::{monotonic_ns, sleep_until};
 use armd_ipc::link::{LinkError, LinkRobot};
 use armd_ipc::notify::Notifier;
+use armd_ipc::rt;
 use armd_ipc::signals::terminate_requested;
 
 use crate::config::{PlantConfig, PlantMode};
@@ -29,6 +30,8 @@ pub enum PlantError {
          [environment] and [faults] settings"
     )]
     Diverged { t: f64 },
+    #[error("real-time set-up incomplete ({problems}); refusing to run (--strict-rt)")]
+    StrictRt { problems: String },
 }
 
 /// A configured initial pose the robot cannot start in.
@@ -164,6 +167,33 @@ pub fn run<const N: usize>(mut plant: SimPlant<N>, cfg: &PlantConfig) -> Result<
         dof: N,
         this: "this armd-plant simulates",
     })?;
+    // Real-time set-up once the services are mapped (so that mlockall locks them); the
+    // idle-latency request lives as long as this function (the process's stepping).
+    let rt_setup = rt::setup_realtime(&cfg.rt.settings());
+    let _cpu_latency = rt_setup.cpu_latency;
+    let report = rt_setup.report;
+    if !report.complete() {
+        if cfg.rt.strict {
+            return Err(PlantError::StrictRt {
+                problems: report.problems(),
+            });
+        }
+        tracing::warn!(
+            "running without full real-time scheduling: {}",
+            report.problems()
+        );
+    } else {
+        tracing::info!(
+            cpu = cfg.rt.cpu,
+            priority = cfg.rt.priority,
+            "step thread: SCHED_FIFO, pinned, memory locked, CPU idle-latency request held"
+        );
+    }
+    let mut scheduling = Scheduling {
+        fifo: report.fifo.is_ok(),
+        priority: cfg.rt.priority,
+        spinning: false,
+    };
     // systemd: ready once the services are open; the watchdog is petted from this loop, so a
     // stuck plant stops petting.
     let notifier = Notifier::from_env();
@@ -242,6 +272,7 @@ pub fn run<const N: usize>(mut plant: SimPlant<N>, cfg: &PlantConfig) -> Result<
         }
         // Stepped: wait for a command, but no longer than the next tick of our own clock.
         if now < next_tick {
+            scheduling.set_spinning(last_answer_gap_ns < SPIN_WINDOW_NS);
             let spin = if last_answer_gap_ns < SPIN_WINDOW_NS {
                 Duration::from_nanos(SPIN_WINDOW_NS)
             } else {
@@ -295,6 +326,40 @@ pub fn run<const N: usize>(mut plant: SimPlant<N>, cfg: &PlantConfig) -> Result<
 /// A daemon that answers a published state within this window is driving the plant faster
 /// than real time; the plant then spins up to this long for the next command before blocking.
 const SPIN_WINDOW_NS: u64 = 200_000;
+
+/// The step thread's scheduling: SCHED_FIFO while it sleeps between commands (realtime), normal
+/// priority while it spins for a fast-mode daemon (a spinning FIFO thread starves its CPU).
+/// Changes only when the driving changes: a system call per transition, none per period.
+struct Scheduling {
+    /// SCHED_FIFO was had at start.
+    fifo: bool,
+    priority: i32,
+    spinning: bool,
+}
+
+impl Scheduling {
+    fn set_spinning(&mut self, spinning: bool) {
+        if spinning == self.spinning || !self.fifo {
+            self.spinning = spinning;
+            return;
+        }
+        self.spinning = spinning;
+        let r = if spinning {
+            rt::set_normal()
+        } else {
+            rt::set_fifo(self.priority)
+        };
+        match r {
+            Ok(()) => tracing::debug!(spinning, "step thread scheduling changed"),
+            Err(e) => {
+                // Staying on the policy it has is safe either way: FIFO with a bounded spin, or
+                // normal priority. Said once; no further attempts.
+                tracing::warn!(spinning, "changing the step thread's scheduling: {e}");
+                self.fifo = false;
+            }
+        }
+    }
+}
 
 fn log_brake<const N: usize>(plant: &SimPlant<N>, cfg: &PlantConfig, last_command_wall_ns: u64) {
     tracing::warn!(

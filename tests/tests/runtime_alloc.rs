@@ -155,6 +155,7 @@ fn run(mode: LoopMode, tag: &str, duration: f64) -> (u64, u64, u64) {
         cpu: -1,
         priority: 10,
         mlockall: false,
+        cpu_dma_latency_us: None,
         strict_rt: false,
         fast_sample_timeout: Duration::from_secs(2),
         duration: Some(duration),

@@ -20,10 +20,15 @@ pub enum Fault {
     /// own (`[guard] allow_beyond_robot_limits = true` with a `guard.tau_max` above the
     /// model's); raised for the daemon's lifetime and logged at start.
     SafetyOverride = 1 << 10,
+    /// A warning flag, not a fault: the loop runs SCHED_FIFO with its memory locked, but a
+    /// lesser part of the real-time set-up is missing: the CPU idle-latency request
+    /// (`/dev/cpu_dma_latency`, `rt.cpu_dma_latency_us`) or the pinning to `rt.cpu`. The
+    /// daemon logs which at start; wake-ups are slower than the machine allows.
+    RtDegraded = 1 << 11,
 }
 
 impl Fault {
-    pub const ALL: [Fault; 7] = [
+    pub const ALL: [Fault; 8] = [
         Fault::PlantLost,
         Fault::NonFiniteTorque,
         Fault::BadState,
@@ -31,6 +36,7 @@ impl Fault {
         Fault::RecorderError,
         Fault::RecorderDrops,
         Fault::SafetyOverride,
+        Fault::RtDegraded,
     ];
 
     /// snake_case name, as printed by `armctl status`.
@@ -43,6 +49,7 @@ impl Fault {
             Fault::RecorderError => "recorder_error",
             Fault::RecorderDrops => "recorder_drops",
             Fault::SafetyOverride => "safety_override",
+            Fault::RtDegraded => "rt_degraded",
         }
     }
 

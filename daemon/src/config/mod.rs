@@ -131,6 +131,21 @@ pub struct RtConfig {
     pub strict: bool,
     /// CPU for the other threads (status, recorder, control server); `-1` = no pinning.
     pub housekeeping_cpu: i32,
+    /// CPU idle-latency request held on `/dev/cpu_dma_latency` while the loop runs in
+    /// realtime mode, us (`-1` = none). 0 keeps idle CPUs polling, as cyclictest does.
+    pub cpu_dma_latency_us: i32,
+}
+
+impl RtConfig {
+    /// The settings of the loop thread.
+    pub fn settings(&self) -> armd_ipc::rt::RtSettings {
+        armd_ipc::rt::RtSettings {
+            cpu: self.cpu,
+            priority: self.priority,
+            mlockall: self.mlockall,
+            cpu_dma_latency_us: (self.cpu_dma_latency_us >= 0).then_some(self.cpu_dma_latency_us),
+        }
+    }
 }
 
 impl Default for RtConfig {
@@ -141,6 +156,7 @@ impl Default for RtConfig {
             mlockall: true,
             strict: false,
             housekeeping_cpu: 0,
+            cpu_dma_latency_us: 0,
         }
     }
 }
@@ -310,6 +326,8 @@ pub mod range {
     pub const COMMAND_RING: (usize, usize) = (2, 4096);
     /// `rt.priority` (SCHED_FIFO).
     pub const PRIORITY: (i32, i32) = (1, 99);
+    /// `rt.cpu_dma_latency_us`, us (-1 = no request; the kernel's largest is 2000 s).
+    pub const CPU_DMA_LATENCY_US: (i32, i32) = (-1, armd_ipc::cpu_latency::MAX_US);
     /// `guard.tau_max`, N m (and at most the robot's limit without the override).
     pub const TAU_MAX: (f64, f64) = (1e-3, 1e5);
     /// `guard.tau_rate_max`, N m/s.
@@ -420,6 +438,13 @@ impl DaemonConfig {
             range::PRIORITY.0,
             range::PRIORITY.1,
             "",
+        )?;
+        check_int(
+            "rt.cpu_dma_latency_us",
+            self.rt.cpu_dma_latency_us,
+            range::CPU_DMA_LATENCY_US.0,
+            range::CPU_DMA_LATENCY_US.1,
+            " us",
         )?;
         let g = &self.guard;
         check_each(
@@ -644,6 +669,7 @@ mod tests {
         assert_eq!(file.rt.cpu, code.rt.cpu);
         assert_eq!(file.rt.priority, code.rt.priority);
         assert_eq!(file.rt.housekeeping_cpu, code.rt.housekeeping_cpu);
+        assert_eq!(file.rt.cpu_dma_latency_us, code.rt.cpu_dma_latency_us);
         assert_eq!(file.status.rate, code.status.rate);
         assert_eq!(file.status.watchdog_fraction, code.status.watchdog_fraction);
         // Gains are left to the robot's defaults in the file, as in the code.
@@ -744,6 +770,21 @@ mod tests {
         assert_eq!(
             err("[status]\nwatchdog_fraction = 5\n"),
             "status.watchdog_fraction: must be in [0.05, 0.9], got 5"
+        );
+    }
+
+    #[test]
+    fn cpu_dma_latency_is_a_request_in_us_or_minus_1_for_none() {
+        assert_eq!(
+            err("[rt]\ncpu_dma_latency_us = -2\n"),
+            "rt.cpu_dma_latency_us: must be in -1..=2000000000 us, got -2"
+        );
+        let none = DaemonConfig::from_toml("[rt]\ncpu_dma_latency_us = -1\n").unwrap();
+        none.check().unwrap();
+        assert_eq!(none.rt.settings().cpu_dma_latency_us, None);
+        assert_eq!(
+            DaemonConfig::default().rt.settings().cpu_dma_latency_us,
+            Some(0)
         );
     }
 

@@ -55,6 +55,8 @@ pub struct RunnerSetup<const N: usize> {
     pub cpu: i32,
     pub priority: i32,
     pub mlockall: bool,
+    /// CPU idle-latency request held while the loop runs in realtime mode, us (None: none).
+    pub cpu_dma_latency_us: Option<i32>,
     pub strict_rt: bool,
     /// Fast mode: wall time to wait for the plant's answer.
     pub fast_sample_timeout: Duration,
@@ -78,6 +80,11 @@ pub struct LoopSummary {
     pub rt_active: bool,
     /// Deadlines missed (control periods without a cycle), as in the status.
     pub deadline_misses: u64,
+    /// Cycles without a fresh joint state, and samples skipped (more than one in a drain), as
+    /// in the status: a realtime run with none of these and no deadline miss used the same
+    /// states in the same cycles as a fast run.
+    pub missing_samples: u64,
+    pub skipped_samples: u64,
     /// Faults present when the loop ended.
     pub faults: Faults,
 }
@@ -189,19 +196,27 @@ impl<const N: usize> Cycle<'_, N> {
 
 /// Run the loop on the calling thread until stopped. Call on a dedicated thread.
 pub fn run_loop<const N: usize>(mut setup: RunnerSetup<N>) -> Result<LoopSummary, LoopError> {
-    let rt_report = match setup.mode {
-        LoopMode::Realtime => Some(rt::setup_realtime(
-            setup.cpu,
-            setup.priority,
-            setup.mlockall,
-        )),
+    let rt_setup = match setup.mode {
+        LoopMode::Realtime => Some(rt::setup_realtime(&rt::RtSettings {
+            cpu: setup.cpu,
+            priority: setup.priority,
+            mlockall: setup.mlockall,
+            cpu_dma_latency_us: setup.cpu_dma_latency_us,
+        })),
         // Fast mode never runs SCHED_FIFO: it does not sleep, and a FIFO thread that does not
-        // sleep starves the plant.
+        // sleep starves the plant. Its results do not depend on wake-up latency either, so it
+        // holds no idle-latency request.
         LoopMode::Fast => None,
     };
+    // Held until the loop returns: the kernel drops the request when the file closes.
+    let (rt_report, _cpu_latency) = match rt_setup {
+        Some(s) => (Some(s.report), s.cpu_latency),
+        None => (None, None),
+    };
     let rt_active = rt_report.as_ref().is_some_and(|r| r.active());
+    let rt_degraded = rt_report.as_ref().is_some_and(|r| r.degraded());
     if let Some(r) = &rt_report {
-        if !rt_active || r.pinned.is_err() {
+        if !r.complete() {
             if setup.strict_rt {
                 return Err(LoopError::StrictRt {
                     problems: r.problems(),
@@ -215,7 +230,8 @@ pub fn run_loop<const N: usize>(mut setup: RunnerSetup<N>) -> Result<LoopSummary
             tracing::info!(
                 cpu = setup.cpu,
                 priority = setup.priority,
-                "loop thread: SCHED_FIFO, pinned, memory locked"
+                cpu_dma_latency_us = ?setup.cpu_dma_latency_us,
+                "loop thread: SCHED_FIFO, pinned, memory locked, CPU idle-latency request held"
             );
         }
     }
@@ -230,6 +246,9 @@ pub fn run_loop<const N: usize>(mut setup: RunnerSetup<N>) -> Result<LoopSummary
     let mut ctl = ControlLoop::new(setup.loop_setup, setup.commands.take());
     if !rt_active && setup.mode == LoopMode::Realtime {
         ctl.set_fault(Fault::RtUnavailable, true);
+    }
+    if rt_degraded {
+        ctl.set_fault(Fault::RtDegraded, true);
     }
     let period_ns = {
         let mut s = Status::zeroed();
@@ -282,8 +301,12 @@ pub fn run_loop<const N: usize>(mut setup: RunnerSetup<N>) -> Result<LoopSummary
                 if stopping {
                     break;
                 }
+                // The same end as fast mode: stop once the loop time of the *next* cycle
+                // reaches the duration (cycles at 0 .. d - T, then the stopping cycle at d), so
+                // that a realtime run without late samples runs the cycles a fast run runs
+                // (regression: realtime ran one cycle more, and its state digest differed).
                 if setup.shared.stop_requested()
-                    || duration_ns.is_some_and(|d| t0.is_some() && t_ns >= d)
+                    || duration_ns.is_some_and(|d| t0.is_some() && t_ns + period_ns >= d)
                 {
                     c.ctl.begin_stop();
                     stopping = true;
@@ -353,6 +376,8 @@ pub fn run_loop<const N: usize>(mut setup: RunnerSetup<N>) -> Result<LoopSummary
         final_state: *c.ctl.last_state(),
         rt_active,
         deadline_misses: c.ctl.stats_mut().deadline_misses,
+        missing_samples: c.ctl.stats_mut().missing_samples,
+        skipped_samples: c.ctl.stats_mut().skipped_samples,
         faults: c.ctl.faults(),
     })
 }

@@ -205,6 +205,9 @@ fn fault_context(fault: Fault, raised: bool, s: &Status) -> String {
         (Fault::RtUnavailable, true) => {
             "the loop runs without full real-time scheduling (SCHED_FIFO, memory locking or CPU affinity refused; see the line above)".into()
         }
+        (Fault::RtDegraded, true) => {
+            "the loop runs SCHED_FIFO with its memory locked, but without the CPU idle-latency request (/dev/cpu_dma_latency) or its CPU pinning (see the line above): wake-ups are slower than this machine allows".into()
+        }
         (Fault::RecorderError, true) => {
             "the recorder stopped on an I/O error (see its log line); control continues, cycles are not recorded".into()
         }
