@@ -1,74 +1,149 @@
 #!/usr/bin/env bash
-# Runtime figures for docs/runtime.md (a benchmark, not a test):
-#  1. wake-up latency of cyclictest (baseline) and of armd's loop in realtime mode with the
-#     plant running, same priority, same CPU, same session, one after the other;
-#  2. armd's compute time per cycle (wake-up to command published) with the PUMA 560 `joint`
-#     controller, from the same run;
-#  3. fast-mode speed: 10 s of simulated time, PUMA 560, `joint` controller.
-# Needs root (or CAP_SYS_NICE + CAP_IPC_LOCK) and cyclictest (apt-get install rt-tests).
-# Usage: scripts/bench-runtime.sh [seconds per realtime run, default 30]
+# Wake-up latency and deadline misses of armd's loop against cyclictest, measured CONCURRENTLY
+# (a benchmark, not a test; docs/runtime.md "Figures" and the README quote its summary line).
+#
+# Each pair is two runs of DURATION seconds. In the first the loop runs on CPU 1 and the plant
+# (step thread), armd's housekeeping threads and cyclictest on CPU 0; in the second the CPUs
+# are swapped. In each run armd-plant + armd (realtime, defaults otherwise: SCHED_FIFO 80 loop,
+# SCHED_FIFO 70 plant, mlockall, cpu_dma_latency 0) and `cyclictest -m -p 80 -t 1 -i 1000` on
+# the other CPU start together and run for the same DURATION. Per run it compares
+#   * wake-up latency p99: armd's loop (status `timing.wake_latency_us.p99`) / cyclictest's;
+#   * deadline misses: armd's (periods without a cycle) against cyclictest's periods missed,
+#     sum of floor(latency / 1 ms) over its samples (cyclictest, like armd, skips the deadlines
+#     already past after a late wake-up), and cyclictest's wake-ups later than one period;
+#   * plant losses (armd re-anchors) against cyclictest's wake-ups later than the plant-loss
+#     threshold (loop.plant_lost_after periods) on the plant's CPU.
+# It prints one line per run on stderr and ONE summary line on stdout: medians over all runs
+# and the spread (min-max) of the ratios.
+#
+# Needs root (or CAP_SYS_NICE + CAP_IPC_LOCK and the udev rule) and cyclictest: it installs
+# rt-tests with apt-get when cyclictest is missing and it runs as root. Only meaningful on an
+# otherwise idle machine: the summary line states the load average and whether a compiler ran.
+# Usage: scripts/bench-runtime.sh [PAIRS, default 5] [DURATION s, default 30]
+#        CONTROLLER=joint scripts/bench-runtime.sh ...   (default: hold, the daemon's default)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-DUR="${1:-30}"
-PRIO=80
-CPU=1
+PAIRS="${1:-5}"
+DUR="${2:-30}"
+CONTROLLER="${CONTROLLER:-hold}"
+PLANT_LOST_AFTER="${PLANT_LOST_AFTER:-20}"
 B=target/release
 cargo build --release --quiet --bins -p armd-daemon -p armd-plant -p armctl
-command -v cyclictest >/dev/null || { echo "bench-runtime: cyclictest missing (apt-get install rt-tests)" >&2; exit 1; }
+if ! command -v cyclictest >/dev/null; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+    echo "bench-runtime: cyclictest missing: apt-get install rt-tests" >&2
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq rt-tests >&2
+  else
+    echo "bench-runtime: cyclictest missing (apt-get install rt-tests)" >&2
+    exit 1
+  fi
+fi
 tmp="$(mktemp -d)"
-cleanup() { for p in ${PIDS:-}; do kill "$p" 2>/dev/null || true; done; rm -rf "$tmp"; }
+PIDS=""
+cleanup() { for p in $PIDS; do kill "$p" 2>/dev/null || true; done; rm -rf "$tmp"; }
 trap cleanup EXIT
+load_start="$(cut -d' ' -f1 /proc/loadavg)"
+busy_start="$(pgrep -c 'rustc|cc1|ld' || true)"
 
-echo "== cyclictest: SCHED_FIFO $PRIO, CPU $CPU, 1 ms, ${DUR} s" >&2
-cyclictest -m -q -p "$PRIO" -a "$CPU" -t 1 -i 1000 -l "$((DUR * 1000))" -h 20000 > "$tmp/cyclictest.txt"
+run=0
+for pair in $(seq 1 "$PAIRS"); do
+  for loop_cpu in 1 0; do
+    other=$((1 - loop_cpu))
+    run=$((run + 1))
+    d="$tmp/run$run"
+    mkdir -p "$d"
+    inst="bench$$r$run"
+    printf 'instance = "%s"\n[rt]\ncpu = %d\n' "$inst" "$other" > "$d/plant.toml"
+    printf 'instance = "%s"\ncontroller = "%s"\n[loop]\nplant_lost_after = %d\n[rt]\ncpu = %d\nhousekeeping_cpu = %d\n' \
+      "$inst" "$CONTROLLER" "$PLANT_LOST_AFTER" "$loop_cpu" "$other" > "$d/armd.toml"
+    "$B/armd-plant" --config "$d/plant.toml" 2> "$d/plant.log" & PLANT=$!; PIDS="$PIDS $PLANT"
+    "$B/armd" --config "$d/armd.toml" --mode realtime 2> "$d/armd.log" & ARMD=$!; PIDS="$PIDS $ARMD"
+    # Wait until the loop runs on the plant's states, then measure both for DUR seconds.
+    for _ in $(seq 1 100); do
+      if "$B/armctl" --instance "$inst" status --json 2>/dev/null | grep -q '"state":"running"'; then break; fi
+      sleep 0.1
+    done
+    cyclictest -m -q -p 80 -a "$other" -t 1 -i 1000 -D "${DUR}s" -h 100000 > "$d/cyclictest.txt" &
+    CT=$!; PIDS="$PIDS $CT"
+    "$B/armctl" --instance "$inst" status --json > "$d/status0.json"
+    wait "$CT"
+    "$B/armctl" --instance "$inst" status --json > "$d/status.json"
+    kill -TERM "$ARMD"; wait "$ARMD" || true
+    kill -TERM "$PLANT"; wait "$PLANT" || true
+    PIDS=""
+    echo "$loop_cpu" > "$d/loop_cpu"
+  done
+done
+load_end="$(cut -d' ' -f1 /proc/loadavg)"
+busy_end="$(pgrep -c 'rustc|cc1|ld' || true)"
 
-echo "== armd realtime + plant, joint controller, ${DUR} s" >&2
-inst="bench$$"
-"$B/armd-plant" --instance "$inst" 2> "$tmp/plant.log" & PIDS="$!"
-sleep 0.3
-"$B/armd" --instance "$inst" --mode realtime --controller joint 2> "$tmp/armd.log" & ARMD=$!; PIDS="$PIDS $ARMD"
-sleep "$DUR"
-"$B/armctl" --instance "$inst" status --json > "$tmp/status.json"
-kill -TERM "$ARMD"; wait "$ARMD" || true
+python3 - "$tmp" "$run" "$DUR" "$PLANT_LOST_AFTER" "$CONTROLLER" "$load_start" "$load_end" \
+  "$busy_start" "$busy_end" <<'PY'
+import json, statistics, sys, pathlib
+tmp, runs, dur, lost_after, controller = pathlib.Path(sys.argv[1]), int(sys.argv[2]), sys.argv[3], int(sys.argv[4]), sys.argv[5]
+load0, load1, busy0, busy1 = sys.argv[6:10]
 
-echo "== fast mode: 10 s simulated" >&2
-inst2="benchf$$"
-"$B/armd-plant" --instance "$inst2" 2> "$tmp/plantf.log" & PF=$!; PIDS="$PIDS $PF"
-sleep 0.3
-"$B/armd" --instance "$inst2" --mode fast --controller joint --duration 10 --summary > "$tmp/fast.json" 2> "$tmp/armdf.log"
-kill -TERM "$PF" || true
+def cyclictest(path):
+    hist, mx, overflows = [], 0, 0
+    for line in path.read_text().splitlines():
+        if line.startswith("# Max Latencies:"):
+            mx = int(line.split(":")[1].split()[0])
+        elif line.startswith("# Histogram Overflows:"):
+            overflows = int(line.split(":")[1].split()[0])
+        elif line and not line.startswith("#"):
+            us, n = line.split()[:2]
+            if int(n):
+                hist.append((int(us), int(n)))
+    total = sum(n for _, n in hist) + overflows
+    def pct(p):
+        acc = 0
+        for us, n in hist:
+            acc += n
+            if acc >= p * total:
+                return us
+        return mx
+    late = sum(n for us, n in hist if us > 1000) + overflows
+    missed = sum(n * (us // 1000) for us, n in hist) + overflows * (mx // 1000)
+    stalls = sum(n for us, n in hist if us > lost_after * 1000) + overflows
+    return {"p50": pct(0.5), "p99": pct(0.99), "p999": pct(0.999), "max": mx, "samples": total,
+            "late": late, "missed": missed, "stalls": stalls}
 
-python3 - "$tmp" <<'PY'
-import json, sys, pathlib
-tmp = pathlib.Path(sys.argv[1])
-hist, mx = [], None
-for line in (tmp / "cyclictest.txt").read_text().splitlines():
-    if line.startswith("# Max Latencies:"):
-        mx = int(line.split(":")[1].split()[0])
-    elif line and not line.startswith("#"):
-        us, n = line.split()[:2]
-        hist.append((int(us), int(n)))
-total = sum(n for _, n in hist)
-def pct(p):
-    acc = 0
-    for us, n in hist:
-        acc += n
-        if acc >= p * total:
-            return us
-    return mx
-ct = {"p50": pct(0.5), "p99": pct(0.99), "p999": pct(0.999), "max": mx, "samples": total}
-st = json.loads((tmp / "status.json").read_text())
-fast = json.loads((tmp / "fast.json").read_text().splitlines()[-1])
-w, c, t = st["timing"]["wake_latency_us"], st["timing"]["compute_us"], st["timing"]
-print("| wake-up latency, us | p50 | p99 | p99.9 | max | samples |")
-print("|---|---|---|---|---|---|")
-print(f"| cyclictest (FIFO 80, CPU 1) | {ct['p50']} | {ct['p99']} | {ct['p999']} | {ct['max']} | {ct['samples']} |")
-print(f"| armd loop, realtime + plant | {w['p50']:.0f} | {w['p99']:.0f} | {w['p999']:.0f} | {w['max']:.0f} | {st['cycles']} |")
-print()
-print(f"armd p99 / cyclictest p99 = {w['p99'] / max(ct['p99'], 1):.2f}")
-y = st["timing"]["cycle_us"]
-print(f"compute per cycle (joint controller: checks, controller, guard, record), us: p50 {c['p50']:.1f}, p99 {c['p99']:.1f}, max {c['max']:.1f}")
-print(f"whole cycle (wake-up to command published, with iceoryx2 receive/publish/notify), us: p50 {y['p50']:.1f}, p99 {y['p99']:.1f}, max {y['max']:.1f}")
-print(f"deadline misses {t['deadline_misses']}, missing samples {t['missing_samples']}, skipped {t['skipped_samples']}, rt_active {st['rt_active']}")
-print(f"fast mode: {fast['loop_time_s']:.1f} s simulated in {fast['wall_time_s']:.3f} s wall = {fast['real_time_factor']:.0f}x real time ({fast['cycles']} cycles)")
+rows = []
+for i in range(1, runs + 1):
+    d = tmp / f"run{i}"
+    ct = cyclictest(d / "cyclictest.txt")
+    st, st0 = json.loads((d / "status.json").read_text()), json.loads((d / "status0.json").read_text())
+    t, t0 = st["timing"], st0["timing"]
+    w = t["wake_latency_us"]
+    r = {"loop_cpu": int((d / "loop_cpu").read_text()), "ct": ct, "armd_p99": w["p99"], "armd_p50": w["p50"],
+         "armd_p999": w["p999"], "armd_max": w["max"],
+         "misses": t["deadline_misses"] - t0["deadline_misses"],
+         "missing": t["missing_samples"] - t0["missing_samples"],
+         "reanchors": st["reanchors"] - st0["reanchors"], "rt": st["rt_active"], "faults": st["faults"]}
+    r["ratio"] = r["armd_p99"] / max(ct["p99"], 1)
+    rows.append(r)
+    print(f"run {i}: loop CPU {r['loop_cpu']}, cyclictest CPU {1 - r['loop_cpu']}: wake us p50/p99/p99.9/max "
+          f"armd {r['armd_p50']:.0f}/{r['armd_p99']:.0f}/{r['armd_p999']:.0f}/{r['armd_max']:.0f}, "
+          f"cyclictest {ct['p50']}/{ct['p99']}/{ct['p999']}/{ct['max']} ({ct['samples']} samples); "
+          f"p99 ratio {r['ratio']:.2f}; deadline misses armd {r['misses']}, cyclictest missed periods "
+          f"{ct['missed']} (late wake-ups {ct['late']}); missing samples {r['missing']}; plant_lost "
+          f"(re-anchors) {r['reanchors']}, cyclictest > {lost_after} ms {ct['stalls']}; rt_active "
+          f"{r['rt']}, faults {r['faults']}", file=sys.stderr)
+
+med = statistics.median
+ratios = [r["ratio"] for r in rows]
+def split(cpu):
+    v = [r["ratio"] for r in rows if r["loop_cpu"] == cpu]
+    return f"{med(v):.2f}" if v else "-"
+mr = [r["misses"] / max(r["ct"]["missed"], 1) for r in rows]
+print(f"bench-runtime: {runs} runs of {dur} s ({runs // 2} pairs, loop on CPU 1 then 0, cyclictest on the other, "
+      f"concurrently; controller {controller}): wake p99 armd/cyclictest median {med(ratios):.2f} "
+      f"(spread {min(ratios):.2f}-{max(ratios):.2f}; loop on CPU 1 {split(1)}, CPU 0 {split(0)}); "
+      f"p99 us median armd {med(r['armd_p99'] for r in rows):.0f}, cyclictest {med(r['ct']['p99'] for r in rows)}; "
+      f"deadline misses per run median armd {med(r['misses'] for r in rows)}, cyclictest missed periods "
+      f"{med(r['ct']['missed'] for r in rows)} (ratio median {med(mr):.2f}, spread {min(mr):.2f}-{max(mr):.2f}; "
+      f"cyclictest late wake-ups {med(r['ct']['late'] for r in rows)}); plant_lost total {sum(r['reanchors'] for r in rows)} "
+      f"vs cyclictest wake-ups > {lost_after} ms total {sum(r['ct']['stalls'] for r in rows)}; "
+      f"missing samples total {sum(r['missing'] for r in rows)}; rt_active {all(r['rt'] for r in rows)}; "
+      f"load {load0} -> {load1}, compilers running {busy0} -> {busy1}")
 PY

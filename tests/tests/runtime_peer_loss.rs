@@ -35,7 +35,8 @@ fn plant_sigkill_raises_plant_lost_then_a_new_plant_is_reanchored_without_a_torq
         at - last
     );
     assert!(
-        at > last && at - last <= 10,
+        // The default loop.plant_lost_after is 20 cycles; a few more for the status's sampling.
+        at > last && at - last <= 25,
         "plant_lost after {} cycles (last sample at cycle {last}, fault at {at})",
         at - last
     );

@@ -110,7 +110,9 @@ impl Default for LoopConfig {
     fn default() -> Self {
         Self {
             period: 1e-3,
-            plant_lost_after: 5,
+            // 20, not 5: this VM stalls a CPU for 5-10 ms many times a minute, and a 5-cycle
+            // threshold declared a live plant lost each time (docs/runtime.md, "Plant loss").
+            plant_lost_after: 20,
             fast_sample_timeout: 0.1,
             recorder_ring: 4096,
             command_ring: 64,
