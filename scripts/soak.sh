@@ -17,9 +17,10 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 MINUTES="${1:-60}"
 SECS="$(python3 -c "import sys; print(max(10, round(float(sys.argv[1]) * 60)))" "$MINUTES")"
-PLANT_LOST_AFTER=5
 B=target/release
 cargo build --release --quiet --bins -p armd-daemon -p armd-plant -p armctl
+# The plant-loss threshold the daemon runs with (its defaults), in cycles of 1 ms.
+PLANT_LOST_AFTER="$("$B/armd" --print-default-config | awk '$1 == "plant_lost_after" {print $3}')"
 if ! command -v cyclictest >/dev/null; then
   if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
     echo "soak: cyclictest missing: apt-get install rt-tests" >&2
