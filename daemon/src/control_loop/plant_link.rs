@@ -103,8 +103,13 @@ impl DaemonLink {
             if now - start < FAST_SPIN_NS {
                 // Spin before blocking: the plant answers within tens of microseconds, and a
                 // blocking wait adds a scheduler wake-up per simulated period (fast mode ran
-                // at ~11x real time with blocking waits alone on an idle 2-core VM).
-                if !self.ports.state_subscriber.has_samples().unwrap_or(true) {
+                // at ~11x real time with blocking waits alone on an idle 2-core VM). The spin
+                // reads the subscriber's shared memory only and drains once a sample is there:
+                // draining on every turn made a system call per turn (the listener's
+                // `try_wait`, a `recvfrom`): 31-49 system calls per simulated period.
+                while !self.ports.state_subscriber.has_samples().unwrap_or(true)
+                    && now_ns() - start < FAST_SPIN_NS
+                {
                     std::hint::spin_loop();
                 }
                 continue;
