@@ -220,9 +220,11 @@ pub fn run<const N: usize>(mut plant: SimPlant<N>, cfg: &PlantConfig) -> Result<
     // Wall time of the last accepted command, for the brake log line.
     let mut last_command_wall = monotonic_ns();
     // Time from publishing a state to receiving the next command: short in fast mode (the
-    // daemon answers at once), about a period in realtime mode. Decides whether to spin.
+    // daemon answers at once), about a period in realtime mode. Consecutive answers within the
+    // spin window decide whether to spin (several, so that one on-time cycle right after a
+    // late one in realtime mode does not make the step thread leave SCHED_FIFO).
     let mut last_published_ns = monotonic_ns();
-    let mut last_answer_gap_ns = u64::MAX;
+    let mut fast_answers: u32 = 0;
     while !terminate_requested() {
         if plant.diverged() {
             // Publishing would only feed the daemon states it refuses (bad_state); a robot
@@ -272,8 +274,9 @@ pub fn run<const N: usize>(mut plant: SimPlant<N>, cfg: &PlantConfig) -> Result<
         }
         // Stepped: wait for a command, but no longer than the next tick of our own clock.
         if now < next_tick {
-            scheduling.set_spinning(last_answer_gap_ns < SPIN_WINDOW_NS);
-            let spin = if last_answer_gap_ns < SPIN_WINDOW_NS {
+            let spinning = fast_answers >= FAST_ANSWERS_TO_SPIN;
+            scheduling.set_spinning(spinning);
+            let spin = if spinning {
                 Duration::from_nanos(SPIN_WINDOW_NS)
             } else {
                 Duration::ZERO
@@ -290,7 +293,12 @@ pub fn run<const N: usize>(mut plant: SimPlant<N>, cfg: &PlantConfig) -> Result<
                         if was_braking {
                             tracing::info!(seq = cmd.seq, "commands resumed: brake released");
                         }
-                        last_answer_gap_ns = monotonic_ns().saturating_sub(last_published_ns);
+                        let gap = monotonic_ns().saturating_sub(last_published_ns);
+                        fast_answers = if gap < SPIN_WINDOW_NS {
+                            fast_answers.saturating_add(1)
+                        } else {
+                            0
+                        };
                         plant.advance();
                         publication.publish(&link, &plant.sample(false))?;
                         last_published_ns = monotonic_ns();
@@ -300,6 +308,9 @@ pub fn run<const N: usize>(mut plant: SimPlant<N>, cfg: &PlantConfig) -> Result<
                 next_tick = monotonic_ns() + period_ns;
             }
             None if monotonic_ns() >= next_tick => {
+                // A period without a command: nobody drives the plant fast now (a fast-mode
+                // daemon that ended, or stalled); back to sleeping, and to SCHED_FIFO.
+                fast_answers = 0;
                 let outcome = plant.idle_period();
                 if outcome == IdleOutcome::BrakeEngaged {
                     log_brake(&plant, cfg, last_command_wall);
@@ -326,6 +337,9 @@ pub fn run<const N: usize>(mut plant: SimPlant<N>, cfg: &PlantConfig) -> Result<
 /// A daemon that answers a published state within this window is driving the plant faster
 /// than real time; the plant then spins up to this long for the next command before blocking.
 const SPIN_WINDOW_NS: u64 = 200_000;
+
+/// Consecutive answers within [`SPIN_WINDOW_NS`] before the plant spins (and leaves SCHED_FIFO).
+const FAST_ANSWERS_TO_SPIN: u32 = 3;
 
 /// The step thread's scheduling: SCHED_FIFO while it sleeps between commands (realtime), normal
 /// priority while it spins for a fast-mode daemon (a spinning FIFO thread starves its CPU).

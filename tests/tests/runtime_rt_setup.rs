@@ -191,3 +191,64 @@ fn strict_rt_refuses_without_the_idle_latency_request_daemon_and_plant() {
         plant.stderr_text()
     );
 }
+
+/// DESIGN: a thread that spins must not be SCHED_FIFO. Driven by a fast-mode daemon the plant
+/// spins for the next command: its step thread runs at normal priority then, and returns to
+/// SCHED_FIFO 70 once nobody drives it fast (the daemon ended).
+#[test]
+fn the_plant_leaves_sched_fifo_while_a_fast_daemon_drives_it_and_returns_after() {
+    if !root() {
+        return;
+    }
+    let instance = unique_instance("rtfastplant");
+    let plant = spawn_plant(&instance, &["--config", &brake_config(&instance)]);
+    let pid = plant.pid();
+    // Wait for the plant's real-time set-up (logged once it is done).
+    assert!(wait_log(&plant, "step thread: SCHED_FIFO", Duration::from_secs(10)).is_some());
+    assert_eq!(thread_sched(pid, pid).0, 1, "SCHED_FIFO before any daemon");
+    let mut daemon = Proc::spawn(
+        "armd",
+        &args(&[
+            "--instance",
+            &instance,
+            "--mode",
+            "fast",
+            "--duration",
+            "1000",
+        ]),
+        &format!("{instance}-fast"),
+    );
+    // While the fast run goes on, the plant's policy is SCHED_OTHER (0).
+    let start = std::time::Instant::now();
+    let mut seen_other = false;
+    while start.elapsed() < Duration::from_secs(20) && !seen_other {
+        seen_other = thread_sched(pid, pid).0 == 0;
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    assert!(
+        seen_other,
+        "the plant stayed SCHED_FIFO while spinning for a fast daemon"
+    );
+    daemon.terminate();
+    daemon
+        .wait_exit(Duration::from_secs(20))
+        .expect("armd exits");
+    let start = std::time::Instant::now();
+    let mut back = false;
+    while start.elapsed() < Duration::from_secs(20) && !back {
+        back = thread_sched(pid, pid).0 == 1;
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    assert!(
+        back,
+        "the plant did not return to SCHED_FIFO after the fast daemon ended"
+    );
+    assert_eq!(thread_sched(pid, pid).1, 70);
+}
+
+/// A plant configuration that keeps the brake off the run (as the fast-mode tests do).
+fn brake_config(instance: &str) -> String {
+    let path = std::env::temp_dir().join(format!("armd-{instance}-plant.toml"));
+    std::fs::write(&path, "brake_after = 5.0\n").unwrap();
+    path.to_string_lossy().into_owned()
+}
