@@ -192,11 +192,11 @@ pub fn start_plant_and_daemon(children: &mut Children, setup: &LiveSetup) -> Res
     )?;
     let recordings = out.join("recordings");
     std::fs::create_dir_all(&recordings)?;
-    // Two settings differ from the daemon's defaults, both for this demonstration:
-    // - plant_lost_after = 20 (default 5): on a small shared VM the plant's core is
-    //   occasionally stalled for 5-10 ms (cyclictest shows multi-millisecond maxima there);
-    //   20 ms matches the plant's own brake timeout. Missing samples are still counted and
-    //   printed in the summary.
+    // Two settings, both for this demonstration:
+    // - plant_lost_after = 20 (the daemon's default since issue 11, 5 before; kept explicit
+    //   here): on a small shared VM the plant's core is stalled for 5-10 ms many times a
+    //   minute; 20 ms matches the plant's own brake timeout. Missing samples are still
+    //   counted and printed in the summary.
     // - goal_tolerance_m = 0.025 (default 0.01): the line ends 3.5 mm short of full stretch,
     //   inside the damped-least-squares region, where the hybrid controller tracks only
     //   approximately by design (Tan 2004, Section 3); the final error is printed.
