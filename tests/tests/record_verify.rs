@@ -145,10 +145,14 @@ fn temp(name: &str) -> PathBuf {
 }
 
 fn config() -> DaemonConfig {
-    DaemonConfig {
+    let mut cfg = DaemonConfig {
         mode: LoopMode::Fast,
         ..DaemonConfig::default()
-    }
+    };
+    // The 10 lost cycles of `LOST` must raise plant_lost (and re-anchor on return): below the
+    // default threshold of 20 since issue 11, so the test sets the former 5.
+    cfg.cycle.plant_lost_after = 5;
+    cfg
 }
 
 #[test]
