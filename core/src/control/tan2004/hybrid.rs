@@ -18,45 +18,30 @@
 //!   come to rest and the trajectory has finished, or a new goal arrives; then the reference
 //!   is blended back onto the trajectory's (cubic Hermite offset, `return_blend_time`).
 //!
-//! Everything is inline (`Copy`); a step never allocates.
+//! The switching and the replanning live in [`super::hybrid_selector`] (shared with
+//! `sharifi2015`); this file adds the two torque laws. Everything is inline (`Copy`); a step
+//! never allocates.
 
 use super::damped_least_squares::dls_torque;
+use super::hybrid_selector::{HybridSelector, Target};
 use super::params::Tan2004Params;
-use super::replanning::{dls_inverse_kinematics, JointReplan, TaskReturn};
-use super::switching::{SwitchDecision, Switching};
-use super::task_computed_torque::{task_reference, TaskGains};
+use super::replanning::JointReplan;
+use super::task_computed_torque::TaskGains;
 use crate::control::{
     ControlDiagnostics, ControlInput, ControlMode, ControlOutput, Controller, JointComputedTorque,
-    JointGains, Reference,
+    JointGains,
 };
 use crate::model::{JVec, RobotModel};
-use nalgebra::Isometry3;
-
-/// What the hybrid controller switched to joint level for.
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum PlannedFor<const N: usize> {
-    Nothing,
-    Pose(Isometry3<f64>),
-    Joints(JVec<N>),
-}
 
 /// The hybrid controller. Gains are the paper's (KPx, KVx on task accelerations in 1/s² and
-/// 1/s; KPq, KVq on joint accelerations in 1/s² and 1/s), see [`Tan2004Params`].
+/// 1/s; KPq, KVq on joint accelerations in 1/s² and 1/s), see [`Tan2004Params`]. The
+/// switching and the replanning are [`HybridSelector`]'s (shared with `sharifi2015`).
 #[derive(Clone, Copy, Debug)]
 pub struct HybridController<const N: usize> {
     pub params: Tan2004Params,
     task_gains: TaskGains,
     joint: JointComputedTorque<N>,
-    switching: Switching,
-    replan: JointReplan<N>,
-    planned_for: PlannedFor<N>,
-    task_return: Option<TaskReturn>,
-    /// At task level, still following the replanned path as `h(q_d(t))`.
-    following_path: bool,
-    /// Set when the controller starts inside Ω2: replan towards the goal at the next step.
-    replan_pending: bool,
-    /// Number of replans so far (diagnostics and tests).
-    replans: u64,
+    selector: HybridSelector<N>,
 }
 
 /// `[f64; 6]` gains as an N-vector (for N ≠ 6 the last entry repeats).
@@ -74,62 +59,18 @@ impl<const N: usize> HybridController<N> {
             params: *params,
             task_gains: TaskGains::from_params(params),
             joint: JointComputedTorque::new(joint_gains),
-            switching: Switching::new(params),
-            replan: JointReplan::hold(0.0, &JVec::zeros()),
-            planned_for: PlannedFor::Nothing,
-            task_return: None,
-            following_path: false,
-            replan_pending: false,
-            replans: 0,
+            selector: HybridSelector::new(params),
         }
     }
 
     /// The joint path currently tracked at joint level.
     pub fn joint_path(&self) -> &JointReplan<N> {
-        &self.replan
+        self.selector.joint_path()
     }
 
     /// How many times a joint path has been planned.
     pub fn replans(&self) -> u64 {
-        self.replans
-    }
-
-    fn plan_joint_path(&mut self, model: &dyn RobotModel<N>, input: &ControlInput<N>) {
-        let (target, planned_for) = match &input.goal {
-            Reference::Task(goal) => {
-                let p = &self.params;
-                let target = dls_inverse_kinematics(
-                    model,
-                    &input.q,
-                    &goal.pose,
-                    p.w1,
-                    p.w2,
-                    p.ik_iterations,
-                    p.ik_tolerance,
-                );
-                (target, PlannedFor::Pose(goal.pose))
-            }
-            Reference::Joint(goal) => (goal.q, PlannedFor::Joints(goal.q)),
-        };
-        self.replan = JointReplan::plan(
-            input.t,
-            &input.q,
-            &input.qd,
-            &target,
-            model.limits(),
-            self.params.replan_velocity_fraction,
-            self.params.replan_acceleration_fraction,
-        );
-        self.planned_for = planned_for;
-        self.replans += 1;
-    }
-
-    fn goal_changed(&self, goal: &Reference<N>) -> bool {
-        match (goal, &self.planned_for) {
-            (Reference::Task(g), PlannedFor::Pose(p)) => g.pose != *p,
-            (Reference::Joint(g), PlannedFor::Joints(q)) => g.q != *q,
-            _ => true,
-        }
+        self.selector.replans()
     }
 }
 
@@ -143,77 +84,41 @@ impl<const N: usize> Controller<N> for HybridController<N> {
     }
 
     fn reset(&mut self, model: &dyn RobotModel<N>, q: &JVec<N>, _qd: &JVec<N>) {
-        self.switching.reset(&model.singular_conditions(q).values);
-        self.replan = JointReplan::hold(0.0, q);
-        self.planned_for = PlannedFor::Nothing;
-        self.task_return = None;
-        self.following_path = false;
-        self.replan_pending = self.switching.ms2_prev() > 0.5;
+        self.selector.reset(model, q);
     }
 
     fn step(&mut self, model: &dyn RobotModel<N>, input: &ControlInput<N>) -> ControlOutput<N> {
-        let gamma = model.singular_conditions(&input.q).values;
-        let was_joint = self.switching.ms2_prev() > 0.5;
-        let decision: SwitchDecision = self.switching.update(&gamma);
-        let joint_level = decision.ms2 > 0.5;
-
-        if joint_level {
-            if !was_joint || self.replan_pending || self.goal_changed(&input.goal) {
-                self.plan_joint_path(model, input);
-                self.task_return = None;
-                self.following_path = false;
-                self.replan_pending = false;
+        let selection = self.selector.select(
+            model,
+            input.t,
+            &input.q,
+            &input.qd,
+            &input.reference,
+            &input.goal,
+        );
+        let (decision, gamma) = (selection.decision, selection.gamma);
+        let reference = match selection.target {
+            Target::Joint(r) => {
+                let tau = self
+                    .joint
+                    .torque(model, &input.q, &input.qd, &r.q, &r.qd, &r.qdd);
+                return ControlOutput {
+                    tau,
+                    diagnostics: ControlDiagnostics {
+                        mode: ControlMode::Joint,
+                        region: decision.region,
+                        ms1: decision.ms1,
+                        ms2: decision.ms2,
+                        gamma,
+                        lambda: 0.0,
+                        task_error: f64::NAN,
+                        joint_error: (r.q - input.q).norm(),
+                        ..ControlDiagnostics::default()
+                    },
+                };
             }
-            let r = self.replan.sample(input.t);
-            let tau = self
-                .joint
-                .torque(model, &input.q, &input.qd, &r.q, &r.qd, &r.qdd);
-            return ControlOutput {
-                tau,
-                diagnostics: ControlDiagnostics {
-                    mode: ControlMode::Joint,
-                    region: decision.region,
-                    ms1: decision.ms1,
-                    ms2: decision.ms2,
-                    gamma,
-                    lambda: 0.0,
-                    task_error: f64::NAN,
-                    joint_error: (r.q - input.q).norm(),
-                    ..ControlDiagnostics::default()
-                },
-            };
-        }
-
-        let trajectory = task_reference(model, &input.reference);
-        let mut reference = trajectory;
-        if was_joint {
-            self.following_path = true;
-        }
-        if self.following_path {
-            let at_rest = trajectory.twist.norm() < 1e-12 && trajectory.accel.norm() < 1e-12;
-            let finished = input.t >= self.replan.end_time() && at_rest;
-            let r = self.replan.sample(input.t);
-            if finished || self.goal_changed(&input.goal) {
-                self.following_path = false;
-                self.task_return = Some(TaskReturn::start(
-                    model,
-                    input.t,
-                    self.params.return_blend_time,
-                    &r,
-                    &trajectory,
-                ));
-            } else {
-                // x_d = h(q_d), with ẋ_d = J(q_d) q̇_d and ẍ_d = J q̈_d + J̇ q̇_d.
-                reference = task_reference(model, &Reference::Joint(r));
-            }
-        }
-        if let Some(ret) = self.task_return {
-            if ret.finished(input.t) {
-                self.task_return = None;
-            } else {
-                reference = ret.apply(input.t, &trajectory);
-            }
-        }
+            Target::Task(reference) => reference,
+        };
         let terms = model.cycle_terms(&input.q, &input.qd);
         let (tau, lambda, task_error) = dls_torque(
             model,

@@ -9,6 +9,7 @@
 
 pub mod damped_least_squares;
 pub mod hybrid;
+pub mod hybrid_selector;
 pub mod max_plus;
 pub mod params;
 pub mod replanning;
@@ -17,6 +18,7 @@ pub mod task_computed_torque;
 
 pub use damped_least_squares::DampedLeastSquares;
 pub use hybrid::HybridController;
+pub use hybrid_selector::{HybridSelector, Selection, Target};
 pub use max_plus::MaxPlus;
 pub use params::{DampingSource, Tan2004Params, Tan2004ParamsError};
 pub use replanning::{JointProfile, JointReplan, TaskReturn};

@@ -71,10 +71,29 @@ pub fn task_acceleration<const N: usize>(
     reference: &TaskReference,
     gains: &TaskGains,
 ) -> (Vector6<f64>, Vector6<f64>) {
-    let e1 = pose_error(&reference.pose, &terms.pose);
-    let e2 = reference.twist - terms.jacobian * qd;
-    let a =
-        reference.accel - terms.jdot_qd + gains.kv.component_mul(&e2) + gains.kp.component_mul(&e1);
+    task_acceleration_at(
+        &terms.pose,
+        &terms.jacobian,
+        &terms.jdot_qd,
+        qd,
+        reference,
+        gains,
+    )
+}
+
+/// [`task_acceleration`] from the pose, Jacobian and `J̇ q̇` alone (no dynamics terms): used
+/// where the tracked "arm" is a kinematic one, such as `sharifi2015`'s rest trajectory.
+pub fn task_acceleration_at<const N: usize>(
+    pose: &Isometry3<f64>,
+    jacobian: &Jacobian<N>,
+    jdot_qd: &Vector6<f64>,
+    qd: &JVec<N>,
+    reference: &TaskReference,
+    gains: &TaskGains,
+) -> (Vector6<f64>, Vector6<f64>) {
+    let e1 = pose_error(&reference.pose, pose);
+    let e2 = reference.twist - jacobian * qd;
+    let a = reference.accel - jdot_qd + gains.kv.component_mul(&e2) + gains.kp.component_mul(&e1);
     (a, e1)
 }
 
