@@ -62,7 +62,16 @@ fn list_json_names_every_scenario() {
         .iter()
         .map(|s| s["name"].as_str().unwrap())
         .collect();
-    assert_eq!(names, ["tan2004-boundary", "tan2004-interior-wrist"]);
+    assert_eq!(
+        names,
+        [
+            "tan2004-boundary",
+            "tan2004-interior-wrist",
+            "sharifi2015-rest",
+            "sharifi2015-exercise",
+            "sharifi2015-noise"
+        ]
+    );
     assert_eq!(v[1]["duration_s"], 15.0);
 }
 
@@ -105,7 +114,8 @@ fn bad_assignments_are_one_line_errors_with_exit_1() {
         ),
         (
             &["scenario", "show", "nope"],
-            "armctl: unknown scenario \"nope\" (known: tan2004-boundary, tan2004-interior-wrist)\n",
+            "armctl: unknown scenario \"nope\" (known: tan2004-boundary, tan2004-interior-wrist, \
+             sharifi2015-rest, sharifi2015-exercise, sharifi2015-noise)\n",
         ),
     ];
     for (args, message) in cases {

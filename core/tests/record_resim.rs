@@ -139,14 +139,19 @@ fn resim_agrees_skips_stale_cycles_and_names_the_first_altered_one() {
 
 #[test]
 fn resim_refuses_what_it_cannot_rebuild() {
-    let other = ["hold", "joint"].map(String::from).to_vec();
+    // A recorded table the built one does not begin with: its indices would name other
+    // controllers.
+    let other = ["joint", "hold"].map(String::from).to_vec();
     assert_eq!(
         Resim::<2>::new(&setup(), &other).err(),
         Some(ResimError::TableDiffers {
-            recorded: "hold, joint".into(),
+            recorded: "joint, hold".into(),
             built: "hold, joint, hybrid, task, dls".into(),
         })
     );
+    // One the built table extends at its end (controllers added since) is accepted.
+    let prefix = ["hold", "joint"].map(String::from).to_vec();
+    assert!(Resim::<2>::new(&setup(), &prefix).is_ok());
     let model = elbow2();
     let mut resim = Resim::<2>::new(&setup(), &names()).unwrap();
     let mut r = records(0, 1)[0];

@@ -205,6 +205,7 @@ fn inconsistent_and_unknown_parameters_are_named() {
     let e = find_scenario("nope").err().unwrap();
     assert_eq!(
         e.to_string(),
-        "unknown scenario \"nope\" (known: tan2004-boundary, tan2004-interior-wrist)"
+        "unknown scenario \"nope\" (known: tan2004-boundary, tan2004-interior-wrist, \
+         sharifi2015-rest, sharifi2015-exercise, sharifi2015-noise)"
     );
 }

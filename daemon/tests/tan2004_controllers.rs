@@ -9,7 +9,10 @@ fn table_has_hybrid_task_and_dls_after_hold_and_joint() {
     let cfg = DaemonConfig::from_toml("").unwrap();
     let table = build_table::<6>(&cfg.controllers, &cfg.robot).unwrap();
     let names: Vec<&str> = table.names().collect();
-    assert_eq!(names, ["hold", "joint", "hybrid", "task", "dls"]);
+    assert_eq!(
+        names,
+        ["hold", "joint", "hybrid", "task", "dls", "sharifi2015"]
+    );
 }
 
 #[test]

@@ -14,6 +14,7 @@ mod hold;
 mod joint_computed_torque;
 mod reference;
 pub mod registry;
+pub mod sharifi2015;
 pub mod tan2004;
 
 pub use boundary_layer::{RobustForm, RobustTerm};
@@ -25,6 +26,7 @@ pub use hold::{Hold, HoldGains};
 pub use joint_computed_torque::{JointComputedTorque, JointGains};
 pub use reference::{JointReference, Reference, TaskReference};
 pub use registry::ControllerTable;
+pub use sharifi2015::{Sharifi2015, Sharifi2015Params};
 pub use tan2004::{DampedLeastSquares, HybridController, Tan2004Params, TaskComputedTorque};
 
 use crate::model::{JVec, RobotModel};

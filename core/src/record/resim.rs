@@ -115,12 +115,21 @@ pub struct Resim<const N: usize> {
 
 impl<const N: usize> Resim<N> {
     /// The controllers of `setup` for an `N`-joint robot, checked against the names the
-    /// recording lists (`RecordingMetadata::controllers`), in table order.
+    /// recording lists (`RecordingMetadata::controllers`), in table order: the built table
+    /// must begin with the recorded one (controllers appended since are accepted).
     pub fn new(setup: &RecordedSetup, recorded_names: &[String]) -> Result<Self, ResimError> {
         let table =
             build_table::<N>(&setup.controllers, &setup.robot).map_err(ResimError::Controllers)?;
         let built: Vec<&str> = table.names().collect();
-        if built != recorded_names {
+        // Recorded cycles name controllers by index: a table that extends the recorded one
+        // at its end (controllers added since, e.g. `sharifi2015`) gives every recorded index
+        // the same controller.
+        let extends = built.len() >= recorded_names.len()
+            && built
+                .iter()
+                .zip(recorded_names)
+                .all(|(b, r)| *b == r.as_str());
+        if !extends {
             return Err(ResimError::TableDiffers {
                 recorded: recorded_names.join(", "),
                 built: built.join(", "),

@@ -105,8 +105,13 @@ pub trait ScenarioDefinition: Sync {
 }
 
 /// Every scenario, in the order `armctl scenario list` shows them. One line each.
-pub static SCENARIOS: &[&dyn ScenarioDefinition] =
-    &[&super::tan2004::BOUNDARY, &super::tan2004::INTERIOR_WRIST];
+pub static SCENARIOS: &[&dyn ScenarioDefinition] = &[
+    &super::tan2004::BOUNDARY,
+    &super::tan2004::INTERIOR_WRIST,
+    &super::sharifi2015::REST,
+    &super::sharifi2015::EXERCISE,
+    &super::sharifi2015::NOISE,
+];
 
 /// The scenario called `name`.
 pub fn find_scenario(name: &str) -> Result<&'static dyn ScenarioDefinition, ScenarioError> {

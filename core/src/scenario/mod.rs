@@ -18,6 +18,8 @@ mod metrics;
 pub mod params;
 pub mod path;
 mod runner;
+pub mod sharifi2015;
+pub mod sharifi2015_run;
 pub mod sweep;
 pub mod tan2004;
 

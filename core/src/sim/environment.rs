@@ -24,3 +24,15 @@ impl<const N: usize> Environment<N> for FreeSpace {
         Vector6::zeros()
     }
 }
+
+/// A constant wrench `[f; n]` (N, N m; base coordinates, moment about the end-effector
+/// point) on the end effector, from t = 0: the patient's push of Sharifi et al. (2015)
+/// offline.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ConstantWrench(pub Vector6<f64>);
+
+impl<const N: usize> Environment<N> for ConstantWrench {
+    fn wrench(&self, _: &dyn RobotModel<N>, _: f64, _: &JVec<N>, _: &JVec<N>) -> Vector6<f64> {
+        self.0
+    }
+}

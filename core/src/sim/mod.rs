@@ -6,5 +6,5 @@
 mod environment;
 mod integrator;
 
-pub use environment::{Environment, FreeSpace};
+pub use environment::{ConstantWrench, Environment, FreeSpace};
 pub use integrator::{integrate_period, rk4_step, PlantState};

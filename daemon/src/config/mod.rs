@@ -809,7 +809,8 @@ mod tests {
         );
         assert_eq!(
             err("controller = \"pid\"\n"),
-            "controller: unknown controller \"pid\" (available: hold, joint, hybrid, task, dls)"
+            "controller: unknown controller \"pid\" (available: hold, joint, hybrid, task, dls, \
+             sharifi2015)"
         );
         assert_eq!(
             err("[recording]\nchunk_interval_ms = 5000\n"),

@@ -91,6 +91,13 @@ pub fn build_table<const N: usize>(
         });
     }
     crate::control::tan2004::register(&mut table, &hybrid);
+    // Sharifi, Talebi & Doustmohammadi (2015): `sharifi2015`, parameters from
+    // [controllers.sharifi2015], its hybrid part from [controllers.hybrid].
+    if let Some(controller) =
+        super::sharifi2015::build::<N>(cfg.extra.get("sharifi2015"), robot, &hybrid)?
+    {
+        table.push(Box::new(controller));
+    }
     select_tracking_controller(&mut table, &cfg.tracking)?;
     Ok(table)
 }

@@ -21,6 +21,10 @@ pub enum RegistryError {
     /// `[controllers.hybrid]` does not parse or is out of range (the message names the key).
     #[error("[controllers.hybrid]: {message}")]
     Hybrid { message: String },
+    /// `[controllers.sharifi2015]` does not parse or is out of range (the message names the
+    /// key), or the model's bounds could not be computed.
+    #[error("[controllers.sharifi2015]: {message}")]
+    Sharifi2015 { message: String },
     /// `[controllers] tracking` names no controller of the table.
     #[error(
         "controllers.tracking: unknown controller {name:?} (controllers that track \

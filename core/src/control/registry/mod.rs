@@ -8,10 +8,12 @@ mod build;
 mod config;
 mod error;
 mod gains;
+mod sharifi2015;
 mod table;
 
 pub use build::{build_table, per_joint, select_tracking_controller, HYBRID_IK_ITERATIONS_MAX};
 pub use config::{ControllersConfig, HoldConfig, JointConfig};
 pub use error::RegistryError;
 pub use gains::{default_gains, RobotGains};
+pub use sharifi2015::SHARIFI2015_DEFAULT_ROBOT;
 pub use table::{ControllerEntry, ControllerTable};
