@@ -1,9 +1,6 @@
 //! The `sharifi2015` step never allocates, through a rest run with noise and through the
 //! singular neighbourhood (replanning included): counting global allocator around the steps.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-
 use armd_core::control::{
     ControlInput, Controller, JointReference, Reference, Sharifi2015, Sharifi2015Params,
 };
@@ -12,27 +9,11 @@ use armd_core::scenario::scenario;
 use armd_core::sim::{integrate_period, ConstantWrench, PlantState};
 use nalgebra::Vector6;
 
-struct Counting;
-
-static COUNTING: AtomicBool = AtomicBool::new(false);
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if COUNTING.load(Ordering::Relaxed) {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        }
-        // SAFETY: forwarded unchanged to the system allocator.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: forwarded unchanged to the system allocator.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
+#[path = "support/counting_alloc.rs"]
+mod counting_alloc;
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: counting_alloc::Counting = counting_alloc::Counting;
 
 #[test]
 fn sharifi2015_step_allocates_nothing_at_rest_and_through_a_singularity() {
@@ -71,9 +52,9 @@ fn sharifi2015_step_allocates_nothing_at_rest_and_through_a_singularity() {
                 reference,
                 goal,
             };
-            COUNTING.store(true, Ordering::SeqCst);
+            counting_alloc::start();
             let out = c.step(&m, &input);
-            COUNTING.store(false, Ordering::SeqCst);
+            counting_alloc::stop();
             let tau = out.tau.zip_map(&m.limits().tau_max, |t, l| t.clamp(-l, l));
             integrate_period(&m, &env, &mut s, &tau, 1e-3, 2);
         }
@@ -82,5 +63,5 @@ fn sharifi2015_step_allocates_nothing_at_rest_and_through_a_singularity() {
         c.replans() >= 1,
         "the task run never switched to joint level"
     );
-    assert_eq!(ALLOCATIONS.load(Ordering::SeqCst), 0);
+    assert_eq!(counting_alloc::allocations(), 0);
 }
