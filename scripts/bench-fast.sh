@@ -21,7 +21,7 @@ trap cleanup EXIT
 echo "brake_after = 5.0" > "$tmp/plant.toml"
 perf_ok=0
 if command -v perf >/dev/null && perf stat -e raw_syscalls:sys_enter -- true >/dev/null 2>&1; then perf_ok=1; fi
-echo "bench-fast: load $(cut -d' ' -f1-3 /proc/loadavg), compilers running $(pgrep -cx 'rustc|cc1|cc1plus|ld|rust-lld' || true)"
+echo "bench-fast: load $(cut -d' ' -f1-3 /proc/loadavg), compilers running $(pgrep -cx 'rustc|cc1.*|ld' || true)"
 for c in hold hybrid; do
   for i in $(seq 1 "$RUNS"); do
     inst="benchfast$$$i$c"

@@ -43,7 +43,7 @@ PIDS=""
 cleanup() { for p in $PIDS; do kill "$p" 2>/dev/null || true; done; rm -rf "$tmp"; }
 trap cleanup EXIT
 load_start="$(cut -d' ' -f1 /proc/loadavg)"
-busy_start="$(pgrep -cx 'rustc|cc1|cc1plus|ld|rust-lld' || true)"
+busy_start="$(pgrep -cx 'rustc|cc1.*|ld' || true)"
 
 run=0
 for pair in $(seq 1 "$PAIRS"); do
@@ -75,7 +75,7 @@ for pair in $(seq 1 "$PAIRS"); do
   done
 done
 load_end="$(cut -d' ' -f1 /proc/loadavg)"
-busy_end="$(pgrep -cx 'rustc|cc1|cc1plus|ld|rust-lld' || true)"
+busy_end="$(pgrep -cx 'rustc|cc1.*|ld' || true)"
 
 python3 - "$tmp" "$run" "$DUR" "$PLANT_LOST_AFTER" "$CONTROLLER" "$load_start" "$load_end" \
   "$busy_start" "$busy_end" <<'PY'

@@ -60,7 +60,7 @@ PY
 
 mkdir -p "$tmp/rec"
 load_start="$(cut -d' ' -f1 /proc/loadavg)"
-busy_start="$(pgrep -cx 'rustc|cc1|cc1plus|ld|rust-lld' || true)"
+busy_start="$(pgrep -cx 'rustc|cc1.*|ld' || true)"
 "$B/armd-plant" --instance "$inst" 2> "$tmp/plant.log" & PLANT=$!; PIDS="$PIDS $PLANT"
 "$B/armd" --instance "$inst" --mode realtime --record "$tmp/rec" 2> "$tmp/armd.log" & ARMD=$!; PIDS="$PIDS $ARMD"
 for _ in $(seq 1 100); do
@@ -105,7 +105,7 @@ kill -TERM "$ARMD"; wait "$ARMD" || true
 kill -TERM "$PLANT"; wait "$PLANT" || true
 PIDS=""
 load_end="$(cut -d' ' -f1 /proc/loadavg)"
-busy_end="$(pgrep -cx 'rustc|cc1|cc1plus|ld|rust-lld' || true)"
+busy_end="$(pgrep -cx 'rustc|cc1.*|ld' || true)"
 rec="$(ls "$tmp"/rec/*.mcap | head -1)"
 rec_bytes="$(stat -c %s "$rec")"
 if "$B/armctl" replay "$rec" --verify > "$tmp/verify.txt" 2>&1; then verify=OK; else verify="FAILED ($(tail -1 "$tmp/verify.txt"))"; fi
