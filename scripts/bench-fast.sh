@@ -1,12 +1,14 @@
 #!/usr/bin/env bash
 # Fast-mode speed and where the time per simulated period goes (a benchmark, not a test;
 # docs/runtime.md "Fast mode"): RUNS runs (default 3) of `armd --mode fast --duration 10
-# --summary` against `armd-plant` (PUMA 560, defaults but brake_after = 5 s, as in the tests) for `hold` and `hybrid`, each with
+# --summary` against `armd-plant` (PUMA 560, its defaults) for `hold` and `hybrid`, each with
 # `perf stat` on both processes when perf is installed (CPU time, system calls and context
 # switches per simulated period), then the plant's integration alone
 # (`plant/examples/integrate_speed.rs`: one 1 ms period, RK4, 4 substeps). Wall time is only
 # meaningful on an idle machine: the output states the load average.
-# Usage: scripts/bench-fast.sh [RUNS]
+# SUBSTEP=s sets the plant's RK4 substep (default 0.00025 s = 4 per period; 0.001 = 1: less
+# integration work, different numerics, the digests say so).
+# Usage: [SUBSTEP=s] scripts/bench-fast.sh [RUNS]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 RUNS="${1:-3}"
@@ -16,12 +18,13 @@ tmp="$(mktemp -d)"
 PIDS=""
 cleanup() { for p in $PIDS; do kill "$p" 2>/dev/null || true; done; rm -rf "$tmp"; }
 trap cleanup EXIT
-# As the digest tests do: the plant's brake counts wall-clock periods without a command, and a
-# stall of the machine longer than the default 20 ms would brake it mid-run (a different run).
-echo "brake_after = 5.0" > "$tmp/plant.toml"
+# The plant's defaults: while a fast-mode daemon drives it, its brake waits fast_brake_after
+# (1 s), so a stall of the machine does not change the run.
+: > "$tmp/plant.toml"
+if [ -n "${SUBSTEP:-}" ]; then echo "substep = $SUBSTEP" > "$tmp/plant.toml"; fi
 perf_ok=0
 if command -v perf >/dev/null && perf stat -e raw_syscalls:sys_enter -- true >/dev/null 2>&1; then perf_ok=1; fi
-echo "bench-fast: load $(cut -d' ' -f1-3 /proc/loadavg), compilers running $(pgrep -cx 'rustc|cc1.*|ld' || true)"
+echo "bench-fast: load $(cut -d' ' -f1-3 /proc/loadavg), compilers running $(pgrep -cx 'rustc|cc1.*|ld' || true), plant substep ${SUBSTEP:-0.00025 (default)} s"
 for c in hold hybrid; do
   for i in $(seq 1 "$RUNS"); do
     inst="benchfast$$$i$c"
@@ -51,7 +54,9 @@ def rd(p):
     return r
 a, p, n = rd(tmp / "armd.perf"), rd(tmp / "plant.perf"), d["cycles"]
 line = (f"{c}: {d['wall_time_s']:.3f} s wall = {d['real_time_factor']:.1f}x real time, digest {d['state_digest']}"
-        f" (missing samples {d['missing_samples']})")
+        f" (missing samples {d['missing_samples']}); {d['wall_time_s'] * 1e6 / n:.1f} us per period, of which the daemon's"
+        f" cycle p50 {d['cycle_us']['p50']:.0f} us (controller {d['compute_us']['p50']:.0f} us; 1 us bins, upper edges),"
+        f" the rest the wait for the plant's answer")
 if a and p:
     line += (f"; per simulated period: armd {a['task-clock'] * 1e3 / n:.1f} us CPU, {a['raw_syscalls:sys_enter'] / n:.1f} system calls, "
              f"{a['context-switches'] / n:.2f} context switches; plant {p['task-clock'] * 1e3 / n:.1f} us CPU, "

@@ -257,6 +257,8 @@ pub fn summary_json(s: &LoopSummary) -> String {
         "missing_samples": s.missing_samples,
         "skipped_samples": s.skipped_samples,
         "faults": s.faults.names().collect::<Vec<_>>(),
+        "compute_us": { "p50": s.compute.p50 as f64 * 1e-3, "p99": s.compute.p99 as f64 * 1e-3 },
+        "cycle_us": { "p50": s.cycle.p50 as f64 * 1e-3, "p99": s.cycle.p99 as f64 * 1e-3 },
     })
     .to_string()
 }

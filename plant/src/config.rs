@@ -40,6 +40,12 @@ pub struct PlantConfig {
     pub substep: f64,
     /// Brake after this long without a command, s.
     pub brake_after: f64,
+    /// Brake after this long without a command while a fast-mode daemon drives the plant
+    /// (its commands carry `TorqueCommand::FLAG_DAEMON_SPINNING`), s of wall time. The
+    /// simulated time of a stepped plant does not pass while it waits, so only a daemon that
+    /// is gone should brake it, not a stall of the machine (which would make two runs of the
+    /// same commands differ).
+    pub fast_brake_after: f64,
     /// Joint damping applied while braking, N m s/rad per joint (one value = all joints).
     pub brake_damping: Vec<f64>,
     pub environment: EnvironmentConfig,
@@ -58,6 +64,7 @@ impl Default for PlantConfig {
             period: 1e-3,
             substep: 0.25e-3,
             brake_after: 20e-3,
+            fast_brake_after: 1.0,
             brake_damping: vec![200.0],
             environment: EnvironmentConfig::default(),
             faults: FaultConfig::default(),
@@ -225,6 +232,13 @@ impl PlantConfig {
             range::BRAKE_AFTER_MAX_S,
             " s (one period to 10 s)",
         )?;
+        check(
+            "fast_brake_after",
+            self.fast_brake_after,
+            self.period,
+            range::BRAKE_AFTER_MAX_S,
+            " s (one period to 10 s)",
+        )?;
         check_all(
             "brake_damping",
             &self.brake_damping,
@@ -343,6 +357,12 @@ impl PlantConfig {
     /// Periods without a command after which the plant brakes.
     pub fn brake_after_periods(&self) -> u32 {
         ((self.brake_after / self.period).round() as u32).max(1)
+    }
+
+    /// Periods without a command after which the plant brakes while a fast-mode daemon
+    /// drives it.
+    pub fn fast_brake_after_periods(&self) -> u32 {
+        ((self.fast_brake_after / self.period).round() as u32).max(1)
     }
 }
 

@@ -2,6 +2,7 @@
 //! publish a joint state and wake the daemon, wait for the next command (spinning briefly
 //! when the daemon answers fast), take the newest command.
 
+use std::cell::Cell;
 use std::time::Duration;
 
 use armd_core::wire::{JointState, TorqueCommand};
@@ -25,6 +26,9 @@ pub enum PlantLinkError {
 
 pub struct PlantLink {
     ports: PlantPorts,
+    /// The newest command said the daemon spins for the answer
+    /// ([`TorqueCommand::FLAG_DAEMON_SPINNING`]): publish without waking it.
+    daemon_spinning: Cell<bool>,
 }
 
 impl PlantLink {
@@ -32,11 +36,14 @@ impl PlantLink {
     pub fn open(robot: &LinkRobot) -> Result<Self, LinkError> {
         Ok(Self {
             ports: PlantPorts::open(robot)?,
+            daemon_spinning: Cell::new(false),
         })
     }
 
-    /// Publish a sample and wake the daemon. Never blocks: a full subscriber buffer overwrites
-    /// its oldest sample.
+    /// Publish a sample and wake the daemon (unless the daemon said it spins for it: then the
+    /// wake-up is a system call per simulated period on the critical path of fast mode, and
+    /// the daemon's bounded blocking wait still finds the sample). Never blocks: a full
+    /// subscriber buffer overwrites its oldest sample.
     pub fn publish(&self, s: &JointState) -> Result<(), PlantLinkError> {
         let p = &self.ports;
         let sample = p
@@ -47,6 +54,9 @@ impl PlantLink {
             .write_payload(*s)
             .send()
             .map_err(PlantLinkError::Send)?;
+        if self.daemon_spinning.get() {
+            return Ok(());
+        }
         // A missing listener (no daemon yet) is not an error: the daemon drains what is
         // published when it starts.
         let _ = p.state_notifier.notify();
@@ -69,9 +79,10 @@ impl PlantLink {
             let start = monotonic_ns();
             while monotonic_ns() - start < spin_ns {
                 if p.command_subscriber.has_samples().unwrap_or(false) {
-                    // The sample is there; a wake-up not consumed here is consumed by the
-                    // next wait (which then returns at once and finds no new sample).
-                    let _ = p.command_listener.try_wait(|_| {});
+                    // The sample is there. No wake-up to consume: a daemon told that we spin
+                    // sends none (and consuming costs a system call per period); one sent
+                    // anyway is consumed by the next blocking wait, which then returns at once
+                    // and finds no new sample.
                     return Ok(());
                 }
                 std::hint::spin_loop();
@@ -98,6 +109,10 @@ impl PlantLink {
             .map_err(PlantLinkError::Receive)?
         {
             newest = Some(*sample.payload());
+        }
+        if let Some(c) = newest {
+            self.daemon_spinning
+                .set(c.flags & TorqueCommand::FLAG_DAEMON_SPINNING != 0);
         }
         Ok(newest)
     }

@@ -300,7 +300,13 @@ pub fn run<const N: usize>(mut plant: SimPlant<N>, cfg: &PlantConfig) -> Result<
                             0
                         };
                         plant.advance();
-                        publication.publish(&link, &plant.sample(false))?;
+                        let mut s = plant.sample(false);
+                        if fast_answers >= FAST_ANSWERS_TO_SPIN {
+                            // We spin for the next command (the top of the loop): the daemon
+                            // need not wake us.
+                            s.flags |= JointState::FLAG_PLANT_SPINNING;
+                        }
+                        publication.publish(&link, &s)?;
                         last_published_ns = monotonic_ns();
                     }
                     Err(e) => refusals.refused(&cmd, &e),
@@ -378,8 +384,8 @@ impl Scheduling {
 fn log_brake<const N: usize>(plant: &SimPlant<N>, cfg: &PlantConfig, last_command_wall_ns: u64) {
     tracing::warn!(
         "braking: no command for {} periods ({:.1} ms), last command seq {}, {:.1} ms of wall time since it",
-        cfg.brake_after_periods(),
-        cfg.brake_after_periods() as f64 * cfg.period * 1e3,
+        plant.brake_after_periods(),
+        plant.brake_after_periods() as f64 * cfg.period * 1e3,
         plant.last_command_seq(),
         (monotonic_ns() - last_command_wall_ns) as f64 * 1e-6
     );

@@ -63,6 +63,9 @@ pub struct SimPlant<const N: usize> {
     period: f64,
     substeps: usize,
     brake_after_periods: u32,
+    fast_brake_after_periods: u32,
+    /// The newest command came from a fast-mode daemon (`fast_brake_after` applies).
+    fast_driver: bool,
     periods_without_command: u32,
     /// A command has arrived at least once.
     started: bool,
@@ -110,6 +113,8 @@ impl<const N: usize> SimPlant<N> {
             period: cfg.period,
             substeps: cfg.substeps(),
             brake_after_periods: cfg.brake_after_periods(),
+            fast_brake_after_periods: cfg.fast_brake_after_periods(),
+            fast_driver: false,
             periods_without_command: 0,
             started: false,
             braking: true,
@@ -140,6 +145,16 @@ impl<const N: usize> SimPlant<N> {
     pub fn started(&self) -> bool {
         self.started
     }
+    /// Periods without a command after which the plant brakes now: `brake_after`, or
+    /// `fast_brake_after` while a fast-mode daemon drives it.
+    pub fn brake_after_periods(&self) -> u32 {
+        if self.fast_driver {
+            self.fast_brake_after_periods
+        } else {
+            self.brake_after_periods
+        }
+    }
+
     pub fn last_command_seq(&self) -> u64 {
         self.last_command_seq
     }
@@ -162,6 +177,7 @@ impl<const N: usize> SimPlant<N> {
     pub fn accept(&mut self, cmd: &TorqueCommand) -> Result<(), WireError> {
         cmd.validate(N)?;
         self.tau = JVec::<N>::from_fn(|i, _| cmd.tau[i]);
+        self.fast_driver = cmd.flags & TorqueCommand::FLAG_DAEMON_SPINNING != 0;
         self.last_command_seq = cmd.seq;
         self.periods_without_command = 0;
         self.started = true;
@@ -194,7 +210,7 @@ impl<const N: usize> SimPlant<N> {
         self.periods_without_command = self.periods_without_command.saturating_add(1);
         let outcome = if self.braking {
             IdleOutcome::Braking
-        } else if self.periods_without_command >= self.brake_after_periods {
+        } else if self.periods_without_command >= self.brake_after_periods() {
             self.braking = true;
             IdleOutcome::BrakeEngaged
         } else {
@@ -296,6 +312,35 @@ mod tests {
         p.accept(&cmd).unwrap();
         assert!(!p.braking());
         assert!(!p.sample(false).braking());
+    }
+
+    #[test]
+    fn regression_a_stall_longer_than_brake_after_braked_a_fast_mode_run() {
+        // Under load a fast-mode run stalled for more than 20 ms between two commands, the
+        // plant braked on its wall clock and the run's digest differed from an undisturbed one.
+        // A fast-mode daemon's commands switch the plant to `fast_brake_after` (1 s).
+        let mut p = plant();
+        let mut cmd = TorqueCommand::zeroed(6);
+        let g = p.model().gravity(&p.state().q);
+        cmd.tau[..6].copy_from_slice(g.as_slice());
+        cmd.flags = TorqueCommand::FLAG_DAEMON_SPINNING;
+        p.accept(&cmd).unwrap();
+        p.advance();
+        let q = p.state().q;
+        for k in 1..1000 {
+            assert_eq!(p.idle_period(), IdleOutcome::Waiting, "period {k}");
+        }
+        // Simulated time did not pass while it waited.
+        assert_eq!(p.state().q, q);
+        assert_eq!(p.idle_period(), IdleOutcome::BrakeEngaged);
+        // A realtime daemon's command brings back `brake_after`.
+        cmd.seq = 1;
+        cmd.flags = 0;
+        p.accept(&cmd).unwrap();
+        for _ in 1..20 {
+            assert_eq!(p.idle_period(), IdleOutcome::Waiting);
+        }
+        assert_eq!(p.idle_period(), IdleOutcome::BrakeEngaged);
     }
 
     #[test]

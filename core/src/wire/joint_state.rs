@@ -56,6 +56,12 @@ impl JointState {
     pub const FLAG_FREERUN: u32 = 1 << 2;
     /// Fault injection is active (noise, delay or drops).
     pub const FLAG_FAULT_INJECTION: u32 = 1 << 3;
+    /// A link hint, not a measurement: the plant spins for the next command (a daemon driving
+    /// it in fast mode), so the daemon need not wake it through the command event (a system
+    /// call per period on the critical path). A daemon that notifies anyway is harmless; one
+    /// that does not while the plant has stopped spinning costs the plant at most one period
+    /// of its own clock, after which it reads the command.
+    pub const FLAG_PLANT_SPINNING: u32 = 1 << 4;
 
     /// A zeroed sample of `dof` joints.
     pub fn zeroed(dof: usize) -> Self {

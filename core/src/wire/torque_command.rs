@@ -36,6 +36,11 @@ impl TorqueCommand {
     pub const FLAG_FAULT_HOLD: u32 = 1 << 0;
     /// The command repeats the previous torque because no fresh state arrived.
     pub const FLAG_STALE: u32 = 1 << 1;
+    /// A link hint, not part of the command: the daemon spins for the answer to this command
+    /// (fast mode), so the plant need not wake it through the state event. The daemon's
+    /// blocking wait after its spin is bounded, so an answer published without a wake-up is
+    /// still read.
+    pub const FLAG_DAEMON_SPINNING: u32 = 1 << 2;
 
     pub fn zeroed(dof: usize) -> Self {
         Self {

@@ -3,6 +3,7 @@
 //! loop thread (iceoryx2 ports are not `Send`) before the loop starts; nothing here allocates
 //! in steady state.
 
+use std::cell::Cell;
 use std::time::Duration;
 
 use armd_core::wire::{JointState, TorqueCommand};
@@ -23,10 +24,20 @@ pub struct Drain {
 
 pub struct DaemonLink {
     ports: LoopPorts,
+    /// Fast mode: commands carry [`TorqueCommand::FLAG_DAEMON_SPINNING`] and the plant's
+    /// [`JointState::FLAG_PLANT_SPINNING`] is honoured (no command wake-up while it spins).
+    fast: bool,
+    /// The newest sample said the plant spins for the next command.
+    plant_spinning: Cell<bool>,
 }
 
 /// Fast mode spins this long for the plant's answer before blocking on its event.
 const FAST_SPIN_NS: u64 = 200_000;
+
+/// Fast mode's blocking wait for the answer re-checks the subscriber at least this often: a
+/// plant told that the daemon spins publishes without a wake-up, and the daemon may have
+/// stopped spinning (the answer took longer than [`FAST_SPIN_NS`]).
+const FAST_BLOCK_SLICE_NS: u64 = 1_000_000;
 
 impl DaemonLink {
     /// Open the daemon's ends of instance `robot.instance` for robot `robot.name` (see
@@ -34,7 +45,15 @@ impl DaemonLink {
     pub fn open(robot: &LinkRobot) -> Result<Self, LinkError> {
         Ok(Self {
             ports: LoopPorts::open(robot)?,
+            fast: false,
+            plant_spinning: Cell::new(false),
         })
+    }
+
+    /// Drive the plant in fast mode: no wake-ups either way while the other side spins (see
+    /// [`TorqueCommand::FLAG_DAEMON_SPINNING`], [`JointState::FLAG_PLANT_SPINNING`]).
+    pub fn set_fast(&mut self, fast: bool) {
+        self.fast = fast;
     }
 
     /// Everything received since the last drain; keeps the newest. Receive errors count as
@@ -46,6 +65,11 @@ impl DaemonLink {
         // fast mode then sleeps until its timeout.)
         // A failed wait consumes nothing: the receive below still finds every sample.
         let _ = self.ports.state_listener.try_wait(|_| {});
+        self.receive_all()
+    }
+
+    /// Every pending sample, without touching the wake-ups (no system call).
+    fn receive_all(&self) -> Drain {
         let mut d = Drain::default();
         while let Ok(Some(sample)) = self.ports.state_subscriber.receive() {
             let s = *sample.payload();
@@ -54,6 +78,10 @@ impl DaemonLink {
             }
             d.newest = Some(s);
             d.count += 1;
+        }
+        if let Some(s) = d.newest {
+            self.plant_spinning
+                .set(s.flags & JointState::FLAG_PLANT_SPINNING != 0);
         }
         d
     }
@@ -71,7 +99,9 @@ impl DaemonLink {
         let deadline = start + timeout.as_nanos() as u64;
         let mut total = Drain::default();
         loop {
-            let d = self.drain();
+            // Receive only: the wake-ups are consumed right before blocking (below), so the
+            // spin makes no system call (the plant does not even send them while we spin).
+            let d = self.receive_all();
             if d.count > 0 {
                 if let (Some(a), Some(b)) = (total.newest, d.newest) {
                     if a.session != b.session {
@@ -114,23 +144,41 @@ impl DaemonLink {
                 }
                 continue;
             }
+            // Block: consume the pending wake-ups first, then look once more (a sample
+            // published before the consumption is found here, one after it wakes us), and wait
+            // in slices, for a plant told we spin publishes without waking us.
+            let _ = self.ports.state_listener.try_wait(|_| {});
+            if self.ports.state_subscriber.has_samples().unwrap_or(true) {
+                continue;
+            }
             // SAFETY: the descriptor belongs to the listener, which outlives this call.
             let fd = unsafe { self.ports.state_listener.file_descriptor().native_handle() };
-            wait_readable(fd, deadline - now);
+            wait_readable(fd, (deadline - now).min(FAST_BLOCK_SLICE_NS));
         }
     }
 
-    /// Publish a command and wake the plant. Never blocks (DiscardData, safe overflow).
+    /// Publish a command and wake the plant (unless, in fast mode, the plant said it spins for
+    /// it). Never blocks (DiscardData, safe overflow).
     pub fn publish(&self, cmd: &TorqueCommand) -> Result<(), PublishError> {
         let p = &self.ports;
         let sample = p
             .command_publisher
             .loan_uninit()
             .map_err(PublishError::Loan)?;
+        let mut sent = *cmd;
+        if self.fast {
+            sent.flags |= TorqueCommand::FLAG_DAEMON_SPINNING;
+        }
         sample
-            .write_payload(*cmd)
+            .write_payload(sent)
             .send()
             .map_err(PublishError::Send)?;
+        // A spinning plant reads the command from shared memory; the wake-up would be a
+        // system call per simulated period on the critical path. Realtime mode always wakes
+        // the plant (it sleeps between periods).
+        if self.fast && self.plant_spinning.get() {
+            return Ok(());
+        }
         // No listener (no plant yet, or it is gone): the plant reads the newest command when
         // it comes back; nothing to wake.
         let _ = p.command_notifier.notify();

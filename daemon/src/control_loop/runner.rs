@@ -15,7 +15,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use armd_core::record::CycleRecord;
-use armd_core::wire::{Fault, Faults, JointState, Status};
+use armd_core::wire::{Fault, Faults, JointState, Percentiles, Status};
 use armd_ipc::clock::{monotonic_ns, sleep_until};
 use armd_ipc::link::{LinkError, LinkRobot};
 use armd_ipc::rt;
@@ -87,6 +87,12 @@ pub struct LoopSummary {
     pub skipped_samples: u64,
     /// Faults present when the loop ended.
     pub faults: Faults,
+    /// Controller cycle (state in, command out) over the run, ns (1 us bins).
+    pub compute: Percentiles,
+    /// Whole loop cycle (wake-up, or in fast mode the answer's arrival, to the end of the
+    /// cycle's bookkeeping) over the run, ns. In fast mode the rest of a simulated period is
+    /// the wait for the plant's answer.
+    pub cycle: Percentiles,
 }
 
 /// FNV-1a over 64-bit words.
@@ -236,12 +242,13 @@ pub fn run_loop<const N: usize>(mut setup: RunnerSetup<N>) -> Result<LoopSummary
         }
     }
     let robot_name = setup.loop_setup.model.name();
-    let link = DaemonLink::open(&LinkRobot {
+    let mut link = DaemonLink::open(&LinkRobot {
         instance: &setup.instance,
         name: robot_name,
         dof: N,
         this: "this armd controls",
     })?;
+    link.set_fast(setup.mode == LoopMode::Fast);
     setup.loop_setup.rt_active = rt_active;
     let mut ctl = ControlLoop::new(setup.loop_setup, setup.commands.take());
     if !rt_active && setup.mode == LoopMode::Realtime {
@@ -365,6 +372,8 @@ pub fn run_loop<const N: usize>(mut setup: RunnerSetup<N>) -> Result<LoopSummary
         o.loop_ended();
     }
     let wall_time = wall_start.map_or(0.0, |w| (monotonic_ns() - w) as f64 * 1e-9);
+    // After the loop: the percentiles' scratch may allocate here.
+    let mut scratch = vec![0u32; crate::shared::histogram::BINS];
     c.ctl.fill_status(&mut c.status);
     setup.shared.status.write(&c.status);
     setup.shared.loop_done.store(true, Ordering::Release);
@@ -379,6 +388,8 @@ pub fn run_loop<const N: usize>(mut setup: RunnerSetup<N>) -> Result<LoopSummary
         missing_samples: c.ctl.stats_mut().missing_samples,
         skipped_samples: c.ctl.stats_mut().skipped_samples,
         faults: c.ctl.faults(),
+        compute: setup.shared.compute.percentiles(&mut scratch),
+        cycle: setup.shared.cycle.percentiles(&mut scratch),
     })
 }
 
