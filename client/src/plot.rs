@@ -12,69 +12,11 @@ use std::path::Path;
 use plotters::prelude::*;
 use plotters::style::register_font;
 
-/// One line of a panel: a label and one value per sample of the figure's time vector.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Series {
-    pub label: String,
-    pub values: Vec<f64>,
-    /// Drawn dashed (e.g. the desired value against a solid actual one).
-    pub dashed: bool,
-}
-
-impl Series {
-    pub fn solid(label: impl Into<String>, values: Vec<f64>) -> Self {
-        Self {
-            label: label.into(),
-            values,
-            dashed: false,
-        }
-    }
-
-    pub fn dashed(label: impl Into<String>, values: Vec<f64>) -> Self {
-        Self {
-            label: label.into(),
-            values,
-            dashed: true,
-        }
-    }
-}
-
-/// One panel (sub-plot).
-#[derive(Clone, Debug, PartialEq, Default)]
-pub struct Panel {
-    pub title: String,
-    pub y_label: String,
-    pub series: Vec<Series>,
-    /// Horizontal reference lines (label, value), drawn dashed in grey.
-    pub thresholds: Vec<(String, f64)>,
-    /// Fixed y range; values outside are clipped to it (e.g. torques of a run that blew up).
-    pub y_range: Option<(f64, f64)>,
-}
-
-impl Panel {
-    pub fn new(title: impl Into<String>, y_label: impl Into<String>) -> Self {
-        Self {
-            title: title.into(),
-            y_label: y_label.into(),
-            ..Default::default()
-        }
-    }
-
-    pub fn with(mut self, series: Series) -> Self {
-        self.series.push(series);
-        self
-    }
-
-    pub fn threshold(mut self, label: impl Into<String>, value: f64) -> Self {
-        self.thresholds.push((label.into(), value));
-        self
-    }
-
-    pub fn range(mut self, lo: f64, hi: f64) -> Self {
-        self.y_range = Some((lo, hi));
-        self
-    }
-}
+/// What is drawn: core's figure data (a scenario declares its plots with these types; replay
+/// and the demo build the same ones). One line of a panel is a [`Series`] (label, one value per
+/// time sample, dashed or solid); a [`Panel`] stacks series with thresholds (drawn dashed in
+/// grey) and an optional fixed y range (values outside are clipped).
+pub use armd_core::scenario::{FigurePanel as Panel, FigureSeries as Series};
 
 /// Why a plot could not be drawn.
 #[derive(Debug, thiserror::Error)]

@@ -23,7 +23,7 @@ use armd_core::scenario::{
 };
 use clap::{Args, Subcommand};
 
-use crate::plot::{plot_panels, Panel, Series};
+use crate::plot::plot_panels;
 
 #[derive(Subcommand, Debug)]
 pub enum ScenarioCommand {
@@ -242,30 +242,11 @@ const FIGURE_WIDTH: u32 = 1200;
 /// Draw a scenario's figures (data from core) over the time vector `t` into `dir`.
 pub fn write_figures(dir: &Path, t: &[f64], figures: &[Figure]) -> anyhow::Result<()> {
     for f in figures {
-        let panels: Vec<Panel> = f
-            .panels
-            .iter()
-            .map(|p| Panel {
-                title: p.title.clone(),
-                y_label: p.y_label.clone(),
-                series: p
-                    .series
-                    .iter()
-                    .map(|s| Series {
-                        label: s.label.clone(),
-                        values: s.values.clone(),
-                        dashed: s.dashed,
-                    })
-                    .collect(),
-                thresholds: p.thresholds.clone(),
-                y_range: p.y_range,
-            })
-            .collect();
         plot_panels(
             &dir.join(&f.file),
             &f.title,
             t,
-            &panels,
+            &f.panels,
             FIGURE_WIDTH,
             f.panel_height,
         )?;
