@@ -12,6 +12,7 @@ const KEYS: &[(&str, &str, bool)] = &[
     ("", "period", false),
     ("", "substep", false),
     ("", "brake_after", false),
+    ("", "fast_brake_after", false),
     ("", "brake_damping", true),
     ("", "q0", true),
     ("environment", "wrench", true),
