@@ -58,18 +58,14 @@ impl DaemonLink {
 
     /// Everything received since the last drain; keeps the newest. Receive errors count as
     /// nothing received (the cycle then runs on stale data and says so).
+    ///
+    /// The plant's wake-ups are not consumed here: the realtime loop wakes on its own clock
+    /// and never waits on the state event, and iceoryx2 (0.10) coalesces notifications: while
+    /// one is pending, the plant's next `notify` is an atomic operation without a system
+    /// call. Consuming it every cycle cost a `recvfrom` here and re-armed a `sendto` in the
+    /// plant, two system calls per period for a wake-up nobody waits for. Fast mode consumes
+    /// right before it blocks ([`Self::wait_for_answer`]).
     pub fn drain(&self) -> Drain {
-        // Consume pending wake-ups *before* receiving: the plant publishes a sample and then
-        // notifies, so every wake-up consumed here belongs to a sample the receive below sees.
-        // (Consuming after receiving loses the wake-up of a sample published in between, and
-        // fast mode then sleeps until its timeout.)
-        // A failed wait consumes nothing: the receive below still finds every sample.
-        let _ = self.ports.state_listener.try_wait(|_| {});
-        self.receive_all()
-    }
-
-    /// Every pending sample, without touching the wake-ups (no system call).
-    fn receive_all(&self) -> Drain {
         let mut d = Drain::default();
         while let Ok(Some(sample)) = self.ports.state_subscriber.receive() {
             let s = *sample.payload();
@@ -101,7 +97,7 @@ impl DaemonLink {
         loop {
             // Receive only: the wake-ups are consumed right before blocking (below), so the
             // spin makes no system call (the plant does not even send them while we spin).
-            let d = self.receive_all();
+            let d = self.drain();
             if d.count > 0 {
                 if let (Some(a), Some(b)) = (total.newest, d.newest) {
                     if a.session != b.session {
