@@ -24,6 +24,8 @@ struct Cli {
 enum Command {
     /// Kinematics and dynamics of a robot model at one state.
     Model(cmd::model::ModelArgs),
+    /// The URDF of a robot model (world, base_link, link1..n, tool0; joint1..n).
+    Urdf(cmd::urdf::UrdfArgs),
     /// The daemon's status: state, faults, controller, joint state, timing.
     Status(cmd::status::StatusArgs),
     /// In-process benchmarks.
@@ -54,6 +56,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Model(args) => cmd::model::run(args),
+        Command::Urdf(args) => cmd::urdf::run(args),
         Command::Bench(args) => cmd::bench::run(args),
         Command::Scenario(args) => cmd::scenario::run(args, &cli.instance),
         Command::Status(args) => cmd::status::run(args, &cli.instance),

@@ -14,3 +14,4 @@ pub mod scenario_sweep;
 pub mod send;
 pub mod status;
 pub mod switch;
+pub mod urdf;

@@ -30,6 +30,7 @@ mod singular;
 mod soft_segment;
 mod spatial;
 mod symmetric_eigen;
+mod urdf;
 
 pub use augmented::{AugmentedCoordinate, AugmentedState, HybridRobot};
 pub use bounds::{
@@ -59,6 +60,7 @@ pub use singular::SingularConditions;
 pub use soft_segment::{half_chord, tip_position, HalfChord};
 pub use spatial::SpatialInertia;
 pub use symmetric_eigen::{max_eigenvalue, min_eigenvalue, spectral_norm, symmetric_eigenvalues};
+pub use urdf::{robot_urdf, serial_chain_urdf};
 
 use nalgebra::{Isometry3, SMatrix, SVector, Vector6};
 
