@@ -134,6 +134,14 @@ pub fn run_robot<const N: usize>(
         .ok_or_else(|| anyhow!("the hold controller is missing from the table"))?;
     let guard = cfg.guard.limits_for::<N>(model.as_ref())?;
     let period = cfg.cycle.period;
+    if let Some(w) = &guard.wrench {
+        tracing::info!(
+            "wrench guard: compliant stop above |f| = {} N or |n| = {} N m (stop damping {:?} N m s/rad)",
+            w.force_max,
+            w.moment_max,
+            w.damping.as_slice()
+        );
+    }
 
     let shared = Arc::new(Shared::new());
     if safety_override {
@@ -173,7 +181,8 @@ pub fn run_robot<const N: usize>(
             controllers,
             initial_controller: initial,
             hold_controller: hold,
-            guard: TorqueGuard::new(guard.tau_max, guard.tau_rate_max, period),
+            guard: TorqueGuard::new(guard.tau_max, guard.tau_rate_max, period)
+                .with_wrench_guard(guard.wrench),
             period,
             plant_lost_after: cfg.cycle.plant_lost_after,
             record_poses: true,

@@ -9,8 +9,9 @@
 //! loop pool serves without a system call; those are reported separately.
 //!
 //! A second part drives `ControlLoop::cycle` directly (no IPC) through the paths that only
-//! bad input reaches: refused states of every kind (`bad_state`), the fault hold, Resume, and
-//! the automatic switch to the tracking controller and back; only the `cycle` calls count.
+//! bad input reaches: refused states of every kind (`bad_state`), the fault hold, Resume, the
+//! automatic switch to the tracking controller and back, and the wrench guard's compliant stop
+//! (entered, a refused Resume, released); only the `cycle` calls count.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -27,6 +28,7 @@ use armd_daemon::config::LoopMode;
 use armd_daemon::control_loop::guard::TorqueGuard;
 use armd_daemon::control_loop::loop_pool;
 use armd_daemon::control_loop::runner::{run_loop, CycleObserver, RunnerSetup};
+use armd_daemon::control_loop::wrench_guard::WrenchGuard;
 use armd_daemon::control_loop::LoopSetup;
 use armd_daemon::shared::Shared;
 use armd_plant::{PlantConfig, SimPlant};
@@ -225,7 +227,12 @@ fn run_bad_states() -> (u64, u64) {
                 model.limits().tau_max,
                 armd_core::model::JVec::<6>::repeat(20_000.0),
                 1e-3,
-            ),
+            )
+            .with_wrench_guard(Some(WrenchGuard {
+                force_max: 40.0,
+                moment_max: 5.0,
+                damping: JVec::<6>::from([40.0, 60.0, 40.0, 4.0, 4.0, 4.0]),
+            })),
             period: 1e-3,
             plant_lost_after: 5,
             record_poses: true,
@@ -249,13 +256,16 @@ fn run_bad_states() -> (u64, u64) {
             900 => s.q[1] += 0.5,            // impossible jump
             1200 => s = other.sample(false), // another plant's session
             1500 => s.dof = 2,               // wrong joint count
+            // The wrench guard: over the limit (compliant stop), then back under it.
+            2400..2600 => s.wrench[2] = -60.0,
             _ => {}
         }
         if k == 1300 {
             ctl.note_mixed_drain(other.session(), s.session);
         }
         // Commands go in outside the counted window (their boxes were made before it).
-        if matches!(k, 700 | 1000 | 1400 | 1600) {
+        // 2500: refused (the wrench is still over the limit); 2700: releases the stop.
+        if matches!(k, 700 | 1000 | 1400 | 1600 | 2500 | 2700) {
             assert!(server.send(LoopCommand::Resume).is_ok());
         }
         if k == 1800 {
@@ -276,6 +286,12 @@ fn run_bad_states() -> (u64, u64) {
         counted += u64::from(steady);
         if matches!(k, 600 | 900 | 1201 | 1300 | 1500) {
             assert!(ctl.faults().contains(Fault::BadState), "cycle {k}");
+        }
+        if matches!(k, 2400 | 2500 | 2699) {
+            assert!(ctl.in_wrench_stop(), "cycle {k}");
+        }
+        if k == 2700 {
+            assert!(!ctl.faults().contains(Fault::WrenchLimit), "cycle {k}");
         }
         plant.accept(&cmd).unwrap();
         plant.advance();
@@ -303,7 +319,7 @@ fn zero_allocations_per_cycle_in_steady_state() {
     );
 
     let (allocs, cycles) = run_bad_states();
-    println!("bad states, fault holds, Resume, tracking switch: {allocs} system allocations in {cycles} counted cycles");
+    println!("bad states, fault holds, Resume, tracking switch, wrench stop: {allocs} system allocations in {cycles} counted cycles");
     assert_eq!(
         allocs, 0,
         "the loop allocated {allocs} times in {cycles} cycles with bad states"

@@ -78,7 +78,7 @@ pub struct CycleRecord {
     /// Flags: bit 0 deadline missed, bit 1 state sample missing (stale), bit 2 torque
     /// clamped, bit 3 torque rate-limited, bit 4 fault hold, bit 5 the active controller was
     /// reset (`Controller::reset`) before this cycle's step, bit 6 the joint state received
-    /// this cycle was refused (`bad_state`).
+    /// this cycle was refused (`bad_state`), bit 7 the wrench guard's compliant stop.
     pub flags: u32,
 }
 
@@ -95,6 +95,10 @@ impl CycleRecord {
     /// The joint state received this cycle was refused (invalid, from a second plant, out of
     /// sequence, or an impossible jump): the loop raised `bad_state` and did not use it.
     pub const FLAG_STATE_REFUSED: u32 = 1 << 6;
+    /// The loop is in the wrench guard's compliant stop (`wrench_limit`): the torque sent is
+    /// gravity compensation and joint damping; the active controller was not stepped (its
+    /// `tau_controller` slot holds the stop torque before the torque guard).
+    pub const FLAG_WRENCH_STOP: u32 = 1 << 7;
 }
 
 /// Which goal a cycle record holds (`CycleRecord::goal_kind`; the `/joint_desired` byte).

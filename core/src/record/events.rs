@@ -55,6 +55,23 @@ pub fn derived_events(
         };
         event(kind, "fault_hold".into());
     }
+    // The wrench guard's compliant stop, with the measured wrench that raised or released it.
+    let was_stopped = prev.flags & CycleRecord::FLAG_WRENCH_STOP != 0;
+    let is_stopped = rec.flags & CycleRecord::FLAG_WRENCH_STOP != 0;
+    if is_stopped != was_stopped {
+        let w = &rec.wrench;
+        let force = (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
+        let moment = (w[3] * w[3] + w[4] * w[4] + w[5] * w[5]).sqrt();
+        let (kind, what) = if is_stopped {
+            (event_kind::FAULT, "compliant stop")
+        } else {
+            (event_kind::FAULT_CLEARED, "released by resume")
+        };
+        event(
+            kind,
+            format!("wrench_limit: {what} at |f| = {force:.2} N, |n| = {moment:.3} N m"),
+        );
+    }
     let (pid, id) = (prev.trajectory_id, rec.trajectory_id);
     let percent = |r: &CycleRecord| 100.0 * r.trajectory_progress;
     if pid != id && pid != 0 && prev.trajectory_state == Some(TrajectoryState::Executing) {
@@ -156,6 +173,40 @@ mod tests {
         assert_eq!((events[0].cycle, events[0].t_ns), (3, 3_000_000));
         let after = CycleRecord { cycle: 4, ..done };
         assert!(derived_events(&done, &after, &names()).is_empty());
+    }
+
+    #[test]
+    fn the_wrench_stop_is_evented_with_the_measured_wrench() {
+        let idle = rec(0, 0, TrajectoryState::None, 0.0);
+        let stopped = CycleRecord {
+            flags: CycleRecord::FLAG_WRENCH_STOP,
+            wrench: [0.0, 3.0, -40.0, 0.0, 0.0, 0.5],
+            ..rec(1, 0, TrajectoryState::None, 0.0)
+        };
+        assert_eq!(
+            kinds(&derived_events(&idle, &stopped, &names())),
+            [(
+                "fault",
+                "wrench_limit: compliant stop at |f| = 40.11 N, |n| = 0.500 N m"
+            )]
+        );
+        let still = CycleRecord {
+            cycle: 2,
+            ..stopped
+        };
+        assert!(derived_events(&stopped, &still, &names()).is_empty());
+        let released = CycleRecord {
+            flags: 0,
+            wrench: [0.0; 6],
+            ..rec(3, 0, TrajectoryState::None, 0.0)
+        };
+        assert_eq!(
+            kinds(&derived_events(&still, &released, &names())),
+            [(
+                "fault_cleared",
+                "wrench_limit: released by resume at |f| = 0.00 N, |n| = 0.000 N m"
+            )]
+        );
     }
 
     #[test]

@@ -10,7 +10,8 @@
 //!   made before the flag existed), stale cycles included;
 //! - on cycles with a fresh state it is stepped with the recorded time, measured state,
 //!   measured torque and wrench, reference and goal ([`CycleRecord::control_input`]);
-//! - stale-state cycles are not stepped (the loop repeats the previous torque).
+//! - stale-state cycles are not stepped (the loop repeats the previous torque), nor are the
+//!   cycles of the wrench guard's compliant stop (the loop sends the stop torque).
 
 use serde::Deserialize;
 
@@ -95,7 +96,8 @@ pub enum Unsupported {
 pub enum Replayed {
     /// The recomputed torque equals the recorded one, bit for bit.
     Agreed,
-    /// A stale-state cycle: the loop did not step the controller (nor does this).
+    /// A cycle the loop did not step the controller on (nor does this): a stale state, or the
+    /// wrench guard's compliant stop (`FLAG_WRENCH_STOP`).
     Stale,
     /// The recomputed torque of `joint` (0-based) differs from the recorded one.
     Differs {
@@ -163,7 +165,9 @@ impl<const N: usize> Resim<N> {
             controller.reset(model, &q, &qd);
             self.active = Some(r.controller);
         }
-        if r.flags & CycleRecord::FLAG_STALE_STATE != 0 {
+        // The loop steps no controller on a stale state, nor in the wrench guard's compliant
+        // stop (it is reset where the stop is released: FLAG_CONTROLLER_RESET).
+        if r.flags & (CycleRecord::FLAG_STALE_STATE | CycleRecord::FLAG_WRENCH_STOP) != 0 {
             return Ok(Replayed::Stale);
         }
         if r.flags & CycleRecord::FLAG_FAULT_HOLD != 0

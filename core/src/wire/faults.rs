@@ -25,10 +25,14 @@ pub enum Fault {
     /// (`/dev/cpu_dma_latency`, `rt.cpu_dma_latency_us`) or the pinning to `rt.cpu`. The
     /// daemon logs which at start; wake-ups are slower than the machine allows.
     RtDegraded = 1 << 11,
+    /// The measured end-effector wrench exceeded `[guard] wrench_max` (force or moment): the
+    /// loop is in the compliant stop (gravity compensation and joint damping, no stiffness)
+    /// until `armctl resume` with the wrench back under the release level.
+    WrenchLimit = 1 << 12,
 }
 
 impl Fault {
-    pub const ALL: [Fault; 8] = [
+    pub const ALL: [Fault; 9] = [
         Fault::PlantLost,
         Fault::NonFiniteTorque,
         Fault::BadState,
@@ -37,6 +41,7 @@ impl Fault {
         Fault::RecorderDrops,
         Fault::SafetyOverride,
         Fault::RtDegraded,
+        Fault::WrenchLimit,
     ];
 
     /// snake_case name, as printed by `armctl status`.
@@ -50,6 +55,7 @@ impl Fault {
             Fault::RecorderDrops => "recorder_drops",
             Fault::SafetyOverride => "safety_override",
             Fault::RtDegraded => "rt_degraded",
+            Fault::WrenchLimit => "wrench_limit",
         }
     }
 

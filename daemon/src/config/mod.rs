@@ -22,6 +22,8 @@ use std::path::Path;
 use armd_core::control::registry::{self, build_table, RegistryError};
 use armd_core::model::{robot_by_name, JVec, RobotModel, RobotVisitor};
 use armd_core::wire::TimingMode;
+
+use crate::control_loop::wrench_guard::WrenchGuard;
 use armd_ipc::config_file::{self, ConfigFileError, OutOfRange};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -176,6 +178,26 @@ pub struct GuardConfig {
     /// Accept `tau_max` values above the robot model's own torque limits. Logged at start and
     /// shown in status as the `safety_override` warning flag while in use.
     pub allow_beyond_robot_limits: bool,
+    /// Limit on the measured end-effector wrench (base frame): above it the loop enters the
+    /// compliant stop and raises `wrench_limit`. Absent = no wrench guard (the default: the
+    /// limit depends on the task and on the person or object in contact, and a plant without
+    /// a force sensor reports a zero wrench; see docs/runtime.md, "Wrench guard").
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wrench_max: Option<WrenchMaxConfig>,
+    /// Joint damping of the compliant stop, N m s/rad per joint (one value = all joints).
+    /// Empty = the robot's `hold` damping (`controllers.hold.kd` defaults), which is known to
+    /// be stable at the loop period for each built-in robot.
+    pub wrench_stop_damping: Vec<f64>,
+}
+
+/// `[guard] wrench_max = { force = ..., moment = ... }`.
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct WrenchMaxConfig {
+    /// Largest end-effector force magnitude ‖f‖, N.
+    pub force: f64,
+    /// Largest end-effector moment magnitude ‖n‖ (about the tool point), N m.
+    pub moment: f64,
 }
 
 impl Default for GuardConfig {
@@ -184,6 +206,8 @@ impl Default for GuardConfig {
             tau_max: Vec::new(),
             tau_rate_max: vec![20_000.0],
             allow_beyond_robot_limits: false,
+            wrench_max: None,
+            wrench_stop_damping: Vec::new(),
         }
     }
 }
@@ -242,6 +266,11 @@ pub enum ConfigError {
     },
     #[error("guard.tau_max: robot {robot} has no torque limits; set guard.tau_max")]
     NoRobotTorqueLimit { robot: String },
+    #[error(
+        "guard.wrench_stop_damping: robot {robot} has no default hold damping; set \
+         guard.wrench_stop_damping (N m s/rad per joint) with guard.wrench_max"
+    )]
+    NoDefaultStopDamping { robot: String },
     #[error("{key}: CPU {cpu} does not exist (this machine has CPUs 0..={last}); -1 = no pinning")]
     NoSuchCpu {
         key: &'static str,
@@ -334,6 +363,13 @@ pub mod range {
     pub const TAU_MAX: (f64, f64) = (1e-3, 1e5);
     /// `guard.tau_rate_max`, N m/s.
     pub const TAU_RATE_MAX: (f64, f64) = (1.0, 1e7);
+    /// `guard.wrench_max.force`, N.
+    pub const WRENCH_MAX_FORCE: (f64, f64) = (0.1, 1e4);
+    /// `guard.wrench_max.moment`, N m.
+    pub const WRENCH_MAX_MOMENT: (f64, f64) = (0.01, 1e3);
+    /// `guard.wrench_stop_damping`, N m s/rad: positive (zero damping would let the arm float
+    /// away under the load).
+    pub const WRENCH_STOP_DAMPING: (f64, f64) = (1e-3, 1e5);
     /// `status.rate`, Hz.
     pub const STATUS_RATE: (f64, f64) = (1.0, 1000.0);
     /// `status.watchdog_fraction`: the watchdog is petted at this fraction of WatchdogSec.
@@ -470,6 +506,29 @@ impl DaemonConfig {
             range::TAU_RATE_MAX.1,
             " N m/s",
         )?;
+        if let Some(w) = &g.wrench_max {
+            check_f64(
+                "guard.wrench_max.force",
+                w.force,
+                range::WRENCH_MAX_FORCE.0,
+                range::WRENCH_MAX_FORCE.1,
+                " N",
+            )?;
+            check_f64(
+                "guard.wrench_max.moment",
+                w.moment,
+                range::WRENCH_MAX_MOMENT.0,
+                range::WRENCH_MAX_MOMENT.1,
+                " N m",
+            )?;
+        }
+        check_each(
+            "guard.wrench_stop_damping",
+            &g.wrench_stop_damping,
+            range::WRENCH_STOP_DAMPING.0,
+            range::WRENCH_STOP_DAMPING.1,
+            " N m s/rad",
+        )?;
         check_f64(
             "status.rate",
             self.status.rate,
@@ -568,6 +627,8 @@ pub struct GuardLimits<const N: usize> {
     pub tau_rate_max: JVec<N>,
     /// The joints whose `tau_max` exceeds the robot's limit (allowed by the override).
     pub overrides: Vec<String>,
+    /// The wrench guard (`wrench_max` with its stop damping per joint), if configured.
+    pub wrench: Option<WrenchGuard<N>>,
 }
 
 impl GuardConfig {
@@ -612,10 +673,31 @@ impl GuardConfig {
         };
         let tau_rate_max =
             JVec::<N>::from_column_slice(&per_joint("guard.tau_rate_max", &self.tau_rate_max, N)?);
+        let wrench = match &self.wrench_max {
+            None => None,
+            Some(w) => {
+                let damping = if self.wrench_stop_damping.is_empty() {
+                    let gains = registry::default_gains(model.name()).ok_or_else(|| {
+                        ConfigError::NoDefaultStopDamping {
+                            robot: model.name().to_owned(),
+                        }
+                    })?;
+                    per_joint("guard.wrench_stop_damping", gains.hold_kd, N)?
+                } else {
+                    per_joint("guard.wrench_stop_damping", &self.wrench_stop_damping, N)?
+                };
+                Some(WrenchGuard {
+                    force_max: w.force,
+                    moment_max: w.moment,
+                    damping: JVec::<N>::from_column_slice(&damping),
+                })
+            }
+        };
         Ok(GuardLimits {
             tau_max,
             tau_rate_max,
             overrides,
+            wrench,
         })
     }
 }
@@ -810,6 +892,51 @@ mod tests {
                 .check()
                 .is_ok()
         );
+    }
+
+    #[test]
+    fn the_wrench_guard_is_off_unless_set_and_its_values_are_range_checked() {
+        let model = armd_core::model::puma560();
+        let c = DaemonConfig::from_toml("").unwrap();
+        assert_eq!(c.guard.limits_for::<6>(&model).unwrap().wrench, None);
+        let c =
+            DaemonConfig::from_toml("[guard]\nwrench_max = { force = 40, moment = 5 }\n").unwrap();
+        c.check().unwrap();
+        let w = c.guard.limits_for::<6>(&model).unwrap().wrench.unwrap();
+        assert_eq!((w.force_max, w.moment_max), (40.0, 5.0));
+        // The stop damping defaults to the robot's hold damping.
+        assert_eq!(
+            w.damping.as_slice(),
+            armd_core::control::registry::default_gains("puma560")
+                .unwrap()
+                .hold_kd
+        );
+        let c = DaemonConfig::from_toml(
+            "[guard]\nwrench_max = { force = 40, moment = 5 }\nwrench_stop_damping = [10]\n",
+        )
+        .unwrap();
+        let w = c.guard.limits_for::<6>(&model).unwrap().wrench.unwrap();
+        assert_eq!(w.damping, JVec::<6>::repeat(10.0));
+        assert_eq!(
+            err("[guard]\nwrench_max = { force = nan, moment = 5 }\n"),
+            "guard.wrench_max.force: must be in [0.1, 10000] N, got NaN"
+        );
+        assert_eq!(
+            err("[guard]\nwrench_max = { force = 40, moment = -1 }\n"),
+            "guard.wrench_max.moment: must be in [0.01, 1000] N m, got -1"
+        );
+        assert_eq!(
+            err("[guard]\nwrench_max = { force = 40, moment = 5 }\nwrench_stop_damping = [40, 0, 40, 4, 4, 4]\n"),
+            "guard.wrench_stop_damping[2]: must be in [0.001, 100000] N m s/rad, got 0"
+        );
+        assert_eq!(
+            err("[guard]\nwrench_max = { force = 40, moment = 5 }\nwrench_stop_damping = [1, 2]\n"),
+            "guard.wrench_stop_damping: 2 values given, the robot has 6 joints (give 1 or 6)"
+        );
+        let refused = DaemonConfig::from_toml("[guard]\nwrench_max = { force = 40 }\n")
+            .unwrap_err()
+            .to_string();
+        assert!(refused.contains("missing field `moment`"), "{refused}");
     }
 
     #[test]

@@ -71,6 +71,8 @@ pub struct ControlLoop<const N: usize> {
     mixed_drain: Option<u64>,
     /// In the hold raised by `bad_state` (until Resume).
     bad_state_hold: bool,
+    /// In the wrench guard's compliant stop (`wrench_limit`, until a Resume releases it).
+    wrench_stop: bool,
     /// The state received this cycle was refused (`FLAG_STATE_REFUSED`).
     refused_this_cycle: bool,
     /// The latest refusal, for the log outside the loop; `bad_note_new`: not yet taken.
@@ -133,6 +135,7 @@ impl<const N: usize> ControlLoop<N> {
             screen,
             mixed_drain: None,
             bad_state_hold: false,
+            wrench_stop: false,
             refused_this_cycle: false,
             bad_note: BadStateNote::default(),
             bad_note_new: false,
@@ -191,12 +194,18 @@ impl<const N: usize> ControlLoop<N> {
         &mut self.stats
     }
     /// In a fault hold (status `fault_hold`): the plant is lost, the controller produced a
-    /// non-finite torque, or a joint state was refused (`bad_state`, until Resume). A
-    /// trajectory cannot run in any of them.
+    /// non-finite torque, a joint state was refused (`bad_state`, until Resume), or the
+    /// measured wrench exceeded `[guard] wrench_max` (the compliant stop, until a Resume
+    /// releases it). A trajectory cannot run in any of them.
     pub fn in_fault_hold(&self) -> bool {
         self.faults.contains(Fault::PlantLost)
             || self.faults.contains(Fault::NonFiniteTorque)
             || self.bad_state_hold
+            || self.wrench_stop
+    }
+    /// In the wrench guard's compliant stop.
+    pub fn in_wrench_stop(&self) -> bool {
+        self.wrench_stop
     }
     /// The latest refused joint state, once per refusal (the runner hands it to the log).
     pub fn take_bad_state_note(&mut self) -> Option<BadStateNote> {
@@ -302,27 +311,7 @@ impl<const N: usize> ControlLoop<N> {
                 }
                 LoopCommand::Hold => self.motion.hold(t),
                 LoopCommand::Cancel => self.motion.cancel(t),
-                LoopCommand::Resume
-                    if !self.faults.contains(Fault::NonFiniteTorque)
-                        && !self.faults.contains(Fault::BadState) =>
-                {
-                    self.motion.resume(t)
-                }
-                LoopCommand::Resume => {
-                    self.faults.remove(Fault::NonFiniteTorque);
-                    self.faults.remove(Fault::BadState);
-                    self.bad_state_hold = false;
-                    let q = self.q();
-                    let old = self
-                        .motion
-                        .hold_at(q, TrajectoryState::Cancelled, AbortReason::None);
-                    self.give_back(old);
-                    let qd = self.qd();
-                    if let Some(c) = self.controllers.get_mut(self.active) {
-                        c.reset(self.model.as_ref(), &q, &qd);
-                        self.reset_this_cycle = true;
-                    }
-                }
+                LoopCommand::Resume => self.resume(t),
                 LoopCommand::SwitchController(i) => {
                     // The user's choice stands for a trajectory the loop switched for.
                     self.tracking_switch.manual_switch();
@@ -331,6 +320,52 @@ impl<const N: usize> ControlLoop<N> {
                 LoopCommand::ConfigureExecutor(config) => self.motion.configure(config),
             }
         }
+    }
+
+    /// Resume: continue after a hold, or leave a fault hold (`nonfinite_torque`, `bad_state`,
+    /// the wrench guard's compliant stop) holding at the measured position with the active
+    /// controller reset there. The compliant stop is left only when the newest measured
+    /// wrench is back under the release level (`wrench_guard::RELEASE_FRACTION` of the
+    /// limits); otherwise the Resume changes nothing and the stop (and any other fault hold)
+    /// stays: the server answers the client that it was refused.
+    fn resume(&mut self, t: f64) {
+        if self.wrench_stop {
+            let w = Vector6::from_column_slice(&self.last.wrench);
+            if !self.guard.wrench_guard().is_none_or(|g| g.released(&w)) {
+                return;
+            }
+            self.wrench_stop = false;
+            self.faults.remove(Fault::WrenchLimit);
+        } else if !self.faults.contains(Fault::NonFiniteTorque)
+            && !self.faults.contains(Fault::BadState)
+        {
+            self.motion.resume(t);
+            return;
+        }
+        self.faults.remove(Fault::NonFiniteTorque);
+        self.faults.remove(Fault::BadState);
+        self.bad_state_hold = false;
+        let q = self.q();
+        let old = self
+            .motion
+            .hold_at(q, TrajectoryState::Cancelled, AbortReason::None);
+        self.give_back(old);
+        let qd = self.qd();
+        if let Some(c) = self.controllers.get_mut(self.active) {
+            c.reset(self.model.as_ref(), &q, &qd);
+            self.reset_this_cycle = true;
+        }
+    }
+
+    /// The measured wrench exceeded `[guard] wrench_max`: raise `wrench_limit`, abort the
+    /// trajectory (reason `fault`) and hand the arm to the compliant stop from this cycle on.
+    fn enter_wrench_stop(&mut self, q: &JVec<N>) {
+        self.wrench_stop = true;
+        self.faults.insert(Fault::WrenchLimit);
+        let old = self
+            .motion
+            .hold_at(*q, TrajectoryState::Aborted, AbortReason::Fault);
+        self.give_back(old);
     }
 
     /// A received state was refused: raise `bad_state`, note why (for the log outside the
@@ -462,72 +497,108 @@ impl<const N: usize> ControlLoop<N> {
         let (q, qd) = (self.q(), self.qd());
         let mut flags = 0u32;
         let mut record_flags = 0u32;
-        let (tau_controller, tau, reference, goal, diagnostics) = if got_state {
-            let (reference, goal) = self.motion.sample(t, &q);
-            let retired = self.motion.take_retired();
-            self.give_back(retired);
-            let input = ControlInput {
-                t,
-                dt: self.period,
-                q,
-                qd,
-                tau_measured: JVec::<N>::from_fn(|i, _| self.last.tau[i]),
-                wrench: Vector6::from_column_slice(&self.last.wrench),
-                reference,
-                goal,
-            };
-            let model = self.model.as_ref();
-            let out = match self.controllers.get_mut(self.active) {
-                Some(c) => c.step(model, &input),
-                None => armd_core::control::ControlOutput {
-                    tau: JVec::repeat(f64::NAN),
-                    diagnostics: ControlDiagnostics::default(),
-                },
-            };
-            let (mut tau, mut report) = self.guard.apply(&out.tau);
-            let mut diagnostics = out.diagnostics;
-            if report.non_finite {
-                // Fault hold: the hold controller at the measured position, this very cycle.
-                self.faults.insert(Fault::NonFiniteTorque);
-                let old = self
-                    .motion
-                    .hold_at(q, TrajectoryState::Aborted, AbortReason::Fault);
-                self.give_back(old);
-                self.active = self.hold_controller;
-                self.tracking_switch.forced_hold();
-                let model = self.model.as_ref();
-                if let Some(c) = self.controllers.get_mut(self.active) {
-                    c.reset(model, &q, &qd);
-                    let (r, g) = self.motion.sample(t, &q);
-                    let out = c.step(
-                        model,
-                        &ControlInput {
-                            reference: r,
-                            goal: g,
-                            ..input
-                        },
-                    );
-                    diagnostics = out.diagnostics;
-                    (tau, report) = self.guard.apply(&out.tau);
+        if got_state && !self.wrench_stop {
+            let wrench = Vector6::from_column_slice(&self.last.wrench);
+            if self
+                .guard
+                .wrench_guard()
+                .is_some_and(|g| g.exceeded(&wrench))
+            {
+                self.enter_wrench_stop(&q);
+            }
+        }
+        let wrench_guard = self.guard.wrench_guard().copied();
+        let (tau_controller, tau, reference, goal, diagnostics) =
+            if let (true, true, Some(g)) = (got_state, self.wrench_stop, wrench_guard) {
+                // The compliant stop: gravity compensation and damping, no stiffness; the active
+                // controller is not stepped (it is reset where the stop is released).
+                let (reference, goal) = self.motion.sample(t, &q);
+                let retired = self.motion.take_retired();
+                self.give_back(retired);
+                let tau_stop = g.stop_torque(self.model.as_ref(), &q, &qd);
+                let (tau, report) = self.guard.apply(&tau_stop);
+                record_flags |= CycleRecord::FLAG_WRENCH_STOP;
+                if report.clamped {
+                    self.stats.clamped_cycles += 1;
+                    record_flags |= CycleRecord::FLAG_TORQUE_CLAMPED;
                 }
-                record_flags |= CycleRecord::FLAG_FAULT_HOLD;
-            }
-            if report.clamped {
-                self.stats.clamped_cycles += 1;
-                record_flags |= CycleRecord::FLAG_TORQUE_CLAMPED;
-            }
-            if report.rate_limited {
-                self.stats.rate_limited_cycles += 1;
-                record_flags |= CycleRecord::FLAG_TORQUE_RATE_LIMITED;
-            }
-            (out.tau, tau, reference, goal, diagnostics)
-        } else {
-            flags |= TorqueCommand::FLAG_STALE;
-            record_flags |= CycleRecord::FLAG_STALE_STATE;
-            let tau = *self.guard.previous();
-            let (reference, goal) = self.motion.sample(t, &q);
-            (tau, tau, reference, goal, ControlDiagnostics::default())
-        };
+                if report.rate_limited {
+                    self.stats.rate_limited_cycles += 1;
+                    record_flags |= CycleRecord::FLAG_TORQUE_RATE_LIMITED;
+                }
+                (
+                    tau_stop,
+                    tau,
+                    reference,
+                    goal,
+                    ControlDiagnostics::default(),
+                )
+            } else if got_state {
+                let (reference, goal) = self.motion.sample(t, &q);
+                let retired = self.motion.take_retired();
+                self.give_back(retired);
+                let input = ControlInput {
+                    t,
+                    dt: self.period,
+                    q,
+                    qd,
+                    tau_measured: JVec::<N>::from_fn(|i, _| self.last.tau[i]),
+                    wrench: Vector6::from_column_slice(&self.last.wrench),
+                    reference,
+                    goal,
+                };
+                let model = self.model.as_ref();
+                let out = match self.controllers.get_mut(self.active) {
+                    Some(c) => c.step(model, &input),
+                    None => armd_core::control::ControlOutput {
+                        tau: JVec::repeat(f64::NAN),
+                        diagnostics: ControlDiagnostics::default(),
+                    },
+                };
+                let (mut tau, mut report) = self.guard.apply(&out.tau);
+                let mut diagnostics = out.diagnostics;
+                if report.non_finite {
+                    // Fault hold: the hold controller at the measured position, this very cycle.
+                    self.faults.insert(Fault::NonFiniteTorque);
+                    let old = self
+                        .motion
+                        .hold_at(q, TrajectoryState::Aborted, AbortReason::Fault);
+                    self.give_back(old);
+                    self.active = self.hold_controller;
+                    self.tracking_switch.forced_hold();
+                    let model = self.model.as_ref();
+                    if let Some(c) = self.controllers.get_mut(self.active) {
+                        c.reset(model, &q, &qd);
+                        let (r, g) = self.motion.sample(t, &q);
+                        let out = c.step(
+                            model,
+                            &ControlInput {
+                                reference: r,
+                                goal: g,
+                                ..input
+                            },
+                        );
+                        diagnostics = out.diagnostics;
+                        (tau, report) = self.guard.apply(&out.tau);
+                    }
+                    record_flags |= CycleRecord::FLAG_FAULT_HOLD;
+                }
+                if report.clamped {
+                    self.stats.clamped_cycles += 1;
+                    record_flags |= CycleRecord::FLAG_TORQUE_CLAMPED;
+                }
+                if report.rate_limited {
+                    self.stats.rate_limited_cycles += 1;
+                    record_flags |= CycleRecord::FLAG_TORQUE_RATE_LIMITED;
+                }
+                (out.tau, tau, reference, goal, diagnostics)
+            } else {
+                flags |= TorqueCommand::FLAG_STALE;
+                record_flags |= CycleRecord::FLAG_STALE_STATE;
+                let tau = *self.guard.previous();
+                let (reference, goal) = self.motion.sample(t, &q);
+                (tau, tau, reference, goal, ControlDiagnostics::default())
+            };
         if self.reset_this_cycle {
             record_flags |= CycleRecord::FLAG_CONTROLLER_RESET;
         }

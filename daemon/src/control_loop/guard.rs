@@ -12,6 +12,8 @@
 
 use armd_core::model::JVec;
 
+use crate::control_loop::wrench_guard::WrenchGuard;
+
 /// What the guard did to one torque.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct GuardReport {
@@ -29,6 +31,8 @@ pub struct TorqueGuard<const N: usize> {
     /// Whether `previous` holds a torque actually sent (the first command is not rate-limited
     /// against zero, since the plant may already be holding the arm).
     primed: bool,
+    /// The limit on the measured wrench and its compliant stop (`[guard] wrench_max`), if set.
+    wrench: Option<WrenchGuard<N>>,
 }
 
 impl<const N: usize> TorqueGuard<N> {
@@ -40,7 +44,20 @@ impl<const N: usize> TorqueGuard<N> {
             step_max: (tau_rate_max * period).map(at_least_zero),
             previous: JVec::zeros(),
             primed: false,
+            wrench: None,
         }
+    }
+
+    /// The same guard with a wrench limit (the loop enters its compliant stop when the
+    /// measured wrench exceeds it).
+    pub fn with_wrench_guard(mut self, wrench: Option<WrenchGuard<N>>) -> Self {
+        self.wrench = wrench;
+        self
+    }
+
+    /// The wrench limit, if one is configured.
+    pub fn wrench_guard(&self) -> Option<&WrenchGuard<N>> {
+        self.wrench.as_ref()
     }
 
     /// The previous torque sent.

@@ -75,11 +75,16 @@ pub fn trajectory_blocker(s: &Status) -> Option<(RejectCode, String)> {
             ),
         ));
     }
-    if faults.contains(Fault::NonFiniteTorque) || faults.contains(Fault::BadState) {
-        let names: Vec<&str> =
-            Faults(s.faults & (Fault::NonFiniteTorque.bit() | Fault::BadState.bit()))
-                .names()
-                .collect();
+    if faults.contains(Fault::NonFiniteTorque)
+        || faults.contains(Fault::BadState)
+        || faults.contains(Fault::WrenchLimit)
+    {
+        let names: Vec<&str> = Faults(
+            s.faults
+                & (Fault::NonFiniteTorque.bit() | Fault::BadState.bit() | Fault::WrenchLimit.bit()),
+        )
+        .names()
+        .collect();
         return Some((
             RejectCode::FaultHold,
             format!(

@@ -6,13 +6,14 @@ use std::time::{Duration, Instant};
 
 use armd_core::trajectory::{RejectCode, TrajectoryError};
 use armd_core::wire::{
-    ControlPoint, ControlRequestHeader, ControlResponseHeader, DaemonState, RequestKind,
-    PROTOCOL_VERSION,
+    ControlPoint, ControlRequestHeader, ControlResponseHeader, DaemonState, Fault, Faults,
+    RequestKind, PROTOCOL_VERSION,
 };
 use iceoryx2::active_request::ActiveRequest;
 use iceoryx2::prelude::*;
 
 use crate::commands::{CommandSender, LoopCommand};
+use crate::control_loop::wrench_guard::RELEASE_FRACTION;
 use crate::shared::Shared;
 
 /// How long a hold, cancel or resume waits for the loop to take it before it is answered
@@ -116,6 +117,7 @@ pub(crate) fn issue_safety<const N: usize>(
     shared: &Shared,
     command: SafetyCommand,
 ) -> Reply {
+    let is_resume = matches!(command, SafetyCommand::Resume);
     let (command, name, doing) = match command {
         SafetyCommand::Hold => (LoopCommand::Hold, "hold", "holding"),
         SafetyCommand::Cancel => (LoopCommand::Cancel, "cancel", "cancelling"),
@@ -135,7 +137,31 @@ pub(crate) fn issue_safety<const N: usize>(
     while sender.taken() < stamp && Instant::now() < deadline {
         std::thread::sleep(Duration::from_micros(100));
     }
-    let status = shared.status.read();
+    let mut status = shared.status.read();
+    if sender.taken() >= stamp && is_resume {
+        // The loop writes the status after the cycle that took the command: wait for one
+        // written after this one, then see whether the compliant stop was released.
+        let seen = status.cycles;
+        while status.cycles <= seen && Instant::now() < deadline + TAKE_WAIT {
+            std::thread::sleep(Duration::from_micros(100));
+            status = shared.status.read();
+        }
+        if Faults(status.faults).contains(Fault::WrenchLimit) {
+            tracing::info!(
+                cycle = status.cycles,
+                "resume: refused, the measured wrench is above the release level"
+            );
+            return Reply::rejected(
+                RejectCode::FaultHold,
+                format!(
+                    "wrench_limit: the measured end-effector wrench is still above {:.0} % of \
+                     [guard] wrench_max; the compliant stop stays (gravity compensation and \
+                     damping); resume again once the load is below that",
+                    100.0 * RELEASE_FRACTION
+                ),
+            );
+        }
+    }
     let id = status.trajectory.id;
     if sender.taken() >= stamp {
         tracing::info!(

@@ -199,6 +199,13 @@ fn fault_context(fault: Fault, raised: bool, s: &Status) -> String {
             "the plant sent an invalid joint state (protocol version, joint count or non-finite values) after cycle {}; {trajectory}; state {state}",
             s.last_state_cycle
         ),
+        (Fault::WrenchLimit, true) => format!(
+            "the measured end-effector wrench exceeded [guard] wrench_max; compliant stop (gravity compensation and damping, no stiffness) from q = [{q}], {trajectory}; `armctl resume` releases it once the wrench is below {:.0} % of the limit",
+            100.0 * crate::control_loop::wrench_guard::RELEASE_FRACTION
+        ),
+        (Fault::WrenchLimit, false) => {
+            format!("released by resume; holding at q = [{q}] with controller {controller}")
+        }
         (Fault::NonFiniteTorque | Fault::BadState, false) => {
             format!("cleared by resume; holding at q = [{q}] with controller {controller}")
         }
