@@ -111,7 +111,12 @@ pub struct FaultConfig {
     /// Standard deviation of Gaussian noise added to the published q (rad) and qd (rad/s).
     pub noise_q: f64,
     pub noise_qd: f64,
-    /// Seed of the noise generator (runs are reproducible).
+    /// Bound of the force sensor's noise: each force component of the published wrench gets
+    /// an independent value uniform in `[-noise_force, noise_force]`, N (0 = none).
+    pub noise_force: f64,
+    /// The same for each moment component, N m (0 = none).
+    pub noise_moment: f64,
+    /// Seed of the noise generators (runs are reproducible).
     pub noise_seed: u64,
     /// Delay every publication by this long, s.
     pub delay: f64,
@@ -170,6 +175,10 @@ pub mod range {
     pub const NOISE: (f64, f64) = (0.0, 1.0);
     /// `faults.delay`, s.
     pub const DELAY: (f64, f64) = (0.0, 1.0);
+    /// `faults.noise_force`, N per force component.
+    pub const NOISE_FORCE: (f64, f64) = (0.0, 1e3);
+    /// `faults.noise_moment`, N m per moment component.
+    pub const NOISE_MOMENT: (f64, f64) = (0.0, 1e2);
 }
 
 /// `v` in `[min, max]` (NaN is outside every range).
@@ -306,6 +315,20 @@ impl PlantConfig {
             range::NOISE.0,
             range::NOISE.1,
             " rad/s",
+        )?;
+        check(
+            "faults.noise_force",
+            f.noise_force,
+            range::NOISE_FORCE.0,
+            range::NOISE_FORCE.1,
+            " N",
+        )?;
+        check(
+            "faults.noise_moment",
+            f.noise_moment,
+            range::NOISE_MOMENT.0,
+            range::NOISE_MOMENT.1,
+            " N m",
         )?;
         check(
             "faults.delay",
@@ -460,6 +483,18 @@ mod tests {
         assert_eq!(
             err("[faults]\nnoise_q = nan"),
             "faults.noise_q: must be in [0, 1] rad, got NaN"
+        );
+        assert_eq!(
+            err("[faults]\nnoise_force = nan"),
+            "faults.noise_force: must be in [0, 1000] N, got NaN"
+        );
+        assert_eq!(
+            err("[faults]\nnoise_force = -0.5"),
+            "faults.noise_force: must be in [0, 1000] N, got -0.5"
+        );
+        assert_eq!(
+            err("[faults]\nnoise_moment = 1e9"),
+            "faults.noise_moment: must be in [0, 100] N m, got 1e9"
         );
         assert_eq!(
             err("[environment.wall]\npoint = [0.5, 0, 0]\nnormal = [-1, 0, 0]\nstiffness = nan"),

@@ -77,8 +77,14 @@ pub struct SimPlant<const N: usize> {
     steps: u64,
     noise_q: f64,
     noise_qd: f64,
+    /// Force-sensor noise bounds per force (N) and moment (N m) component.
+    noise_force: f64,
+    noise_moment: f64,
     fault_injection: bool,
 }
+
+/// Salt of the force sensor's noise stream (keeps it independent of the joint noise).
+const FORCE_SENSOR_STREAM: u64 = 0xF0_5E_45_0A_0000_0001;
 
 impl<const N: usize> SimPlant<N> {
     pub fn new(model: Box<dyn RobotModel<N>>, q0: JVec<N>, cfg: &PlantConfig) -> Self {
@@ -121,8 +127,12 @@ impl<const N: usize> SimPlant<N> {
             steps: 0,
             noise_q: f.noise_q,
             noise_qd: f.noise_qd,
+            noise_force: f.noise_force,
+            noise_moment: f.noise_moment,
             fault_injection: f.noise_q > 0.0
                 || f.noise_qd > 0.0
+                || f.noise_force > 0.0
+                || f.noise_moment > 0.0
                 || f.delay > 0.0
                 || f.drop_every > 0,
         }
@@ -234,6 +244,19 @@ impl<const N: usize> SimPlant<N> {
                 s.qd[i] += self.noise_qd * self.noise.gaussian();
             }
         }
+        if self.noise_force > 0.0 || self.noise_moment > 0.0 {
+            // The force sensor's own generator, drawn from (seed, integrated periods) like the
+            // joint noise (and independent of it): uniform per component, bounded.
+            let mut noise = Noise::new(
+                self.noise_seed
+                    ^ self.steps.wrapping_mul(0x9E37_79B9_7F4A_7C15)
+                    ^ FORCE_SENSOR_STREAM,
+            );
+            for i in 0..3 {
+                s.wrench[i] += noise.uniform_bounded(self.noise_force);
+                s.wrench[i + 3] += noise.uniform_bounded(self.noise_moment);
+            }
+        }
         if self.braking {
             s.flags |= JointState::FLAG_BRAKING;
         }
@@ -264,6 +287,49 @@ mod tests {
     fn plant() -> SimPlant<6> {
         let q0 = JVec::<6>::from([0.0, 0.6, -2.2, 0.0, 0.6, 0.0]);
         SimPlant::new(Box::new(puma560()), q0, &PlantConfig::default())
+    }
+
+    #[test]
+    fn the_force_sensor_noise_is_uniform_bounded_per_component_and_reproducible() {
+        let mut cfg = PlantConfig::default();
+        cfg.environment.wrench = Some([0.0, 0.0, -20.0, 0.0, 0.0, 0.0]);
+        cfg.faults.noise_force = 0.5;
+        cfg.faults.noise_moment = 0.05;
+        cfg.faults.noise_seed = 9;
+        let q0 = JVec::<6>::from([0.0, 0.6, -2.2, 0.0, 0.6, 0.0]);
+        let run = || {
+            let mut p = SimPlant::new(Box::new(puma560()), q0, &cfg);
+            let mut cmd = TorqueCommand::zeroed(6);
+            let g = p.model().gravity(&p.state().q);
+            cmd.tau[..6].copy_from_slice(g.as_slice());
+            let mut out = Vec::new();
+            for k in 0..2000 {
+                cmd.seq = k;
+                p.accept(&cmd).unwrap();
+                p.advance();
+                // The integrated wrench is the true one; only the published one is noisy.
+                assert_eq!(p.state().wrench[2], -20.0);
+                out.push(p.sample(false).wrench);
+            }
+            out
+        };
+        let a = run();
+        let truth = [0.0, 0.0, -20.0, 0.0, 0.0, 0.0];
+        for w in &a {
+            for i in 0..6 {
+                let bound = if i < 3 { 0.5 } else { 0.05 };
+                assert!((w[i] - truth[i]).abs() <= bound, "{w:?}");
+            }
+        }
+        // Every component varies and fills most of its range; the run is reproducible.
+        for i in 0..6 {
+            let bound = if i < 3 { 0.5 } else { 0.05 };
+            let spread = a.iter().map(|w| w[i]).fold(f64::MIN, f64::max)
+                - a.iter().map(|w| w[i]).fold(f64::MAX, f64::min);
+            assert!(spread > 1.9 * bound, "component {i}: spread {spread}");
+        }
+        assert_eq!(a, run());
+        assert!(a[0] != a[1]);
     }
 
     #[test]

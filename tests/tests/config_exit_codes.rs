@@ -140,6 +140,14 @@ fn settings_that_disable_a_safety_function_are_refused() {
             "[status]\nwatchdog_fraction = 5\n",
             "armd: config: status.watchdog_fraction: must be in [0.05, 0.9], got 5",
         ),
+        (
+            "[guard]\nwrench_max = { force = nan, moment = 5 }\n",
+            "armd: config: guard.wrench_max.force: must be in [0.1, 10000] N, got NaN",
+        ),
+        (
+            "[guard]\nwrench_max = { force = 40, moment = 5 }\nwrench_stop_damping = [0]\n",
+            "armd: config: guard.wrench_stop_damping: must be in [0.001, 100000] N m s/rad, got 0",
+        ),
     ];
     for (i, (toml, line)) in cases.iter().enumerate() {
         let f = write(&format!("safe{i}.toml"), toml);
@@ -150,6 +158,12 @@ fn settings_that_disable_a_safety_function_are_refused() {
         "armd-plant",
         &["--instance", &instance, "--config", &f],
         "armd-plant: config: brake_damping[1]: must be in [1e-6, 10000] N m s/rad, got 0",
+    );
+    let f = write("noise.toml", "[faults]\nnoise_force = -0.5\n");
+    assert_bad_config(
+        "armd-plant",
+        &["--instance", &instance, "--config", &f],
+        "armd-plant: config: faults.noise_force: must be in [0, 1000] N, got -0.5",
     );
 }
 
