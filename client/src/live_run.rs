@@ -169,6 +169,12 @@ pub struct LiveSetup<'a> {
     pub config_name: &'a str,
     /// TOML appended to that config (e.g. a scenario's controller parameters), or "".
     pub extra_config: &'a str,
+    /// The daemon's `[executor]` section (TOML, with its header), or "" for the live runs'
+    /// default (`goal_tolerance_m = 0.025`, see below).
+    pub executor_config: &'a str,
+    /// The plant's configuration (TOML, e.g. a scenario's patient wrench and sensor noise),
+    /// written into `out/armd-plant.toml` and passed with `--config`; "" = its defaults.
+    pub plant_config: &'a str,
 }
 
 /// Start `armd-plant` at `q0` and `armd` (realtime, recording into `out/recordings`), and wait
@@ -182,16 +188,19 @@ pub fn start_plant_and_daemon(children: &mut Children, setup: &LiveSetup) -> Res
         setup.instance,
         out.display()
     );
-    children.spawn(
-        "armd-plant",
-        &[
-            "--instance".into(),
-            setup.instance.into(),
-            "--q0".into(),
-            q0,
-        ],
-        &out.join("armd-plant.log"),
-    )?;
+    let mut plant = vec![
+        "--instance".to_string(),
+        setup.instance.into(),
+        "--q0".into(),
+        q0,
+    ];
+    if !setup.plant_config.is_empty() {
+        let path = out.join("armd-plant.toml");
+        std::fs::write(&path, setup.plant_config)
+            .with_context(|| format!("writing {}", path.display()))?;
+        plant.extend(["--config".to_string(), path.display().to_string()]);
+    }
+    children.spawn("armd-plant", &plant, &out.join("armd-plant.log"))?;
     let recordings = out.join("recordings");
     std::fs::create_dir_all(&recordings)?;
     // Two settings, both for this demonstration:
@@ -203,10 +212,15 @@ pub fn start_plant_and_daemon(children: &mut Children, setup: &LiveSetup) -> Res
     //   inside the damped-least-squares region, where the hybrid controller tracks only
     //   approximately by design (Tan 2004, Section 3); the final error is printed.
     let config = out.join(setup.config_name);
+    let executor = if setup.executor_config.is_empty() {
+        "[executor]\ngoal_tolerance_m = 0.025\n"
+    } else {
+        setup.executor_config
+    };
     std::fs::write(
         &config,
         format!(
-            "[loop]\nplant_lost_after = 20\n\n[executor]\ngoal_tolerance_m = 0.025\n{}",
+            "[loop]\nplant_lost_after = 20\n\n{executor}{}",
             setup.extra_config
         ),
     )?;

@@ -112,6 +112,8 @@ pub fn run(args: &DemoArgs, instance: &str) -> Result<ExitCode> {
                 controller: None,
                 config_name: "armd-demo.toml",
                 extra_config: "",
+                plant_config: "",
+                executor_config: "",
             },
         )?
     };

@@ -10,6 +10,7 @@ pub mod replay;
 pub mod safety;
 pub mod scenario;
 pub mod scenario_live;
+pub mod scenario_live_sharifi2015;
 pub mod scenario_sweep;
 pub mod send;
 pub mod status;

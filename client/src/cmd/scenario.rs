@@ -188,6 +188,9 @@ fn run_one(args: &ScenarioRunArgs, instance: &str) -> anyhow::Result<ExitCode> {
     let s = find_scenario(&args.name)?;
     let controller = choose_controller(s.info(), args.controller.as_deref())?;
     let params = scenario_params(s, &assignments(args)?)?;
+    if args.live && crate::cmd::scenario_live_sharifi2015::has_live_plan(s.info().name) {
+        return crate::cmd::scenario_live_sharifi2015::run(args, s.info().name, &params, instance);
+    }
     if args.live {
         let (Some(kind), true) = (
             ScenarioController::from_name(&controller),

@@ -1,4 +1,5 @@
-//! `armctl scenario run NAME --live`: a Tan 2004 scenario through `armd` and `armd-plant`.
+//! `armctl scenario run NAME --live`: a Tan 2004 scenario through `armd` and `armd-plant`
+//! (the Sharifi 2015 scenarios' live plan: [`super::scenario_live_sharifi2015`]).
 //!
 //! Starts the plant at the scenario's start pose and the daemon (realtime, the requested
 //! controller, recording to MCAP) as child processes, sends the scenario's reference as one
@@ -47,14 +48,14 @@ pub const LIVE_BOUNDARY_X_END: f64 = 0.808;
 const JOINT_WAYPOINT_SPACING: f64 = 0.02;
 
 /// One trajectory of a live run: sent `start_s` after the first one started.
-struct LivePiece {
-    start_s: f64,
-    waypoints: Waypoints,
+pub(crate) struct LivePiece {
+    pub(crate) start_s: f64,
+    pub(crate) waypoints: Waypoints,
 }
 
 /// The trajectories sent for a scenario (one per path segment, as the offline runner's goal
 /// switches per segment), and the position of the last one's end (base frame, m).
-fn live_pieces(
+pub(crate) fn live_pieces(
     sc: &Scenario,
     model: &SerialChain<6>,
     line_end_x: f64,
@@ -182,6 +183,8 @@ pub fn run(
             controller: Some(kind.name()),
             config_name: "armd-scenario.toml",
             extra_config: &extra_config,
+            plant_config: "",
+            executor_config: "",
         },
     )?;
     let client = connect(instance)?;
@@ -302,7 +305,7 @@ pub fn run(
 
 /// Follow trajectory `id` in the status until it stops executing (or `timeout_s` passes):
 /// its final state and last status.
-fn follow(
+pub(crate) fn follow(
     client: &crate::client::ArmClient,
     id: u64,
     timeout_s: f64,
@@ -329,7 +332,7 @@ fn follow(
 }
 
 /// The most recently modified `.mcap` file in `dir`.
-fn newest_mcap(dir: &Path) -> Result<PathBuf> {
+pub(crate) fn newest_mcap(dir: &Path) -> Result<PathBuf> {
     let mut best: Option<(std::time::SystemTime, PathBuf)> = None;
     for entry in std::fs::read_dir(dir).with_context(|| format!("reading {}", dir.display()))? {
         let path = entry?.path();

@@ -223,6 +223,39 @@ fn setup(
     Ok(s)
 }
 
+/// The setup scenario `name` (one of the three) runs with `params`: what a live run
+/// configures the plant and the daemon from (`armctl scenario run NAME --live`).
+pub fn scenario_setup(name: &str, params: &ParamSet) -> Result<Sharifi2015Setup, ScenarioError> {
+    let (which, name) = match name {
+        "sharifi2015-rest" => (Which::Rest, REST.info.name),
+        "sharifi2015-exercise" => (Which::Exercise, EXERCISE.info.name),
+        "sharifi2015-noise" => (Which::Noise, NOISE.info.name),
+        _ => {
+            return Err(ScenarioError::Invalid {
+                name: "sharifi2015",
+                message: format!("{name} is not a sharifi2015 scenario"),
+            })
+        }
+    };
+    setup(which, params, name)
+}
+
+/// The report (metrics, summary, figures, primary series) of a run, offline or rebuilt from
+/// a live recording.
+pub fn report_of_run(name: &'static str, duration: f64, run: &Sharifi2015Run) -> ScenarioReport {
+    let m = metrics(name, duration, run);
+    ScenarioReport {
+        scenario: name,
+        controller: m.controller.clone(),
+        completed: m.completed,
+        summary: summary(&m),
+        figures: figures(run, &m),
+        t: run.t.clone(),
+        primary: run.w_norm.clone(),
+        metrics: Box::new(m),
+    }
+}
+
 fn region_name(r: Region) -> &'static str {
     match r {
         Region::None => "none",
@@ -411,16 +444,6 @@ impl ScenarioDefinition for Sharifi2015Scenario {
             name: info.name,
             message: e.to_string(),
         })?;
-        let m = metrics(info.name, s.duration, &run);
-        Ok(ScenarioReport {
-            scenario: info.name,
-            controller: m.controller.clone(),
-            completed: m.completed,
-            summary: summary(&m),
-            figures: figures(&run, &m),
-            t: run.t.clone(),
-            primary: run.w_norm.clone(),
-            metrics: Box::new(m),
-        })
+        Ok(report_of_run(info.name, s.duration, &run))
     }
 }
