@@ -190,3 +190,23 @@ fn a_non_finite_wrench_is_refused_as_bad_state_before_the_guard_sees_it() {
     assert!(Faults(st.faults).contains(Fault::BadState));
     assert!(!Faults(st.faults).contains(Fault::WrenchLimit));
 }
+
+#[test]
+fn regression_stale_cycles_inside_the_stop_are_flagged_as_stop_cycles() {
+    // The flag was set only on cycles that computed the stop torque: every stale cycle in the
+    // stop looked like a release in the record, and the recorder evented a release and a new
+    // stop for each (seen live: dozens of `wrench_limit` events in one stop).
+    let (mut ctl, _server) = rig();
+    let q = q0();
+    let zero = JVec::<6>::zeros();
+    ctl.cycle(Some(&state(1, &q, &zero, 0.0)), timing(0));
+    ctl.cycle(Some(&state(2, &q, &zero, -50.0)), timing(1));
+    assert!(ctl.in_wrench_stop());
+    let stop_tau = tau(&ctl);
+    ctl.cycle(None, timing(2));
+    let r = ctl.record();
+    assert_ne!(r.flags & CycleRecord::FLAG_STALE_STATE, 0);
+    assert_ne!(r.flags & CycleRecord::FLAG_WRENCH_STOP, 0);
+    // The stale cycle repeats the stop torque.
+    assert_eq!(tau(&ctl), stop_tau);
+}

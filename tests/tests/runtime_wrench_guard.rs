@@ -177,18 +177,25 @@ fn the_daemon_stops_compliantly_when_the_force_ramp_crosses_the_limit() {
         .iter()
         .map(|e| (e.kind.as_str(), e.detail.as_str()))
         .collect();
+    // One stop, one release: stale cycles inside the stop do not end it (regression: the
+    // flag was set only on cycles that computed the stop torque, so every stale cycle evented
+    // a release and a new stop).
+    let stops: Vec<&(&str, &str)> = kinds
+        .iter()
+        .filter(|(_, d)| d.starts_with("wrench_limit"))
+        .collect();
+    assert_eq!(stops.len(), 2, "{stops:?}");
     assert!(
-        kinds
-            .iter()
-            .any(|(k, d)| *k == "fault" && d.starts_with("wrench_limit: compliant stop")),
-        "{kinds:?}"
+        stops[0].0 == "fault" && stops[0].1.starts_with("wrench_limit: compliant stop"),
+        "{stops:?}"
     );
     assert!(
-        kinds
-            .iter()
-            .any(|(k, d)| *k == "fault_cleared" && d.starts_with("wrench_limit: released")),
-        "{kinds:?}"
+        stops[1].0 == "fault_cleared" && stops[1].1.starts_with("wrench_limit: released"),
+        "{stops:?}"
     );
+    // Every cycle from the first stop cycle to the release is flagged, stale ones included.
+    let last_stop = stop[stop.len() - 1].cycle;
+    assert_eq!(stop.len() as u64, last_stop - first.cycle + 1);
     // replay --verify re-runs the controllers around the stop bit for bit.
     let verify = Command::new(bin("armctl"))
         .args(["replay"])

@@ -602,6 +602,11 @@ impl<const N: usize> ControlLoop<N> {
         if self.reset_this_cycle {
             record_flags |= CycleRecord::FLAG_CONTROLLER_RESET;
         }
+        // Stale cycles of the stop too (the previous stop torque is repeated): the flag marks
+        // the stop, not the cycles that computed its torque.
+        if self.wrench_stop {
+            record_flags |= CycleRecord::FLAG_WRENCH_STOP;
+        }
         if self.in_fault_hold() {
             flags |= TorqueCommand::FLAG_FAULT_HOLD;
             record_flags |= CycleRecord::FLAG_FAULT_HOLD;
