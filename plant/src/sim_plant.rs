@@ -84,7 +84,7 @@ pub struct SimPlant<const N: usize> {
 }
 
 /// Salt of the force sensor's noise stream (keeps it independent of the joint noise).
-const FORCE_SENSOR_STREAM: u64 = 0xF0_5E_45_0A_0000_0001;
+const FORCE_SENSOR_STREAM: u64 = 0xF05E_450A_0000_0001;
 
 impl<const N: usize> SimPlant<N> {
     pub fn new(model: Box<dyn RobotModel<N>>, q0: JVec<N>, cfg: &PlantConfig) -> Self {

@@ -13,6 +13,7 @@
 //!   noise adds at most that bound to max ‖w‖ over the offline noise-free run's.
 //! - exercise (SF1, SF4's deflection at the path's end, SF5, SF7's region sequence through the
 //!   double singularity and back): the same tolerances.
+//!
 //! The runs are sequential (one test): two realtime pairs at once would share 2 cores.
 
 use std::path::Path;
