@@ -84,7 +84,7 @@ fn the_daemon_stops_compliantly_when_the_force_ramp_crosses_the_limit() {
 
     // Resume while the force is still above 32 N (until 6.2 s): refused, the stop stays.
     let (code, reply_early) = resume(&instance);
-    assert_ne!(code, Some(0), "{reply_early}");
+    assert_eq!(code, Some(4), "{reply_early}");
     assert!(reply_early.contains("wrench_limit"), "{reply_early}");
     let now = armd_tests::status(&instance).unwrap();
     assert!(faults(&now).iter().any(|f| f == "wrench_limit"), "{now}");
