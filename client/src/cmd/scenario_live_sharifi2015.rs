@@ -19,7 +19,8 @@
 //! - Metrics: the offline runner's (`report_of_run`) on a run rebuilt from the recorded
 //!   cycles: `w` (7) from the measured state, the recorded reference and the configured
 //!   (true) patient wrench, `q̈` from consecutive fresh samples; `max_abs_z_bar` is the
-//!   recorded ‖z̄‖ (only the norm is recorded: an upper bound of max |z̄_i|).
+//!   recorded ‖z̄‖ (only the norm is recorded: an upper bound of max |z̄_i|); `replans` is not
+//!   recorded and stays 0 (a joint reference, the only kind sent, never replans).
 //!
 //! The window is `duration` s from the first recorded cycle (rest, noise) or from the first
 //! cycle of the first trajectory (exercise).
