@@ -24,6 +24,8 @@ const KEYS: &[(&str, &str, bool)] = &[
     ("faults", "noise_q", false),
     ("faults", "noise_qd", false),
     ("faults", "noise_seed", false),
+    ("faults", "noise_force", false),
+    ("faults", "noise_moment", false),
     ("faults", "delay", false),
     ("faults", "drop_every", false),
     ("faults", "stop_publishing_after", false),
