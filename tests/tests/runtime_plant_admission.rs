@@ -100,7 +100,10 @@ fn a_plant_for_another_robot_than_the_daemon_refuses_naming_both() {
     // Without the first plant: the services still belong to the daemon's puma560.
     let instance = unique_instance("robotp2");
     let mut daemon2 = spawn_daemon(&instance, &["--mode", "realtime"]);
-    std::thread::sleep(Duration::from_millis(300));
+    // Wait until the loop has opened the plant link's services: its first status (the robot
+    // named) comes after that. A fixed 300 ms was too short on a loaded machine: the wrong
+    // plant then created the services itself and ran on.
+    wait_status(&instance, GUARD, |s| s["robot"] == "puma560").expect("daemon never started");
     let mut wrong = spawn_plant(&instance, &["--robot", "elbow2"]);
     let status = wrong.wait_exit(GUARD).expect("the plant did not exit");
     assert_eq!(status.code(), Some(1), "{}", wrong.stderr_text());
