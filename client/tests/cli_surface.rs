@@ -1,19 +1,8 @@
 //! armctl's scripting surface (issue 18 §3, part): `--version` names the version, the git
 //! revision and the protocol; completions and man pages are generated from the command line.
 
-use std::process::Command;
-
-fn armctl(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_armctl"))
-        .args(args)
-        .output()
-        .expect("armctl runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod support;
+use support::armctl;
 
 #[test]
 fn long_version_names_the_git_revision_and_the_protocol() {

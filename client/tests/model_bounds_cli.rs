@@ -1,19 +1,8 @@
 //! `armctl model <robot> --bounds [--json]`: keys, the PUMA's reference values, and the
 //! one-line errors with exit code 2.
 
-use std::process::Command;
-
-fn armctl(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_armctl"))
-        .args(args)
-        .output()
-        .expect("armctl runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod support;
+use support::armctl;
 
 #[test]
 fn puma560_bounds_as_json_without_a_state() {

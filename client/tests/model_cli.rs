@@ -1,18 +1,7 @@
 //! `armctl model`: output keys and values, and the one-line errors with exit code 2.
 
-use std::process::Command;
-
-fn armctl(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_armctl"))
-        .args(args)
-        .output()
-        .expect("armctl runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod support;
+use support::armctl;
 
 const QN: &str = "0,0.7853981633974483,-3.141592653589793,0,0.7853981633974483,0";
 

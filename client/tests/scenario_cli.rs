@@ -1,18 +1,7 @@
 //! `armctl scenario`: exit codes, JSON keys, output files and error messages.
 
-use std::process::Command;
-
-fn armctl(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_armctl"))
-        .args(args)
-        .output()
-        .expect("run armctl");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod support;
+use support::armctl;
 
 #[test]
 fn run_writes_metrics_and_plots_and_prints_the_metrics_as_json() {

@@ -1,19 +1,8 @@
 //! `armctl scenario show/list --json`, `run --set`, and `sweep`: keys, units, defaults, the
 //! parameters reaching the run, the one-line errors, the sweep's JSON lines and plot.
 
-use std::process::Command;
-
-fn armctl(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_armctl"))
-        .args(args)
-        .output()
-        .expect("run armctl");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod support;
+use support::armctl;
 
 fn temp(name: &str) -> std::path::PathBuf {
     std::env::temp_dir().join(format!("armctl-{name}-{}", std::process::id()))

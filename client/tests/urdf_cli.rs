@@ -2,19 +2,8 @@
 //! (That the URDF describes the model is checked with Pinocchio in
 //! tests/python/test_urdf_pinocchio.py.)
 
-use std::process::Command;
-
-fn armctl(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_armctl"))
-        .args(args)
-        .output()
-        .expect("armctl runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod support;
+use support::armctl;
 
 #[test]
 fn urdf_to_stdout_and_to_a_file_are_the_same_document() {

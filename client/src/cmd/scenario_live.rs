@@ -26,8 +26,8 @@ use armd_core::model::{puma560, JVec, RobotModel, SerialChain};
 use armd_core::record::CycleRecord;
 use armd_core::scenario::tan2004::{build, report, GAIN_KEYS};
 use armd_core::scenario::{
-    error_norms, summarize, ParamSet, Scenario, ScenarioController, ScenarioRun, Segment,
-    TraceSample,
+    error_norms, summarize, ParamSet, Scenario, ScenarioController, ScenarioReport, ScenarioRun,
+    Segment, TraceSample,
 };
 use armd_core::trajectory::{AbortReason, JointWaypoint, Waypoints};
 use armd_core::wire::{Status, TrajectoryState};
@@ -289,12 +289,24 @@ pub fn run(
         mu_delta: std::array::from_fn(|i| p.mu[i] + p.delta[i]),
     };
     let report = report(sc.name, run);
-    write_report(&out, &report)?;
-    if args.json {
+    finish_live_report(&out, &report, args.json, &file)
+}
+
+/// The end of every live run: the report (metrics.json, plots) in `out`, the metrics on stdout
+/// (`--json`) or the summary naming the recording, and the exit code (1 when the run did not
+/// complete).
+pub(crate) fn finish_live_report(
+    out: &Path,
+    report: &ScenarioReport,
+    json: bool,
+    recording: &Path,
+) -> Result<ExitCode> {
+    write_report(out, report)?;
+    if json {
         println!("{}", report.metrics.to_json_text(true)?);
     } else {
-        print_summary(&report.summary, Some(&out));
-        println!("  recording: {}", file.display());
+        print_summary(&report.summary, Some(out));
+        println!("  recording: {}", recording.display());
     }
     Ok(if report.completed {
         ExitCode::SUCCESS

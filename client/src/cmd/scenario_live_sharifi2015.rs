@@ -42,8 +42,10 @@ use armd_core::wire::TrajectoryState;
 use nalgebra::Vector6;
 
 use crate::client::{ArmClient, Reply};
-use crate::cmd::scenario::{print_summary, write_report, ScenarioRunArgs};
-use crate::cmd::scenario_live::{follow, live_pieces, newest_mcap, LIVE_BOUNDARY_X_END};
+use crate::cmd::scenario::ScenarioRunArgs;
+use crate::cmd::scenario_live::{
+    finish_live_report, follow, live_pieces, newest_mcap, LIVE_BOUNDARY_X_END,
+};
 use crate::live_run::{connect, running_status, start_plant_and_daemon, Children, LiveSetup};
 use crate::recording::load_recording;
 
@@ -183,18 +185,7 @@ pub fn run(
     let mut run = run_from_records(&model, &setup, window, period)?;
     run.abort_reason = abort_reason.or_else(|| window_fault(window, cycles, period));
     let report = report_of_run(name, duration, &run);
-    write_report(&out, &report)?;
-    if args.json {
-        println!("{}", report.metrics.to_json_text(true)?);
-    } else {
-        print_summary(&report.summary, Some(&out));
-        println!("  recording: {}", file.display());
-    }
-    Ok(if report.completed {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(1)
-    })
+    finish_live_report(&out, &report, args.json, &file)
 }
 
 /// The daemon's loop time, s (since its first cycle with the plant).
