@@ -292,3 +292,23 @@ pub fn run_fast(
         .unwrap_or_else(|| panic!("no summary on stdout; stderr:\n{}", daemon.stderr_text()));
     serde_json::from_str(line).expect("summary is JSON")
 }
+
+/// `armctl --instance INSTANCE scenario run NAME --live EXTRA... --json --out OUT`: the metrics
+/// JSON it prints; panics (with its output) unless it exits 0 with metrics on stdout.
+pub fn run_live_scenario(instance: &str, name: &str, extra: &[&str], out: &Path) -> Value {
+    let run = Command::new(bin("armctl"))
+        .args(["--instance", instance, "scenario", "run", name, "--live"])
+        .args(extra)
+        .args(["--json", "--out"])
+        .arg(out)
+        .stdin(Stdio::null())
+        .output()
+        .expect("running armctl scenario run --live");
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    let metrics: Value = serde_json::from_str(&stdout).unwrap_or_else(|e| {
+        panic!("stdout is not the metrics JSON ({e}):\n{stdout}\nstderr:\n{stderr}")
+    });
+    assert_eq!(run.status.code(), Some(0), "{metrics}\nstderr:\n{stderr}");
+    metrics
+}

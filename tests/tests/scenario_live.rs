@@ -7,9 +7,9 @@
 //! the torque limits. The metrics JSON and the plots are written into --out, and the children
 //! are gone afterwards.
 
-use std::process::{Command, Stdio};
+use std::process::Command;
 
-use armd_tests::{bin, unique_instance};
+use armd_tests::{run_live_scenario, unique_instance};
 
 #[test]
 fn the_interior_wrist_scenario_runs_live_under_the_hybrid_controller() {
@@ -17,29 +17,12 @@ fn the_interior_wrist_scenario_runs_live_under_the_hybrid_controller() {
     let out = std::env::temp_dir()
         .join("armd-tests")
         .join(format!("{instance}-scenario-live"));
-    let run = Command::new(bin("armctl"))
-        .args([
-            "--instance",
-            &instance,
-            "scenario",
-            "run",
-            "tan2004-interior-wrist",
-            "--live",
-            "--controller",
-            "hybrid",
-            "--json",
-            "--out",
-        ])
-        .arg(&out)
-        .stdin(Stdio::null())
-        .output()
-        .expect("running armctl scenario run --live");
-    let stdout = String::from_utf8_lossy(&run.stdout);
-    let stderr = String::from_utf8_lossy(&run.stderr);
-    let metrics: serde_json::Value = serde_json::from_str(&stdout).unwrap_or_else(|e| {
-        panic!("stdout is not the metrics JSON ({e}):\n{stdout}\nstderr:\n{stderr}")
-    });
-    assert_eq!(run.status.code(), Some(0), "{metrics}\nstderr:\n{stderr}");
+    let metrics = run_live_scenario(
+        &instance,
+        "tan2004-interior-wrist",
+        &["--controller", "hybrid"],
+        &out,
+    );
 
     // The keys issue 4 requires, with their types.
     for key in [

@@ -20,7 +20,7 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 
 use armd_core::model::{puma560, RobotModel};
-use armd_tests::{bin, unique_instance};
+use armd_tests::{bin, run_live_scenario, unique_instance};
 use serde_json::Value;
 
 fn live(name: &str, tag: &str) -> (Value, std::path::PathBuf) {
@@ -28,27 +28,7 @@ fn live(name: &str, tag: &str) -> (Value, std::path::PathBuf) {
     let out = std::env::temp_dir()
         .join("armd-tests")
         .join(format!("{instance}-{name}"));
-    let run = Command::new(bin("armctl"))
-        .args([
-            "--instance",
-            &instance,
-            "scenario",
-            "run",
-            name,
-            "--live",
-            "--json",
-            "--out",
-        ])
-        .arg(&out)
-        .stdin(Stdio::null())
-        .output()
-        .expect("running armctl scenario run --live");
-    let stdout = String::from_utf8_lossy(&run.stdout);
-    let stderr = String::from_utf8_lossy(&run.stderr);
-    let metrics: Value = serde_json::from_str(&stdout).unwrap_or_else(|e| {
-        panic!("stdout is not the metrics JSON ({e}):\n{stdout}\nstderr:\n{stderr}")
-    });
-    assert_eq!(run.status.code(), Some(0), "{metrics}\nstderr:\n{stderr}");
+    let metrics = run_live_scenario(&instance, name, &[], &out);
     let left = Command::new("pgrep")
         .args(["-f", &format!("instance {instance}")])
         .output()
