@@ -15,6 +15,7 @@ mod joint_computed_torque;
 mod reference;
 pub mod registry;
 pub mod sharifi2015;
+pub mod soltanpour2009;
 pub mod tan2004;
 
 pub use boundary_layer::{RobustForm, RobustTerm};
@@ -27,6 +28,7 @@ pub use joint_computed_torque::{JointComputedTorque, JointGains};
 pub use reference::{JointReference, Reference, TaskReference};
 pub use registry::ControllerTable;
 pub use sharifi2015::{Sharifi2015, Sharifi2015Params};
+pub use soltanpour2009::{BacksteppingParams, RobustBackstepping};
 pub use tan2004::{DampedLeastSquares, HybridController, Tan2004Params, TaskComputedTorque};
 
 use crate::model::{JVec, RobotModel};

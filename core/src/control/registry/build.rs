@@ -98,6 +98,11 @@ pub fn build_table<const N: usize>(
     {
         table.push(Box::new(controller));
     }
+    // Soltanpour & Shafiei (2009): the four robust backstepping laws, parameters from
+    // [controllers.backstepping].
+    for controller in super::soltanpour2009::build::<N>(cfg.extra.get("backstepping"), robot)? {
+        table.push(Box::new(controller));
+    }
     select_tracking_controller(&mut table, &cfg.tracking)?;
     Ok(table)
 }

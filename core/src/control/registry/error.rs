@@ -25,6 +25,9 @@ pub enum RegistryError {
     /// key), or the model's bounds could not be computed.
     #[error("[controllers.sharifi2015]: {message}")]
     Sharifi2015 { message: String },
+    /// `[controllers.backstepping]` (Soltanpour & Shafiei 2009) could not be read or built.
+    #[error("[controllers.backstepping]: {message}")]
+    Backstepping { message: String },
     /// `[controllers] tracking` names no controller of the table.
     #[error(
         "controllers.tracking: unknown controller {name:?} (controllers that track \

@@ -9,6 +9,7 @@ mod config;
 mod error;
 mod gains;
 mod sharifi2015;
+mod soltanpour2009;
 mod table;
 
 pub use build::{build_table, per_joint, select_tracking_controller, HYBRID_IK_ITERATIONS_MAX};
@@ -16,4 +17,5 @@ pub use config::{ControllersConfig, HoldConfig, JointConfig};
 pub use error::RegistryError;
 pub use gains::{default_gains, RobotGains};
 pub use sharifi2015::SHARIFI2015_DEFAULT_ROBOT;
+pub use soltanpour2009::BACKSTEPPING_DEFAULT_ROBOT;
 pub use table::{ControllerEntry, ControllerTable};
