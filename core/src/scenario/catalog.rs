@@ -111,6 +111,7 @@ pub static SCENARIOS: &[&dyn ScenarioDefinition] = &[
     &super::sharifi2015::REST,
     &super::sharifi2015::EXERCISE,
     &super::sharifi2015::NOISE,
+    &super::soltanpour2009::CIRCLE,
 ];
 
 /// The scenario called `name`.

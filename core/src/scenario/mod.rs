@@ -20,6 +20,8 @@ pub mod path;
 mod runner;
 pub mod sharifi2015;
 pub mod sharifi2015_run;
+pub mod soltanpour2009;
+pub mod soltanpour2009_run;
 pub mod sweep;
 pub mod tan2004;
 
