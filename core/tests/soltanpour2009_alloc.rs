@@ -39,7 +39,14 @@ fn backstepping_steps_allocate_nothing_for_every_law_and_both_readings() {
                             Default::default(),
                         ),
                         twist: Vector6::new(-0.5 * w * sn, 0.5 * w * cs, 0.0, 0.0, 0.0, 0.0),
-                        accel: Vector6::new(-0.5 * w * w * cs, -0.5 * w * w * sn, 0.0, 0.0, 0.0, 0.0),
+                        accel: Vector6::new(
+                            -0.5 * w * w * cs,
+                            -0.5 * w * w * sn,
+                            0.0,
+                            0.0,
+                            0.0,
+                            0.0,
+                        ),
                     })
                 } else {
                     Reference::Joint(JointReference {

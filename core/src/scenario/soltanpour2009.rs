@@ -31,30 +31,126 @@ pub const ERROR_WINDOW_START_S: f64 = 1.0;
 pub const TORQUE_WINDOW_START_S: f64 = 0.5;
 
 pub const METRICS: &[MetricSpec] = &[
-    MetricSpec { key: "scenario", unit: "", doc: "scenario name" },
-    MetricSpec { key: "controller", unit: "", doc: "controller name" },
-    MetricSpec { key: "duration_s", unit: "s", doc: "simulated time the run was meant to last" },
-    MetricSpec { key: "simulated_s", unit: "s", doc: "simulated time actually run" },
-    MetricSpec { key: "completed", unit: "", doc: "the run reached its end" },
-    MetricSpec { key: "diverged", unit: "", doc: "the run was aborted (state or torque ran away)" },
-    MetricSpec { key: "abort_reason", unit: "", doc: "why it was aborted, or null" },
-    MetricSpec { key: "torque_limit_hit", unit: "", doc: "some commanded torque exceeded its limit after 0.5 s" },
-    MetricSpec { key: "torque_limit_hit_at_s", unit: "s", doc: "when first (after 0.5 s), or null" },
-    MetricSpec { key: "saturated_cycles", unit: "", doc: "cycles with a joint clamped (whole run)" },
-    MetricSpec { key: "max_abs_torque", unit: "N m", doc: "largest |commanded torque| per joint over [0.5 s, end]" },
-    MetricSpec { key: "torque_limits", unit: "N m", doc: "the plant's torque limits" },
-    MetricSpec { key: "max_abs_joint_velocity", unit: "rad/s", doc: "largest |joint velocity| per joint" },
-    MetricSpec { key: "initial_task_error_m", unit: "m", doc: "|X_d(0) - X(0)|" },
-    MetricSpec { key: "max_task_error_m", unit: "m", doc: "max |X_d - X| (true) over [1 s, end]" },
-    MetricSpec { key: "rms_task_error_m", unit: "m", doc: "RMS of |X_d - X| over [1 s, end]" },
-    MetricSpec { key: "final_task_error_m", unit: "m", doc: "|X_d - X| at the end" },
-    MetricSpec { key: "max_task_error_last_second_m", unit: "m", doc: "max |X_d - X| over the last second (the spec's [4, 5] s window)" },
-    MetricSpec { key: "computed_vs_true_error_max_m", unit: "m", doc: "max |e_true - e_computed| ((31)) over [1 s, end]" },
-    MetricSpec { key: "robust", unit: "", doc: "reading of the robust term (22)" },
-    MetricSpec { key: "alpha", unit: "", doc: "alpha (m/s^2 or rad/s^2 for unit_vector, 1/s for linear)" },
-    MetricSpec { key: "beta", unit: "1/s^2", doc: "beta of (30)" },
-    MetricSpec { key: "model_scale", unit: "1", doc: "the estimate's dynamic factor" },
-    MetricSpec { key: "kinematic_scale", unit: "1", doc: "the estimate's kinematic factor" },
+    MetricSpec {
+        key: "scenario",
+        unit: "",
+        doc: "scenario name",
+    },
+    MetricSpec {
+        key: "controller",
+        unit: "",
+        doc: "controller name",
+    },
+    MetricSpec {
+        key: "duration_s",
+        unit: "s",
+        doc: "simulated time the run was meant to last",
+    },
+    MetricSpec {
+        key: "simulated_s",
+        unit: "s",
+        doc: "simulated time actually run",
+    },
+    MetricSpec {
+        key: "completed",
+        unit: "",
+        doc: "the run reached its end",
+    },
+    MetricSpec {
+        key: "diverged",
+        unit: "",
+        doc: "the run was aborted (state or torque ran away)",
+    },
+    MetricSpec {
+        key: "abort_reason",
+        unit: "",
+        doc: "why it was aborted, or null",
+    },
+    MetricSpec {
+        key: "torque_limit_hit",
+        unit: "",
+        doc: "some commanded torque exceeded its limit after 0.5 s",
+    },
+    MetricSpec {
+        key: "torque_limit_hit_at_s",
+        unit: "s",
+        doc: "when first (after 0.5 s), or null",
+    },
+    MetricSpec {
+        key: "saturated_cycles",
+        unit: "",
+        doc: "cycles with a joint clamped (whole run)",
+    },
+    MetricSpec {
+        key: "max_abs_torque",
+        unit: "N m",
+        doc: "largest |commanded torque| per joint over [0.5 s, end]",
+    },
+    MetricSpec {
+        key: "torque_limits",
+        unit: "N m",
+        doc: "the plant's torque limits",
+    },
+    MetricSpec {
+        key: "max_abs_joint_velocity",
+        unit: "rad/s",
+        doc: "largest |joint velocity| per joint",
+    },
+    MetricSpec {
+        key: "initial_task_error_m",
+        unit: "m",
+        doc: "|X_d(0) - X(0)|",
+    },
+    MetricSpec {
+        key: "max_task_error_m",
+        unit: "m",
+        doc: "max |X_d - X| (true) over [1 s, end]",
+    },
+    MetricSpec {
+        key: "rms_task_error_m",
+        unit: "m",
+        doc: "RMS of |X_d - X| over [1 s, end]",
+    },
+    MetricSpec {
+        key: "final_task_error_m",
+        unit: "m",
+        doc: "|X_d - X| at the end",
+    },
+    MetricSpec {
+        key: "max_task_error_last_second_m",
+        unit: "m",
+        doc: "max |X_d - X| over the last second (the spec's [4, 5] s window)",
+    },
+    MetricSpec {
+        key: "computed_vs_true_error_max_m",
+        unit: "m",
+        doc: "max |e_true - e_computed| ((31)) over [1 s, end]",
+    },
+    MetricSpec {
+        key: "robust",
+        unit: "",
+        doc: "reading of the robust term (22)",
+    },
+    MetricSpec {
+        key: "alpha",
+        unit: "",
+        doc: "alpha (m/s^2 or rad/s^2 for unit_vector, 1/s for linear)",
+    },
+    MetricSpec {
+        key: "beta",
+        unit: "1/s^2",
+        doc: "beta of (30)",
+    },
+    MetricSpec {
+        key: "model_scale",
+        unit: "1",
+        doc: "the estimate's dynamic factor",
+    },
+    MetricSpec {
+        key: "kinematic_scale",
+        unit: "1",
+        doc: "the estimate's kinematic factor",
+    },
 ];
 
 /// A run's metrics (metrics.json).
@@ -109,34 +205,57 @@ fn table() -> ParamTable {
     let p = BacksteppingParams::default();
     let s = CircleSetup::paper(Law::Task);
     ParamTable::new(2)
+        .with(ParamSpec::choice(
+            "robust",
+            &["unit_vector", "linear"],
+            "unit_vector",
+            "reading of the lost robust term (22): R2 unit vector or R1 linear",
+        ))
         .with(
-            ParamSpec::choice(
-                "robust",
-                &["unit_vector", "linear"],
-                "unit_vector",
-                "reading of the lost robust term (22): R2 unit vector or R1 linear",
-            ),
+            ParamSpec::number(
+                "alpha",
+                "m/s^2",
+                p.alpha,
+                "robust gain alpha (1/s for linear)",
+            )
+            .range(Range::Between(0.0, 1e4)),
         )
         .with(
-            ParamSpec::number("alpha", "m/s^2", p.alpha, "robust gain alpha (1/s for linear)")
-                .range(Range::Between(0.0, 1e4)),
+            ParamSpec::number(
+                "beta",
+                "1/s^2",
+                p.beta,
+                "beta of (30) on the computed position error",
+            )
+            .range(Range::Between(0.0, 1e4)),
         )
         .with(
-            ParamSpec::number("beta", "1/s^2", p.beta, "beta of (30) on the computed position error")
-                .range(Range::Between(0.0, 1e4)),
-        )
-        .with(
-            ParamSpec::number("lambda", "1/s", p.lambda, "lambda of the virtual control (13)")
-                .range(Range::Positive),
+            ParamSpec::number(
+                "lambda",
+                "1/s",
+                p.lambda,
+                "lambda of the virtual control (13)",
+            )
+            .range(Range::Positive),
         )
         .with(ParamSpec::number("k", "1/s", p.k, "k of the z feedback").range(Range::NonNegative))
         .with(
-            ParamSpec::number("phi", "m/s", p.phi, "boundary layer of the unit vector (0 = none)")
-                .range(Range::Between(0.0, 10.0)),
+            ParamSpec::number(
+                "phi",
+                "m/s",
+                p.phi,
+                "boundary layer of the unit vector (0 = none)",
+            )
+            .range(Range::Between(0.0, 10.0)),
         )
         .with(
-            ParamSpec::number("model_scale", "1", p.model_scale, "the estimate's dynamic factor")
-                .range(Range::Between(0.5, 2.0)),
+            ParamSpec::number(
+                "model_scale",
+                "1",
+                p.model_scale,
+                "the estimate's dynamic factor",
+            )
+            .range(Range::Between(0.5, 2.0)),
         )
         .with(
             ParamSpec::number(
@@ -147,16 +266,19 @@ fn table() -> ParamTable {
             )
             .range(Range::Between(0.5, 2.0)),
         )
-        .with(
-            ParamSpec::choice(
-                "initial_error",
-                &["estimated", "measured"],
-                "estimated",
-                "X_hat(0) of (30): FK of the estimate, or one measurement",
-            ),
-        )
+        .with(ParamSpec::choice(
+            "initial_error",
+            &["estimated", "measured"],
+            "estimated",
+            "X_hat(0) of (30): FK of the estimate, or one measurement",
+        ))
         .with(ParamSpec::number("radius", "m", s.radius, "circle radius").range(Range::Positive))
-        .with(ParamSpec::vector("center", "m", &s.center, "circle centre (x, y)"))
+        .with(ParamSpec::vector(
+            "center",
+            "m",
+            &s.center,
+            "circle centre (x, y)",
+        ))
         .with(
             ParamSpec::number("period", "s", s.period, "time of one revolution")
                 .range(Range::Positive),
@@ -255,7 +377,9 @@ pub fn metrics(setup: &CircleSetup, run: &CircleRun) -> CircleMetrics {
             }
         }
     }
-    let window: Vec<usize> = (0..n).filter(|&k| run.t[k] >= ERROR_WINDOW_START_S).collect();
+    let window: Vec<usize> = (0..n)
+        .filter(|&k| run.t[k] >= ERROR_WINDOW_START_S)
+        .collect();
     let last: Vec<usize> = (0..n)
         .filter(|&k| run.t[k] >= setup.duration - 1.0)
         .collect();
@@ -263,7 +387,11 @@ pub fn metrics(setup: &CircleSetup, run: &CircleRun) -> CircleMetrics {
     let rms = if window.is_empty() {
         f64::NAN
     } else {
-        (window.iter().map(|&k| run.task_error[k].powi(2)).sum::<f64>() / window.len() as f64)
+        (window
+            .iter()
+            .map(|&k| run.task_error[k].powi(2))
+            .sum::<f64>()
+            / window.len() as f64)
             .sqrt()
     };
     let dt = if n > 1 { run.t[1] - run.t[0] } else { setup.dt };
@@ -304,7 +432,10 @@ fn figures(run: &CircleRun, m: &CircleMetrics) -> Vec<Figure> {
         .with(FigureSeries::dashed("y_d", series(&|k| run.x_d[k].y)))
         .with(FigureSeries::solid("y", series(&|k| run.x[k].y)));
     let error = FigurePanel::new("task error norm (Figs. 3, 5, 7)", "m")
-        .with(FigureSeries::solid("|X_d - X| (true)", run.task_error.clone()))
+        .with(FigureSeries::solid(
+            "|X_d - X| (true)",
+            run.task_error.clone(),
+        ))
         .with(FigureSeries::dashed("computed", run.computed_error.clone()));
     let torques = FigurePanel::new("joint torques (Fig. 6)", "N m")
         .with(FigureSeries::solid("tau1", series(&|k| run.tau[k][0])))

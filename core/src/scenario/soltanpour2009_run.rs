@@ -9,7 +9,9 @@
 //! Newton on the estimated arm, warm-started, so unreachable points of the circle end on the
 //! stretched arm), `q̇_d`, `q̈_d` by central differences of that sequence.
 
-use crate::control::soltanpour2009::{BacksteppingError, BacksteppingParams, Law, RobustBackstepping};
+use crate::control::soltanpour2009::{
+    BacksteppingError, BacksteppingParams, Law, RobustBackstepping,
+};
 use crate::control::{ControlInput, JointReference, Reference, TaskReference};
 use crate::model::{elbow2, Elbow2Disturbance, JVec, RobotModel, SerialChain};
 use crate::scenario::closed_loop::{
