@@ -93,6 +93,11 @@ fn s3_task_space_law_converges_inside_the_designed_envelope() {
 fn s4_task_space_torques_stay_within_the_limits_after_the_start() {
     let (_, m) = paper(Law::Task);
     assert!(!m.torque_limit_hit, "{:?}", m.torque_limit_hit_at_s);
+    // The calculator's η along the circle (reported: worst-direction disturbance bound).
+    eprintln!(
+        "eta along the circle: joint {:.3} rad/s^2, task {:.3} m/s^2 (spec estimate 5-6 m/s^2)",
+        m.eta_bound_joint_rad_s2, m.eta_bound_task_m_s2
+    );
     eprintln!(
         "S4 max |tau| after 0.5 s {:.1?} N m (paper: under 40)",
         m.max_abs_torque

@@ -44,6 +44,7 @@
 
 use super::symmetric_eigen::{max_eigenvalue, min_eigenvalue, spectral_norm};
 use super::{JMat, JVec, RobotModel};
+use nalgebra::SMatrix;
 use serde::{Deserialize, Serialize};
 
 /// Sampling settings.
@@ -613,8 +614,8 @@ fn friction_bounds<const N: usize>(model: &dyn RobotModel<N>, dom: &Domain<N>) -
 // η = (I − M⁻¹M̂)(q̈_d + u) + M⁻¹(ΔH + F_ud) (spec §1.3, (9)). `model_pair_bounds` gives the
 // model-only pieces of its bound (5): the inertia ratio, ‖M⁻¹‖ and the ΔH constants
 // ‖ΔH‖ ≤ c‖q̇‖² + g + β‖q̇‖. The bound of η itself *along a trajectory* (which needs q̈_d and
-// the control u along the path) is left to the Soltanpour engineer (issue 14): add it here, as
-// `lumped_uncertainty_bound(truth, estimate, path, ...)`, reusing these pieces.
+// the control u along the path) is [`lumped_uncertainty_bound`] (issue 14), below
+// `model_pair_bounds`.
 // ---------------------------------------------------------------------------------------
 
 /// Bounds of the difference between a true model and an estimate of it (`Δ = true − estimate`).
@@ -715,10 +716,141 @@ pub fn model_pair_bounds<const N: usize>(
     })
 }
 
+/// One point of a trajectory for [`lumped_uncertainty_bound`]: the state and the commanded
+/// acceleration `v = q̈_d + u` there (on the path, u ≈ 0: v = q̈_d).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct UncertaintySample<const N: usize> {
+    pub q: JVec<N>,
+    pub qd: JVec<N>,
+    /// rad/s².
+    pub v: JVec<N>,
+}
+
+/// Bound of the lumped uncertainty η of Soltanpour & Shafiei (2009), (9), along a
+/// trajectory, and the robust gain it suggests for the unit-vector term (α ≥ sup ‖η‖).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LumpedUncertaintyBound {
+    pub truth: String,
+    pub estimate: String,
+    pub samples: usize,
+    /// ‖T_d‖ assumed (any direction), N m.
+    pub disturbance_norm: f64,
+    pub safety_factor: f64,
+    /// sup ‖η‖, joint coordinates, rad/s²: the suggested α of the joint law.
+    pub joint: SupEstimate,
+    /// sup ‖J η‖ (position rows, the true Jacobian), m/s²: the suggested α of the task law
+    /// (exact kinematics; a kinematic error adds the (31) term, not bounded here).
+    pub task: SupEstimate,
+}
+
+/// sup over `path` of ‖η‖, `η = (I − M⁻¹M̂) v + M⁻¹(H − Ĥ) + M⁻¹ T_d` with
+/// `H = C q̇ + g − f(q̇)` of each model, the disturbance bounded as
+/// `‖M⁻¹ T_d‖ ≤ ‖M⁻¹‖₂ ‖T_d‖` (and `‖J M⁻¹‖₂ ‖T_d‖` in task coordinates).
+pub fn lumped_uncertainty_bound<const N: usize>(
+    truth: &dyn RobotModel<N>,
+    estimate: &dyn RobotModel<N>,
+    path: &[UncertaintySample<N>],
+    disturbance_norm: f64,
+    safety_factor: f64,
+) -> Result<LumpedUncertaintyBound, BoundsError> {
+    if !(disturbance_norm.is_finite() && disturbance_norm >= 0.0) {
+        return Err(BoundsError::Setting {
+            field: "disturbance_norm",
+            value: disturbance_norm.to_string(),
+            expected: "finite and >= 0",
+        });
+    }
+    if !(safety_factor.is_finite() && safety_factor >= 1.0) {
+        return Err(BoundsError::Setting {
+            field: "safety_factor",
+            value: safety_factor.to_string(),
+            expected: "finite and >= 1",
+        });
+    }
+    let mut joint = Best::<N>::new(true);
+    let mut task = Best::<N>::new(true);
+    for s in path {
+        let m = truth.mass_matrix(&s.q);
+        let Some(m_inv) = inverse(&m) else {
+            return Err(BoundsError::NonFinite {
+                what: "inverse of the mass matrix (not positive definite)",
+                q: s.q.iter().copied().collect(),
+            });
+        };
+        let h = |model: &dyn RobotModel<N>| {
+            model.coriolis(&s.q, &s.qd) + model.gravity(&s.q) - model.friction(&s.q, &s.qd)
+        };
+        let tau_hat = estimate.mass_matrix(&s.q) * s.v + h(estimate);
+        // η = v − q̈ under τ̂ without T_d: v − M⁻¹(τ̂ − H).
+        let eta = s.v - m_inv * (tau_hat - h(truth));
+        finite_or(
+            "lumped uncertainty",
+            eta.iter().all(|v| v.is_finite()),
+            &s.q,
+        )?;
+        let j = truth.jacobian(&s.q);
+        let jv = SMatrix::<f64, 3, N>::from_fn(|r, c| j[(r, c)]);
+        joint.offer_sup(
+            eta.norm() + max_eigenvalue(&m_inv) * disturbance_norm,
+            &s.q,
+            &s.qd,
+        );
+        task.offer_sup(
+            (jv * eta).norm() + spectral_norm(&(jv * m_inv)) * disturbance_norm,
+            &s.q,
+            &s.qd,
+        );
+    }
+    Ok(LumpedUncertaintyBound {
+        truth: truth.name().to_string(),
+        estimate: estimate.name().to_string(),
+        samples: path.len(),
+        disturbance_norm,
+        safety_factor,
+        joint: sup(&joint, safety_factor, true),
+        task: sup(&task, safety_factor, true),
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::model::{elbow2, hyriso, puma560};
+    #[test]
+    fn lumped_uncertainty_of_a_dynamics_only_estimate_is_a_tenth_of_the_true_acceleration() {
+        // M̂ = 0.9 M, Ĥ = 0.9 H: η = 0.1 v + 0.1 M⁻¹ H = 0.1 M⁻¹ τ(v) exactly.
+        let truth = elbow2();
+        let est = truth.to_scaled_dynamics(0.9);
+        let mut rng = SplitMix64(3);
+        let lo = JVec::<2>::repeat(-1.5);
+        let hi = JVec::<2>::repeat(1.5);
+        let path: Vec<UncertaintySample<2>> = (0..50)
+            .map(|_| UncertaintySample {
+                q: rng.in_box(&lo, &hi),
+                qd: rng.in_box(&lo, &hi),
+                v: rng.in_box(&lo, &hi),
+            })
+            .collect();
+        let b = lumped_uncertainty_bound(&truth, &est, &path, 0.0, 1.0).unwrap();
+        let expected = path
+            .iter()
+            .map(|s| {
+                let tau = truth.inverse_dynamics(&s.q, &s.qd, &s.v, None);
+                (truth.mass_matrix(&s.q).cholesky().unwrap().inverse() * tau * 0.1).norm()
+            })
+            .fold(0.0, f64::max);
+        assert!((b.joint.sampled - expected).abs() < 1e-9 * expected);
+        // The disturbance adds ‖M⁻¹‖ ‖T_d‖ at the worst point, and the safety factor scales.
+        let d = lumped_uncertainty_bound(&truth, &est, &path, 50.0, 1.5).unwrap();
+        assert!(d.joint.sampled > b.joint.sampled);
+        assert!((d.joint.bound - 1.5 * d.joint.sampled).abs() < 1e-12);
+        assert_eq!(
+            lumped_uncertainty_bound(&truth, &est, &path, f64::NAN, 1.0)
+                .unwrap_err()
+                .to_string(),
+            "bounds: disturbance_norm = NaN must be finite and >= 0"
+        );
+    }
 
     #[test]
     fn christoffel_form_gives_the_coriolis_torque_and_a_skew_mdot_minus_2c() {

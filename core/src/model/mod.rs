@@ -34,8 +34,9 @@ mod urdf;
 
 pub use augmented::{AugmentedCoordinate, AugmentedState, HybridRobot};
 pub use bounds::{
-    model_bounds, model_pair_bounds, BoundsConfig, BoundsError, CoriolisBounds, FrictionBounds,
-    GravityBounds, InfEstimate, MassBounds, ModelBounds, ModelPairBounds, SupEstimate,
+    lumped_uncertainty_bound, model_bounds, model_pair_bounds, BoundsConfig, BoundsError,
+    CoriolisBounds, FrictionBounds, GravityBounds, InfEstimate, LumpedUncertaintyBound, MassBounds,
+    ModelBounds, ModelPairBounds, SupEstimate, UncertaintySample,
 };
 pub use chain::{Dh, Drive, Inertial, Joint, JointKind, SerialChain, SingularFn};
 pub use ddarm::{ddarm, ddarm_file, DDARM_TOML};

@@ -175,6 +175,8 @@ pub struct CircleMetrics {
     pub final_task_error_m: f64,
     pub max_task_error_last_second_m: f64,
     pub computed_vs_true_error_max_m: f64,
+    pub eta_bound_joint_rad_s2: f64,
+    pub eta_bound_task_m_s2: f64,
     pub robust: String,
     pub alpha: f64,
     pub beta: f64,
@@ -415,6 +417,8 @@ pub fn metrics(setup: &CircleSetup, run: &CircleRun) -> CircleMetrics {
         final_task_error_m: run.task_error.last().copied().unwrap_or(f64::NAN),
         max_task_error_last_second_m: max_of(&last, &run.task_error),
         computed_vs_true_error_max_m: max_of(&window, &run.error_difference),
+        eta_bound_joint_rad_s2: run.eta.as_ref().map_or(f64::NAN, |e| e.joint.bound),
+        eta_bound_task_m_s2: run.eta.as_ref().map_or(f64::NAN, |e| e.task.bound),
         robust: setup.params.robust.clone(),
         alpha: setup.params.alpha,
         beta: setup.params.beta,
@@ -471,6 +475,11 @@ fn summary(m: &CircleMetrics) -> Vec<String> {
     out.push(format!(
         "  computed vs true error max {:.4} m; max |tau| after 0.5 s {:.1?} N m (paper: under 40 N m)",
         m.computed_vs_true_error_max_m, m.max_abs_torque
+    ));
+    out.push(format!(
+        "  lumped uncertainty along the circle: sup |eta| {:.2} rad/s^2, sup |J eta| {:.2} m/s^2 \
+         (suggested alpha, unit_vector)",
+        m.eta_bound_joint_rad_s2, m.eta_bound_task_m_s2
     ));
     out
 }

@@ -13,7 +13,10 @@ use crate::control::soltanpour2009::{
     BacksteppingError, BacksteppingParams, Law, RobustBackstepping,
 };
 use crate::control::{ControlInput, JointReference, Reference, TaskReference};
-use crate::model::{elbow2, Elbow2Disturbance, JVec, RobotModel, SerialChain};
+use crate::model::{
+    elbow2, lumped_uncertainty_bound, Elbow2Disturbance, JVec, LumpedUncertaintyBound, RobotModel,
+    SerialChain, UncertaintySample,
+};
 use crate::scenario::closed_loop::{
     run_closed_loop, velocity_divergence, Cycle, LoopHooks, LoopSettings,
 };
@@ -90,6 +93,9 @@ pub struct CircleRun {
     pub z_norm: Vec<f64>,
     pub abort_reason: Option<String>,
     pub torque_limits: [f64; 2],
+    /// The lumped uncertainty η along the desired circle (true arm, v = q̈_d, ‖T_d‖ the
+    /// amplitudes' norm), sampled every 10 ms.
+    pub eta: Option<LumpedUncertaintyBound>,
 }
 
 /// Position of `model`'s end effector, m.
@@ -203,6 +209,19 @@ pub fn run_circle(setup: &CircleSetup) -> Result<CircleRun, BacksteppingError> {
         &settings,
     );
     hooks.run.abort_reason = end.abort_reason;
+    // η along the desired motion of the true arm (the circle is inside its 2 m reach).
+    let truth_path = joint_reference(setup, &plant, q0, cycles);
+    let samples: Vec<UncertaintySample<2>> = truth_path
+        .iter()
+        .step_by(10)
+        .map(|r| UncertaintySample {
+            q: r.q,
+            qd: r.qd,
+            v: r.qdd,
+        })
+        .collect();
+    let d = Vector2::from(setup.disturbance).norm();
+    hooks.run.eta = lumped_uncertainty_bound(&plant, controller.estimate(), &samples, d, 1.0).ok();
     Ok(hooks.run)
 }
 
