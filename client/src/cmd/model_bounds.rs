@@ -6,8 +6,10 @@
 
 use std::process::ExitCode;
 
-use anyhow::Result;
-use armd_core::model::{model_bounds, BoundsConfig, ModelBounds, RobotModel, RobotVisitor};
+use anyhow::{Context, Result};
+use armd_core::control::soltanpour2009::Law;
+use armd_core::model::{elbow2, model_bounds, BoundsConfig, ModelBounds, RobotModel, RobotVisitor};
+use armd_core::scenario::soltanpour2009_run::{circle_uncertainty, CircleSetup};
 use clap::Args;
 
 use super::model::{load_robot, parse_values, InputError, ModelArgs};
@@ -192,10 +194,34 @@ pub fn run(args: &ModelArgs) -> Result<ExitCode> {
             return Ok(ExitCode::from(2));
         }
     };
+    // elbow2 (Soltanpour & Shafiei 2009): the lumped uncertainty η along the paper's circle
+    // with the paper's 0.9 estimate, i.e. the suggested robust gain α.
+    let eta = if args.robot == "elbow2" && !args.rigid {
+        let setup = CircleSetup::paper(Law::Task);
+        let truth = elbow2();
+        let estimate = truth
+            .perturbed(&setup.params.perturbation::<2>())
+            .context("elbow2 estimate")?;
+        Some(circle_uncertainty(&setup, &truth, &estimate).context("lumped uncertainty")?)
+    } else {
+        None
+    };
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        let mut value = serde_json::to_value(&report)?;
+        if let (Some(eta), Some(map)) = (&eta, value.as_object_mut()) {
+            map.insert("lumped_uncertainty".into(), serde_json::to_value(eta)?);
+        }
+        println!("{}", serde_json::to_string_pretty(&value)?);
     } else {
         print!("{}", render_bounds(&report));
+        if let Some(eta) = &eta {
+            println!(
+                "lumped uncertainty eta (9) along the soltanpour2009 circle (estimate x0.9, \
+                 |T_d| = {:.1} N m): sup |eta| {:.3} rad/s^2 (suggested alpha, joint law), \
+                 sup |J eta| {:.3} m/s^2 (task laws)",
+                eta.disturbance_norm, eta.joint.bound, eta.task.bound
+            );
+        }
     }
     Ok(ExitCode::SUCCESS)
 }

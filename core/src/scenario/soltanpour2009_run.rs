@@ -14,8 +14,8 @@ use crate::control::soltanpour2009::{
 };
 use crate::control::{ControlInput, JointReference, Reference, TaskReference};
 use crate::model::{
-    elbow2, lumped_uncertainty_bound, Elbow2Disturbance, JVec, LumpedUncertaintyBound, RobotModel,
-    SerialChain, UncertaintySample,
+    elbow2, lumped_uncertainty_bound, BoundsError, Elbow2Disturbance, JVec, LumpedUncertaintyBound,
+    RobotModel, SerialChain, UncertaintySample,
 };
 use crate::scenario::closed_loop::{
     run_closed_loop, velocity_divergence, Cycle, LoopHooks, LoopSettings,
@@ -209,19 +209,7 @@ pub fn run_circle(setup: &CircleSetup) -> Result<CircleRun, BacksteppingError> {
         &settings,
     );
     hooks.run.abort_reason = end.abort_reason;
-    // η along the desired motion of the true arm (the circle is inside its 2 m reach).
-    let truth_path = joint_reference(setup, &plant, q0, cycles);
-    let samples: Vec<UncertaintySample<2>> = truth_path
-        .iter()
-        .step_by(10)
-        .map(|r| UncertaintySample {
-            q: r.q,
-            qd: r.qd,
-            v: r.qdd,
-        })
-        .collect();
-    let d = Vector2::from(setup.disturbance).norm();
-    hooks.run.eta = lumped_uncertainty_bound(&plant, controller.estimate(), &samples, d, 1.0).ok();
+    hooks.run.eta = circle_uncertainty(setup, &plant, controller.estimate()).ok();
     Ok(hooks.run)
 }
 
@@ -229,6 +217,29 @@ pub fn run_circle(setup: &CircleSetup) -> Result<CircleRun, BacksteppingError> {
 pub const REACH_SOFT_START: f64 = 0.95;
 /// Fraction of the estimated reach the saturated radius approaches.
 pub const REACH_SOFT_LIMIT: f64 = 0.99;
+
+/// The lumped uncertainty η (9) along the desired circle of `setup`: the true arm's motion
+/// (IK of `truth`, the circle inside its reach), v = q̈_d (u ≈ 0 on the path), ‖T_d‖ = the
+/// amplitudes' norm, sampled every 10 ms; safety factor 1.
+pub fn circle_uncertainty(
+    setup: &CircleSetup,
+    truth: &SerialChain<2>,
+    estimate: &SerialChain<2>,
+) -> Result<LumpedUncertaintyBound, BoundsError> {
+    let cycles = (setup.duration / setup.dt).round() as usize;
+    let samples: Vec<UncertaintySample<2>> =
+        joint_reference(setup, truth, JVec::from(setup.q0), cycles)
+            .iter()
+            .step_by(10)
+            .map(|r| UncertaintySample {
+                q: r.q,
+                qd: r.qd,
+                v: r.qdd,
+            })
+            .collect();
+    let d = Vector2::from(setup.disturbance).norm();
+    lumped_uncertainty_bound(truth, estimate, &samples, d, 1.0)
+}
 
 /// `q_d = IK_estimated(X_d)` at every cycle (and one past the end), with central-difference
 /// velocities and accelerations.
