@@ -345,7 +345,7 @@ pub fn circle_setup(controller: &str, params: &ParamSet) -> Result<CircleSetup, 
         let q = planar_ik(&plant, &x0, JVec::from(s.q0));
         let reached = plant.fk(&q).translation.vector;
         let residual = (Vector2::new(reached.x, reached.y) - x0).norm();
-        if !(residual < 1e-9) {
+        if !(0.0..1e-9).contains(&residual) {
             return Err(ScenarioError::StartUnreachable { name, residual });
         }
         s.q0 = [q[0], q[1]];
@@ -368,7 +368,7 @@ pub fn metrics(setup: &CircleSetup, run: &CircleRun) -> CircleMetrics {
             if late {
                 max_tau[i] = max_tau[i].max(a);
             }
-            if !(a <= lim[i]) {
+            if !(a >= 0.0 && a <= lim[i]) {
                 clamped = true;
             }
         }
