@@ -69,7 +69,8 @@ fn list_json_names_every_scenario() {
             "tan2004-interior-wrist",
             "sharifi2015-rest",
             "sharifi2015-exercise",
-            "sharifi2015-noise"
+            "sharifi2015-noise",
+            "soltanpour2009-circle"
         ]
     );
     assert_eq!(v[1]["duration_s"], 15.0);
@@ -115,7 +116,7 @@ fn bad_assignments_are_one_line_errors_with_exit_1() {
         (
             &["scenario", "show", "nope"],
             "armctl: unknown scenario \"nope\" (known: tan2004-boundary, tan2004-interior-wrist, \
-             sharifi2015-rest, sharifi2015-exercise, sharifi2015-noise)\n",
+             sharifi2015-rest, sharifi2015-exercise, sharifi2015-noise, soltanpour2009-circle)\n",
         ),
     ];
     for (args, message) in cases {

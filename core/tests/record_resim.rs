@@ -146,7 +146,9 @@ fn resim_refuses_what_it_cannot_rebuild() {
         Resim::<2>::new(&setup(), &other).err(),
         Some(ResimError::TableDiffers {
             recorded: "joint, hold".into(),
-            built: "hold, joint, hybrid, task, dls".into(),
+            built: "hold, joint, hybrid, task, dls, backstepping-joint, backstepping-task, \
+                    backstepping-task-jhat, backstepping-sensorless"
+                .into(),
         })
     );
     // One the built table extends at its end (controllers added since) is accepted.

@@ -127,6 +127,16 @@ pub const METRICS: &[MetricSpec] = &[
         doc: "max |e_true - e_computed| ((31)) over [1 s, end]",
     },
     MetricSpec {
+        key: "eta_bound_joint_rad_s2",
+        unit: "rad/s^2",
+        doc: "sup |eta| (9) along the desired circle: suggested alpha of the joint law (unit_vector)",
+    },
+    MetricSpec {
+        key: "eta_bound_task_m_s2",
+        unit: "m/s^2",
+        doc: "sup |J eta| along the desired circle: suggested alpha of the task laws (exact kinematics)",
+    },
+    MetricSpec {
         key: "robust",
         unit: "",
         doc: "reading of the robust term (22)",
