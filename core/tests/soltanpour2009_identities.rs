@@ -107,3 +107,45 @@ fn s9_the_lyapunov_derivative_matches_the_design_identity() {
         }
     }
 }
+
+/// Regression (safety): the daemon's default `initial_error` was "estimated", so a switch to
+/// `backstepping-sensorless` at rest started from the estimate's kinematic error (about 0.14 m
+/// on the elbow arm) and moved the arm by that much although nobody commanded a motion. With
+/// the default ("measured") the first step at rest, holding where the arm is, sees no error.
+#[test]
+fn regression_a_switch_to_the_sensorless_law_at_rest_moved_the_arm() {
+    let truth = elbow2();
+    let q = JVec::<2>::new(0.4, 1.1);
+    let here = truth.fk(&q);
+    let reference = Reference::Task(TaskReference {
+        pose: Isometry3::from_parts(
+            Translation3::from(here.translation.vector),
+            Default::default(),
+        ),
+        twist: Vector6::zeros(),
+        accel: Vector6::zeros(),
+    });
+    let input = ControlInput {
+        t: 0.0,
+        dt: 1e-3,
+        q,
+        qd: JVec::zeros(),
+        tau_measured: JVec::zeros(),
+        wrench: Vector6::zeros(),
+        reference,
+        goal: reference,
+    };
+    let mut c =
+        RobustBackstepping::new(Law::Sensorless, &BacksteppingParams::default(), &truth).unwrap();
+    c.step(&truth, &input);
+    let e = c.signals().unwrap().e;
+    assert!(e.norm() < 1e-12, "computed error at the switch: {e:?}");
+    // The spec's reading still exists and starts from the kinematic error (what the scenario runs).
+    let estimated = BacksteppingParams {
+        initial_error: "estimated".into(),
+        ..BacksteppingParams::default()
+    };
+    let mut c = RobustBackstepping::new(Law::Sensorless, &estimated, &truth).unwrap();
+    c.step(&truth, &input);
+    assert!(c.signals().unwrap().e.norm() > 0.05);
+}

@@ -13,9 +13,10 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum InitialError {
     /// X̂(0) = forward kinematics of the estimated model at q(0): no end-effector sensor at
-    /// all (the spec's reading; the default).
+    /// all (the spec's reading; the scenario's default).
     Estimated,
-    /// X̂(0) = one measurement of the end effector (the loop's model) at start.
+    /// X̂(0) = one measurement of the end effector (the loop's model) at start: the daemon's
+    /// default, so that a switch to the law starts from zero error.
     Measured,
 }
 
@@ -54,7 +55,11 @@ pub struct BacksteppingParams {
     /// Kinematic factor (link lengths, centres of mass, tool). Unset: = `model_scale` (the
     /// paper scales every link parameter); 1 gives exact kinematics with uncertain dynamics.
     pub kinematic_scale: Option<f64>,
-    /// ê(0) of (30): `"estimated"` (FK of the estimated model, default) or `"measured"`.
+    /// ê(0) of (30): `"measured"` (one measurement at start; the default, because
+    /// `"estimated"` starts from the estimate's kinematic error, about 0.14 m on the elbow arm
+    /// at (1, 1), and a switch to the law then moves the arm by that much unasked) or
+    /// `"estimated"` (FK of the estimated model: no end-effector sensor at all, the spec's
+    /// reading; `soltanpour2009-circle` runs it by default).
     pub initial_error: String,
 }
 
@@ -69,7 +74,7 @@ impl Default for BacksteppingParams {
             beta: 40.0,
             model_scale: 0.9,
             kinematic_scale: None,
-            initial_error: "estimated".into(),
+            initial_error: "measured".into(),
         }
     }
 }
