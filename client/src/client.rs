@@ -34,7 +34,7 @@
 use std::cell::{Cell, OnceCell};
 use std::time::{Duration, Instant};
 
-use armd_core::trajectory::{AbortReason, RejectCode, TrajectoryError, Waypoints};
+use armd_core::trajectory::{AbortReason, ReachPolicy, RejectCode, TrajectoryError, Waypoints};
 use armd_core::wire::{
     self, encode_header, encode_point, ControlPoint, ControlRequestHeader, DaemonState,
     RequestKind, Status, TrajectoryProgress, TrajectoryState, PROTOCOL_VERSION,
@@ -392,6 +392,17 @@ impl ArmClient {
     /// Submit a trajectory; it preempts the running one. Longer than the daemon's point limit:
     /// refused here (`too_many_points`) before any request is built.
     pub fn submit(&self, waypoints: &Waypoints) -> Result<Reply, RequestError> {
+        self.submit_with_reach(waypoints, ReachPolicy::Strict)
+    }
+
+    /// [`ArmClient::submit`] declaring a reach policy: `ReachPolicy::Boundary` lets a
+    /// task-space trajectory command poses beyond the workspace (the daemon checks the limits
+    /// on the reachable projection and says in its reply how far outside the points are).
+    pub fn submit_with_reach(
+        &self,
+        waypoints: &Waypoints,
+        reach: ReachPolicy,
+    ) -> Result<Reply, RequestError> {
         if let Err(e) = wire::check_encodable(waypoints) {
             return Ok(Reply::Rejected {
                 code: e.code() as u16,
@@ -400,9 +411,9 @@ impl ArmClient {
                 message: format!("{e} (refused by armctl before sending)"),
             });
         }
-        self.submit_encoded(encode_header(waypoints), waypoints.len(), |i| {
-            encode_point(waypoints, i)
-        })
+        let mut header = encode_header(waypoints);
+        header.reach = reach as u8;
+        self.submit_encoded(header, waypoints.len(), |i| encode_point(waypoints, i))
     }
 
     /// Submit `len` points produced by `point` (written straight into shared memory, no

@@ -169,8 +169,8 @@ pub struct LiveSetup<'a> {
     pub config_name: &'a str,
     /// TOML appended to that config (e.g. a scenario's controller parameters), or "".
     pub extra_config: &'a str,
-    /// The daemon's `[executor]` section (TOML, with its header), or "" for the live runs'
-    /// default (`goal_tolerance_m = 0.025`, see below).
+    /// The daemon's `[executor]` section (TOML, with its header), or "" for the daemon's
+    /// defaults (the product's goal tolerance: no special case for the demo, issue 16).
     pub executor_config: &'a str,
     /// The plant's configuration (TOML, e.g. a scenario's patient wrench and sensor noise),
     /// written into `out/armd-plant.toml` and passed with `--config`; "" = its defaults.
@@ -203,20 +203,14 @@ pub fn start_plant_and_daemon(children: &mut Children, setup: &LiveSetup) -> Res
     children.spawn("armd-plant", &plant, &out.join("armd-plant.log"))?;
     let recordings = out.join("recordings");
     std::fs::create_dir_all(&recordings)?;
-    // Two settings, both for this demonstration:
-    // - plant_lost_after = 20 (the daemon's default since issue 11, 5 before; kept explicit
-    //   here): on a small shared VM the plant's core is stalled for 5-10 ms many times a
-    //   minute; 20 ms matches the plant's own brake timeout. Missing samples are still
-    //   counted and printed in the summary.
-    // - goal_tolerance_m = 0.025 (default 0.01): the line ends 3.5 mm short of full stretch,
-    //   inside the damped-least-squares region, where the hybrid controller tracks only
-    //   approximately by design (Tan 2004, Section 3); the final error is printed.
+    // plant_lost_after = 20 (the daemon's default since issue 11, 5 before; kept explicit
+    // here): on a small shared VM the plant's core is stalled for 5-10 ms many times a
+    // minute; 20 ms matches the plant's own brake timeout. Missing samples are still counted
+    // and printed in the summary. The executor runs with the product's defaults (the demo's
+    // goal_tolerance_m = 0.025 special case is gone: the boundary line is sent with
+    // reach = boundary and its tolerance applies to the reachable projection, issue 16).
     let config = out.join(setup.config_name);
-    let executor = if setup.executor_config.is_empty() {
-        "[executor]\ngoal_tolerance_m = 0.025\n"
-    } else {
-        setup.executor_config
-    };
+    let executor = setup.executor_config;
     std::fs::write(
         &config,
         format!(

@@ -23,15 +23,9 @@ fn geometric_residual(m: &SerialChain<6>) -> f64 {
         .pose
         .translation
         .vector;
-    // Shoulder: origin of link frame 1 (on the joint-2 axis); full stretch: gamma_b = 0.
-    let mut frames = [nalgebra::Isometry3::identity(); 8];
-    m.frames_to(&JVec::<6>::zeros(), &mut frames[..m.frame_count()]);
-    let shoulder = frames[0].translation.vector;
-    let q3 = -(0.4318f64).atan2(0.0203); // d4 c3 + a3 s3 = 0
-    let stretched = JVec::<6>::from([0.0, 0.0, q3, 0.0, 0.0, 0.0]);
+    let stretched = JVec::<6>::from([0.0, 0.0, -(0.4318f64).atan2(0.0203), 0.0, 0.0, 0.0]);
     assert!(m.singular_conditions(&stretched).values[0].abs() < 1e-12);
-    let reach = (m.fk(&stretched).translation.vector - shoulder).norm();
-    (goal - shoulder).norm() - reach
+    armd_core::scenario::tan2004::boundary_geometric_minimum(m, &goal)
 }
 
 #[test]

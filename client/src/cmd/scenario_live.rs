@@ -9,11 +9,13 @@
 //! runner's [`ScenarioMetrics`] from the recorded cycles.
 //!
 //! Differences from the offline run, by design:
-//! - `tan2004-boundary`: the paper's line ends at x = 0.9 m, beyond reach; the trajectory
-//!   validator rejects unreachable points, so the live line stops at x = 0.808 m, as in
-//!   `armctl demo` (the stretched arm reaches 0.8115 m; |γ_b| ends inside Ω2).
+//! - `tan2004-boundary`: the paper's whole line (to x = 0.9 m, beyond reach from 0.8115 m)
+//!   is sent with `reach = "boundary"`, as in `armctl demo`: the daemon checks the limits on
+//!   the reachable projection (the stretched arm) and applies its goal tolerance there; the
+//!   controller tracks the commanded line, as offline.
 //! - Errors are measured against the reference the daemon executed (the recorded desired
-//!   pose), not the scenario's unreachable line; the goal is the sent trajectory's end.
+//!   pose); the goal is the sent trajectory's end (for the boundary line the unreachable
+//!   x = 0.9 m, as offline).
 //! - A trajectory that does not succeed (aborted, preempted, lost) is reported in
 //!   `abort_reason`, which makes `completed` false and `diverged` true.
 
@@ -29,7 +31,7 @@ use armd_core::scenario::{
     error_norms, summarize, ParamSet, Scenario, ScenarioController, ScenarioReport, ScenarioRun,
     Segment, TraceSample,
 };
-use armd_core::trajectory::{AbortReason, JointWaypoint, Waypoints};
+use armd_core::trajectory::{AbortReason, JointWaypoint, ReachPolicy, Waypoints};
 use armd_core::wire::{Status, TrajectoryState};
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
 
@@ -40,10 +42,6 @@ use crate::cmd::send::progress_bar;
 use crate::live_run::{connect, running_status, start_plant_and_daemon, Children, LiveSetup};
 use crate::recording::load_recording;
 
-/// End of the live boundary line along base x, m: the paper's 0.9 m is unreachable and the
-/// validator rejects it; 0.808 m is 3.5 mm short of full stretch (same as `armctl demo`).
-pub const LIVE_BOUNDARY_X_END: f64 = 0.808;
-
 /// Spacing of the joint waypoints sent for joint-line scenarios, s.
 const JOINT_WAYPOINT_SPACING: f64 = 0.02;
 
@@ -51,6 +49,8 @@ const JOINT_WAYPOINT_SPACING: f64 = 0.02;
 pub(crate) struct LivePiece {
     pub(crate) start_s: f64,
     pub(crate) waypoints: Waypoints,
+    /// `boundary` for the boundary line (it leaves the workspace on purpose).
+    pub(crate) reach: ReachPolicy,
 }
 
 /// The trajectories sent for a scenario (one per path segment, as the offline runner's goal
@@ -68,6 +68,7 @@ pub(crate) fn live_pieces(
         let piece = LivePiece {
             start_s: 0.0,
             waypoints: Waypoints::Task(points),
+            reach: ReachPolicy::Boundary,
         };
         return Ok((vec![piece], goal));
     }
@@ -103,6 +104,7 @@ pub(crate) fn live_pieces(
         pieces.push(LivePiece {
             start_s: from,
             waypoints: Waypoints::Joint(points),
+            reach: ReachPolicy::Strict,
         });
     }
     Ok((pieces, goal))
@@ -138,27 +140,13 @@ pub fn run(
     let model: SerialChain<6> = puma560();
     let sc = build(&args.name, &model, params)?;
     let duration = sc.duration;
-    // The paper's line end (0.9 m) is unreachable; live runs stop at 0.808 m unless x_end is
-    // set explicitly (an unreachable x_end is then rejected by the daemon's validator).
-    let line_end_x = if params.is_set("x_end") {
-        params.number("x_end")?
-    } else {
-        LIVE_BOUNDARY_X_END
+    // The scenario's own line end (the paper's unreachable 0.9 m unless x_end is set), sent
+    // with reach = boundary.
+    let line_end_x = match sc.path.segments().first() {
+        Some(Segment::Line { end, .. }) => end.translation.vector.x,
+        _ => f64::NAN,
     };
     let (pieces, goal_position) = live_pieces(&sc, &model, line_end_x)?;
-    if !params.is_set("x_end")
-        && sc
-            .path
-            .segments()
-            .iter()
-            .any(|s| matches!(s, Segment::Line { .. }))
-    {
-        eprintln!(
-            "note: {} live: the line ends at x = {LIVE_BOUNDARY_X_END} m instead of the paper's \
-             0.9 m (unreachable points are rejected by the trajectory validator)",
-            sc.name
-        );
-    }
     let extra_config = controller_config(&sc, params)?;
     let out = args
         .out
@@ -216,7 +204,7 @@ pub fn run(
             },
             kind.name()
         );
-        let reply = client.submit(&piece.waypoints)?;
+        let reply = client.submit_with_reach(&piece.waypoints, piece.reach)?;
         let id = match &reply {
             Reply::Accepted { id, .. } => *id,
             Reply::Rejected { message, .. } => bail!(

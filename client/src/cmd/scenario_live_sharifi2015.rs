@@ -43,9 +43,7 @@ use nalgebra::Vector6;
 
 use crate::client::{ArmClient, Reply};
 use crate::cmd::scenario::ScenarioRunArgs;
-use crate::cmd::scenario_live::{
-    finish_live_report, follow, live_pieces, newest_mcap, LIVE_BOUNDARY_X_END,
-};
+use crate::cmd::scenario_live::{finish_live_report, follow, live_pieces, newest_mcap};
 use crate::live_run::{connect, running_status, start_plant_and_daemon, Children, LiveSetup};
 use crate::recording::load_recording;
 
@@ -105,7 +103,8 @@ pub fn run(
         None => Vec::new(),
         Some(_) => {
             let sc = scenario("tan2004-interior-wrist", &model)?;
-            live_pieces(&sc, &model, LIVE_BOUNDARY_X_END)?.0
+            // Joint lines only: the line end is not used.
+            live_pieces(&sc, &model, crate::cmd::demo::PAPER_X_END)?.0
         }
     };
     let out = args

@@ -12,7 +12,7 @@ use std::process::ExitCode;
 use std::time::Duration;
 
 use anyhow::Result;
-use armd_core::trajectory::{parse_trajectory, AbortReason, Space};
+use armd_core::trajectory::{parse_trajectory_reach, AbortReason, ReachPolicy, Space};
 use armd_core::wire::TrajectoryState;
 use armd_ipc::bounded_read::{read_input, InputFile};
 
@@ -30,6 +30,24 @@ pub enum SpaceArg {
     Task,
 }
 
+/// `--reach`: what a task-space trajectory declares about poses beyond the workspace.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ReachArg {
+    /// Every pose must be reachable (the default).
+    Strict,
+    /// Poses beyond the workspace are accepted; the arm goes to the boundary and stays.
+    Boundary,
+}
+
+impl From<ReachArg> for ReachPolicy {
+    fn from(r: ReachArg) -> Self {
+        match r {
+            ReachArg::Strict => ReachPolicy::Strict,
+            ReachArg::Boundary => ReachPolicy::Boundary,
+        }
+    }
+}
+
 #[derive(clap::Args, Debug)]
 pub struct SendArgs {
     /// Trajectory file: CSV (`t,q1,...,qn` or `t,x,y,z,qw,qx,qy,qz`) or JSON.
@@ -37,6 +55,9 @@ pub struct SendArgs {
     /// Expected space of the file (an error if the file holds the other one).
     #[arg(long, value_enum)]
     pub space: Option<SpaceArg>,
+    /// Reach policy (task space): overrides the file's `# reach = ...` / `"reach"`.
+    #[arg(long, value_enum)]
+    pub reach: Option<ReachArg>,
     /// Show progress until the trajectory ends; exit non-zero unless it succeeded.
     #[arg(long)]
     pub wait: bool,
@@ -181,7 +202,7 @@ pub fn run(args: &SendArgs, instance: &str) -> Result<ExitCode> {
         SpaceArg::Joint => Space::Joint,
         SpaceArg::Task => Space::Task,
     });
-    let waypoints = match parse_trajectory(&bytes, space) {
+    let (waypoints, file_reach) = match parse_trajectory_reach(&bytes, space) {
         Ok(w) => w,
         Err(e) => {
             return Ok(bad_file(
@@ -195,7 +216,8 @@ pub fn run(args: &SendArgs, instance: &str) -> Result<ExitCode> {
         Ok(c) => c,
         Err(code) => return Ok(code),
     };
-    let reply = match client.submit(&waypoints) {
+    let reach = args.reach.map_or(file_reach, ReachPolicy::from);
+    let reply = match client.submit_with_reach(&waypoints, reach) {
         Ok(r) => r,
         Err(e) => {
             return Ok(fail(

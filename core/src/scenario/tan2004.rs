@@ -529,6 +529,22 @@ impl ScenarioDefinition for Tan2004Scenario {
 }
 
 /// The catalogue report of a finished run (offline, or `--live` from a recording).
+/// Distance from `goal` (base frame, m) to the closest point the PUMA's wrist centre can
+/// reach when `goal` is beyond full stretch: `|goal − shoulder| − reach`, with the shoulder
+/// the origin of link frame 1 (on the joint-2 axis) and the reach its distance from the wrist
+/// centre of the stretched arm (γ_b = 0). The smallest residual any controller can end with
+/// on the `tan2004-boundary` line (0.083 m at the paper's x = 0.9 m).
+pub fn boundary_geometric_minimum(m: &SerialChain<6>, goal: &nalgebra::Vector3<f64>) -> f64 {
+    let mut frames = [Isometry3::identity(); 8];
+    m.frames_to(&JVec::<6>::zeros(), &mut frames[..m.frame_count()]);
+    let shoulder = frames[0].translation.vector;
+    // d4 c3 + a3 s3 = 0 at the stretch (the PUMA's d4 = 0.4318 m, a3 = 0.0203 m).
+    let q3 = -(0.4318f64).atan2(0.0203);
+    let stretched = JVec::<6>::from([0.0, 0.0, q3, 0.0, 0.0, 0.0]);
+    let reach = (m.fk(&stretched).translation.vector - shoulder).norm();
+    (goal - shoulder).norm() - reach
+}
+
 pub fn report(name: &'static str, run: ScenarioRun) -> ScenarioReport {
     let t = run.trace.iter().map(|s| s.t).collect();
     let primary = run.trace.iter().map(|s| s.position_error).collect();

@@ -19,6 +19,11 @@
 //! - **Tolerances**: path tolerance (joint error, or task position error for task-space
 //!   references) aborts with reason `path_tolerance`; after the last point the goal must be
 //!   reached within `goal_tolerance` in `goal_time` seconds, else `goal_tolerance`.
+//! - **Reach = boundary** (a task trajectory with poses beyond the workspace, see
+//!   [`super::ReachPolicy`]): the controller gets the commanded (unreachable) poses and goal,
+//!   but both tolerances are measured against the reachable projection (FK of the joint
+//!   companion, the stretched arm), the arm holds at the projection when the trajectory
+//!   ends, and [`Progress::goal_residual`] reports the distance to the commanded goal.
 
 use super::spline::{eval_quintic, quintic_hermite};
 use super::validated::Trajectory;
@@ -79,6 +84,13 @@ pub struct Progress {
     pub tracking_error: f64,
     /// Whether a hold (pause) is in effect.
     pub held: bool,
+    /// End-effector position distance from the commanded goal (the last point's pose; FK of
+    /// the last joint point for joint trajectories), m. For a `reach = "boundary"` goal
+    /// beyond the workspace it stays at least the goal's distance outside.
+    pub goal_residual: f64,
+    /// The trajectory was accepted under `reach = "boundary"` with poses beyond the
+    /// workspace: `tracking_error` and the tolerances are against the reachable projection.
+    pub beyond_reach: bool,
 }
 
 /// What the loop hands the controller this cycle.
@@ -197,6 +209,8 @@ pub struct Executor<const N: usize> {
     last_output: Option<(JointReference<N>, Option<TaskReference>)>,
     last_t: f64,
     progress: Progress,
+    /// Position of the most recent trajectory's commanded goal, m (for `goal_residual`).
+    commanded_goal: Option<Vector3<f64>>,
 }
 
 impl<const N: usize> Executor<N> {
@@ -223,7 +237,10 @@ impl<const N: usize> Executor<N> {
                 fraction: 0.0,
                 tracking_error: 0.0,
                 held: false,
+                goal_residual: 0.0,
+                beyond_reach: false,
             },
+            commanded_goal: None,
         }
     }
 
@@ -282,7 +299,16 @@ impl<const N: usize> Executor<N> {
             fraction: 0.0,
             tracking_error: 0.0,
             held: false,
+            goal_residual: 0.0,
+            beyond_reach: self
+                .active
+                .as_deref()
+                .is_some_and(|a| a.boundary_reach().is_some()),
         };
+        self.commanded_goal = self.active.as_deref().map(|a| match a.goal() {
+            Reference::Task(g) => g.pose.translation.vector,
+            Reference::Joint(g) => model.fk(&g.q).translation.vector,
+        });
         // Offset from the reference the controller saw last cycle, carried forward to now
         // (second-order), to the new target now.
         if let Some((mut joint, mut task)) = previous {
@@ -396,8 +422,14 @@ impl<const N: usize> Executor<N> {
             }
         };
         let mut reference = self.apply_blend(t, reference);
-        let error = tracking_error(model, &reference, q);
-        self.progress.tracking_error = error;
+        let boundary = self
+            .active
+            .as_deref()
+            .is_some_and(|a| a.boundary_reach().is_some());
+        let measured = self.commanded_goal.map(|_| model.fk(q).translation.vector);
+        if let (Some(goal), Some(p)) = (self.commanded_goal, measured) {
+            self.progress.goal_residual = (goal - p).norm();
+        }
         self.progress.held = self.held;
 
         // Remember what the controller saw, in joint space and (if any) task space.
@@ -414,6 +446,13 @@ impl<const N: usize> Executor<N> {
             Reference::Joint(_) => None,
         };
         self.last_output = Some((joint_seen, task_seen));
+        // Under reach = boundary the tolerances (and the reported tracking error) are against
+        // the reachable projection the controller can actually reach: FK of the joint
+        // companion (with its blend).
+        let projection = (boundary && task_seen.is_some())
+            .then(|| Reference::Task(task_of_joint(model, &joint_seen)));
+        let tolerance_reference = projection.unwrap_or(reference);
+        self.progress.tracking_error = tracking_error(model, &tolerance_reference, q);
 
         if let Some(traj) = self.active.as_deref() {
             let task_error = matches!(reference, Reference::Task(_));
@@ -423,7 +462,7 @@ impl<const N: usize> Executor<N> {
                 (self.config.path_tolerance, self.config.goal_tolerance)
             };
             let (tau, _, _) = self.ramp.at(t);
-            let max_joint_error = max_abs_error(&reference, q, model);
+            let max_joint_error = max_abs_error(&tolerance_reference, q, model);
             // Written so that NaN (an error or a tolerance) trips the check: a NaN
             // path_tolerance used to switch it off.
             if !(max_joint_error >= 0.0 && max_joint_error <= path_tol) {
@@ -439,15 +478,22 @@ impl<const N: usize> Executor<N> {
                 goal = reference;
                 self.last_output = Some((hold, None));
             } else if self.cancelling && self.ramp.finished(t) {
-                let stop = at_rest(&reference);
+                let stop = at_rest(&tolerance_reference);
                 finished = self.finish(TrajectoryState::Cancelled, AbortReason::None, stop);
             } else if tau >= traj.duration() {
+                // Under reach = boundary the arm holds at the projection of the goal
+                // afterwards, never at a pose out of reach.
+                let hold = if boundary && task_error {
+                    Reference::Task(TaskReference::at_rest(model.fk(&traj.goal_joint())))
+                } else {
+                    goal
+                };
                 let start = *self.goal_window_start.get_or_insert(t);
                 if max_joint_error <= goal_tol && self.blend_done(t) {
-                    finished = self.finish(TrajectoryState::Succeeded, AbortReason::None, goal);
+                    finished = self.finish(TrajectoryState::Succeeded, AbortReason::None, hold);
                 } else if !(t >= start && t - start <= self.config.goal_time) {
                     finished =
-                        self.finish(TrajectoryState::Aborted, AbortReason::GoalTolerance, goal);
+                        self.finish(TrajectoryState::Aborted, AbortReason::GoalTolerance, hold);
                 }
             }
         }

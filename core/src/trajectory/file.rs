@@ -20,7 +20,11 @@
 //!   "orientation": [1, 0, 0, 0], "velocity": [0, 0, 0], "acceleration": [0, 0, 0]}]}
 //! ```
 //! (`qd`, `qdd`, `velocity`, `acceleration` optional; `space` defaults to `joint`.)
+//!
+//! Reach policy (task space, [`parse_trajectory_reach`]): CSV `# reach = boundary`, JSON
+//! `"reach": "boundary"`; `strict` when not declared.
 
+use super::reach::ReachPolicy;
 use super::waypoint::{JointWaypoint, Space, TaskWaypoint, Waypoints};
 use crate::MAX_DOF;
 
@@ -78,6 +82,80 @@ pub fn parse_trajectory(bytes: &[u8], space: Option<Space>) -> Result<Waypoints,
         }
     }
     Ok(waypoints)
+}
+
+/// Parses a trajectory file and the reach policy it declares ([`ReachPolicy::Strict`] when
+/// it declares none). CSV: a comment line `# reach = boundary` (or `strict`) anywhere in the
+/// file; JSON: a top-level `"reach": "boundary"`. Everything else as [`parse_trajectory`].
+pub fn parse_trajectory_reach(
+    bytes: &[u8],
+    space: Option<Space>,
+) -> Result<(Waypoints, ReachPolicy), FileError> {
+    let waypoints = parse_trajectory(bytes, space)?;
+    // parse_trajectory accepted the bytes as UTF-8 text.
+    let text = std::str::from_utf8(bytes).unwrap_or_default();
+    let trimmed = text.trim_start_matches('\u{feff}').trim_start();
+    let reach = if trimmed.starts_with('{') {
+        json_reach(trimmed)?
+    } else {
+        csv_reach(text)?
+    };
+    Ok((waypoints, reach.unwrap_or_default()))
+}
+
+fn unknown_reach(name: &str) -> String {
+    format!("reach `{name}` is neither `strict` nor `boundary`")
+}
+
+/// The `# reach = NAME` comment of a CSV file, if any (declared at most once).
+fn csv_reach(text: &str) -> Result<Option<ReachPolicy>, FileError> {
+    let mut found: Option<(usize, ReachPolicy)> = None;
+    for (n, line) in text.lines().enumerate() {
+        let Some(comment) = line.trim().strip_prefix('#') else {
+            continue;
+        };
+        let Some((key, value)) = comment.split_once('=') else {
+            continue;
+        };
+        if !key.trim().eq_ignore_ascii_case("reach") {
+            continue;
+        }
+        let name = value.trim().trim_matches('"');
+        let Some(reach) = ReachPolicy::from_name(name) else {
+            return Err(err(
+                None,
+                format!("line {}: {}", n + 1, unknown_reach(name)),
+            ));
+        };
+        if let Some((first, _)) = found {
+            return Err(err(
+                None,
+                format!(
+                    "line {}: reach declared again (first on line {})",
+                    n + 1,
+                    first + 1
+                ),
+            ));
+        }
+        found = Some((n, reach));
+    }
+    Ok(found.map(|(_, r)| r))
+}
+
+/// The top-level `reach` of a JSON file, if any.
+fn json_reach(text: &str) -> Result<Option<ReachPolicy>, FileError> {
+    #[derive(serde::Deserialize)]
+    struct Reach {
+        #[serde(default)]
+        reach: Option<String>,
+    }
+    let file: Reach = serde_json::from_str(text).map_err(|e| err(None, format!("JSON: {e}")))?;
+    match file.reach.as_deref() {
+        None => Ok(None),
+        Some(name) => ReachPolicy::from_name(name)
+            .map(Some)
+            .ok_or_else(|| err(None, format!("JSON: {}", unknown_reach(name)))),
+    }
 }
 
 /// Column layout found in a CSV header.
@@ -446,6 +524,9 @@ fn to_array(v: &[f64]) -> [f64; MAX_DOF] {
 struct JsonFile {
     #[serde(default)]
     space: Option<String>,
+    /// Read by [`json_reach`].
+    #[serde(default, rename = "reach")]
+    _reach: Option<String>,
     points: Vec<serde_json::Value>,
 }
 

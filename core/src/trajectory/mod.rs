@@ -13,6 +13,7 @@ mod file;
 mod ik;
 mod number;
 mod orientation;
+mod reach;
 mod settings;
 mod spline;
 mod validate;
@@ -24,10 +25,11 @@ mod waypoint;
 pub use crate::wire::{AbortReason, TrajectoryState};
 pub use error::{Between, Quantity, RejectCode, TrajectoryError};
 pub use executor::{Executor, ExecutorConfig, ExecutorOutput, Progress};
-pub use file::{joint_csv, parse_trajectory, task_csv, FileError};
+pub use file::{joint_csv, parse_trajectory, parse_trajectory_reach, task_csv, FileError};
 pub use ik::{solve_ik, IkConfig, IkFailure};
 pub use number::Compact;
 pub use orientation::{OrientationPath, OrientationSample};
+pub use reach::{BoundaryReach, ReachPolicy};
 pub use settings::{
     SettingsError, MAX_DURATION_CEILING, MAX_POINTS_CEILING, MAX_SEGMENT_DURATION_CEILING,
 };

@@ -10,7 +10,10 @@
 //! 3. rest at the first and last point (given velocities/accelerations must be zero there);
 //! 4. joint position, velocity and acceleration limits at every waypoint;
 //! 5. task space: every pose reachable (IK from the previous solution, seeded with the
-//!    current position, converges inside the joint limits);
+//!    current position, converges inside the joint limits); under `reach = "boundary"` a
+//!    pose the IK cannot reach gets the closest reachable configuration instead (the
+//!    hybrid controller's replanning IK, `dls_inverse_kinematics`: for the PUMA's boundary
+//!    the stretched arm pointing at it), and every later check runs on that path;
 //! 6. the start: point 0 within `start_tolerance` of the current position, or else (policy
 //!    `approach`) a rest-to-rest approach segment from the current position is prepended;
 //! 7. the approach segment and the shifted end within the same duration bounds;
@@ -26,6 +29,7 @@
 use super::error::{Between, Quantity, TrajectoryError};
 use super::ik::{solve_ik, IkConfig};
 use super::number::Compact;
+use super::reach::{BoundaryReach, ReachPolicy};
 use super::spline::{poly_derivative, poly_extrema, segment_not_finite, Spline};
 use super::validated::Trajectory;
 use super::waypoint::{JointWaypoint, TaskWaypoint, Waypoints};
@@ -133,16 +137,34 @@ impl<'a, const N: usize> Validator<'a, N> {
         &self.limits
     }
 
-    /// Validates `waypoints` for a robot currently at `q_now` and builds the trajectory.
+    /// Validates `waypoints` for a robot currently at `q_now` and builds the trajectory
+    /// (`reach = "strict"`: every task pose must be reachable).
     pub fn validate(
         &self,
         id: u64,
         waypoints: &Waypoints,
         q_now: &JVec<N>,
     ) -> Result<Trajectory<N>, TrajectoryError> {
-        match waypoints {
-            Waypoints::Joint(p) => self.validate_joint(id, p, q_now),
-            Waypoints::Task(p) => self.validate_task(id, p, q_now),
+        self.validate_with_reach(id, waypoints, q_now, ReachPolicy::Strict)
+    }
+
+    /// Same under a declared reach policy. `boundary` applies to task-space trajectories
+    /// only (a joint trajectory has no pose to be out of reach: rejected as `malformed`).
+    pub fn validate_with_reach(
+        &self,
+        id: u64,
+        waypoints: &Waypoints,
+        q_now: &JVec<N>,
+        reach: ReachPolicy,
+    ) -> Result<Trajectory<N>, TrajectoryError> {
+        match (waypoints, reach) {
+            (Waypoints::Joint(p), ReachPolicy::Strict) => self.validate_joint(id, p, q_now),
+            (Waypoints::Joint(_), ReachPolicy::Boundary) => Err(TrajectoryError::Malformed {
+                point: None,
+                joint: None,
+                message: "reach = boundary applies to task-space trajectories only (joint positions are always reachable)".into(),
+            }),
+            (Waypoints::Task(p), reach) => self.validate_task_with_reach(id, p, q_now, reach),
         }
     }
 
@@ -221,7 +243,7 @@ impl<'a, const N: usize> Validator<'a, N> {
             prepended = 1;
         }
         self.check_shifted_times(spline.times(), prepended)?;
-        self.check_interpolated(&spline, prepended)?;
+        self.check_interpolated(&spline, prepended, &[])?;
         Ok(Trajectory::from_joint_spline(id, spline).with_prepended(prepended))
     }
 
@@ -230,6 +252,16 @@ impl<'a, const N: usize> Validator<'a, N> {
         id: u64,
         pts: &[TaskWaypoint],
         q_now: &JVec<N>,
+    ) -> Result<Trajectory<N>, TrajectoryError> {
+        self.validate_task_with_reach(id, pts, q_now, ReachPolicy::Strict)
+    }
+
+    pub fn validate_task_with_reach(
+        &self,
+        id: u64,
+        pts: &[TaskWaypoint],
+        q_now: &JVec<N>,
+        reach: ReachPolicy,
     ) -> Result<Trajectory<N>, TrajectoryError> {
         self.check_count(pts.len())?;
         let has_v = pts[0].velocity.is_some();
@@ -308,19 +340,56 @@ impl<'a, const N: usize> Validator<'a, N> {
         // Reachability: IK from the previous solution, starting at the current position.
         let mut solutions: Vec<JVec<N>> = Vec::with_capacity(pts.len() + 1);
         let mut seed = *q_now;
+        let mut boundary: Option<BoundaryReach> = None;
+        // Per client point: its joint companion is a projection (reach = boundary).
+        let mut projected = vec![false; pts.len()];
         for (i, p) in pts.iter().enumerate() {
             let target = Isometry3::from_parts(
                 Translation3::from(Vector3::from(p.position)),
                 orientation[i],
             );
-            let q = solve_ik(self.model, &target, &seed, &self.config.ik).map_err(|f| TrajectoryError::Unreachable {
-                point: i,
-                joint: None,
-                reason: format!(
-                    "inverse kinematics did not converge inside the joint limits (position error {:.4} m, orientation error {:.4} rad after {} iterations)",
-                    Compact(f.position_error), Compact(f.orientation_error), f.iterations
-                ),
-            })?;
+            let q = match solve_ik(self.model, &target, &seed, &self.config.ik) {
+                Ok(q) => q,
+                Err(f) if reach == ReachPolicy::Strict => {
+                    return Err(TrajectoryError::Unreachable {
+                        point: i,
+                        joint: None,
+                        reason: format!(
+                            "inverse kinematics did not converge inside the joint limits (position error {:.4} m, orientation error {:.4} rad after {} iterations)",
+                            Compact(f.position_error), Compact(f.orientation_error), f.iterations
+                        ),
+                    })
+                }
+                Err(_) => {
+                    let q = reachable_projection(self.model, &target, &seed);
+                    let d = (target.translation.vector - self.model.fk(&q).translation.vector)
+                        .norm();
+                    if !d.is_finite() {
+                        return Err(TrajectoryError::Unreachable {
+                            point: i,
+                            joint: None,
+                            reason: "no reachable projection (reach = boundary): the closest configuration is not finite".into(),
+                        });
+                    }
+                    let b = boundary.get_or_insert(BoundaryReach {
+                        first_unreachable: i,
+                        unreachable_points: 0,
+                        max_distance_m: 0.0,
+                        max_distance_point: i,
+                        goal_distance_m: 0.0,
+                    });
+                    b.unreachable_points += 1;
+                    if d > b.max_distance_m {
+                        b.max_distance_m = d;
+                        b.max_distance_point = i;
+                    }
+                    if i == pts.len() - 1 {
+                        b.goal_distance_m = d;
+                    }
+                    projected[i] = true;
+                    q
+                }
+            };
             solutions.push(q);
             seed = q;
         }
@@ -366,6 +435,22 @@ impl<'a, const N: usize> Validator<'a, N> {
             }
             prepended = 1;
         }
+        // Per knot (the approach knot is the current position): under reach = boundary, a
+        // projection or a solution inside the hybrid controller's joint-level band
+        // (|γ| < μ + δ of any condition): there the controller follows its own replanned
+        // joint path, not the IK spline.
+        let mut projected_knots = vec![false; prepended];
+        if reach == ReachPolicy::Boundary {
+            let p = crate::control::tan2004::Tan2004Params::default();
+            for (k, is_projection) in projected.iter().enumerate() {
+                let g = self
+                    .model
+                    .singular_conditions(&solutions[k + prepended])
+                    .values;
+                let joint_level = (0..3).any(|c| g[c].abs() < p.mu[c] + p.delta[c]);
+                projected_knots.push(*is_projection || joint_level);
+            }
+        }
         let traj = Trajectory::from_task_knots(
             id,
             t,
@@ -382,8 +467,8 @@ impl<'a, const N: usize> Validator<'a, N> {
         })?;
         self.check_shifted_times(traj.knot_times(), prepended)?;
         check_task_paths_finite(&traj, prepended)?;
-        self.check_interpolated(traj.joint_spline(), prepended)?;
-        Ok(traj.with_prepended(prepended))
+        self.check_interpolated(traj.joint_spline(), prepended, &projected_knots)?;
+        Ok(traj.with_prepended(prepended).with_boundary(boundary))
     }
 
     /// Position at the waypoint (exact message of the issue), then given velocities and
@@ -587,15 +672,29 @@ impl<'a, const N: usize> Validator<'a, N> {
 
     /// Every segment of the interpolated joint path: finite (coefficients and a bound of
     /// each derivative over the segment), then the limits at the exact polynomial extrema.
+    ///
+    /// `projected[k]` (empty: none) marks knots of a reach = boundary trajectory that are a
+    /// projection or inside the hybrid controller's joint-level band: on a segment touching
+    /// one, or next to one, only the position limits are checked. There the IK path's rates
+    /// are not a motion anyone follows: it runs into the stretched-arm singularity, where
+    /// `dq/dx` is unbounded (the Fig. 4 line at full speed demands 11.6 rad/s² of joint 3 at
+    /// x = 0.804 m, limit 10), and the controller that drives to the boundary (hybrid, Ω2)
+    /// follows its own replanned joint path there, planned within
+    /// `replan_velocity_fraction` / `replan_acceleration_fraction` of these same limits.
     fn check_interpolated(
         &self,
         spline: &Spline<N>,
         prepended: usize,
+        projected: &[bool],
     ) -> Result<(), TrajectoryError> {
         let l = &self.limits;
         let times = spline.times();
         for i in 0..times.len().saturating_sub(1) {
             let approach = i < prepended;
+            // The interpolator picks a knot's rates from its neighbours, so the segments
+            // next to a projected knot carry its rates too.
+            let at_projection =
+                (i.saturating_sub(1)..=i + 2).any(|k| projected.get(k).copied().unwrap_or(false));
             let point = i.saturating_sub(prepended);
             for j in 0..N {
                 let (h, c) = spline.coefficients(i, j);
@@ -616,6 +715,9 @@ impl<'a, const N: usize> Validator<'a, N> {
                     (Quantity::Acceleration, &ddc, -l.qdd_max[j], l.qdd_max[j]),
                 ];
                 for (quantity, poly, min, max) in checks {
+                    if at_projection && quantity != Quantity::Position {
+                        continue;
+                    }
                     let (lo, s_lo, hi, s_hi) = poly_extrema(poly, h);
                     // Unreachable after `segment_not_finite`; kept so that no extremum can
                     // ever pass the limit check as NaN.
@@ -648,6 +750,29 @@ impl<'a, const N: usize> Validator<'a, N> {
         }
         Ok(())
     }
+}
+
+/// The configuration closest to an unreachable `target`, from `seed`: the IK the hybrid
+/// controller replans into joint level with, with its default settings
+/// (`Tan2004Params::{w1, w2, ik_iterations, ik_tolerance}`: Tan 2004 step
+/// `dq = w1 (w1 JᵀJ + w2 I)⁻¹ Jᵀ dx`, Levenberg-Marquardt damping schedule), so that the path
+/// the validator checks is the one the controller drives to: for the PUMA's boundary the
+/// stretched arm pointing at the target.
+fn reachable_projection<const N: usize>(
+    model: &dyn RobotModel<N>,
+    target: &Isometry3<f64>,
+    seed: &JVec<N>,
+) -> JVec<N> {
+    let p = crate::control::tan2004::Tan2004Params::default();
+    crate::control::tan2004::replanning::dls_inverse_kinematics(
+        model,
+        seed,
+        target,
+        p.w1,
+        p.w2,
+        p.ik_iterations,
+        p.ik_tolerance,
+    )
 }
 
 /// The task position spline and the orientation angle spline of a task trajectory: finite

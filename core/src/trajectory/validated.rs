@@ -1,6 +1,7 @@
 //! [`Trajectory`]: a validated, preallocated trajectory that the loop samples every cycle.
 
 use super::orientation::OrientationPath;
+use super::reach::BoundaryReach;
 use super::spline::Spline;
 use super::waypoint::Space;
 use crate::control::{JointReference, Reference, TaskReference};
@@ -52,6 +53,9 @@ pub struct Trajectory<const N: usize> {
     path: Path<N>,
     /// Number of knots the daemon prepended (approach segment) before the client's point 0.
     prepended: usize,
+    /// Set when the trajectory was accepted under `reach = "boundary"` with poses beyond
+    /// the workspace: its joint companion is then the reachable projection.
+    boundary: Option<BoundaryReach>,
 }
 
 /// Structural problems found by the plain constructors (the validator reports these, with
@@ -135,6 +139,7 @@ impl<const N: usize> Trajectory<N> {
             id,
             path: Path::Joint(spline),
             prepended: 0,
+            boundary: None,
         })
     }
 
@@ -144,6 +149,7 @@ impl<const N: usize> Trajectory<N> {
             id,
             path: Path::Joint(spline),
             prepended: 0,
+            boundary: None,
         }
     }
 
@@ -153,6 +159,7 @@ impl<const N: usize> Trajectory<N> {
             id,
             path: Path::Joint(Spline::constant(q)),
             prepended: 0,
+            boundary: None,
         }
     }
 
@@ -197,6 +204,7 @@ impl<const N: usize> Trajectory<N> {
                 joint,
             },
             prepended: 0,
+            boundary: None,
         })
     }
 
@@ -205,6 +213,20 @@ impl<const N: usize> Trajectory<N> {
     pub(crate) fn with_prepended(mut self, n: usize) -> Self {
         self.prepended = n;
         self
+    }
+
+    /// Records what the validator found beyond the workspace (`reach = "boundary"`).
+    pub(crate) fn with_boundary(mut self, boundary: Option<BoundaryReach>) -> Self {
+        self.boundary = boundary;
+        self
+    }
+
+    /// What lies beyond the workspace, for a trajectory accepted under `reach = "boundary"`
+    /// with unreachable poses (`None` otherwise: every pose is reached by its IK solution).
+    /// Then the joint companion ([`Self::sample_joint`], [`Self::goal_joint`]) is the
+    /// reachable projection, and [`Self::sample`] / [`Self::goal`] are the commanded poses.
+    pub fn boundary_reach(&self) -> Option<&BoundaryReach> {
+        self.boundary.as_ref()
     }
 
     /// Trajectory id assigned by the daemon (0 is reserved for "none").

@@ -17,7 +17,7 @@ use iceoryx2::prelude::ZeroCopySend;
 
 use super::PROTOCOL_VERSION;
 use crate::trajectory::{
-    JointWaypoint, RejectCode, Space, TaskWaypoint, TrajectoryError, Waypoints,
+    JointWaypoint, ReachPolicy, RejectCode, Space, TaskWaypoint, TrajectoryError, Waypoints,
 };
 use crate::MAX_DOF;
 
@@ -116,7 +116,9 @@ pub struct ControlRequestHeader {
     /// 1 when `ControlPoint::first` / `second` carry values.
     pub has_first: u8,
     pub has_second: u8,
-    pub _reserved: u8,
+    /// [`crate::trajectory::ReachPolicy`] of a task-space submission as `u8` (0 strict, the
+    /// default; 1 boundary). A reserved byte before issue 16, so older clients send strict.
+    pub reach: u8,
     /// Controller name (`SwitchController`) or recording directory (`StartRecording`),
     /// UTF-8, NUL-padded.
     pub name: [u8; 248],
@@ -133,7 +135,7 @@ impl Default for ControlRequestHeader {
             space: 0,
             has_first: 0,
             has_second: 0,
-            _reserved: 0,
+            reach: 0,
             name: [0; 248],
         }
     }
@@ -355,9 +357,40 @@ pub fn decode_trajectory(
     }
 }
 
+/// The reach policy a submission declares (`ControlRequestHeader::reach`); an unknown value
+/// is refused, never guessed.
+pub fn decode_reach(h: &ControlRequestHeader) -> Result<ReachPolicy, TrajectoryError> {
+    ReachPolicy::from_u8(h.reach).ok_or_else(|| TrajectoryError::Malformed {
+        point: None,
+        joint: None,
+        message: format!(
+            "request reach policy {} is neither strict (0) nor boundary (1)",
+            h.reach
+        ),
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn reach_travels_in_the_former_reserved_byte_and_unknown_values_are_refused() {
+        let w = Waypoints::Task(vec![TaskWaypoint::new(
+            0.0,
+            [0.5, 0.0, 0.5],
+            [1.0, 0.0, 0.0, 0.0],
+        )]);
+        let mut h = encode_header(&w);
+        assert_eq!(decode_reach(&h).unwrap(), ReachPolicy::Strict);
+        h.reach = ReachPolicy::Boundary as u8;
+        assert_eq!(decode_reach(&h).unwrap(), ReachPolicy::Boundary);
+        h.reach = 7;
+        assert_eq!(
+            decode_reach(&h).unwrap_err().to_string(),
+            "request reach policy 7 is neither strict (0) nor boundary (1)"
+        );
+    }
 
     /// Regression (issue 9 §9): a 12-value point built by a library caller was reported by the
     /// daemon as "8 joint values" because the header clamps the count.

@@ -18,8 +18,8 @@ mod status;
 mod torque_command;
 
 pub use control::{
-    check_encodable, decode_trajectory, encode_header, encode_point, encode_trajectory,
-    ControlPoint, ControlRequestHeader, ControlResponseHeader, RequestKind,
+    check_encodable, decode_reach, decode_trajectory, encode_header, encode_point,
+    encode_trajectory, ControlPoint, ControlRequestHeader, ControlResponseHeader, RequestKind,
 };
 pub use faults::{Fault, Faults};
 pub use joint_state::JointState;

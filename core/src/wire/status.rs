@@ -159,7 +159,13 @@ pub struct TrajectoryProgress {
     pub abort_reason: u8,
     /// 1 while a hold (pause) is in effect on the executing trajectory (protocol 2).
     pub held: u8,
-    pub _reserved: [u8; 5],
+    /// 1 when the trajectory was accepted under `reach = "boundary"` with poses beyond the
+    /// workspace (its tolerances then apply to the reachable projection), else 0 (the
+    /// [`crate::trajectory::ReachPolicy`] value; a reserved byte before issue 16).
+    pub reach: u8,
+    /// End-effector position distance from the commanded goal, m (`Progress::goal_residual`;
+    /// f32 in the former reserved bytes: the wire layout is unchanged).
+    pub goal_residual: f32,
     /// Fraction of the trajectory's duration done, in [0, 1].
     pub fraction: f64,
     /// Current tracking error: joint position error norm, rad (task position error, m, for
@@ -283,7 +289,8 @@ impl Status {
                 state: TrajectoryState::None as u8,
                 abort_reason: 0,
                 held: 0,
-                _reserved: [0; 5],
+                reach: 0,
+                goal_residual: 0.0,
                 fraction: 0.0,
                 tracking_error: 0.0,
             },

@@ -30,7 +30,8 @@ fn progress_bytes(p: &Progress) -> TrajectoryProgress {
         state: p.state as u8,
         abort_reason: p.abort_reason as u8,
         held: p.held as u8,
-        _reserved: [0; 5],
+        reach: p.beyond_reach as u8,
+        goal_residual: p.goal_residual as f32,
         fraction: p.fraction,
         tracking_error: p.tracking_error,
     }

@@ -533,6 +533,11 @@ impl<const N: usize> Server<N> {
         let id = self.next_id;
         let duration = traj.duration();
         let knots = traj.knot_count();
+        // A reach = boundary trajectory with poses beyond the workspace says so on acceptance.
+        let beyond = traj
+            .boundary_reach()
+            .map(|b| format!("; {b}"))
+            .unwrap_or_default();
         let reply = match self.ends.commands.execute_if_current(traj, sub.generation) {
             Ok(_) => {
                 self.next_id += 1;
@@ -547,7 +552,7 @@ impl<const N: usize> Server<N> {
                 Reply::accepted(
                     id,
                     format!(
-                        "trajectory {id}: {} points ({knots} knots), {duration:.3} s",
+                        "trajectory {id}: {} points ({knots} knots), {duration:.3} s{beyond}",
                         done.points
                     ),
                 )

@@ -19,7 +19,7 @@ use std::time::Instant;
 
 use armd_core::model::{JVec, JointLimits, RobotModel};
 use armd_core::trajectory::{Trajectory, TrajectoryError, ValidationConfig, Validator};
-use armd_core::wire::{decode_trajectory, ControlPoint, ControlRequestHeader};
+use armd_core::wire::{decode_reach, decode_trajectory, ControlPoint, ControlRequestHeader};
 
 use crate::server::{spawn_thread, ServerError};
 
@@ -247,7 +247,8 @@ fn run_job<const N: usize>(validator: &Validator<'_, N>, job: Job<N>) -> Done<N>
         decode_trajectory(&job.header, view.get())
     };
     let result = decoded
-        .and_then(|w| validator.validate(job.id, &w, &job.q_now))
+        .and_then(|w| Ok((w, decode_reach(&job.header)?)))
+        .and_then(|(w, reach)| validator.validate_with_reach(job.id, &w, &job.q_now, reach))
         .map(Box::new)
         .map_err(JobError::Rejected);
     let validation_ms = started.elapsed().as_secs_f64() * 1e3;
