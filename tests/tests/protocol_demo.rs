@@ -31,14 +31,33 @@ fn the_demo_runs_end_to_end_and_cleans_up() {
     assert_eq!(run.status.code(), Some(0), "{summary}");
     assert_eq!(summary["trajectory_state"], "succeeded", "{summary}");
     assert_eq!(summary["scenario"], "tan2004-boundary");
-    // The arm was driven toward the boundary singularity: |gamma_b| fell from 0.36 m at the
-    // start into the hybrid controller's Omega_1 (eps_b = 0.25 m).
+    // Tan, Xi & Wang (2004) Fig. 4, live (issue 16): the paper's whole line, reach =
+    // boundary; the hybrid reaches |gamma_b| < mu_b, switches to joint level once and stays
+    // there (the demo watches 2 s after the end), with torques inside the limits.
+    assert_eq!(summary["reach"], "boundary", "{summary}");
+    assert_eq!(summary["x_end_m"].as_f64(), Some(0.9), "{summary}");
+    let mu_b = summary["mu_b_m"].as_f64().unwrap();
     assert!(
-        summary["min_abs_gamma_b_m"].as_f64().unwrap() < 0.25,
+        summary["min_abs_gamma_b_m"].as_f64().unwrap() < mu_b,
         "{summary}"
     );
     assert!(
-        summary["boundary_region_switches"].as_u64().unwrap() >= 1,
+        summary["final_abs_gamma_b_m"].as_f64().unwrap() < mu_b,
+        "{summary}"
+    );
+    assert!(
+        summary["singularity_reached_s"].as_f64().is_some(),
+        "{summary}"
+    );
+    assert_eq!(summary["joint_level_switches"], 1, "{summary}");
+    assert_eq!(summary["switches_back_to_task_level"], 0, "{summary}");
+    assert_eq!(summary["torques_within_limits"], true, "{summary}");
+    // The residual to the unreachable goal is its geometric minimum (0.083 m), within 1 cm.
+    let residual = summary["final_residual_to_goal_m"].as_f64().unwrap();
+    let best = summary["geometric_minimum_residual_m"].as_f64().unwrap();
+    assert!((best - 0.083).abs() < 0.002, "{summary}");
+    assert!(
+        residual >= best - 1e-3 && residual < best + 0.01,
         "{summary}"
     );
     assert!(
