@@ -81,13 +81,17 @@ fn strict_rejects_the_papers_line_and_boundary_accepts_it_reporting_the_points_o
     assert_eq!(
         b.to_string(),
         format!(
-            "reach = boundary: {} points beyond the workspace from point {}; largest distance outside {} m at point {}; the goal is {} m outside (its reachable projection is the goal the executor's tolerance applies to)",
+            "reach = boundary: {} points beyond the workspace from point {}; largest distance outside {:.4} m at point {}; the goal is {:.4} m outside (its reachable projection is the goal the executor's tolerance applies to)",
             b.unreachable_points,
             b.first_unreachable,
-            armd_core::trajectory::Compact(b.max_distance_m),
+            b.max_distance_m,
             b.max_distance_point,
-            armd_core::trajectory::Compact(b.goal_distance_m)
+            b.goal_distance_m
         )
+    );
+    assert!(
+        b.to_string().contains("largest distance outside 0.08"),
+        "{b}"
     );
     // A reachable line under boundary is an ordinary trajectory.
     let (inside, q0) = line(&m, 0.78, 4.0);

@@ -337,7 +337,7 @@ fn table(which: Which) -> ParamTable {
                 "x_end",
                 "m",
                 0.9,
-                "end of the line along base x (full stretch is at 0.8115 m; live runs default to 0.808)",
+                "end of the line along base x (full stretch is at 0.8115 m; live runs send it with reach = boundary)",
             ))
             .with(ParamSpec::number("line_y", "m", -0.15, "base y of the line (the paper's +0.15 in its frame)"))
             .with(ParamSpec::number("line_z", "m", -0.297, "height of the line relative to the shoulder (joint-2 axis)"))

@@ -66,7 +66,7 @@ impl std::fmt::Display for BoundaryReach {
         use super::number::Compact;
         write!(
             f,
-            "reach = boundary: {} points beyond the workspace from point {}; largest distance outside {} m at point {}; the goal is {} m outside (its reachable projection is the goal the executor's tolerance applies to)",
+            "reach = boundary: {} points beyond the workspace from point {}; largest distance outside {:.4} m at point {}; the goal is {:.4} m outside (its reachable projection is the goal the executor's tolerance applies to)",
             self.unreachable_points,
             self.first_unreachable,
             Compact(self.max_distance_m),
