@@ -7,31 +7,8 @@ use nalgebra::{Vector3, Vector6};
 
 use crate::config::EnvironmentConfig;
 
-/// Penalty-contact wall: a half space `{p : (p - point) . normal < 0}` the end effector may
-/// enter only against `F = (k d - c vn) normal`, `d` the penetration depth and `vn` the
-/// normal velocity; the force pushes, never pulls (clamped at zero).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Wall {
-    pub point: Vector3<f64>,
-    /// Unit normal out of the wall.
-    pub normal: Vector3<f64>,
-    /// N/m.
-    pub stiffness: f64,
-    /// N s/m.
-    pub damping: f64,
-}
-
-impl Wall {
-    /// Force on the end effector at position `p` moving with velocity `v`.
-    pub fn force(&self, p: &Vector3<f64>, v: &Vector3<f64>) -> Vector3<f64> {
-        let depth = (self.point - p).dot(&self.normal);
-        if depth <= 0.0 {
-            return Vector3::zeros();
-        }
-        let magnitude = self.stiffness * depth - self.damping * v.dot(&self.normal);
-        self.normal * magnitude.max(0.0)
-    }
-}
+/// The wall's contact law is core's (the offline scenarios press on the same wall).
+pub use armd_core::sim::Wall;
 
 /// Everything outside the robot.
 #[derive(Clone, Debug, Default)]
@@ -84,13 +61,15 @@ impl PlantEnvironment {
         let Some(wall) = &self.wall else {
             return Vector3::zeros();
         };
-        let p = model.fk(q).translation.vector;
-        let v = (model.jacobian(q) * qd).fixed_rows::<3>(0).into_owned();
-        wall.force(&p, &v)
+        wall.force_on(model, q, qd)
     }
 }
 
 impl<const N: usize> Environment<N> for PlantEnvironment {
+    fn event(&self, model: &dyn RobotModel<N>, q: &JVec<N>, qd: &JVec<N>) -> Option<f64> {
+        self.wall.as_ref().map(|w| w.event_on(model, q, qd))
+    }
+
     fn wrench(&self, model: &dyn RobotModel<N>, t: f64, q: &JVec<N>, qd: &JVec<N>) -> Vector6<f64> {
         let mut w = self.constant + self.profiled(t);
         if self.wall.is_some() {
@@ -106,31 +85,6 @@ impl<const N: usize> Environment<N> for PlantEnvironment {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn wall_pushes_only_when_penetrated() {
-        let wall = Wall {
-            point: Vector3::new(1.0, 0.0, 0.0),
-            normal: Vector3::new(-1.0, 0.0, 0.0),
-            stiffness: 1e4,
-            damping: 0.0,
-        };
-        assert_eq!(
-            wall.force(&Vector3::new(0.9, 0.0, 0.0), &Vector3::zeros()),
-            Vector3::zeros()
-        );
-        let f = wall.force(&Vector3::new(1.01, 0.0, 0.0), &Vector3::zeros());
-        assert!((f - Vector3::new(-100.0, 0.0, 0.0)).norm() < 1e-9);
-        // Moving out fast: damping would pull; clamped to zero.
-        let wall = Wall {
-            damping: 1e4,
-            ..wall
-        };
-        assert_eq!(
-            wall.force(&Vector3::new(1.01, 0.0, 0.0), &Vector3::new(-1.0, 0.0, 0.0)),
-            Vector3::zeros()
-        );
-    }
 
     #[test]
     fn profile_interpolates_and_holds() {

@@ -13,6 +13,14 @@ pub trait Environment<const N: usize> {
     fn joint_disturbance(&self, _t: f64, _q: &JVec<N>, _qd: &JVec<N>) -> JVec<N> {
         JVec::zeros()
     }
+
+    /// A switching function of the environment's non-smooth events (a contact beginning or
+    /// ending), continuous in the state, whose sign changes exactly at the event; None when
+    /// the environment is smooth. The integrator splits a step at a sign change so that no
+    /// RK4 stage straddles the kink (`integrator.rs`).
+    fn event(&self, _model: &dyn RobotModel<N>, _q: &JVec<N>, _qd: &JVec<N>) -> Option<f64> {
+        None
+    }
 }
 
 /// No contact, no disturbance.

@@ -1,4 +1,14 @@
-//! Classical fourth-order Runge-Kutta under zero-order-hold torque.
+//! Classical fourth-order Runge-Kutta under zero-order-hold torque, with steps split at the
+//! environment's non-smooth events.
+//!
+//! RK4's accuracy needs a smooth right-hand side; a penalty wall's force has a kink where
+//! contact begins and ends, and a stage that straddles it makes an energy error of order
+//! `k h² d` per crossing, of either sign (measured on a 1e6 N/m wall: +150 % of the impact
+//! energy over 17 bounces at 2 substeps of 1 ms, +19 % at 8). So when the environment's
+//! switching function ([`Environment::event`]) changes sign over a step, the step is split
+//! at the crossing (regula falsi on the step fraction, a few RK4 trial steps) and finished
+//! from there: no stage sees the kink. Smooth environments (`event` = None) take plain steps,
+//! bit for bit what they took before.
 
 use super::Environment;
 use crate::model::{JVec, RobotModel};
@@ -65,8 +75,60 @@ pub fn rk4_step<const N: usize, E: Environment<N> + ?Sized>(
     state.t = t + h;
 }
 
+/// Regula-falsi iterations locating an event inside a step (the switching function is smooth
+/// along the step, so a few give the crossing to far below the step's own error).
+const EVENT_ITERATIONS: usize = 8;
+
+/// One step of length `h` that splits at a sign change of the environment's switching
+/// function: the part before the event, then the rest (at most one split per step).
+fn step_with_events<const N: usize, E: Environment<N> + ?Sized>(
+    model: &dyn RobotModel<N>,
+    env: &E,
+    state: &mut PlantState<N>,
+    tau: &JVec<N>,
+    h: f64,
+) {
+    let Some(g0) = env.event(model, &state.q, &state.qd) else {
+        rk4_step(model, env, state, tau, h);
+        return;
+    };
+    let start = *state;
+    rk4_step(model, env, state, tau, h);
+    // The acceleration at the step's start, which `qdd` reports whatever the split.
+    let qdd0 = state.qdd;
+    let g1 = env.event(model, &state.q, &state.qd).unwrap_or(g0);
+    if !(g0 != 0.0 && g1 != 0.0 && (g0 < 0.0) != (g1 < 0.0)) {
+        return;
+    }
+    // Bracket [a, b] of the step fraction with g(a), g(b) of opposite signs.
+    let (mut a, mut ga, mut b, mut gb) = (0.0, g0, 1.0, g1);
+    let mut at = start;
+    for _ in 0..EVENT_ITERATIONS {
+        let theta = (a - ga * (b - a) / (gb - ga)).clamp(a, b);
+        let mut trial = start;
+        rk4_step(model, env, &mut trial, tau, theta * h);
+        let g = env.event(model, &trial.q, &trial.qd).unwrap_or(0.0);
+        if g == 0.0 || !g.is_finite() {
+            a = theta;
+            at = trial;
+            break;
+        }
+        if (g < 0.0) == (ga < 0.0) {
+            (a, ga, at) = (theta, g, trial);
+        } else {
+            (b, gb) = (theta, g);
+        }
+    }
+    // Finish from the last point on the start's side of the event (up to the crossing).
+    *state = at;
+    rk4_step(model, env, state, tau, (1.0 - a) * h);
+    state.qdd = qdd0;
+    state.t = start.t + h;
+}
+
 /// Advance the plant over one control period (s) in `substeps` equal RK4 steps with the
-/// torque held constant (zero-order hold), then refresh the sensed wrench.
+/// torque held constant (zero-order hold), each split at an environment event, then refresh
+/// the sensed wrench.
 pub fn integrate_period<const N: usize, E: Environment<N> + ?Sized>(
     model: &dyn RobotModel<N>,
     env: &E,
@@ -79,7 +141,7 @@ pub fn integrate_period<const N: usize, E: Environment<N> + ?Sized>(
     let h = period / n as f64;
     let t_end = state.t + period;
     for _ in 0..n {
-        rk4_step(model, env, state, tau, h);
+        step_with_events(model, env, state, tau, h);
     }
     // Land exactly on the period boundary so that long runs do not accumulate rounding.
     state.t = t_end;

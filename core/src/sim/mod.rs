@@ -5,6 +5,8 @@
 
 mod environment;
 mod integrator;
+mod wall;
 
 pub use environment::{ConstantWrench, Environment, FreeSpace};
 pub use integrator::{integrate_period, rk4_step, PlantState};
+pub use wall::{Wall, WallContact};
