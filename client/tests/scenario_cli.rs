@@ -59,7 +59,8 @@ fn bad_names_and_live_are_errors_with_exit_code_1() {
     assert!(
         stderr.contains(
             "unknown scenario \"nope\" (known: tan2004-boundary, tan2004-interior-wrist, \
-             sharifi2015-rest, sharifi2015-exercise, sharifi2015-noise, soltanpour2009-circle)"
+             sharifi2015-rest, sharifi2015-exercise, sharifi2015-noise, soltanpour2009-circle, \
+             kazerooni1990-wall)"
         ),
         "{stderr}"
     );

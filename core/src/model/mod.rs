@@ -14,6 +14,7 @@
 mod augmented;
 mod bounds;
 mod chain;
+mod compliance_bound;
 mod ddarm;
 mod dynamics;
 mod elbow2;
@@ -39,6 +40,10 @@ pub use bounds::{
     ModelBounds, ModelPairBounds, SupEstimate, UncertaintySample,
 };
 pub use chain::{Dh, Drive, Inertial, Joint, JointKind, SerialChain, SingularFn};
+pub use compliance_bound::{
+    cartesian_compliance, compliance_rows, path_compliance_bound, sigma_max_q_first_order,
+    CartesianCompliance, ComplianceBoundError, GainInverse, PathBound,
+};
 pub use ddarm::{ddarm, ddarm_file, DDARM_TOML};
 pub use elbow2::{
     elbow2, elbow2_estimated, elbow2_file, Elbow2Disturbance, ELBOW2_ESTIMATE_GAIN, ELBOW2_TOML,
@@ -90,6 +95,27 @@ impl TaskSpace {
             TaskSpace::Planar { orientation: true } => &[0, 1, 5],
             TaskSpace::Planar { orientation: false } => &[0, 1],
         }
+    }
+
+    /// The translational rows (`< 3`) of [`TaskSpace::rows`] when there are exactly `N` of
+    /// them: the square position Jacobian of an `N`-joint arm (the elbow and direct-drive
+    /// arms: rows 0, 1). None otherwise (a spatial 6-joint arm has 3 position rows).
+    pub fn position_rows<const N: usize>(self) -> Option<[usize; N]> {
+        let mut rows = [0usize; N];
+        let mut n = 0;
+        for &r in self.rows().iter().filter(|&&r| r < 3) {
+            if n == N {
+                return None;
+            }
+            rows[n] = r;
+            n += 1;
+        }
+        (n == N).then_some(rows)
+    }
+
+    /// Number of translational rows.
+    pub fn position_row_count(self) -> usize {
+        self.rows().iter().filter(|&&r| r < 3).count()
     }
 }
 

@@ -112,6 +112,7 @@ pub static SCENARIOS: &[&dyn ScenarioDefinition] = &[
     &super::sharifi2015::EXERCISE,
     &super::sharifi2015::NOISE,
     &super::soltanpour2009::CIRCLE,
+    &super::kazerooni1990::WALL,
 ];
 
 /// The scenario called `name`.

@@ -14,6 +14,8 @@ mod catalog;
 mod closed_loop;
 mod definition;
 pub mod figure;
+pub mod kazerooni1990;
+pub mod kazerooni1990_run;
 mod metrics;
 pub mod params;
 pub mod path;

@@ -146,16 +146,7 @@ pub struct RobustBackstepping<const N: usize> {
 
 /// The position rows (< 3) of `model`'s task space, if there are exactly `N` of them.
 fn position_rows<const N: usize>(model: &dyn RobotModel<N>) -> Option<[usize; N]> {
-    let mut rows = [0usize; N];
-    let mut n = 0;
-    for &r in model.task_space().rows().iter().filter(|&&r| r < 3) {
-        if n == N {
-            return None;
-        }
-        rows[n] = r;
-        n += 1;
-    }
-    (n == N).then_some(rows)
+    model.task_space().position_rows::<N>()
 }
 
 fn pick<const N: usize>(v: &Vector6<f64>, rows: &[usize; N]) -> JVec<N> {
@@ -196,12 +187,7 @@ impl<const N: usize> RobustBackstepping<N> {
             None if law.is_task() => {
                 return Err(BacksteppingError::TaskDimension {
                     law: law.name(),
-                    rows: estimate
-                        .task_space()
-                        .rows()
-                        .iter()
-                        .filter(|&&r| r < 3)
-                        .count(),
+                    rows: estimate.task_space().position_row_count(),
                     joints: N,
                 })
             }
