@@ -52,6 +52,9 @@ pub struct Compliance<const N: usize> {
     h0: f64,
     normal: Vector3<f64>,
     rates: DesiredRates,
+    t_filter: f64,
+    /// The period the filter is discretised for, s (rebuilt when the loop's differs).
+    period: f64,
     filter: ComplianceFilter,
     /// Last period's θ_d, the warm start of the next inverse kinematics.
     theta_d: JVec<N>,
@@ -86,6 +89,8 @@ impl<const N: usize> Compliance<N> {
             h0: params.h0,
             normal,
             rates: params.rates()?,
+            t_filter: params.t_filter,
+            period: dt,
             filter: ComplianceFilter::normal_only(normal, params.h0, params.t_filter, dt)?,
             theta_d: JVec::zeros(),
             sigma_min_inf: f64::INFINITY,
@@ -183,6 +188,16 @@ impl<const N: usize> Controller<N> for Compliance<N> {
     }
 
     fn step(&mut self, model: &dyn RobotModel<N>, input: &ControlInput<N>) -> ControlOutput<N> {
+        // The daemon builds its controllers before it knows the loop's period: adopt the
+        // period the loop runs at (no allocation; the filter is plain data).
+        if input.dt != self.period && input.dt.is_finite() && input.dt > 0.0 {
+            if let Ok(f) =
+                ComplianceFilter::normal_only(self.normal, self.h0, self.t_filter, input.dt)
+            {
+                self.filter = f;
+                self.period = input.dt;
+            }
+        }
         let (r, rd, rdd) = self.command(model, &input.reference);
         // f = −w: the force the robot applies to the environment.
         let f = -input.wrench.fixed_rows::<3>(0).into_owned();

@@ -103,6 +103,11 @@ pub fn build_table<const N: usize>(
     for controller in super::soltanpour2009::build::<N>(cfg.extra.get("backstepping"), robot)? {
         table.push(Box::new(controller));
     }
+    // Kazerooni (1990): `compliance`, parameters from [controllers.compliance].
+    if let Some(controller) = super::kazerooni1990::build::<N>(cfg.extra.get("compliance"), robot)?
+    {
+        table.push(Box::new(controller));
+    }
     select_tracking_controller(&mut table, &cfg.tracking)?;
     Ok(table)
 }

@@ -28,6 +28,9 @@ pub enum RegistryError {
     /// `[controllers.backstepping]` (Soltanpour & Shafiei 2009) could not be read or built.
     #[error("[controllers.backstepping]: {message}")]
     Backstepping { message: String },
+    /// `[controllers.compliance]` (Kazerooni 1990) could not be read or built.
+    #[error("[controllers.compliance]: {message}")]
+    Compliance { message: String },
     /// `[controllers] tracking` names no controller of the table.
     #[error(
         "controllers.tracking: unknown controller {name:?} (controllers that track \

@@ -8,6 +8,8 @@ mod build;
 mod config;
 mod error;
 mod gains;
+mod kazerooni1990;
+mod robot;
 mod sharifi2015;
 mod soltanpour2009;
 mod table;
@@ -16,6 +18,7 @@ pub use build::{build_table, per_joint, select_tracking_controller, HYBRID_IK_IT
 pub use config::{ControllersConfig, HoldConfig, JointConfig};
 pub use error::RegistryError;
 pub use gains::{default_gains, RobotGains};
+pub use kazerooni1990::COMPLIANCE_DEFAULT_ROBOT;
 pub use sharifi2015::SHARIFI2015_DEFAULT_ROBOT;
 pub use soltanpour2009::BACKSTEPPING_DEFAULT_ROBOT;
 pub use table::{ControllerEntry, ControllerTable};

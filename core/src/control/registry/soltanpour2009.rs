@@ -7,23 +7,12 @@
 //! many position coordinates as joints (the planar two-link arms). Each controller holds its
 //! estimated model: the registered robot perturbed by `kinematic_scale` and `model_scale`.
 
+use super::robot::serial_chain;
 use super::RegistryError;
 use crate::control::soltanpour2009::{BacksteppingParams, Law, RobustBackstepping};
-use crate::model::{robot_by_name, AnyRobot, SerialChain};
-use std::any::Any;
 
 /// The robot the backstepping laws are registered for without a section.
 pub const BACKSTEPPING_DEFAULT_ROBOT: &str = "elbow2";
-
-/// The robot `robot` as an `N`-joint serial chain, if it is one.
-fn serial_chain<const N: usize>(robot: &str) -> Option<SerialChain<N>> {
-    let any: Box<dyn Any> = match robot_by_name(robot).ok()? {
-        AnyRobot::Serial2(c) => Box::new(c),
-        AnyRobot::Serial6(c) => Box::new(c),
-        AnyRobot::Hyriso(_) => return None,
-    };
-    any.downcast::<SerialChain<N>>().ok().map(|c| *c)
-}
 
 /// The backstepping controllers for `robot` (empty when not registered).
 pub fn build<const N: usize>(
