@@ -138,3 +138,101 @@ fn bad_input_gets_one_line_naming_the_argument_and_exit_2() {
         assert!(out.is_empty());
     }
 }
+
+/// `--compliance-bound` against the closed form of the planar 2R arm and the spec's figure
+/// (Kazerooni 1990 on ddarm: σmin(J Kp⁻¹ Jᵀ) ≈ 4.13e-4 m/N at (0.65, ∓0.15) m, Kp = 300, 150).
+#[test]
+fn compliance_bound_of_the_ddarm_matches_the_closed_form_and_the_spec() {
+    let (l1, l2, kp1, kp2) = (0.5f64, 0.4f64, 300.0f64, 150.0f64);
+    let (x, y) = (0.65f64, -0.15f64);
+    let q2 = ((x * x + y * y - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)).acos();
+    let q1 = y.atan2(x) - (l2 * q2.sin()).atan2(l1 + l2 * q2.cos());
+    let q = format!("{q1},{q2}");
+    let (code, out, err) = armctl(&[
+        "model",
+        "ddarm",
+        "--q",
+        &q,
+        "--compliance-bound",
+        "--kp",
+        "300,150",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "stderr: {err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let b = &v["compliance_bound"];
+    let smin = b["sigma_min_m_per_n"].as_f64().unwrap();
+    // Closed form: J of the planar 2R arm, C = J Kp⁻¹ Jᵀ, smallest eigenvalue of the 2x2.
+    let (s1, c1, s12, c12) = (q1.sin(), q1.cos(), (q1 + q2).sin(), (q1 + q2).cos());
+    let j = [
+        [-l1 * s1 - l2 * s12, -l2 * s12],
+        [l1 * c1 + l2 * c12, l2 * c12],
+    ];
+    let c = |a: usize, b: usize| j[a][0] * j[b][0] / kp1 + j[a][1] * j[b][1] / kp2;
+    let (a, d, o) = (c(0, 0), c(1, 1), c(0, 1));
+    let closed = (a + d) / 2.0 - (((a - d) / 2.0).powi(2) + o * o).sqrt();
+    assert!((smin - closed).abs() < 1e-12 * closed, "{smin} vs {closed}");
+    assert!((smin - 4.13e-4).abs() < 0.005e-4, "{smin}");
+    assert_eq!(b["max_admissible_h0_m_per_n"].as_f64().unwrap(), smin);
+    // The text table says the same.
+    let (_, table, _) = armctl(&[
+        "model",
+        "ddarm",
+        "--q",
+        &q,
+        "--compliance-bound",
+        "--kp",
+        "300,150",
+    ]);
+    assert!(
+        table.contains("compliance bound (Kazerooni 1990, kp [300.0, 150.0] N m/rad)"),
+        "{table}"
+    );
+}
+
+#[test]
+fn compliance_bound_errors_are_one_line_with_exit_code_2() {
+    let (code, _, err) = armctl(&[
+        "model",
+        "puma560",
+        "--q",
+        QN,
+        "--compliance-bound",
+        "--kp",
+        "1,1,1,1,1,1",
+    ]);
+    assert_eq!(code, 2);
+    assert_eq!(
+        err,
+        "armctl model: compliance bound: robot puma560 has 3 translational task rows for 6 joints (the \
+         bound needs a square position Jacobian: a planar arm with 2 joints)\n"
+    );
+    let (code, _, err) = armctl(&[
+        "model",
+        "ddarm",
+        "--q",
+        "0,1",
+        "--compliance-bound",
+        "--kp",
+        "300",
+    ]);
+    assert_eq!(code, 2);
+    assert_eq!(
+        err,
+        "armctl model: --kp: expected 2 comma-separated values for ddarm, got 1\n"
+    );
+    let (code, _, err) = armctl(&[
+        "model",
+        "ddarm",
+        "--q",
+        "0,1",
+        "--compliance-bound",
+        "--kp",
+        "300,-1",
+    ]);
+    assert_eq!(code, 2);
+    assert!(
+        err.starts_with("armctl model: compliance bound: kp must be symmetric positive definite"),
+        "{err}"
+    );
+}

@@ -39,6 +39,14 @@ pub struct ModelArgs {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Kazerooni's (1990) stability bound at `--q`: σmin and σmax of J Kp⁻¹ Jᵀ (m/N) for the
+    /// torque-level position gain `--kp`; σmin is the largest admissible H0 of a first-order
+    /// compliance (planar arms: the task's position rows must be as many as the joints).
+    #[arg(long, requires = "kp")]
+    pub compliance_bound: bool,
+    /// Diagonal position gain Kp, comma-separated (N m/rad), for `--compliance-bound`.
+    #[arg(long, value_name = "KP1,KP2,...")]
+    pub kp: Option<String>,
     #[command(flatten)]
     pub bounds: super::model_bounds::BoundsArgs,
 }
@@ -75,6 +83,23 @@ pub struct ModelReport {
     pub det_jacobian: f64,
     /// `"det"` or `"sqrt_det_jjt"` / `"sqrt_det_jtj"`: which of the above `det_jacobian` is.
     pub det_jacobian_kind: &'static str,
+    /// With `--compliance-bound`: Kazerooni's bound at `q` (omitted otherwise).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub compliance_bound: Option<ComplianceBoundReport>,
+}
+
+/// σmin, σmax of `J Kp⁻¹ Jᵀ` at one state (m/N).
+#[derive(Debug, Clone, Serialize)]
+pub struct ComplianceBoundReport {
+    /// Kp, N m/rad (diagonal).
+    pub kp: Vec<f64>,
+    /// Task rows of `J` (indices into `[v; omega]`).
+    pub rows: Vec<usize>,
+    pub sigma_min_m_per_n: f64,
+    pub sigma_max_m_per_n: f64,
+    /// The largest σmax(Q) (H0 of a first-order compliance) the sufficient condition (14)
+    /// admits at this state: σmin.
+    pub max_admissible_h0_m_per_n: f64,
 }
 
 /// Bad command-line input: printed as one line, exit code 2.
@@ -174,17 +199,43 @@ pub fn model_report(args: &ModelArgs) -> Result<ModelReport, InputError> {
     let q = vector("--q", args.q.as_deref())?;
     let qd = vector("--qd", args.qd.as_deref())?;
     let qdd = vector("--qdd", args.qdd.as_deref())?;
-    Ok(robot.visit(Evaluate {
+    let kp = match (&args.kp, args.compliance_bound) {
+        (Some(text), true) => Some(vector("--kp", Some(text))?),
+        _ => None,
+    };
+    robot.visit(Evaluate {
         q: &q,
         qd: &qd,
         qdd: &qdd,
-    }))
+        kp: kp.as_deref(),
+    })
 }
 
 struct Evaluate<'a> {
     q: &'a [f64],
     qd: &'a [f64],
     qdd: &'a [f64],
+    kp: Option<&'a [f64]>,
+}
+
+/// Kazerooni's bound at `q` for the diagonal gain `kp` (values checked finite).
+fn compliance_bound_at<const N: usize>(
+    m: &dyn RobotModel<N>,
+    q: &armd_core::model::JVec<N>,
+    kp: &[f64],
+) -> Result<ComplianceBoundReport, InputError> {
+    use armd_core::model::{cartesian_compliance, compliance_rows, GainInverse, JVec};
+    let bad = |e: armd_core::model::ComplianceBoundError| InputError::Bounds(e.to_string());
+    let rows = compliance_rows(m).map_err(bad)?;
+    let inv = GainInverse::diagonal(&JVec::<N>::from_column_slice(kp)).map_err(bad)?;
+    let c = cartesian_compliance(m, &rows, &inv, q);
+    Ok(ComplianceBoundReport {
+        kp: kp.to_vec(),
+        rows: rows.to_vec(),
+        sigma_min_m_per_n: c.sigma_min(),
+        sigma_max_m_per_n: c.sigma_max(),
+        max_admissible_h0_m_per_n: c.sigma_min(),
+    })
 }
 
 fn rows<const R: usize, const C: usize>(m: &nalgebra::SMatrix<f64, R, C>) -> Vec<Vec<f64>> {
@@ -212,9 +263,9 @@ fn task_determinant(jt: &DMatrix<f64>) -> (f64, &'static str) {
 }
 
 impl RobotVisitor for Evaluate<'_> {
-    type Output = ModelReport;
+    type Output = Result<ModelReport, InputError>;
 
-    fn visit<const N: usize>(self, m: &dyn RobotModel<N>) -> ModelReport {
+    fn visit<const N: usize>(self, m: &dyn RobotModel<N>) -> Self::Output {
         let q = armd_core::model::JVec::<N>::from_column_slice(self.q);
         let qd = armd_core::model::JVec::<N>::from_column_slice(self.qd);
         let qdd = armd_core::model::JVec::<N>::from_column_slice(self.qdd);
@@ -234,7 +285,11 @@ impl RobotVisitor for Evaluate<'_> {
             .iter()
             .map(|(name, value)| (name.to_string(), value))
             .collect();
-        ModelReport {
+        let compliance_bound = match self.kp {
+            Some(kp) => Some(compliance_bound_at(m, &q, kp)?),
+            None => None,
+        };
+        Ok(ModelReport {
             robot: m.name().to_string(),
             dof: N,
             rigid: m.rigid(),
@@ -257,7 +312,8 @@ impl RobotVisitor for Evaluate<'_> {
             task_rows,
             det_jacobian,
             det_jacobian_kind,
-        }
+            compliance_bound,
+        })
     }
 }
 
@@ -323,6 +379,13 @@ pub fn render_table(r: &ModelReport) -> String {
         "{:<18}{:>12.6}  ({})",
         "det_jacobian", r.det_jacobian, r.det_jacobian_kind
     ));
+    if let Some(b) = &r.compliance_bound {
+        line(format!(
+            "compliance bound (Kazerooni 1990, kp {:?} N m/rad): sigma_min(J Kp^-1 J^T) {:.6e} m/N, \
+             sigma_max {:.6e} m/N; H0 must be below {:.6e} m/N here",
+            b.kp, b.sigma_min_m_per_n, b.sigma_max_m_per_n, b.max_admissible_h0_m_per_n
+        ));
+    }
     out
 }
 
