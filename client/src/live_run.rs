@@ -7,7 +7,6 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use anyhow::{anyhow, bail, Context, Result};
-use armd_core::model::JVec;
 use armd_core::wire::Status;
 
 use crate::client::ArmClient;
@@ -159,8 +158,12 @@ pub fn connect(instance: &str) -> Result<ArmClient> {
 /// Settings for [`start_plant_and_daemon`].
 pub struct LiveSetup<'a> {
     pub instance: &'a str,
-    /// Initial joint positions of the plant, rad.
-    pub q0: &'a JVec<6>,
+    /// Robot of both processes (`--robot`).
+    pub robot: &'a str,
+    /// The daemon's `--mode` (`realtime` or `fast`; fast steps the plant in simulated time).
+    pub mode: &'a str,
+    /// Initial joint positions of the plant, rad (one per joint of `robot`).
+    pub q0: &'a [f64],
     /// Directory for the logs, the daemon config and (under `recordings/`) the MCAP files.
     pub out: &'a Path,
     /// Controller the daemon starts with (`armd --controller`), or its default.
@@ -184,13 +187,17 @@ pub fn start_plant_and_daemon(children: &mut Children, setup: &LiveSetup) -> Res
     let q0: Vec<String> = setup.q0.iter().map(|v| format!("{v}")).collect();
     let q0 = q0.join(",");
     eprintln!(
-        "starting armd-plant and armd (instance {:?}, realtime, puma560); logs in {}",
+        "starting armd-plant and armd (instance {:?}, {}, {}); logs in {}",
         setup.instance,
+        setup.mode,
+        setup.robot,
         out.display()
     );
     let mut plant = vec![
         "--instance".to_string(),
         setup.instance.into(),
+        "--robot".into(),
+        setup.robot.into(),
         "--q0".into(),
         q0,
     ];
@@ -227,8 +234,10 @@ pub fn start_plant_and_daemon(children: &mut Children, setup: &LiveSetup) -> Res
     let mut armd = vec![
         "--instance".to_string(),
         setup.instance.into(),
+        "--robot".into(),
+        setup.robot.into(),
         "--mode".into(),
-        "realtime".into(),
+        setup.mode.into(),
         "--config".into(),
         config.display().to_string(),
     ];

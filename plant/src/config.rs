@@ -85,6 +85,25 @@ pub struct EnvironmentConfig {
     pub wrench_profile: Vec<[f64; 7]>,
     /// A stiff wall.
     pub wall: Option<WallConfig>,
+    /// A sinusoidal torque acting on the joints themselves (the disturbance and unmodelled
+    /// dynamics `T_d` of Soltanpour & Shafiei 2009 on elbow2).
+    pub joint_disturbance: Option<JointDisturbanceConfig>,
+}
+
+/// `T_d,i(t) = amplitude_i sin(omega t)`, t the plant time (s): the time course
+/// `armd_core::model::Elbow2Disturbance` gives the paper's Table-1 amplitudes offline.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JointDisturbanceConfig {
+    /// Amplitude per joint, N m (one value per joint).
+    pub amplitude: Vec<f64>,
+    /// Angular frequency, rad/s.
+    #[serde(default = "default_disturbance_omega")]
+    pub omega: f64,
+}
+
+fn default_disturbance_omega() -> f64 {
+    1.0
 }
 
 /// A plane the end effector cannot pass without a penalty force: spring-damper along the
@@ -186,6 +205,10 @@ pub mod range {
     pub const NOISE_FORCE: (f64, f64) = (0.0, 1e3);
     /// `faults.noise_moment`, N m per moment component.
     pub const NOISE_MOMENT: (f64, f64) = (0.0, 1e2);
+    /// `environment.joint_disturbance.amplitude`, N m per joint.
+    pub const JOINT_DISTURBANCE: f64 = 1e4;
+    /// `environment.joint_disturbance.omega`, rad/s.
+    pub const JOINT_DISTURBANCE_OMEGA: (f64, f64) = (0.0, 1e4);
 }
 
 /// `v` in `[min, max]` (NaN is outside every range).
@@ -315,6 +338,22 @@ impl PlantConfig {
                 " N s/m",
             )?;
         }
+        if let Some(d) = &env.joint_disturbance {
+            check_all(
+                "environment.joint_disturbance.amplitude",
+                &d.amplitude,
+                -range::JOINT_DISTURBANCE,
+                range::JOINT_DISTURBANCE,
+                " N m",
+            )?;
+            check(
+                "environment.joint_disturbance.omega",
+                d.omega,
+                range::JOINT_DISTURBANCE_OMEGA.0,
+                range::JOINT_DISTURBANCE_OMEGA.1,
+                " rad/s",
+            )?;
+        }
         let f = &self.faults;
         check(
             "faults.noise_q",
@@ -409,6 +448,17 @@ impl RobotVisitor for RobotChecks<'_> {
                 expected: format!("1 or {N}"),
             });
         }
+        if let Some(td) = &cfg.environment.joint_disturbance {
+            if td.amplitude.len() != N {
+                return Err(PlantConfigError::JointCount {
+                    key: "environment.joint_disturbance.amplitude",
+                    given: td.amplitude.len(),
+                    robot: model.name().to_owned(),
+                    joints: N,
+                    expected: format!("{N}"),
+                });
+            }
+        }
         if !cfg.q0.is_empty() {
             if cfg.q0.len() != N {
                 return Err(PlantConfigError::JointCount {
@@ -487,6 +537,14 @@ mod tests {
         assert_eq!(
             err("robot = \"elbow3\""),
             "robot: unknown robot 'elbow3' (known robots: puma560, elbow2, ddarm, hyriso)"
+        );
+        assert_eq!(
+            err("robot = \"elbow2\"\n[environment.joint_disturbance]\namplitude = [50, 10, 1]"),
+            "environment.joint_disturbance.amplitude: 3 values given, robot elbow2 has 2 joints (give 2)"
+        );
+        assert_eq!(
+            err("robot = \"elbow2\"\n[environment.joint_disturbance]\namplitude = [50, 1e5]"),
+            "environment.joint_disturbance.amplitude[2]: must be in [-10000, 10000] N m, got 100000"
         );
         assert_eq!(
             err("robot = \"elbow2\"\nq0 = [0, 0, 0]"),

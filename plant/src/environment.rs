@@ -40,6 +40,9 @@ pub struct PlantEnvironment {
     /// Rows `[t, wrench...]`, increasing `t`.
     pub profile: Vec<[f64; 7]>,
     pub wall: Option<Wall>,
+    /// `(amplitude per joint (N m), omega (rad/s))` of the sinusoidal joint disturbance;
+    /// empty amplitudes = none.
+    pub joint_disturbance: (Vec<f64>, f64),
 }
 
 impl PlantEnvironment {
@@ -53,6 +56,11 @@ impl PlantEnvironment {
                 stiffness: w.stiffness,
                 damping: w.damping,
             }),
+            joint_disturbance: c
+                .joint_disturbance
+                .as_ref()
+                .map(|d| (d.amplitude.clone(), d.omega))
+                .unwrap_or_default(),
         }
     }
 
@@ -101,6 +109,15 @@ impl<const N: usize> Environment<N> for PlantEnvironment {
         }
         w
     }
+
+    fn joint_disturbance(&self, t: f64, _q: &JVec<N>, _qd: &JVec<N>) -> JVec<N> {
+        let (amplitude, omega) = &self.joint_disturbance;
+        if amplitude.is_empty() {
+            return JVec::zeros();
+        }
+        let s = (omega * t).sin();
+        JVec::<N>::from_fn(|i, _| amplitude.get(i).copied().unwrap_or(0.0) * s)
+    }
 }
 
 #[cfg(test)]
@@ -130,6 +147,22 @@ mod tests {
             wall.force(&Vector3::new(1.01, 0.0, 0.0), &Vector3::new(-1.0, 0.0, 0.0)),
             Vector3::zeros()
         );
+    }
+
+    #[test]
+    fn the_joint_disturbance_is_the_elbow_models_td() {
+        let env = PlantEnvironment {
+            joint_disturbance: (vec![50.0, 10.0], 1.0),
+            ..Default::default()
+        };
+        let td = armd_core::model::Elbow2Disturbance::TABLE1;
+        for t in [0.0, 0.3, 1.7, 4.9] {
+            let z = JVec::<2>::zeros();
+            assert_eq!(
+                Environment::<2>::joint_disturbance(&env, t, &z, &z),
+                td.torque(t)
+            );
+        }
     }
 
     #[test]

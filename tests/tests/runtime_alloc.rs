@@ -8,6 +8,9 @@
 //! allocator in armd: iceoryx2 0.10 allocates one small `Rc` per published sample, which the
 //! loop pool serves without a system call; those are reported separately.
 //!
+//! The same on elbow2 under T_d with every backstepping law (Soltanpour & Shafiei 2009) and a
+//! planar task trajectory.
+//!
 //! A second part drives `ControlLoop::cycle` directly (no IPC) through the paths that only
 //! bad input reaches: refused states of every kind (`bad_state`), the fault hold, Resume, the
 //! automatic switch to the tracking controller and back, and the wrench guard's compliant stop
@@ -102,45 +105,149 @@ impl CycleObserver for Steady {
     }
 }
 
-/// (system allocations, steady-state cycles, pool allocations) on the loop thread.
+/// (system allocations, steady-state cycles, pool allocations) on the loop thread: the PUMA
+/// 560 starting on hold, a joint trajectory under hold (switched to joint and back), then
+/// switches to joint and back.
 fn run(mode: LoopMode, tag: &str, duration: f64) -> (u64, u64, u64) {
+    let q0 = JVec::<6>::from(armd_core::model::PUMA560_DEFAULT_POSE);
+    run_robot(
+        LoopRun {
+            mode,
+            tag,
+            duration,
+            robot: "puma560",
+            initial: "hold",
+            tracking: Some("joint"),
+            switches: &["joint", "hold"],
+            joint_disturbance: None,
+        },
+        puma560(),
+        q0,
+        |_, q0| {
+            let mut q1 = q0;
+            q1[0] += 0.1;
+            armd_core::trajectory::Trajectory::from_joint_points(
+                1,
+                &[(0.0, q0), (0.15, q1), (0.3, q0)],
+            )
+            .unwrap()
+        },
+    )
+}
+
+/// The same on elbow2 under T_d (issue 14 §4): starting on backstepping-task, a planar task
+/// trajectory on it, then switches through every backstepping law (each one's first cycles,
+/// its reset and its steady state counted) and back to backstepping-task.
+fn run_elbow2_backstepping(mode: LoopMode, tag: &str, duration: f64) -> (u64, u64, u64) {
+    let model = armd_core::model::elbow2();
+    let q0 = armd_core::model::default_pose(&model);
+    run_robot(
+        LoopRun {
+            mode,
+            tag,
+            duration,
+            robot: "elbow2",
+            initial: "backstepping-task",
+            tracking: None,
+            switches: &[
+                "backstepping-joint",
+                "backstepping-task-jhat",
+                "backstepping-sensorless",
+                "backstepping-task",
+            ],
+            joint_disturbance: Some(vec![50.0, 10.0]),
+        },
+        model,
+        q0,
+        |model, q0| {
+            let x = model.fk(&q0).translation.vector;
+            let pts = vec![
+                armd_core::trajectory::PlanarWaypoint::new(0.0, [x.x, x.y]),
+                armd_core::trajectory::PlanarWaypoint::new(0.15, [x.x + 0.02, x.y - 0.02]),
+                armd_core::trajectory::PlanarWaypoint::new(0.3, [x.x, x.y]),
+            ];
+            armd_core::trajectory::Validator::new(
+                model,
+                *model.limits(),
+                armd_core::trajectory::ValidationConfig::default(),
+            )
+            .validate(1, &armd_core::trajectory::Waypoints::Planar(pts), &q0)
+            .unwrap()
+        },
+    )
+}
+
+/// What [`run_robot`] runs.
+struct LoopRun<'a> {
+    mode: LoopMode,
+    tag: &'a str,
+    duration: f64,
+    robot: &'a str,
+    /// The controller the loop starts on (and returns to after a trajectory, with `tracking`).
+    initial: &'a str,
+    /// The controller a trajectory switches to automatically (None: it runs on `initial`).
+    tracking: Option<&'a str>,
+    /// Controller switches sent through the command ring after the trajectory.
+    switches: &'a [&'a str],
+    /// Amplitudes of the plant's joint disturbance, N m.
+    joint_disturbance: Option<Vec<f64>>,
+}
+
+fn run_robot<const N: usize>(
+    r: LoopRun,
+    model: armd_core::model::SerialChain<N>,
+    q0: JVec<N>,
+    trajectory: impl FnOnce(
+        &armd_core::model::SerialChain<N>,
+        JVec<N>,
+    ) -> armd_core::trajectory::Trajectory<N>,
+) -> (u64, u64, u64) {
     let pool_before = loop_pool::pool_allocations();
-    let instance = format!("alloc-{tag}-{}", std::process::id());
+    let instance = format!("alloc-{}-{}", r.tag, std::process::id());
     let mut plant_cfg = PlantConfig {
         instance: instance.clone(),
+        robot: r.robot.into(),
         ..PlantConfig::default()
     };
     plant_cfg.brake_after = 5.0;
-    plant_cfg.faults.exit_after = Some(duration + 1.0);
-    let model = puma560();
-    let q0 = JVec::<6>::from(armd_core::model::PUMA560_DEFAULT_POSE);
-    let plant_model: Box<dyn RobotModel<6>> = Box::new(model.clone());
+    plant_cfg.faults.exit_after = Some(r.duration + 1.0);
+    plant_cfg.environment.joint_disturbance =
+        r.joint_disturbance
+            .map(|amplitude| armd_plant::config::JointDisturbanceConfig {
+                amplitude,
+                omega: 1.0,
+            });
+    let plant_model: Box<dyn RobotModel<N>> = Box::new(model.clone());
     let plant = std::thread::spawn(move || {
         armd_plant::run::run(SimPlant::new(plant_model, q0, &plant_cfg), &plant_cfg)
     });
     std::thread::sleep(Duration::from_millis(100));
 
-    let model: Arc<dyn RobotModel<6>> = Arc::new(model);
-    let controllers = build_table::<6>(&ControllersConfig::default(), "puma560").unwrap();
-    let joint = controllers.index_of("joint").unwrap();
+    let controllers = build_table::<N>(&ControllersConfig::default(), r.robot).unwrap();
+    let initial = controllers.index_of(r.initial).unwrap();
     let hold = controllers.index_of("hold").unwrap();
-    // Starting on hold: the trajectory below runs on the tracking controller (joint), so the
-    // automatic switch and the switch back happen in the counted cycles.
+    let tracking = r.tracking.map(|t| controllers.index_of(t).unwrap());
+    let switches: Vec<usize> = r
+        .switches
+        .iter()
+        .map(|c| controllers.index_of(c).unwrap())
+        .collect();
+    let shared_model: Arc<dyn RobotModel<N>> = Arc::new(model.clone());
     let shared = Arc::new(Shared::new());
-    let (mut server, loop_ends) = command_channel::<6>(16);
+    let (mut server, loop_ends) = command_channel::<N>(16);
     // A recorder ring that nobody drains: it fills, and the loop must keep dropping (and
     // counting) without allocating.
     let (producer, _consumer) = rtrb::RingBuffer::<CycleRecord>::new(256);
     let cycles = Arc::new(AtomicU64::new(0));
     let setup = RunnerSetup {
         loop_setup: LoopSetup {
-            model: model.clone(),
+            model: shared_model.clone(),
             controllers,
-            initial_controller: hold,
+            initial_controller: initial,
             hold_controller: hold,
             guard: TorqueGuard::new(
-                model.limits().tau_max,
-                armd_core::model::JVec::<6>::repeat(20_000.0),
+                shared_model.limits().tau_max,
+                armd_core::model::JVec::<N>::repeat(20_000.0),
                 1e-3,
             ),
             period: 1e-3,
@@ -153,44 +260,56 @@ fn run(mode: LoopMode, tag: &str, duration: f64) -> (u64, u64, u64) {
         recorder: Some(producer),
         shared: shared.clone(),
         instance,
-        mode,
+        mode: r.mode,
         cpu: -1,
         priority: 10,
         mlockall: false,
         cpu_dma_latency_us: None,
         strict_rt: false,
         fast_sample_timeout: Duration::from_secs(2),
-        duration: Some(duration),
+        duration: Some(r.duration),
         observer: Some(Box::new(Steady {
             from: 500,
             cycles: cycles.clone(),
         })),
     };
     let daemon = std::thread::spawn(move || run_loop(setup));
-    // While the loop runs: a trajectory (under hold: switched to joint and back) and then
+    // Waits for the loop; a loop that ended first (its duration passed) fails the test.
+    let wait = |what: &str, done: &dyn Fn() -> bool| {
+        while !done() {
+            assert!(!daemon.is_finished(), "the loop ended before {what}");
+            std::thread::sleep(Duration::from_millis(1));
+        }
+    };
+    // While the loop runs: a trajectory (with `tracking`: switched to it and back) and then
     // controller switches through the command ring, so that command handling, trajectory
     // sampling and switching are part of the counted cycles.
-    while shared.status.read().cycles < 700 {
-        std::thread::sleep(Duration::from_millis(5));
-    }
+    wait("cycle 700", &|| shared.status.read().cycles >= 700);
     let q = shared.status.read().q;
-    let q0 = armd_core::model::JVec::<6>::from_column_slice(&q[..6]);
-    let mut q1 = q0;
-    q1[0] += 0.1;
-    let traj = armd_core::trajectory::Trajectory::from_joint_points(
-        1,
-        &[(0.0, q0), (0.15, q1), (0.3, q0)],
-    )
-    .unwrap();
+    let q_now = armd_core::model::JVec::<N>::from_column_slice(&q[..N]);
+    let traj = trajectory(&model, q_now);
     assert!(server.send(LoopCommand::Execute(Box::new(traj))).is_ok());
-    while shared.status.read().controller_index as usize != joint {
-        std::thread::sleep(Duration::from_millis(1));
+    let index = || shared.status.read().controller_index as usize;
+    if let Some(tracking) = tracking {
+        wait("the switch to the tracking controller", &|| {
+            index() == tracking
+        });
+        wait("the switch back", &|| index() == initial);
+    } else {
+        let succeeded = armd_core::wire::TrajectoryState::Succeeded as u8;
+        wait("the trajectory's end", &|| {
+            shared.status.read().trajectory.state == succeeded
+        });
     }
-    while shared.status.read().controller_index as usize != hold {
-        std::thread::sleep(Duration::from_millis(1));
+    for &c in &switches {
+        assert!(server.send(LoopCommand::SwitchController(c)).is_ok());
+        wait("a controller switch", &|| index() == c);
+        // Some cycles on each law.
+        let at = shared.status.read().cycles;
+        wait("50 cycles after a switch", &|| {
+            shared.status.read().cycles >= at + 50
+        });
     }
-    assert!(server.send(LoopCommand::SwitchController(joint)).is_ok());
-    assert!(server.send(LoopCommand::SwitchController(hold)).is_ok());
     let summary = daemon.join().unwrap().unwrap();
     server.collect_returns();
     plant.join().unwrap().unwrap();
@@ -323,6 +442,14 @@ fn zero_allocations_per_cycle_in_steady_state() {
     assert_eq!(
         allocs, 0,
         "the loop allocated {allocs} times in {cycles} cycles with bad states"
+    );
+
+    let (allocs, cycles, pool) = run_elbow2_backstepping(LoopMode::Fast, "elbow2", 3.0);
+    println!("elbow2, every backstepping law, planar trajectory, T_d: {allocs} system allocations in {cycles} steady-state cycles; {pool} loop-pool allocations in the whole run");
+    assert!(cycles > 1000);
+    assert_eq!(
+        allocs, 0,
+        "the loop allocated {allocs} times in {cycles} steady-state cycles (elbow2, backstepping)"
     );
 
     let (allocs, cycles, pool) = run(LoopMode::Realtime, "rt", 1.5);

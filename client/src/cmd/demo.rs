@@ -107,7 +107,9 @@ pub fn run(args: &DemoArgs, instance: &str) -> Result<ExitCode> {
             &mut children,
             &LiveSetup {
                 instance,
-                q0: &sc.q0,
+                robot: "puma560",
+                mode: "realtime",
+                q0: sc.q0.as_slice(),
                 out: &out,
                 controller: None,
                 config_name: "armd-demo.toml",

@@ -11,6 +11,7 @@ pub mod safety;
 pub mod scenario;
 pub mod scenario_live;
 pub mod scenario_live_sharifi2015;
+pub mod scenario_live_soltanpour2009;
 pub mod scenario_sweep;
 pub mod send;
 pub mod status;

@@ -68,6 +68,10 @@ pub struct ScenarioRunArgs {
     /// Run through armd and armd-plant instead of offline.
     #[arg(long)]
     pub live: bool,
+    /// With --live: run the daemon in fast mode (simulated time, the plant stepped by the
+    /// daemon) instead of realtime. soltanpour2009-circle only.
+    #[arg(long, requires = "live")]
+    pub fast: bool,
     /// Directory for metrics.json and the PNG plots (created if missing).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -188,6 +192,15 @@ fn run_one(args: &ScenarioRunArgs, instance: &str) -> anyhow::Result<ExitCode> {
     let s = find_scenario(&args.name)?;
     let controller = choose_controller(s.info(), args.controller.as_deref())?;
     let params = scenario_params(s, &assignments(args)?)?;
+    if args.live && s.info().name == crate::cmd::scenario_live_soltanpour2009::NAME {
+        return crate::cmd::scenario_live_soltanpour2009::run(args, &controller, &params, instance);
+    }
+    if args.fast {
+        bail!(
+            "--fast: scenario {} runs live in realtime only (soltanpour2009-circle has a fast live run)",
+            s.info().name
+        );
+    }
     if args.live && crate::cmd::scenario_live_sharifi2015::has_live_plan(s.info().name) {
         return crate::cmd::scenario_live_sharifi2015::run(args, s.info().name, &params, instance);
     }

@@ -178,7 +178,9 @@ pub fn run(
         &mut children,
         &LiveSetup {
             instance,
-            q0: &sc.q0,
+            robot: "puma560",
+            mode: "realtime",
+            q0: sc.q0.as_slice(),
             out: &out,
             controller: Some(kind.name()),
             config_name: "armd-scenario.toml",

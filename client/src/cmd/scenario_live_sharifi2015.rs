@@ -127,7 +127,9 @@ pub fn run(
         &mut children,
         &LiveSetup {
             instance,
-            q0: &setup.q0,
+            robot: "puma560",
+            mode: "realtime",
+            q0: setup.q0.as_slice(),
             out: &out,
             controller: Some("sharifi2015"),
             config_name: "armd-scenario.toml",
@@ -189,7 +191,7 @@ pub fn run(
 }
 
 /// The daemon's loop time, s (since its first cycle with the plant).
-fn loop_time(client: &ArmClient) -> Result<f64> {
+pub(crate) fn loop_time(client: &ArmClient) -> Result<f64> {
     Ok(client.status(Duration::from_secs(2))?.t_ns as f64 * 1e-9)
 }
 
@@ -266,7 +268,7 @@ fn send_pieces(
 
 /// Why the recorded window does not count as a completed run: it is shorter than asked
 /// for, or the daemon held in a fault hold in it.
-fn window_fault(window: &[CycleRecord], cycles: usize, period: f64) -> Option<String> {
+pub(crate) fn window_fault(window: &[CycleRecord], cycles: usize, period: f64) -> Option<String> {
     if let Some(r) = window
         .iter()
         .find(|r| r.flags & CycleRecord::FLAG_FAULT_HOLD != 0)

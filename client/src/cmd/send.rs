@@ -28,11 +28,14 @@ pub const EXIT_BUSY: u8 = 6;
 pub enum SpaceArg {
     Joint,
     Task,
+    /// Planar task space (`t,x,y`), for robots moving in the base x-y plane (elbow2).
+    Planar,
 }
 
 #[derive(clap::Args, Debug)]
 pub struct SendArgs {
-    /// Trajectory file: CSV (`t,q1,...,qn` or `t,x,y,z,qw,qx,qy,qz`) or JSON.
+    /// Trajectory file: CSV (`t,q1,...,qn`, `t,x,y,z,qw,qx,qy,qz` or, for a planar robot,
+    /// `t,x,y`) or JSON.
     pub file: PathBuf,
     /// Expected space of the file (an error if the file holds the other one).
     #[arg(long, value_enum)]
@@ -180,6 +183,7 @@ pub fn run(args: &SendArgs, instance: &str) -> Result<ExitCode> {
     let space = args.space.map(|s| match s {
         SpaceArg::Joint => Space::Joint,
         SpaceArg::Task => Space::Task,
+        SpaceArg::Planar => Space::Planar,
     });
     let waypoints = match parse_trajectory(&bytes, space) {
         Ok(w) => w,

@@ -241,9 +241,10 @@ pub fn circle_uncertainty(
     lumped_uncertainty_bound(truth, estimate, &samples, d, 1.0)
 }
 
-/// `q_d = IK_estimated(X_d)` at every cycle (and one past the end), with central-difference
-/// velocities and accelerations.
-fn joint_reference(
+/// `q_d = IK_estimated(X_d)` at every cycle (entry `k` at t = k dt, `cycles` entries), with
+/// central-difference velocities and accelerations: the joint law's reference, offline and
+/// (sampled every 20 ms) live.
+pub fn joint_reference(
     setup: &CircleSetup,
     estimate: &SerialChain<2>,
     q0: JVec<2>,

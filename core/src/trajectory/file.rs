@@ -2,7 +2,9 @@
 //!
 //! CSV: a header row, then one point per row. Columns are named; order is free.
 //! - joint space: `t,q1,...,qn`, optionally `qd1..qdn` and/or `qdd1..qddn`;
-//! - task space: `t,x,y,z,qw,qx,qy,qz`, optionally `vx,vy,vz` and/or `ax,ay,az`.
+//! - task space: `t,x,y,z,qw,qx,qy,qz`, optionally `vx,vy,vz` and/or `ax,ay,az`;
+//! - planar task space (robots moving in the base x-y plane, e.g. elbow2): `t,x,y`,
+//!   optionally `vx,vy` and/or `ax,ay` (x and y without z or a quaternion).
 //!
 //! Column names are case-insensitive. Every column must be one of these (an unknown column is
 //! refused, naming it and the accepted names, at the first one: a header with a million
@@ -18,10 +20,12 @@
 //! {"space": "joint", "points": [{"t": 0.0, "q": [0, 0.5], "qd": [0, 0], "qdd": [0, 0]}]}
 //! {"space": "task", "points": [{"t": 0.0, "position": [0.4, 0.1, 0.3],
 //!   "orientation": [1, 0, 0, 0], "velocity": [0, 0, 0], "acceleration": [0, 0, 0]}]}
+//! {"space": "planar", "points": [{"t": 0.0, "position": [1.0, 1.0],
+//!   "velocity": [0, 0], "acceleration": [0, 0]}]}
 //! ```
 //! (`qd`, `qdd`, `velocity`, `acceleration` optional; `space` defaults to `joint`.)
 
-use super::waypoint::{JointWaypoint, Space, TaskWaypoint, Waypoints};
+use super::waypoint::{JointWaypoint, PlanarWaypoint, Space, TaskWaypoint, Waypoints};
 use crate::MAX_DOF;
 
 /// A trajectory file that could not be read. `point` is the 0-based point (data row) at
@@ -306,8 +310,26 @@ fn parse_csv(text: &str) -> Result<Waypoints, FileError> {
         ));
     };
     let q = numbered(&columns, joint_index, "q")?;
-    let task_cols = named(&columns, 0..7)?;
+    let planar = planar_columns(&columns, t)?;
+    let task_cols = if planar.is_some() {
+        None
+    } else {
+        named(&columns, 0..7)?
+    };
     let (space, cols) = match (q.is_empty(), task_cols) {
+        _ if planar.is_some() => {
+            if !q.is_empty()
+                || columns
+                    .iter()
+                    .any(|c| matches!(c, Column::Qd(_) | Column::Qdd(_)))
+            {
+                return Err(err(
+                    None,
+                    "header mixes joint (q1..) and planar task (x,y) columns".into(),
+                ));
+            }
+            (Space::Planar, planar.expect("checked"))
+        }
         (false, None) => {
             let n = q.len();
             let qd = numbered(&columns, velocity_index, "qd")?;
@@ -370,6 +392,7 @@ fn parse_csv(text: &str) -> Result<Waypoints, FileError> {
     };
     let mut joint = Vec::new();
     let mut task = Vec::new();
+    let mut plane = Vec::new();
     for (point, (line_no, line)) in lines.enumerate() {
         // At most one field more than the header is collected: a row with a million fields
         // is refused without a million-entry vector (and counted only then).
@@ -426,12 +449,69 @@ fn parse_csv(text: &str) -> Result<Waypoints, FileError> {
                 p.acceleration = d2.map(|v| [v[0], v[1], v[2]]);
                 task.push(p);
             }
+            Space::Planar => {
+                let mut p = PlanarWaypoint::new(t, [main[0], main[1]]);
+                p.velocity = d1.map(|v| [v[0], v[1]]);
+                p.acceleration = d2.map(|v| [v[0], v[1]]);
+                plane.push(p);
+            }
         }
     }
     Ok(match space {
         Space::Joint => Waypoints::Joint(joint),
         Space::Task => Waypoints::Task(task),
+        Space::Planar => Waypoints::Planar(plane),
     })
+}
+
+/// The planar task-space layout `t,x,y` (optionally `vx,vy` and/or `ax,ay`): x and y with none
+/// of z, the quaternion, vz or az. `None` when the header is not planar.
+fn planar_columns(columns: &[Column], t: usize) -> Result<Option<Columns>, FileError> {
+    let has = |name: &str| {
+        TASK_NAMES
+            .iter()
+            .position(|n| *n == name)
+            .is_some_and(|k| columns.contains(&Column::Task(k)))
+    };
+    let spatial = ["z", "qw", "qx", "qy", "qz"].iter().any(|n| has(n));
+    if !(has("x") && has("y")) || spatial {
+        return Ok(None);
+    }
+    for name in ["vz", "az"] {
+        if has(name) {
+            return Err(err(
+                None,
+                format!(
+                    "header: column {name} in a planar trajectory (t,x,y has no z; give vx,vy and ax,ay only, or the full pose t,x,y,z,qw,qx,qy,qz)"
+                ),
+            ));
+        }
+    }
+    let position = |name: &str| {
+        TASK_NAMES
+            .iter()
+            .position(|n| *n == name)
+            .and_then(|k| columns.iter().position(|&c| c == Column::Task(k)))
+    };
+    let pair = |a: &str, b: &str| -> Result<Option<Vec<usize>>, FileError> {
+        match (position(a), position(b)) {
+            (Some(i), Some(j)) => Ok(Some(vec![i, j])),
+            (None, None) => Ok(None),
+            (found, _) => Err(err(
+                None,
+                format!(
+                    "header: column {} missing (give both of {a},{b} or neither)",
+                    if found.is_some() { b } else { a }
+                ),
+            )),
+        }
+    };
+    Ok(Some(Columns {
+        t,
+        main: pair("x", "y")?.expect("x and y are present"),
+        first_derivative: pair("vx", "vy")?,
+        second_derivative: pair("ax", "ay")?,
+    }))
 }
 
 fn to_array(v: &[f64]) -> [f64; MAX_DOF] {
@@ -468,15 +548,25 @@ struct JsonTaskPoint {
     acceleration: Option<[f64; 3]>,
 }
 
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct JsonPlanarPoint {
+    t: f64,
+    position: [f64; 2],
+    velocity: Option<[f64; 2]>,
+    acceleration: Option<[f64; 2]>,
+}
+
 fn parse_json(text: &str) -> Result<Waypoints, FileError> {
     let file: JsonFile = serde_json::from_str(text).map_err(|e| err(None, format!("JSON: {e}")))?;
     let space = match file.space.as_deref() {
         None | Some("joint") => Space::Joint,
         Some("task") => Space::Task,
+        Some("planar") => Space::Planar,
         Some(other) => {
             return Err(err(
                 None,
-                format!("JSON: space `{other}` is neither `joint` nor `task`"),
+                format!("JSON: space `{other}` is neither `joint`, `task` nor `planar`"),
             ))
         }
     };
@@ -544,6 +634,19 @@ fn parse_json(text: &str) -> Result<Waypoints, FileError> {
                 });
             }
             Ok(Waypoints::Task(out))
+        }
+        Space::Planar => {
+            let mut out = Vec::with_capacity(file.points.len());
+            for (i, v) in file.points.into_iter().enumerate() {
+                let p: JsonPlanarPoint = serde_json::from_value(v).map_err(|e| bad(i, e))?;
+                out.push(PlanarWaypoint {
+                    t: p.t,
+                    position: p.position,
+                    velocity: p.velocity,
+                    acceleration: p.acceleration,
+                });
+            }
+            Ok(Waypoints::Planar(out))
         }
     }
 }
@@ -735,5 +838,72 @@ mod tests {
         let e = parse_trajectory(br#"{"points": [{"t": 0, "q": [1, 2], "qd": [1]}]}"#, None)
             .unwrap_err();
         assert_eq!(e.to_string(), "JSON point 0: qd has 1 values, q has 2");
+    }
+
+    #[test]
+    fn planar_csv_and_json_give_planar_points() {
+        let text = "t,x,y,vx,vy,ax,ay\n0,1,1,0,0,0,0\n0.5,1.2,1.1,0.1,0,0,0\n";
+        let Waypoints::Planar(p) = parse_trajectory(text.as_bytes(), None).unwrap() else {
+            panic!("not planar")
+        };
+        assert_eq!(p.len(), 2);
+        assert_eq!(p[1].position, [1.2, 1.1]);
+        assert_eq!(p[1].velocity, Some([0.1, 0.0]));
+        assert_eq!(p[1].acceleration, Some([0.0, 0.0]));
+        let Waypoints::Planar(p) =
+            parse_trajectory(b"y,t,x\n1,0,2\n", Some(Space::Planar)).unwrap()
+        else {
+            panic!("not planar")
+        };
+        assert_eq!(
+            (p[0].t, p[0].position, p[0].velocity),
+            (0.0, [2.0, 1.0], None)
+        );
+        let json = r#"{"space": "planar", "points": [{"t": 0, "position": [1, 1]}, {"t": 1, "position": [1.5, 0.5], "velocity": [0, 0]}]}"#;
+        let Waypoints::Planar(p) = parse_trajectory(json.as_bytes(), None).unwrap() else {
+            panic!("not planar")
+        };
+        assert_eq!(p[1].position, [1.5, 0.5]);
+        // Point 0 has no velocity, point 1 has: the validator refuses the mix, as for task.
+        assert_eq!(p[1].velocity, Some([0.0, 0.0]));
+    }
+
+    #[test]
+    fn planar_headers_are_refused_with_what_is_wrong() {
+        let e = |text: &str| {
+            parse_trajectory(text.as_bytes(), None)
+                .unwrap_err()
+                .to_string()
+        };
+        assert_eq!(
+            e("t,x,y,vx\n0,0,0,0\n"),
+            "header: column vy missing (give both of vx,vy or neither)"
+        );
+        assert_eq!(
+            e("t,x,y,vx,vy,vz\n0,0,0,0,0,0\n"),
+            "header: column vz in a planar trajectory (t,x,y has no z; give vx,vy and ax,ay only, or the full pose t,x,y,z,qw,qx,qy,qz)"
+        );
+        assert_eq!(
+            e("t,x,y,q1\n0,0,0,0\n"),
+            "header mixes joint (q1..) and planar task (x,y) columns"
+        );
+        // A 3-D header missing coordinates is still the task-space error.
+        assert_eq!(
+            e("t,x,y,z\n0,0,0,0\n"),
+            "header: column qw missing (give all of x,y,z,qw,qx,qy,qz or none)"
+        );
+        assert_eq!(
+            e("t,x,y\n0,1,1\n0.5,1,abc\n"),
+            "line 3 (point 1), column y: `abc` is not a number"
+        );
+        let wrong = parse_trajectory(b"t,x,y\n0,1,1\n", Some(Space::Task)).unwrap_err();
+        assert_eq!(
+            wrong.to_string(),
+            "file holds a planar-space trajectory but --space task was given"
+        );
+        assert_eq!(
+            e(r#"{"space": "plane", "points": []}"#),
+            "JSON: space `plane` is neither `joint`, `task` nor `planar`"
+        );
     }
 }

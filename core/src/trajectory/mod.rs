@@ -18,6 +18,7 @@ mod spline;
 mod validate;
 mod validated;
 mod waypoint;
+mod workspace;
 
 /// How a trajectory ends and why it was aborted: the status's enums (`crate::wire`), used by
 /// the executor as they are.
@@ -34,4 +35,5 @@ pub use settings::{
 pub use spline::{Spline, SplinePoint};
 pub use validate::{StartPolicy, ValidationConfig, Validator};
 pub use validated::{BuildError, Trajectory};
-pub use waypoint::{JointWaypoint, Space, TaskWaypoint, Waypoints};
+pub use waypoint::{JointWaypoint, PlanarWaypoint, Space, TaskWaypoint, Waypoints};
+pub use workspace::PlanarWorkspace;

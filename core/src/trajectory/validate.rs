@@ -30,6 +30,8 @@ use super::spline::{poly_derivative, poly_extrema, segment_not_finite, Spline};
 use super::validated::Trajectory;
 use super::waypoint::{JointWaypoint, TaskWaypoint, Waypoints};
 use crate::model::{JVec, JointLimits, RobotModel, TaskSpace};
+
+mod planar;
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
 
 /// What to do when point 0 is not where the robot is.
@@ -142,7 +144,11 @@ impl<'a, const N: usize> Validator<'a, N> {
     ) -> Result<Trajectory<N>, TrajectoryError> {
         match waypoints {
             Waypoints::Joint(p) => self.validate_joint(id, p, q_now),
-            Waypoints::Task(p) => self.validate_task(id, p, q_now),
+            Waypoints::Task(p) => {
+                self.refuse_spatial_on_planar()?;
+                self.validate_task(id, p, q_now)
+            }
+            Waypoints::Planar(p) => self.validate_planar(id, p, q_now),
         }
     }
 

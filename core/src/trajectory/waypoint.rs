@@ -11,6 +11,9 @@ pub enum Space {
     Joint = 0,
     /// End-effector pose in the base frame: position (m) and unit quaternion (w, x, y, z).
     Task = 1,
+    /// End-effector position in the base x-y plane (m), for robots whose task space is
+    /// planar ([`crate::model::TaskSpace::Planar`], e.g. elbow2).
+    Planar = 2,
 }
 
 impl Space {
@@ -18,6 +21,7 @@ impl Space {
         match self {
             Space::Joint => "joint",
             Space::Task => "task",
+            Space::Planar => "planar",
         }
     }
 }
@@ -81,11 +85,37 @@ impl TaskWaypoint {
     }
 }
 
+/// One planar task-space waypoint: end-effector position in the base x-y plane. Optional
+/// velocity and acceleration shape the position spline, as for [`TaskWaypoint`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlanarWaypoint {
+    /// Time from trajectory start, s.
+    pub t: f64,
+    /// Position (x, y), m.
+    pub position: [f64; 2],
+    /// Velocity (vx, vy), m/s.
+    pub velocity: Option<[f64; 2]>,
+    /// Acceleration (ax, ay), m/s^2.
+    pub acceleration: Option<[f64; 2]>,
+}
+
+impl PlanarWaypoint {
+    pub fn new(t: f64, position: [f64; 2]) -> Self {
+        Self {
+            t,
+            position,
+            velocity: None,
+            acceleration: None,
+        }
+    }
+}
+
 /// A submitted trajectory, before validation.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Waypoints {
     Joint(Vec<JointWaypoint>),
     Task(Vec<TaskWaypoint>),
+    Planar(Vec<PlanarWaypoint>),
 }
 
 impl Waypoints {
@@ -93,6 +123,7 @@ impl Waypoints {
         match self {
             Waypoints::Joint(p) => p.len(),
             Waypoints::Task(p) => p.len(),
+            Waypoints::Planar(p) => p.len(),
         }
     }
 
@@ -104,6 +135,7 @@ impl Waypoints {
         match self {
             Waypoints::Joint(_) => Space::Joint,
             Waypoints::Task(_) => Space::Task,
+            Waypoints::Planar(_) => Space::Planar,
         }
     }
 }

@@ -17,7 +17,7 @@ use iceoryx2::prelude::ZeroCopySend;
 
 use super::PROTOCOL_VERSION;
 use crate::trajectory::{
-    JointWaypoint, RejectCode, Space, TaskWaypoint, TrajectoryError, Waypoints,
+    JointWaypoint, PlanarWaypoint, RejectCode, Space, TaskWaypoint, TrajectoryError, Waypoints,
 };
 use crate::MAX_DOF;
 
@@ -86,7 +86,8 @@ impl RequestKind {
 ///
 /// Joint space: `values[..dof]` positions (rad), `first[..dof]` velocities, `second[..dof]`
 /// accelerations. Task space: `values[..7]` = x, y, z (m), qw, qx, qy, qz; `first[..3]` linear
-/// velocity, `second[..3]` linear acceleration. Whether `first`/`second` are meaningful is
+/// velocity, `second[..3]` linear acceleration. Planar task space: `values[..2]` = x, y (m),
+/// `first[..2]`, `second[..2]` their velocity and acceleration. Whether `first`/`second` are meaningful is
 /// said by the header flags.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Default, ZeroCopySend)]
@@ -109,7 +110,7 @@ pub struct ControlRequestHeader {
     pub protocol: u32,
     /// [`RequestKind`] as `u32`.
     pub kind: u32,
-    /// Joint count of the points (joint space), 7 for task space.
+    /// Joint count of the points (joint space), 7 for task space, 2 for planar task space.
     pub dof: u32,
     /// `Space` as `u8`.
     pub space: u8,
@@ -265,6 +266,11 @@ pub fn encode_header(waypoints: &Waypoints) -> ControlRequestHeader {
             h.has_first = pts.first().is_some_and(|p| p.velocity.is_some()) as u8;
             h.has_second = pts.first().is_some_and(|p| p.acceleration.is_some()) as u8;
         }
+        Waypoints::Planar(pts) => {
+            h.dof = 2;
+            h.has_first = pts.first().is_some_and(|p| p.velocity.is_some()) as u8;
+            h.has_second = pts.first().is_some_and(|p| p.acceleration.is_some()) as u8;
+        }
     }
     h
 }
@@ -292,6 +298,17 @@ pub fn encode_point(waypoints: &Waypoints, i: usize) -> ControlPoint {
             c.values[3..7].copy_from_slice(&p.orientation);
             c.first[..3].copy_from_slice(&p.velocity.unwrap_or_default());
             c.second[..3].copy_from_slice(&p.acceleration.unwrap_or_default());
+            c
+        }
+        Waypoints::Planar(pts) => {
+            let p = &pts[i];
+            let mut c = ControlPoint {
+                t: p.t,
+                ..Default::default()
+            };
+            c.values[..2].copy_from_slice(&p.position);
+            c.first[..2].copy_from_slice(&p.velocity.unwrap_or_default());
+            c.second[..2].copy_from_slice(&p.acceleration.unwrap_or_default());
             c
         }
     }
@@ -349,8 +366,19 @@ pub fn decode_trajectory(
                 })
                 .collect(),
         )),
+        s if s == Space::Planar as u8 => Ok(Waypoints::Planar(
+            points
+                .iter()
+                .map(|c| {
+                    let mut p = PlanarWaypoint::new(c.t, [c.values[0], c.values[1]]);
+                    p.velocity = (h.has_first != 0).then_some([c.first[0], c.first[1]]);
+                    p.acceleration = (h.has_second != 0).then_some([c.second[0], c.second[1]]);
+                    p
+                })
+                .collect(),
+        )),
         other => Err(TrajectoryError::UnsupportedSpace(format!(
-            "request space {other} is neither joint (0) nor task (1)"
+            "request space {other} is neither joint (0), task (1) nor planar (2)"
         ))),
     }
 }
