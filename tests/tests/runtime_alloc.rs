@@ -140,7 +140,9 @@ fn run(mode: LoopMode, tag: &str, duration: f64) -> (u64, u64, u64) {
 /// its reset and its steady state counted) and back to backstepping-task.
 fn run_elbow2_backstepping(mode: LoopMode, tag: &str, duration: f64) -> (u64, u64, u64) {
     let model = armd_core::model::elbow2();
-    let q0 = armd_core::model::default_pose(&model);
+    // The circle's start, end effector at (1, 1) m (the default pose is the stretched arm,
+    // where the task laws' Jacobian is singular).
+    let q0 = JVec::<2>::new(0.0, std::f64::consts::FRAC_PI_2);
     run_robot(
         LoopRun {
             mode,
