@@ -34,6 +34,8 @@ use super::spline::{poly_derivative, poly_extrema, segment_not_finite, Spline};
 use super::validated::Trajectory;
 use super::waypoint::{JointWaypoint, TaskWaypoint, Waypoints};
 use crate::model::{JVec, JointLimits, RobotModel, TaskSpace};
+
+mod planar;
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
 
 /// What to do when point 0 is not where the robot is.
@@ -148,8 +150,9 @@ impl<'a, const N: usize> Validator<'a, N> {
         self.validate_with_reach(id, waypoints, q_now, ReachPolicy::Strict)
     }
 
-    /// Same under a declared reach policy. `boundary` applies to task-space trajectories
-    /// only (a joint trajectory has no pose to be out of reach: rejected as `malformed`).
+    /// Same under a declared reach policy. `boundary` applies to spatial task-space
+    /// trajectories only (a joint trajectory has no pose to be out of reach, and planar
+    /// trajectories are checked against their workspace ring: both rejected as `malformed`).
     pub fn validate_with_reach(
         &self,
         id: u64,
@@ -164,7 +167,16 @@ impl<'a, const N: usize> Validator<'a, N> {
                 joint: None,
                 message: "reach = boundary applies to task-space trajectories only (joint positions are always reachable)".into(),
             }),
-            (Waypoints::Task(p), reach) => self.validate_task_with_reach(id, p, q_now, reach),
+            (Waypoints::Task(p), reach) => {
+                self.refuse_spatial_on_planar()?;
+                self.validate_task_with_reach(id, p, q_now, reach)
+            }
+            (Waypoints::Planar(p), ReachPolicy::Strict) => self.validate_planar(id, p, q_now),
+            (Waypoints::Planar(_), ReachPolicy::Boundary) => Err(TrajectoryError::Malformed {
+                point: None,
+                joint: None,
+                message: "reach = boundary applies to spatial task-space trajectories only (planar trajectories are checked against the workspace ring)".into(),
+            }),
         }
     }
 
