@@ -200,6 +200,7 @@ pub fn run_robot<const N: usize>(
         cpu_dma_latency_us: cfg.rt.settings().cpu_dma_latency_us,
         strict_rt: cfg.rt.strict,
         fast_sample_timeout: Duration::from_secs_f64(cfg.cycle.fast_sample_timeout),
+        fast_recorder_wait: crate::control_loop::runner::FAST_RECORDER_WAIT,
         duration: opts.duration,
         observer: opts.observer,
     };

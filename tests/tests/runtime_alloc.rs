@@ -269,6 +269,8 @@ fn run_robot<const N: usize>(
         cpu_dma_latency_us: None,
         strict_rt: false,
         fast_sample_timeout: Duration::from_secs(2),
+        // The ring is never drained: overflow must drop (and count) at once, not wait.
+        fast_recorder_wait: Duration::ZERO,
         duration: Some(r.duration),
         observer: Some(Box::new(Steady {
             from: 500,

@@ -251,9 +251,14 @@ pub fn run(
         TrajectoryState::None => Some(format!("trajectory {id} did not finish in time")),
         other => Some(format!("trajectory {id} ended {}", other.name())),
     };
-    // The recording must hold the whole window: wait until the loop time has passed it.
+    // The recording must hold the whole window: wait until the loop time has passed it. The
+    // status the loop time comes from is published at a wall-clock rate, so in fast mode it
+    // can lag the loop by seconds of simulated time: `started` may be read seconds before the
+    // trajectory really started (regression: a fast run's recording ended 2 s into its
+    // window). The trajectory's end, seen in a status that says it ended, is a safe mark.
+    let ended = loop_time(&client)?.max(started + total);
     let wall = Instant::now();
-    while abort_reason.is_none() && loop_time(&client)? < started + total + 0.3 {
+    while abort_reason.is_none() && loop_time(&client)? < ended + 0.3 {
         if wall.elapsed().as_secs_f64() > total + 60.0 {
             bail!(
                 "the daemon's loop time did not pass the trajectory's end within its length + 60 s"

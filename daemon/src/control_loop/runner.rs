@@ -60,6 +60,9 @@ pub struct RunnerSetup<const N: usize> {
     pub strict_rt: bool,
     /// Fast mode: wall time to wait for the plant's answer.
     pub fast_sample_timeout: Duration,
+    /// Fast mode: wall time a cycle waits for room in a full recorder ring before it drops
+    /// the record ([`FAST_RECORDER_WAIT`]; zero: drop at once, as in realtime).
+    pub fast_recorder_wait: Duration,
     /// Stop after this much loop time, s (benchmarks, tests).
     pub duration: Option<f64>,
     pub observer: Option<Box<dyn CycleObserver>>,
@@ -130,10 +133,18 @@ impl Default for Digest {
     }
 }
 
+/// Fast mode: the longest a cycle waits for room in the recorder ring (wall time): long
+/// enough for any disk hiccup a run should ride out, short enough that a dead recorder costs
+/// seconds, not the run.
+pub const FAST_RECORDER_WAIT: Duration = Duration::from_secs(2);
+
 struct Cycle<'a, const N: usize> {
     ctl: ControlLoop<N>,
     link: &'a DaemonLink,
     recorder: Option<rtrb::Producer<CycleRecord>>,
+    /// Fast mode: how long (wall time, ns) a cycle waits for room in a full recorder ring
+    /// before counting a drop; None in realtime, where the loop never waits.
+    recorder_wait_ns: Option<u64>,
     shared: &'a Shared,
     status: Status,
     digest: Digest,
@@ -177,7 +188,21 @@ impl<const N: usize> Cycle<'_, N> {
             }
             self.shared.note_torque_step(self.ctl.last_torque_step());
             if let Some(p) = self.recorder.as_mut() {
-                if p.push(*self.ctl.record()).is_err() {
+                let record = *self.ctl.record();
+                let mut pushed = p.push(record).is_ok();
+                if let (false, Some(bound)) = (pushed, self.recorder_wait_ns) {
+                    // Fast mode: simulated time has no deadline, so it waits for the recorder
+                    // rather than lose cycles the run's recording is for (regression: a fast
+                    // live run on a busy machine dropped 6927 records and its window analysis
+                    // failed). A recorder that does not drain within the bound (a stalled
+                    // disk, a dead thread) is counted as in realtime.
+                    let since = monotonic_ns();
+                    while !pushed && monotonic_ns().saturating_sub(since) < bound {
+                        std::thread::yield_now();
+                        pushed = p.push(record).is_ok();
+                    }
+                }
+                if !pushed {
                     self.shared.recorder_drops.fetch_add(1, Ordering::Relaxed);
                     self.ctl.stats_mut().recorder_drops += 1;
                     self.ctl.set_fault(Fault::RecorderDrops, true);
@@ -268,6 +293,8 @@ pub fn run_loop<const N: usize>(mut setup: RunnerSetup<N>) -> Result<LoopSummary
         ctl,
         link: &link,
         recorder: setup.recorder.take(),
+        recorder_wait_ns: (setup.mode == LoopMode::Fast && !setup.fast_recorder_wait.is_zero())
+            .then(|| setup.fast_recorder_wait.as_nanos().min(u64::MAX as u128) as u64),
         shared: &setup.shared,
         status: Status::zeroed(),
         digest: Digest::new(),
