@@ -4,7 +4,7 @@
 //! 1 ms, 5 s. The paper's absolute figures (10 mm, 1.5 mm, < 40 N m) are not asserted: see
 //! docs/soltanpour2009.md (spec §3.3).
 
-use armd_core::control::soltanpour2009::Law;
+use armd_core::control::soltanpour2009::{BacksteppingParams, Law};
 use armd_core::scenario::soltanpour2009::{circle_setup, metrics, CircleMetrics, CIRCLE};
 use armd_core::scenario::soltanpour2009_run::{run_circle, CircleRun, CircleSetup};
 use armd_core::scenario::ScenarioDefinition;
@@ -176,4 +176,38 @@ fn s10_every_law_is_bounded() {
             );
         }
     }
+}
+
+/// Regression: live, the sensor-free law (30) commanded 2.6e5 N m. The paper's circle reaches
+/// 1.84 m from the base, outside the 0.9 estimate's 1.8 m reach (and its image |X_d|/0.9
+/// outside the true arm's 2 m), so (30), which makes the *estimated* end effector follow X_d,
+/// stretches the arm through q2 = 0, where Ĵ is singular. Offline the 5 s run passes the far
+/// side only while still converging from (1, 1); 7 s reach it again, tracking. With the
+/// plain inverse (singular_damping = 0) that run commands > 1e4 N m; with the damped inverse
+/// (the default σε = 0.25 m) every torque stays within the limits.
+#[test]
+fn regression_the_sensor_free_law_ran_away_at_the_estimates_workspace_boundary() {
+    let mut s = CircleSetup::paper(Law::Sensorless);
+    s.params.initial_error = "estimated".into();
+    s.duration = 7.0;
+    s.params.singular_damping = 0.0;
+    let (_, plain) = run(&s);
+    assert!(plain.max_abs_torque[0] > 1e4, "{:?}", plain.max_abs_torque);
+    s.params.singular_damping = BacksteppingParams::default().singular_damping;
+    let (_, damped) = run(&s);
+    for (i, (t, lim)) in damped
+        .max_abs_torque
+        .iter()
+        .zip(&damped.torque_limits)
+        .enumerate()
+    {
+        assert!(t <= lim, "joint {}: |tau| {t} > {lim}", i + 1);
+    }
+    // The damping acts only near the stretched arm: the error is the plain inverse's.
+    assert!(
+        (damped.max_task_error_m - plain.max_task_error_m).abs() < 2e-3,
+        "{} vs {}",
+        damped.max_task_error_m,
+        plain.max_task_error_m
+    );
 }

@@ -223,6 +223,56 @@ fn the_live_circle_in_fast_mode_converges_as_offline_with_backstepping_task() {
     );
 }
 
+/// Regression: the sensor-free law (30) live commanded 2.6e5 N m (the arm driven through the
+/// stretched elbow, see core's
+/// `regression_the_sensor_free_law_ran_away_at_the_estimates_workspace_boundary`). With the
+/// damped inverse every commanded torque is within the limits, and over the last second the
+/// error is the offline run's (the law's steady 0.19 m: the estimate's kinematics are 10 %
+/// short) within 10 mm. The maximum over [1 s, end] is only bounded (S10: < 0.5 m): at the
+/// stretched elbow the arm may pass to the elbow-down branch and follow the circle there (2
+/// of 13 runs measured: 0.237 and 0.286 m during the passage), as T_d's phase decides.
+#[test]
+fn regression_the_sensor_free_law_ran_away_live() {
+    let instance = unique_instance("soltsensorless");
+    let out = std::env::temp_dir()
+        .join("armd-tests")
+        .join(format!("{instance}-soltanpour2009"));
+    let live = run_live_scenario(
+        &instance,
+        "soltanpour2009-circle",
+        &["--fast", "--controller", "backstepping-sensorless"],
+        &out,
+    );
+    let reference = offline(&[
+        "--controller",
+        "backstepping-sensorless",
+        "--set",
+        "start_on_circle=true",
+    ]);
+    println!(
+        "max error: live {:.4}, offline {:.4}; last second: live {:.4}, offline {:.4}; \
+         max |tau|: live {:?}, offline {:?}",
+        num(&live, "max_task_error_m"),
+        num(&reference, "max_task_error_m"),
+        num(&live, "max_task_error_last_second_m"),
+        num(&reference, "max_task_error_last_second_m"),
+        live["max_abs_torque"],
+        reference["max_abs_torque"]
+    );
+    assert_eq!(live["completed"], true, "{live}");
+    assert_eq!(live["diverged"], false, "{live}");
+    assert_eq!(live["torque_limit_hit"], false, "{live}");
+    let lt = f64s(&live["max_abs_torque"]);
+    let lim = f64s(&live["torque_limits"]);
+    for i in 0..2 {
+        assert!(lt[i] <= lim[i], "joint {}: {} > {}", i + 1, lt[i], lim[i]);
+    }
+    let e = num(&live, "max_task_error_last_second_m");
+    let e_ref = num(&reference, "max_task_error_last_second_m");
+    assert!((e - e_ref).abs() <= 0.01, "live {e} vs offline {e_ref}");
+    assert!(num(&live, "max_task_error_m") < 0.5, "{live}");
+}
+
 #[test]
 fn a_planar_csv_is_followed_and_unreachable_or_3d_points_are_refused() {
     let pair = start("soltsend", "backstepping-task");

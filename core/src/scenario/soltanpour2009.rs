@@ -278,6 +278,15 @@ fn table() -> ParamTable {
             )
             .range(Range::Between(0.5, 2.0)),
         )
+        .with(
+            ParamSpec::number(
+                "singular_damping",
+                "m",
+                p.singular_damping,
+                "sigma_eps of the task laws' damped inverse of J_hat (0 = plain inverse)",
+            )
+            .range(Range::Between(0.0, 1.0)),
+        )
         .with(ParamSpec::choice(
             "initial_error",
             &["estimated", "measured"],
@@ -343,6 +352,7 @@ pub fn circle_setup(controller: &str, params: &ParamSet) -> Result<CircleSetup, 
         None
     };
     p.initial_error = param(name, params.text("initial_error"))?.to_string();
+    p.singular_damping = param(name, params.number("singular_damping"))?;
     s.radius = param(name, params.number("radius"))?;
     s.center = param(name, params.array::<2>("center"))?;
     s.period = param(name, params.number("period"))?;

@@ -26,8 +26,12 @@
 //! viscous `F̂_d q̇` of (2): the spec's F̂_ud = 0 would drop the estimated Coulomb term; the
 //! model gives no split (documented as a deviation).
 //!
-//! A singular estimated Jacobian (the task laws) makes the torque NaN, which the daemon's
-//! torque guard turns into a fault hold; the circle of the paper stays far from it.
+//! Near a singularity of the estimated Jacobian the task laws damp its inverse
+//! ([`damped_inverse_solve`], `singular_damping`): the paper's circle keeps Ĵ regular for
+//! (28)/(29), but (30) with scaled kinematics drives the *estimated* end effector to the
+//! circle's far point, 1.84 m, outside the 0.9 estimate's 1.8 m reach; the plain inverse then
+//! commanded 2.6e5 N m live (regression test
+//! `regression_the_sensor_free_law_ran_away_at_the_estimates_workspace_boundary`).
 
 use super::error::BacksteppingError;
 use super::params::{BacksteppingParams, InitialError};
@@ -35,7 +39,7 @@ use crate::control::{
     ControlDiagnostics, ControlInput, ControlMode, ControlOutput, Controller, JointReference,
     Reference, RobustTerm, DIAGNOSTIC_SLOTS,
 };
-use crate::model::{JMat, JVec, Jacobian, RobotModel, SerialChain};
+use crate::model::{min_eigenvalue, solve_spd, JMat, JVec, Jacobian, RobotModel, SerialChain};
 use nalgebra::Vector6;
 
 /// Which of the paper's laws a controller runs.
@@ -137,6 +141,8 @@ pub struct RobustBackstepping<const N: usize> {
     /// β of (30), 1/s² (0 for the other laws).
     beta: f64,
     initial: InitialError,
+    /// σ_ε of the damped inverse of Ĵ (task laws), m.
+    singular_damping: f64,
     /// Jacobian rows of the task coordinates (position rows of the task space).
     rows: [usize; N],
     /// (30): integrated estimated position and the last Ĵ q̇ (None before the first step).
@@ -155,6 +161,22 @@ fn pick<const N: usize>(v: &Vector6<f64>, rows: &[usize; N]) -> JVec<N> {
 
 fn pick_jacobian<const N: usize>(j: &Jacobian<N>, rows: &[usize; N]) -> JMat<N> {
     JMat::from_fn(|i, c| j[(rows[i], c)])
+}
+
+/// `Ĵ⁻¹ b`, damped near a singularity of Ĵ: `(ĴᵀĴ + ρ² I)⁻¹ Ĵᵀ b` with
+/// `ρ² = σ_ε² − σ²` while σ = σmin(Ĵ) < σ_ε (see `BacksteppingParams::singular_damping`).
+/// NaN when Ĵ is exactly singular and undamped.
+pub fn damped_inverse_solve<const N: usize>(jac: &JMat<N>, sigma_eps: f64, b: &JVec<N>) -> JVec<N> {
+    let normal = jac.transpose() * jac;
+    let sigma_sq = min_eigenvalue(&normal).max(0.0);
+    let rho_sq = (sigma_eps * sigma_eps - sigma_sq).max(0.0);
+    if rho_sq == 0.0 {
+        return match jac.try_inverse() {
+            Some(inv) => inv * b,
+            None => JVec::repeat(f64::NAN),
+        };
+    }
+    solve_spd(normal + JMat::<N>::identity() * rho_sq, jac.transpose() * b)
 }
 
 fn translation6(p: &nalgebra::Isometry3<f64>) -> Vector6<f64> {
@@ -206,6 +228,7 @@ impl<const N: usize> RobustBackstepping<N> {
                 0.0
             },
             initial: params.initial_error_source()?,
+            singular_damping: params.singular_damping,
             rows,
             integrated: None,
             last: None,
@@ -296,10 +319,7 @@ impl<const N: usize> RobustBackstepping<N> {
         let (z, u_r, u) = self.backstep(&e, &ed);
         let v = xd_dd + u;
         let jdot_qd = pick(&est.jdot_qd, &self.rows);
-        let qdd = match jh.try_inverse() {
-            Some(inv) => inv * (v - jdot_qd),
-            None => JVec::repeat(f64::NAN),
-        };
+        let qdd = damped_inverse_solve(&jh, self.singular_damping, &(v - jdot_qd));
         let tau = est.mass * qdd + est.coriolis + est.gravity - self.estimate.friction(q, qd);
         let mut extra = [0.0; DIAGNOSTIC_SLOTS];
         extra[0] = e_true.norm();
@@ -415,5 +435,57 @@ impl<const N: usize> Controller<N> for RobustBackstepping<N> {
         } else {
             self.step_joint(model, input)
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::damped_inverse_solve;
+    use crate::model::{JMat, JVec};
+
+    /// The planar 2R Jacobian with links `l`, at `q`.
+    fn jacobian_2r(l: f64, q: [f64; 2]) -> JMat<2> {
+        let (s1, c1) = q[0].sin_cos();
+        let (s12, c12) = (q[0] + q[1]).sin_cos();
+        JMat::<2>::new(-l * s1 - l * s12, -l * s12, l * c1 + l * c12, l * c12)
+    }
+
+    #[test]
+    fn damped_inverse_is_the_inverse_away_from_the_singularity_and_bounded_at_it() {
+        let b = JVec::<2>::new(3.0, -2.0);
+        // q2 = 1.0: σmin = 0.38 m > σε = 0.25 m, the plain inverse (bit for bit).
+        let j = jacobian_2r(0.9, [0.3, 1.0]);
+        assert_eq!(
+            damped_inverse_solve(&j, 0.25, &b),
+            j.try_inverse().unwrap() * b
+        );
+        // σε = 0 is the plain inverse; at the stretched arm it is not finite.
+        let stretched = jacobian_2r(0.9, [0.3, 0.0]);
+        assert!(damped_inverse_solve(&stretched, 0.0, &b)
+            .iter()
+            .any(|v| !v.is_finite()));
+        // Damped at the singularity: |Ĵ# b| ≤ |b| / (2 σε).
+        let x = damped_inverse_solve(&stretched, 0.2, &b);
+        assert!(
+            x.norm().is_finite() && x.norm() <= b.norm() / (2.0 * 0.2),
+            "{x}"
+        );
+        // Continuous where the damping starts (σmin = σε): one side against the other.
+        let (mut lo, mut hi) = (0.0, 1.0);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            let s = (jacobian_2r(0.9, [0.3, mid]).transpose() * jacobian_2r(0.9, [0.3, mid]))
+                .symmetric_eigenvalues()
+                .min()
+                .sqrt();
+            if s < 0.2 {
+                lo = mid
+            } else {
+                hi = mid
+            }
+        }
+        let below = damped_inverse_solve(&jacobian_2r(0.9, [0.3, lo]), 0.2, &b);
+        let above = damped_inverse_solve(&jacobian_2r(0.9, [0.3, hi]), 0.2, &b);
+        assert!((below - above).norm() < 1e-9, "{below} vs {above}");
     }
 }

@@ -61,6 +61,15 @@ pub struct BacksteppingParams {
     /// `"estimated"` (FK of the estimated model: no end-effector sensor at all, the spec's
     /// reading; `soltanpour2009-circle` runs it by default).
     pub initial_error: String,
+    /// σ_ε of the task laws' damped inverse of Ĵ, m (per rad): while the smallest singular
+    /// value σ of Ĵ is below it, `Ĵ⁻¹` becomes `(ĴᵀĴ + ρ² I)⁻¹ Ĵᵀ` with
+    /// `ρ² = σ_ε² (1 − (σ/σ_ε)²)` (variable damping, continuous at σ = σ_ε; at σ = 0 the gain
+    /// is at most 1/(2 σ_ε) rad/m). Not in the paper; chosen: 0.25 (docs/soltanpour2009.md,
+    /// interpretation 6: on the 0.9 elbow estimate it starts at q2 ≈ 0.63 rad, below what
+    /// (28)/(29) reach on the circle). It matters when the estimate is asked for a point outside its own workspace
+    /// (the sensor-free law (30) with scaled kinematics on the paper's circle reaches 1.84 m,
+    /// the 0.9 estimate's reach is 1.8 m). 0 = the plain inverse.
+    pub singular_damping: f64,
 }
 
 impl Default for BacksteppingParams {
@@ -75,6 +84,7 @@ impl Default for BacksteppingParams {
             model_scale: 0.9,
             kinematic_scale: None,
             initial_error: "measured".into(),
+            singular_damping: 0.25,
         }
     }
 }
@@ -105,6 +115,13 @@ impl BacksteppingParams {
         check("beta", self.beta, 0.0, GAIN_MAX, "[0, 10000]")?;
         check("phi", self.phi, 0.0, 10.0, "[0, 10] (0 = pure unit vector)")?;
         check("k", self.k, 0.0, 1000.0, "[0, 1000]")?;
+        check(
+            "singular_damping",
+            self.singular_damping,
+            0.0,
+            1.0,
+            "[0, 1] m (0 = the plain inverse)",
+        )?;
         if !(self.lambda > 0.0 && self.lambda <= 1000.0) {
             return Err(BacksteppingError::OutOfRange {
                 key: "lambda",
