@@ -41,6 +41,44 @@ pub fn unique_instance(tag: &str) -> String {
     )
 }
 
+/// An empty directory `<temp>/armd-<prefix>-<pid>-<tag>` (removed first if it exists).
+pub fn fresh_dir(prefix: &str, tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("armd-{prefix}-{}-{tag}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("creating a test directory");
+    d
+}
+
+/// The `.mcap` files in `dir`, sorted by name.
+pub fn mcap_files(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .expect("reading a recording directory")
+        .filter_map(|e| e.ok())
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "mcap"))
+        .map(|p| p.to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+/// `armctl ARGS...` (stdin closed): its exit code, the stdout lines that parse as JSON, and
+/// everything it printed (stdout, then stderr).
+pub fn armctl_json(args: &[&str]) -> (i32, Vec<Value>, String) {
+    let out = Command::new(bin("armctl"))
+        .args(args)
+        .stdin(Stdio::null())
+        .output()
+        .expect("running armctl");
+    let stdout = String::from_utf8_lossy(&out.stdout).to_string();
+    let json = stdout
+        .lines()
+        .filter_map(|l| serde_json::from_str(l).ok())
+        .collect();
+    let all = format!("{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+    (out.status.code().unwrap_or(-1), json, all)
+}
+
 fn log_dir() -> PathBuf {
     let d = std::env::temp_dir().join("armd-tests");
     std::fs::create_dir_all(&d).expect("creating the test log directory");

@@ -8,11 +8,13 @@
 //! not expected to match and is retried (up to 6 runs); if none is clean the digest comparison
 //! is skipped with the figures printed (the verify is asserted for every run).
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-use armd_tests::{bin, run_fast, spawn_daemon, spawn_plant, unique_instance};
+use armd_tests::{
+    bin, fresh_dir, mcap_files, run_fast, spawn_daemon, spawn_plant, unique_instance,
+};
 use serde_json::Value;
 
 /// An end-effector push the controller's model does not know: the arm deflects and the
@@ -21,22 +23,7 @@ const PUSH: &str = "[environment]\nwrench = [20.0, -10.0, 5.0, 0.0, 1.0, 0.0]";
 const DURATION: &str = "0.5";
 
 fn temp_dir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("armd-rtfast-{}-{tag}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn mcap_files(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .filter_map(|e| e.ok())
-        .map(|e| e.path())
-        .filter(|p| p.extension().is_some_and(|x| x == "mcap"))
-        .map(|p| p.to_string_lossy().into_owned())
-        .collect();
-    v.sort();
-    v
+    fresh_dir("rtfast", tag)
 }
 
 /// One realtime run with recording: (summary, recording files).

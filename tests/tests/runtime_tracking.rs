@@ -5,47 +5,18 @@
 //! `replay --summary` (issue 9 §9). Waits are hang guards.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
 use std::time::Duration;
 
-use armd_tests::{bin, f64s, spawn_daemon, spawn_plant, unique_instance, wait_status};
+use armd_tests::{
+    armctl_json, f64s, fresh_dir, mcap_files, spawn_daemon, spawn_plant, unique_instance,
+    wait_status,
+};
 use serde_json::Value;
 
 const GUARD: Duration = Duration::from_secs(60);
 
 fn temp_dir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("armd-tracking-{}-{tag}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn mcap_files(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .filter_map(|e| e.ok())
-        .map(|e| e.path())
-        .filter(|p| p.extension().is_some_and(|x| x == "mcap"))
-        .map(|p| p.to_string_lossy().into_owned())
-        .collect();
-    v.sort();
-    v
-}
-
-/// `armctl ARGS...`: (exit code, stdout lines parsed as JSON, everything printed).
-fn armctl(args: &[&str]) -> (i32, Vec<Value>, String) {
-    let out = Command::new(bin("armctl"))
-        .args(args)
-        .stdin(Stdio::null())
-        .output()
-        .expect("running armctl");
-    let stdout = String::from_utf8_lossy(&out.stdout).to_string();
-    let json = stdout
-        .lines()
-        .filter_map(|l| serde_json::from_str(l).ok())
-        .collect();
-    let all = format!("{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
-    (out.status.code().unwrap_or(-1), json, all)
+    fresh_dir("tracking", tag)
 }
 
 /// CSV of a rest-to-rest move of joint 1 by `delta` rad over `seconds`, from `q`.
@@ -91,7 +62,7 @@ fn regression_hold_default_controller_finishes_a_0_3_rad_move_and_the_recording_
     let q = f64s(&s["q"]);
     let file = dir.join("move.csv");
     move_csv(&file, &q, 0.3, 2.0);
-    let (code, out, all) = armctl(&[
+    let (code, out, all) = armctl_json(&[
         "--instance",
         &instance,
         "send",
@@ -118,7 +89,7 @@ fn regression_hold_default_controller_finishes_a_0_3_rad_move_and_the_recording_
     assert!(!files.is_empty());
     let mut args = vec!["replay", "--summary", "--json"];
     args.extend(files.iter().map(String::as_str));
-    let (code, out, all) = armctl(&args);
+    let (code, out, all) = armctl_json(&args);
     assert_eq!(code, 0, "{all}");
     let switches: Vec<(String, String)> = out[0]["switches"]
         .as_array()
@@ -136,7 +107,7 @@ fn regression_hold_default_controller_finishes_a_0_3_rad_move_and_the_recording_
     );
     let mut args = vec!["replay", "--verify", "--json"];
     args.extend(files.iter().map(String::as_str));
-    let (code, out, all) = armctl(&args);
+    let (code, out, all) = armctl_json(&args);
     assert_eq!(code, 0, "{all}");
     assert_eq!(out[0]["ok"], true, "{all}");
     println!(
@@ -183,7 +154,7 @@ fn regression_deadline_misses_read_the_same_in_the_daemon_and_in_replay_summary(
     let files = mcap_files(&rec);
     let mut args = vec!["replay", "--summary", "--json"];
     args.extend(files.iter().map(String::as_str));
-    let (code, out, all) = armctl(&args);
+    let (code, out, all) = armctl_json(&args);
     assert_eq!(code, 0, "{all}");
     let replayed = &out[0];
     println!(

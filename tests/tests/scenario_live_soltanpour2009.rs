@@ -19,33 +19,15 @@ use std::time::Duration;
 
 use armd_core::model::{elbow2, JVec, RobotModel};
 use armd_tests::{
-    bin, f64s, run_live_scenario, spawn_daemon, spawn_plant, unique_instance, wait_status,
+    armctl_json, bin, f64s, fresh_dir, run_live_scenario, spawn_daemon, spawn_plant,
+    unique_instance, wait_status,
 };
 use serde_json::Value;
 
 const GUARD: Duration = Duration::from_secs(120);
 
 fn temp_dir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("armd-soltanpour-{}-{tag}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-/// `armctl ARGS...`: (exit code, stdout lines parsed as JSON, everything printed).
-fn armctl(args: &[&str]) -> (i32, Vec<Value>, String) {
-    let out = Command::new(bin("armctl"))
-        .args(args)
-        .stdin(Stdio::null())
-        .output()
-        .expect("running armctl");
-    let stdout = String::from_utf8_lossy(&out.stdout).to_string();
-    let json = stdout
-        .lines()
-        .filter_map(|l| serde_json::from_str(l).ok())
-        .collect();
-    let all = format!("{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
-    (out.status.code().unwrap_or(-1), json, all)
+    fresh_dir("soltanpour", tag)
 }
 
 fn num(m: &Value, key: &str) -> f64 {
@@ -147,24 +129,26 @@ fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     p
 }
 
-#[test]
-fn the_live_circle_in_fast_mode_converges_as_offline_with_backstepping_task() {
-    let instance = unique_instance("soltlive");
+/// The live circle in fast mode with `law` (metrics, output directory) and the offline run
+/// that starts on the circle (the nearest offline setup, docs "Live").
+fn live_and_reference(tag: &str, law: &str) -> (Value, PathBuf, Value) {
+    let instance = unique_instance(tag);
     let out = std::env::temp_dir()
         .join("armd-tests")
         .join(format!("{instance}-soltanpour2009"));
     let live = run_live_scenario(
         &instance,
         "soltanpour2009-circle",
-        &["--fast", "--controller", "backstepping-task"],
+        &["--fast", "--controller", law],
         &out,
     );
-    let reference = offline(&[
-        "--controller",
-        "backstepping-task",
-        "--set",
-        "start_on_circle=true",
-    ]);
+    let reference = offline(&["--controller", law, "--set", "start_on_circle=true"]);
+    (live, out, reference)
+}
+
+#[test]
+fn the_live_circle_in_fast_mode_converges_as_offline_with_backstepping_task() {
+    let (live, out, reference) = live_and_reference("soltlive", "backstepping-task");
     let paper = offline(&["--controller", "backstepping-task"]);
     for key in [
         "max_task_error_m",
@@ -233,22 +217,7 @@ fn the_live_circle_in_fast_mode_converges_as_offline_with_backstepping_task() {
 /// of 13 runs measured: 0.237 and 0.286 m during the passage), as T_d's phase decides.
 #[test]
 fn regression_the_sensor_free_law_ran_away_live() {
-    let instance = unique_instance("soltsensorless");
-    let out = std::env::temp_dir()
-        .join("armd-tests")
-        .join(format!("{instance}-soltanpour2009"));
-    let live = run_live_scenario(
-        &instance,
-        "soltanpour2009-circle",
-        &["--fast", "--controller", "backstepping-sensorless"],
-        &out,
-    );
-    let reference = offline(&[
-        "--controller",
-        "backstepping-sensorless",
-        "--set",
-        "start_on_circle=true",
-    ]);
+    let (live, _, reference) = live_and_reference("soltsensorless", "backstepping-sensorless");
     println!(
         "max error: live {:.4}, offline {:.4}; last second: live {:.4}, offline {:.4}; \
          max |tau|: live {:?}, offline {:?}",
@@ -286,7 +255,7 @@ fn a_planar_csv_is_followed_and_unreachable_or_3d_points_are_refused() {
         csv.push_str(&format!("{t},{},{}\n", x0 + 0.2 * s, y0 - 0.1 * s));
     }
     let file = write(&pair.dir, "line.csv", &csv);
-    let (code, out, all) = armctl(&[
+    let (code, out, all) = armctl_json(&[
         "--instance",
         &pair.instance,
         "send",
@@ -313,7 +282,7 @@ fn a_planar_csv_is_followed_and_unreachable_or_3d_points_are_refused() {
         "far.csv",
         &format!("t,x,y\n0,{x},{y}\n1,1.5,1.2\n2,1.5,1.4\n3,1.0,1.0\n"),
     );
-    let (code, out, all) = armctl(&[
+    let (code, out, all) = armctl_json(&[
         "--instance",
         &pair.instance,
         "send",
@@ -336,7 +305,7 @@ fn a_planar_csv_is_followed_and_unreachable_or_3d_points_are_refused() {
         "spatial.csv",
         &format!("t,x,y,z,qw,qx,qy,qz\n0,{x},{y},0,1,0,0,0\n1,1.1,1.0,0,1,0,0,0\n"),
     );
-    let (code, out, all) = armctl(&[
+    let (code, out, all) = armctl_json(&[
         "--instance",
         &pair.instance,
         "send",
@@ -377,7 +346,7 @@ fn switching_to_each_backstepping_law_at_rest_keeps_the_arm_still() {
         "hold",
     ] {
         let before = wait_status(&pair.instance, GUARD, |_| true).unwrap();
-        let (code, _, all) = armctl(&["--instance", &pair.instance, "switch", law, "--json"]);
+        let (code, _, all) = armctl_json(&["--instance", &pair.instance, "switch", law, "--json"]);
         assert_eq!(code, 0, "{all}");
         // The status carries 16 bytes of the name ("backstepping-tas" for both task laws):
         // the switch is seen by the index changing and the name's first 16 bytes.
