@@ -11,6 +11,7 @@ mod diagnostics;
 pub mod first_order_filter;
 mod friction_compensation;
 mod hold;
+pub mod hyriso;
 mod joint_computed_torque;
 pub mod kazerooni1990;
 mod reference;

@@ -1,0 +1,20 @@
+//! Building blocks of the HyRiSo passivity-based task-space laws (issue 13; the review in
+//! `shared/seeds/hyriso-passivity-based-task-space-control.txt`, corrected by the spec
+//! `shared/specs/hyriso-passivity-based-task-space-control.md`; docs/hyriso.md):
+//!
+//! - [`sliding`]: the sliding variable s and the reference signals v, a of §1.2 (corrected:
+//!   s = q̇ − J⁺(Ẋ_d − Λe) − (I − J⁺J)ψ_s), usable by any redundant robot with a planar
+//!   position task;
+//! - [`obstacle_barrier`]: the obstacle-avoidance subtask (24) for point obstacles;
+//! - [`joint_limit_barrier`]: the joint-limit subtask (25), the printed product and the sum.
+//!
+//! The controllers `hyriso-adaptive` / `hyriso-robust` (regressor, adaptation, Spong term)
+//! are not built yet.
+
+pub mod joint_limit_barrier;
+pub mod obstacle_barrier;
+pub mod sliding;
+
+pub use joint_limit_barrier::{JointLimitBarrier, JointLimitForm};
+pub use obstacle_barrier::PointObstacle;
+pub use sliding::{PlanarReference, SlidingError, SlidingReference, SlidingSignals};
