@@ -175,7 +175,15 @@ pub type Hyriso = HybridRobot<6, 12>;
 fn lumped(points: &[(f64, Vector3<f64>)], izz: f64) -> Inertial {
     let m: f64 = points.iter().map(|p| p.0).sum();
     if m == 0.0 {
-        return Inertial::massless();
+        // No mass, but possibly a rotational inertia (the regressor's unit models build a
+        // link with only its housing's inertia).
+        let mut i = Matrix3::zeros();
+        i[(2, 2)] = izz;
+        return Inertial {
+            m: 0.0,
+            r: Vector3::zeros(),
+            i,
+        };
     }
     let c = points
         .iter()

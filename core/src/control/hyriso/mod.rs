@@ -6,13 +6,16 @@
 //!   s = q̇ − J⁺(Ẋ_d − Λe) − (I − J⁺J)ψ_s), usable by any redundant robot with a planar
 //!   position task;
 //! - [`obstacle_barrier`]: the obstacle-avoidance subtask (24) for point obstacles;
-//! - [`joint_limit_barrier`]: the joint-limit subtask (25), the printed product and the sum.
+//! - [`joint_limit_barrier`]: the joint-limit subtask (25), the printed product and the sum;
+//! - [`regressor`]: Y(q, q̇, v, a) of the hyriso dynamics and the per-row normalised Y_2 of
+//!   the extended linearity (8).
 //!
-//! The controllers `hyriso-adaptive` / `hyriso-robust` (regressor, adaptation, Spong term)
-//! are not built yet.
+//! The controllers `hyriso-adaptive` / `hyriso-robust` (adaptation, Spong term) are not
+//! built yet.
 
 pub mod joint_limit_barrier;
 pub mod obstacle_barrier;
+pub mod regressor;
 pub mod sliding;
 
 pub use joint_limit_barrier::{JointLimitBarrier, JointLimitForm};
