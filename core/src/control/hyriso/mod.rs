@@ -8,13 +8,16 @@
 //! - [`obstacle_barrier`]: the obstacle-avoidance subtask (24) for point obstacles;
 //! - [`joint_limit_barrier`]: the joint-limit subtask (25), the printed product and the sum;
 //! - [`regressor`]: Y(q, q̇, v, a) of the hyriso dynamics and the per-row normalised Y_2 of
-//!   the extended linearity (8).
+//!   the extended linearity (8);
+//! - [`passivity`]: the command p = Y_2 Θ − K_s s, the adaptive estimate (9) and the robust
+//!   (Spong) term (17)-(19) with its ultimate bound.
 //!
-//! The controllers `hyriso-adaptive` / `hyriso-robust` (adaptation, Spong term) are not
-//! built yet.
+//! Not built yet: the controllers `hyriso-adaptive` / `hyriso-robust` as [`crate::control::Controller`]s
+//! (registry, actuator mapping in the plant, diagnostics), the scenarios.
 
 pub mod joint_limit_barrier;
 pub mod obstacle_barrier;
+pub mod passivity;
 pub mod regressor;
 pub mod sliding;
 
