@@ -12,15 +12,17 @@
 //! - [`passivity`]: the command p = Y_2 Θ − K_s s, the adaptive estimate (9) and the robust
 //!   (Spong) term (17)-(19) with its ultimate bound.
 //!
-//! Not built yet: the controllers `hyriso-adaptive` / `hyriso-robust` as [`crate::control::Controller`]s
-//! (registry, actuator mapping in the plant, diagnostics), the scenarios.
+//! - [`controller`]: `hyriso-adaptive` / `hyriso-robust` as controllers (offline so far: not
+//!   in the registry; no subtasks; the plant does not model A yet).
 
+pub mod controller;
 pub mod joint_limit_barrier;
 pub mod obstacle_barrier;
 pub mod passivity;
 pub mod regressor;
 pub mod sliding;
 
+pub use controller::{HyrisoPassivity, PassivityLaw, PassivityParams};
 pub use joint_limit_barrier::{JointLimitBarrier, JointLimitForm};
 pub use obstacle_barrier::PointObstacle;
 pub use sliding::{PlanarReference, SlidingError, SlidingReference, SlidingSignals};

@@ -1,0 +1,234 @@
+//! `hyriso-adaptive` and `hyriso-robust`: the passivity-based task-space laws of the HyRiSo
+//! review on the planar tip position of the `hyriso` robot, without null-space subtasks so
+//! far (ψ_s = 0).
+//!
+//! Each step: the reference (a task reference, or a joint reference mapped through the
+//! model: the hold) gives X_d, Ẋ_d, Ẍ_d; [`SlidingReference`] gives s, v, a; the regressor
+//! Y_2(q, q̇, v, a) of the controller's *nominal* robot (its parameters set Θ_0 = 1 and the
+//! normalisation); p = Y_2 Θ − K_s s with Θ the adaptive estimate (updated after the
+//! command) or Θ_0 + δu; the generalised force is τ = A_nom p.
+//!
+//! Actuation: the loop carries generalised forces, so the controller converts with its
+//! nominal A. A plant whose actuators differ (τ_applied = A_true p) is not modelled yet: the
+//! actuation part of the review's uncertainty is not exercised (docs/hyriso.md).
+//!
+//! A task singularity (det(JJᵀ) below the refusal threshold) gives a NaN torque, which the
+//! daemon's guard turns into a fault hold.
+
+use super::passivity::{passivity_command, AdaptiveEstimate, SlidingGain, SpongTerm};
+use super::regressor::{actuation_of, HyrisoRegressor, RowParameters};
+use super::sliding::{PlanarReference, SlidingReference};
+use crate::control::{
+    ControlDiagnostics, ControlInput, ControlMode, ControlOutput, Controller, Reference,
+    DIAGNOSTIC_SLOTS,
+};
+use crate::model::{HyrisoParams, JVec, RobotModel};
+use nalgebra::Vector2;
+
+/// Which law.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PassivityLaw {
+    /// (9) with the adaptation law.
+    Adaptive,
+    /// (17)-(19), Spong's robust term.
+    Robust,
+}
+
+impl PassivityLaw {
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Adaptive => "hyriso-adaptive",
+            Self::Robust => "hyriso-robust",
+        }
+    }
+}
+
+/// The constants of both laws (spec §3.2's starting values as defaults).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PassivityParams {
+    /// Λ = λ I, 1/s. Spec: 5.
+    pub lambda: f64,
+    /// K_s per row, actuator units per rad/s. Spec: (1.0, 0.5, 0.1, 2.5, 0.05, 1.0).
+    pub ks: [f64; 6],
+    /// γ of Γ = γ I (adaptive). Spec: 1.
+    pub gamma: f64,
+    /// ρ ≥ ‖Θ_0 − Θ_2‖ (robust), normalised units. Spec: 1.2 × the true distance.
+    pub rho: f64,
+    /// ε (robust), actuator units × rad/s. Spec: 0.05.
+    pub epsilon: f64,
+}
+
+impl Default for PassivityParams {
+    fn default() -> Self {
+        Self {
+            lambda: 5.0,
+            ks: [1.0, 0.5, 0.1, 2.5, 0.05, 1.0],
+            gamma: 1.0,
+            rho: 1.0,
+            epsilon: 0.05,
+        }
+    }
+}
+
+/// `extra` slots.
+pub const DIAGNOSTICS: [&str; 8] = [
+    "task_error_m",
+    "task_error_x_m",
+    "task_error_y_m",
+    "sliding_norm",
+    "parameter_estimate_norm",
+    "det_jjt_m4",
+    "robust_term_norm",
+    "ultimate_bound",
+];
+
+/// The controller.
+pub struct HyrisoPassivity {
+    law: PassivityLaw,
+    sliding: SlidingReference,
+    regressor: HyrisoRegressor,
+    ks: SlidingGain,
+    estimate: AdaptiveEstimate,
+    spong: SpongTerm,
+    actuation: JVec<6>,
+    /// λ_min(Q), Q = D_0 + K_s of the nominal robot (diagonal), for δ.
+    lambda_min_q: f64,
+}
+
+impl HyrisoPassivity {
+    /// `law` with `params` on a robot whose controller-side (nominal) parameters are
+    /// `nominal`.
+    pub fn new(law: PassivityLaw, params: &PassivityParams, nominal: &HyrisoParams) -> Self {
+        Self {
+            law,
+            sliding: SlidingReference::planar(params.lambda),
+            regressor: HyrisoRegressor::new(nominal),
+            ks: SlidingGain::from(params.ks),
+            estimate: AdaptiveEstimate::new(RowParameters::repeat(1.0), params.gamma),
+            spong: SpongTerm {
+                rho: params.rho,
+                epsilon: params.epsilon,
+            },
+            actuation: actuation_of(nominal),
+            lambda_min_q: {
+                let a = actuation_of(nominal);
+                let d = [0.0, 0.0, 0.0, nominal.damping[0], 0.0, nominal.damping[1]];
+                (0..6)
+                    .map(|i| d[i] / a[i] + params.ks[i])
+                    .fold(f64::INFINITY, f64::min)
+            },
+        }
+    }
+
+    pub fn law(&self) -> PassivityLaw {
+        self.law
+    }
+
+    /// Θ̂_2 (adaptive; Θ_0 = 1 for the robust law).
+    pub fn estimate(&self) -> &RowParameters {
+        &self.estimate.theta
+    }
+
+    /// The regressor (for tests and the scenario's true Θ_2).
+    pub fn regressor(&self) -> &HyrisoRegressor {
+        &self.regressor
+    }
+
+    /// The ultimate bound δ = √(ερ/(4 λ_min(Q))) of ‖s‖ for the robust law, Q = D_0 + K_s of
+    /// the nominal robot (diagonal: D_0 = A⁻¹D).
+    pub fn ultimate_bound(&self) -> f64 {
+        self.spong.ultimate_bound(self.lambda_min_q)
+    }
+
+    fn planar_reference(&self, model: &dyn RobotModel<6>, r: &Reference<6>) -> PlanarReference {
+        match r {
+            Reference::Task(t) => PlanarReference {
+                position: Vector2::new(t.pose.translation.x, t.pose.translation.y),
+                velocity: Vector2::new(t.twist[0], t.twist[1]),
+                acceleration: Vector2::new(t.accel[0], t.accel[1]),
+            },
+            Reference::Joint(j) => {
+                let jac = self.sliding.jacobian(model, &j.q);
+                let jdot_qd = model.jdot_qd(&j.q, &j.qd);
+                PlanarReference {
+                    position: self.sliding.position(model, &j.q),
+                    velocity: jac * j.qd,
+                    acceleration: jac * j.qdd + Vector2::new(jdot_qd[0], jdot_qd[1]),
+                }
+            }
+        }
+    }
+}
+
+impl Controller<6> for HyrisoPassivity {
+    fn name(&self) -> &'static str {
+        self.law.name()
+    }
+
+    fn takes_task_references(&self) -> bool {
+        true
+    }
+
+    fn diagnostic_names(&self) -> &'static [&'static str] {
+        &DIAGNOSTICS
+    }
+
+    /// The estimate is kept across a reset (what was learnt stays learnt); s, v, a need no
+    /// state.
+    fn reset(&mut self, _model: &dyn RobotModel<6>, _q: &JVec<6>, _qd: &JVec<6>) {}
+
+    fn step(&mut self, model: &dyn RobotModel<6>, input: &ControlInput<6>) -> ControlOutput<6> {
+        let r = self.planar_reference(model, &input.reference);
+        let no_subtask = |_: &JVec<6>| JVec::<6>::zeros();
+        let sig = match self
+            .sliding
+            .signals(model, &input.q, &input.qd, &r, &no_subtask)
+        {
+            Ok(sig) => sig,
+            Err(_) => {
+                return ControlOutput {
+                    tau: JVec::repeat(f64::NAN),
+                    diagnostics: ControlDiagnostics::default(),
+                }
+            }
+        };
+        let y = self.regressor.physical(&input.q, &input.qd, &sig.v, &sig.a);
+        let y2 = self.regressor.per_row(&y);
+        let (p, robust_norm) = match self.law {
+            PassivityLaw::Adaptive => {
+                let p = passivity_command(&y2, &self.estimate.theta, &self.ks, &sig.s);
+                self.estimate.adapt(&y2, &sig.s, input.dt);
+                (p, f64::NAN)
+            }
+            PassivityLaw::Robust => {
+                let du = self.spong.delta_u(&y2, &sig.s);
+                let theta = RowParameters::repeat(1.0) + du;
+                (passivity_command(&y2, &theta, &self.ks, &sig.s), du.norm())
+            }
+        };
+        let mut extra = [f64::NAN; DIAGNOSTIC_SLOTS];
+        extra[0] = sig.e.norm();
+        extra[1] = sig.e.x;
+        extra[2] = sig.e.y;
+        extra[3] = sig.s.norm();
+        extra[4] = self.estimate.theta.norm();
+        extra[5] = sig.det_jjt;
+        extra[6] = robust_norm;
+        extra[7] = match self.law {
+            PassivityLaw::Robust => self.ultimate_bound(),
+            PassivityLaw::Adaptive => f64::NAN,
+        };
+        ControlOutput {
+            tau: self.actuation.component_mul(&p),
+            diagnostics: ControlDiagnostics {
+                mode: ControlMode::Task,
+                gamma: [f64::NAN; 3],
+                lambda: f64::NAN,
+                task_error: sig.e.norm(),
+                joint_error: f64::NAN,
+                extra,
+                ..ControlDiagnostics::default()
+            },
+        }
+    }
+}
