@@ -7,8 +7,8 @@
 //! an error.
 
 use armd_core::record::{
-    decode_into_record, CycleRecord, RecordEvent, RecordStatus, RecordingMetadata, Topic,
-    METADATA_NAME,
+    decode_into_record, CycleRecord, LoopClock, RecordEvent, RecordStatus, RecordingMetadata,
+    Topic, METADATA_NAME,
 };
 use armd_ipc::bounded_read::{open_regular, ReadRefusal};
 use mcap::records::Record;
@@ -139,6 +139,8 @@ pub fn read_recording(
     };
     let mut records_seen = 0u64;
     let mut last_progress = 0u64;
+    // Stamps -> loop time, from the metadata record (written before any message).
+    let mut clock = LoopClock::default();
 
     let deliver_cycle = |rec: CycleRecord,
                          report: &mut ReadReport,
@@ -203,6 +205,7 @@ pub fn read_recording(
                         why: e.to_string(),
                     }
                 })?;
+                clock = md.clock();
                 if on_item(RecordingItem::Metadata(&md)).is_break() {
                     report.stopped_early = true;
                     break 'read;
@@ -214,14 +217,14 @@ pub fn read_recording(
                     continue;
                 };
                 let flow = match topic {
-                    Topic::Events => match RecordEvent::decode(&data) {
+                    Topic::Events => match RecordEvent::decode(&data, clock) {
                         Ok(ev) => on_item(RecordingItem::Event(&ev)),
                         Err(e) => {
                             note_decode_error(&mut report, e.to_string());
                             ControlFlow::Continue(())
                         }
                     },
-                    Topic::Status => match RecordStatus::decode(&data) {
+                    Topic::Status => match RecordStatus::decode(&data, clock) {
                         Ok(st) => on_item(RecordingItem::Status(&st)),
                         Err(e) => {
                             note_decode_error(&mut report, e.to_string());

@@ -365,8 +365,8 @@ fn every_per_cycle_topic_round_trips_bit_exactly() {
 fn events_status_and_metadata_round_trip() {
     let mut buf = Vec::new();
     let ev = RecordEvent::new(5_000_000, 5, "controller_switch", "hold -> tan2004");
-    ev.encode(&mut buf);
-    assert_eq!(RecordEvent::decode(&buf).unwrap(), ev);
+    ev.encode(Default::default(), &mut buf);
+    assert_eq!(RecordEvent::decode(&buf, Default::default()).unwrap(), ev);
 
     let st = RecordStatus {
         t_ns: 9,
@@ -379,8 +379,8 @@ fn events_status_and_metadata_round_trip() {
         trajectory_id: 4,
         trajectory_progress: 0.5,
     };
-    st.encode(&mut buf);
-    assert_eq!(RecordStatus::decode(&buf).unwrap(), st);
+    st.encode(Default::default(), &mut buf);
+    assert_eq!(RecordStatus::decode(&buf, Default::default()).unwrap(), st);
 
     let md = RecordingMetadata {
         armd_version: "0.1.0".into(),
@@ -395,6 +395,7 @@ fn events_status_and_metadata_round_trip() {
         start_unix_ns: 1_700_000_000_000_000_000,
         file_index: 2,
         previous_recorder_error: None,
+        loop_epoch_unix_ns: None,
         controller_diagnostics: Vec::new(),
     };
     assert_eq!(RecordingMetadata::from_map(&md.to_map()).unwrap(), md);

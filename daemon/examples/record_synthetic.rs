@@ -71,6 +71,7 @@ fn main() -> Result<()> {
         start_unix_ns: 0,
         file_index: 0,
         previous_recorder_error: None,
+        loop_epoch_unix_ns: None,
         controller_diagnostics: Vec::new(),
     };
     let config = RecordingConfig {
@@ -85,6 +86,7 @@ fn main() -> Result<()> {
         files: Box::new(CreateNew),
         cpu: -1,
         faults: Default::default(),
+        loop_epoch: Default::default(),
     })?;
     let file = recorder
         .handle()

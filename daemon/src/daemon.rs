@@ -160,6 +160,7 @@ pub fn run_robot<const N: usize>(
         record_dir: args.record.clone(),
         config: cfg.clone(),
         faults: shared.external_faults.clone(),
+        loop_epoch: shared.loop_epoch_unix_ns.clone(),
     };
     let diagnostics: Vec<&[&str]> = (0..controllers.len())
         .map(|i| controllers.get(i).map_or(&[][..], |c| c.diagnostic_names()))

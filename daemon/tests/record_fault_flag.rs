@@ -35,6 +35,7 @@ fn metadata() -> RecordingMetadata {
         start_unix_ns: 0,
         file_index: 0,
         previous_recorder_error: None,
+        loop_epoch_unix_ns: None,
         controller_diagnostics: Vec::new(),
     }
 }
@@ -149,6 +150,7 @@ fn regression_disk_full_never_raised_recorder_error_in_status() {
         files: Box::new(FirstFileFills { created: 0 }),
         cpu: -1,
         faults: faults.clone(),
+        loop_epoch: Default::default(),
     })
     .unwrap();
     let handle = rec.handle();

@@ -32,6 +32,7 @@ fn metadata() -> RecordingMetadata {
         start_unix_ns: 0,
         file_index: 0,
         previous_recorder_error: None,
+        loop_epoch_unix_ns: None,
         controller_diagnostics: Vec::new(),
     }
 }
@@ -155,6 +156,7 @@ fn spawn(
         files,
         cpu: -1,
         faults: Default::default(),
+        loop_epoch: Default::default(),
     })
     .unwrap();
     (rec, producer, drops)
@@ -205,7 +207,7 @@ fn recorder_thread_records_every_pushed_cycle_and_derives_switch_events() {
         .unwrap()
         .map(|m| m.unwrap())
         .filter(|m| m.channel.topic == "/events")
-        .map(|m| RecordEvent::decode(&m.data).unwrap())
+        .map(|m| RecordEvent::decode(&m.data, Default::default()).unwrap())
         .collect();
     let kinds: Vec<&str> = events.iter().map(|e| e.kind.as_str()).collect();
     assert_eq!(
@@ -375,7 +377,7 @@ fn trajectory_life_cycle_events_are_derived_from_the_records() {
         .unwrap()
         .map(|m| m.unwrap())
         .filter(|m| m.channel.topic == "/events")
-        .map(|m| RecordEvent::decode(&m.data).unwrap())
+        .map(|m| RecordEvent::decode(&m.data, Default::default()).unwrap())
         .filter(|e| e.kind.starts_with("trajectory"))
         .map(|e| (e.cycle, e.kind, e.detail))
         .collect();

@@ -11,6 +11,25 @@ pub fn monotonic_ns() -> u64 {
     ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
 }
 
+/// CLOCK_REALTIME (Unix time), ns; 0 before 1970.
+pub fn realtime_ns() -> u64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: clock_gettime writes a timespec into valid memory.
+    unsafe { libc::clock_gettime(libc::CLOCK_REALTIME, &mut ts) };
+    (ts.tv_sec.max(0) as u64) * 1_000_000_000 + ts.tv_nsec as u64
+}
+
+/// The Unix time at which CLOCK_MONOTONIC was (or will be) `monotonic_ns`, from one anchor
+/// pair of the two clocks read back to back (no allocation, no lock: callable from the loop).
+pub fn unix_time_of_monotonic(monotonic: u64) -> u64 {
+    let unix = realtime_ns();
+    let mono = monotonic_ns();
+    (unix as i128 - (mono as i128 - monotonic as i128)).clamp(0, u64::MAX as i128) as u64
+}
+
 /// Sleep until CLOCK_MONOTONIC reaches `deadline_ns` (absolute, so no drift accumulates).
 pub fn sleep_until(deadline_ns: u64) {
     let ts = libc::timespec {

@@ -127,6 +127,7 @@ fn main() -> Result<()> {
         files: Box::new(CreateNew),
         cpu: 0,
         faults: Default::default(),
+        loop_epoch: Default::default(),
     })?;
     let handle = recorder.handle();
 

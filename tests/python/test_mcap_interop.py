@@ -59,15 +59,27 @@ def decoded(path, topics):
         return out
 
 
+def loop_epoch(path):
+    """The Unix time of loop time 0 from the `armd` metadata record."""
+    with open(path, "rb") as f:
+        for md in make_reader(f).iter_metadata():
+            if md.name == "armd":
+                return int(md.metadata["loop_epoch_unix_ns"])
+    raise AssertionError("no armd metadata")
+
+
 def test_joint_states_and_controller_decode_with_one_message_per_cycle(synthetic_recording):
     msgs = decoded(synthetic_recording, ["/joint_states", "/controller", "/timing"])
+    epoch = loop_epoch(synthetic_recording)
+    # Stamps are Unix time (this recording was made after 2025), the loop time is in /timing.
+    assert epoch > 1_735_689_600 * 1_000_000_000
     js = msgs["/joint_states"]
     ctl = msgs["/controller"]
     assert [s for s, _, _ in js] == list(range(CYCLES))
     assert [s for s, _, _ in ctl] == list(range(CYCLES))
     for seq, log_time, m in js:
         t = seq / 1000.0
-        assert log_time == seq * 1_000_000
+        assert log_time == epoch + seq * 1_000_000
         assert m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec == log_time
         assert m.name == [f"joint{i}" for i in range(1, 7)]
         assert m.position == [math.sin(t + i) for i in range(6)]
@@ -82,6 +94,9 @@ def test_joint_states_and_controller_decode_with_one_message_per_cycle(synthetic
         assert math.isnan(m.task_error)
         assert len(m.tau_requested) == 6
     assert [m.cycle for _, _, m in msgs["/timing"]] == list(range(CYCLES))
+    for _, log_time, m in msgs["/timing"]:
+        assert m.loop_time_ns == m.cycle * 1_000_000
+        assert log_time == epoch + m.loop_time_ns
 
 
 def test_every_per_cycle_topic_has_every_cycle_and_metadata_is_present(synthetic_recording):

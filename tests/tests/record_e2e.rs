@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Duration;
 
+use armctl::recording::load_recording;
 use armd_tests::{bin, run_fast, spawn_daemon, spawn_plant, unique_instance, wait_status};
 use serde_json::Value;
 
@@ -43,10 +44,18 @@ fn replay(args: &[&str], files: &[String]) -> (i32, Value, String) {
     (out.status.code().unwrap_or(-1), json, all)
 }
 
+fn unix_now_ns() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .as_nanos() as u64
+}
+
 #[test]
 fn fast_mode_recording_has_every_cycle_and_verifies_bit_exactly() {
     let dir = temp_dir("fast");
     let d = dir.to_string_lossy().into_owned();
+    let before_unix_ns = unix_now_ns();
     // A push on the end effector that the controller's model does not know: the arm moves.
     let s = run_fast(
         "recfast",
@@ -67,6 +76,24 @@ fn fast_mode_recording_has_every_cycle_and_verifies_bit_exactly() {
     assert_eq!(sum["drops"]["recorder_drops_reported"], 0, "{all}");
     assert_eq!(sum["timing_mode"], "fast", "{all}");
     assert_eq!(sum["files"][0]["finished"], true, "{all}");
+
+    // Stamps on the system clock: the daemon's simulated time 0 is put at the Unix time of
+    // its first cycle, inside this run; every message is stamped epoch + loop time.
+    let rec = load_recording(Path::new(&files[0])).unwrap();
+    let epoch = rec.metadata.unwrap().loop_epoch_unix_ns.expect("an epoch");
+    assert!(
+        (before_unix_ns..=unix_now_ns()).contains(&epoch),
+        "{epoch} {before_unix_ns}"
+    );
+    let bytes = std::fs::read(&files[0]).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    let stats = summary.stats.unwrap();
+    assert_eq!(stats.message_start_time, epoch, "cycle 0 at loop time 0");
+    assert_eq!(
+        stats.message_end_time,
+        epoch + rec.cycles.last().unwrap().t_ns,
+        "the last cycle (or the final status/event at its time)"
+    );
 
     let (code, v, all) = replay(&["--verify", "--json"], &files);
     assert_eq!(code, 0, "{all}");

@@ -4,7 +4,7 @@
 
 use armctl::recording::{load_recording, read_recording, RecordingItem};
 use armd_core::control::{ControlMode, Region};
-use armd_core::record::{CycleRecord, RecordEvent, RecordingMetadata};
+use armd_core::record::{ns_from_stamp, CycleRecord, RecordEvent, RecordingMetadata, Topic};
 use armd_daemon::recorder::{ChunkOptions, RecordingWriter};
 use std::io::{self, Cursor, Seek, SeekFrom, Write};
 use std::ops::ControlFlow;
@@ -17,6 +17,10 @@ fn temp_file(name: &str) -> PathBuf {
         std::process::id()
     ))
 }
+
+/// The files of this test are stamped in Unix time (2025-12-17T...): reading must give the
+/// loop time back.
+const EPOCH_UNIX_NS: u64 = 1_766_000_000_123_456_789;
 
 fn metadata() -> RecordingMetadata {
     RecordingMetadata {
@@ -32,6 +36,7 @@ fn metadata() -> RecordingMetadata {
         start_unix_ns: 5,
         file_index: 0,
         previous_recorder_error: None,
+        loop_epoch_unix_ns: Some(EPOCH_UNIX_NS),
         controller_diagnostics: Vec::new(),
     }
 }
@@ -134,6 +139,52 @@ fn round_trip_delivers_every_cycle_bit_exactly_with_contiguous_sequences() {
 }
 
 #[test]
+fn stamps_are_unix_time_and_read_back_as_the_loop_time() {
+    let bytes = recording(700);
+    // Every log_time, publish_time and header stamp is the epoch plus the cycle's loop time.
+    let mut per_cycle = 0u64;
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        assert_eq!(m.log_time, m.publish_time, "{}", m.channel.topic);
+        let (sec, nanosec) = (
+            i32::from_le_bytes(m.data[4..8].try_into().unwrap()),
+            u32::from_le_bytes(m.data[8..12].try_into().unwrap()),
+        );
+        assert_eq!(
+            ns_from_stamp(sec, nanosec),
+            m.log_time,
+            "{}",
+            m.channel.topic
+        );
+        if m.channel.topic == "/events" {
+            assert_eq!(m.log_time, EPOCH_UNIX_NS + 7_000_000);
+        } else {
+            let cycle = u64::from(m.sequence);
+            assert_eq!(m.log_time, EPOCH_UNIX_NS + record(cycle).t_ns);
+            per_cycle += 1;
+        }
+    }
+    assert_eq!(per_cycle, 700 * Topic::PER_CYCLE.len() as u64);
+    // Readers get the loop time back: the cycles (from /timing loop_time_ns) and the events
+    // (through the metadata's epoch) are as written.
+    let path = temp_file("unix-stamps");
+    std::fs::write(&path, &bytes).unwrap();
+    let rec = load_recording(&path).unwrap();
+    assert_eq!(rec.cycles.len(), 700);
+    assert!(rec
+        .cycles
+        .iter()
+        .enumerate()
+        .all(|(i, c)| *c == record(i as u64)));
+    assert_eq!(rec.events[0].t_ns, 7_000_000);
+    assert_eq!(
+        rec.metadata.unwrap().loop_epoch_unix_ns,
+        Some(EPOCH_UNIX_NS)
+    );
+    std::fs::remove_file(&path).unwrap();
+}
+
+#[test]
 fn file_cut_inside_a_chunk_reads_up_to_the_last_complete_chunk() {
     let full = recording(2500);
     let summary = mcap::Summary::read(&full).unwrap().unwrap();
@@ -141,7 +192,7 @@ fn file_cut_inside_a_chunk_reads_up_to_the_last_complete_chunk() {
     let fifth = summary
         .chunk_indexes
         .iter()
-        .find(|c| c.message_start_time == record(1200).t_ns)
+        .find(|c| c.message_start_time == EPOCH_UNIX_NS + record(1200).t_ns)
         .expect("a chunk starts at cycle 1200");
     let cut = (fifth.chunk_start_offset + fifth.chunk_length / 2) as usize;
     let path = temp_file("cut");

@@ -236,6 +236,7 @@ fn a_rotated_recording_replays_and_verifies_across_its_files() {
         files: Box::new(CreateNew),
         cpu: -1,
         faults: Default::default(),
+        loop_epoch: Default::default(),
     })
     .unwrap();
     for r in &records {

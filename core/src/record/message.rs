@@ -79,6 +79,8 @@ pub struct CycleEncoder {
     /// Names of each controller's diagnostic slots, by the same index (how many of
     /// `ControlDiagnostics::extra` `/controller` carries); missing entries carry none.
     pub controller_diagnostics: Vec<Vec<String>>,
+    /// Loop time -> header stamp (Unix time in recordings of this build).
+    pub clock: super::LoopClock,
 }
 
 impl CycleEncoder {
@@ -87,7 +89,14 @@ impl CycleEncoder {
             joint_names,
             controller_names,
             controller_diagnostics: Vec::new(),
+            clock: super::LoopClock::default(),
         }
+    }
+
+    /// The same encoder, stamping headers with `clock` (the recording's epoch).
+    pub fn with_clock(mut self, clock: super::LoopClock) -> Self {
+        self.clock = clock;
+        self
     }
 
     /// The same encoder, recording the diagnostic slots `diagnostics[i]` names for controller
@@ -122,17 +131,18 @@ impl CycleEncoder {
     /// If `topic` is not one of [`Topic::PER_CYCLE`].
     pub fn encode(&self, topic: Topic, rec: &CycleRecord, buf: &mut Vec<u8>) {
         let dof = (rec.dof as usize).min(MAX_DOF);
+        let stamp = self.clock.stamp(rec.t_ns);
         let mut w = CdrWriter::new(buf);
         match topic {
             Topic::JointStates => {
-                write_header(&mut w, rec.t_ns, "");
+                write_header(&mut w, stamp, "");
                 w.string_seq(self.names(dof));
                 w.f64_seq(&rec.q[..dof]);
                 w.f64_seq(&rec.qd[..dof]);
                 w.f64_seq(&rec.tau_measured[..dof]);
             }
             Topic::JointDesired => {
-                write_header(&mut w, rec.t_ns, "");
+                write_header(&mut w, stamp, "");
                 w.string_seq(self.names(dof));
                 w.f64_seq(&rec.q_des[..dof]);
                 w.f64_seq(&rec.qd_des[..dof]);
@@ -150,7 +160,7 @@ impl CycleEncoder {
                 w.f64_array(&rec.goal_accel);
             }
             Topic::JointCommand => {
-                write_header(&mut w, rec.t_ns, "");
+                write_header(&mut w, stamp, "");
                 w.string_seq(self.names(dof));
                 w.f64_seq(&[]);
                 w.f64_seq(&[]);
@@ -162,18 +172,18 @@ impl CycleEncoder {
                 } else {
                     (&rec.ee_position_des, &rec.ee_orientation_des)
                 };
-                write_header(&mut w, rec.t_ns, BASE_FRAME);
+                write_header(&mut w, stamp, BASE_FRAME);
                 w.f64_array(p);
                 // geometry_msgs/Quaternion is (x, y, z, w); the record stores (w, x, y, z).
                 w.f64_array(&[o[1], o[2], o[3], o[0]]);
             }
             Topic::Wrench => {
-                write_header(&mut w, rec.t_ns, BASE_FRAME);
+                write_header(&mut w, stamp, BASE_FRAME);
                 w.f64_array(&rec.wrench);
             }
             Topic::Controller => {
                 let d = &rec.diagnostics;
-                write_header(&mut w, rec.t_ns, "");
+                write_header(&mut w, stamp, "");
                 w.string(self.controller_name(rec.controller));
                 w.u8(rec.controller);
                 w.u8(d.mode as u8);
@@ -194,7 +204,7 @@ impl CycleEncoder {
                 w.f64_seq(&d.extra[..self.diagnostic_count(rec.controller)]);
             }
             Topic::Timing => {
-                write_header(&mut w, rec.t_ns, "");
+                write_header(&mut w, stamp, "");
                 w.u64(rec.cycle);
                 w.u64(rec.state_seq);
                 w.u32(rec.wake_latency_ns);
@@ -202,6 +212,7 @@ impl CycleEncoder {
                 w.bool(rec.flags & CycleRecord::FLAG_DEADLINE_MISS != 0);
                 w.u32(rec.flags);
                 w.u32(rec.deadline_misses);
+                w.u64(rec.t_ns);
             }
             Topic::Events | Topic::Status => panic!("{} is not a per-cycle topic", topic.name()),
         }
@@ -444,6 +455,11 @@ pub fn decode_into_record(
             } else {
                 r.u32("deadline_misses").map_err(&e)?
             };
+            // The loop time (the header stamp is Unix time); recordings made before stamps
+            // were Unix time end here and their stamp is the loop time.
+            if !r.at_end() {
+                rec.t_ns = r.u64("loop_time_ns").map_err(&e)?;
+            }
         }
         Topic::Events | Topic::Status => {
             return Err(MessageError::NotPerCycle {
@@ -514,18 +530,21 @@ impl RecordEvent {
         }
     }
 
-    pub fn encode(&self, buf: &mut Vec<u8>) {
+    /// Encodes with the header stamped `clock.stamp(t_ns)`.
+    pub fn encode(&self, clock: super::LoopClock, buf: &mut Vec<u8>) {
         let mut w = CdrWriter::new(buf);
-        write_header(&mut w, self.t_ns, "");
+        write_header(&mut w, clock.stamp(self.t_ns), "");
         w.u64(self.cycle);
         w.string(&self.kind);
         w.string(&self.detail);
     }
 
-    pub fn decode(data: &[u8]) -> Result<Self, MessageError> {
+    /// Decodes, mapping the header stamp back to loop time with `clock`.
+    pub fn decode(data: &[u8], clock: super::LoopClock) -> Result<Self, MessageError> {
         let e = cdr(Topic::Events);
         let mut r = CdrReader::new(data).map_err(&e)?;
-        let (t_ns, _) = read_header(&mut r).map_err(&e)?;
+        let (stamp, _) = read_header(&mut r).map_err(&e)?;
+        let t_ns = clock.loop_time(stamp);
         Ok(Self {
             t_ns,
             cycle: r.u64("cycle").map_err(&e)?,
@@ -553,9 +572,10 @@ pub struct RecordStatus {
 }
 
 impl RecordStatus {
-    pub fn encode(&self, buf: &mut Vec<u8>) {
+    /// Encodes with the header stamped `clock.stamp(t_ns)`.
+    pub fn encode(&self, clock: super::LoopClock, buf: &mut Vec<u8>) {
         let mut w = CdrWriter::new(buf);
-        write_header(&mut w, self.t_ns, "");
+        write_header(&mut w, clock.stamp(self.t_ns), "");
         w.u64(self.cycles);
         w.string(&self.state);
         w.string(&self.controller);
@@ -566,10 +586,12 @@ impl RecordStatus {
         w.f64(self.trajectory_progress);
     }
 
-    pub fn decode(data: &[u8]) -> Result<Self, MessageError> {
+    /// Decodes, mapping the header stamp back to loop time with `clock`.
+    pub fn decode(data: &[u8], clock: super::LoopClock) -> Result<Self, MessageError> {
         let e = cdr(Topic::Status);
         let mut r = CdrReader::new(data).map_err(&e)?;
-        let (t_ns, _) = read_header(&mut r).map_err(&e)?;
+        let (stamp, _) = read_header(&mut r).map_err(&e)?;
+        let t_ns = clock.loop_time(stamp);
         Ok(Self {
             t_ns,
             cycles: r.u64("cycles").map_err(&e)?,

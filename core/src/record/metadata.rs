@@ -54,6 +54,10 @@ pub struct RecordingMetadata {
     /// its cycle, loop time and UTC time; only in the first file written after that fault.
     /// Key `previous_recorder_error`, absent when None (and in files of older builds).
     pub previous_recorder_error: Option<String>,
+    /// Unix time of loop time 0, ns: every stamp in the file is this plus the loop time
+    /// ([`super::LoopClock`]). Key `loop_epoch_unix_ns`; absent in files of older builds, whose
+    /// stamps are the loop time itself.
+    pub loop_epoch_unix_ns: Option<u64>,
 }
 
 fn list(v: &[String]) -> String {
@@ -69,6 +73,13 @@ fn unlist(s: &str) -> Vec<String> {
 }
 
 impl RecordingMetadata {
+    /// How this file's stamps map to loop time.
+    pub fn clock(&self) -> super::LoopClock {
+        super::LoopClock {
+            epoch_unix_ns: self.loop_epoch_unix_ns,
+        }
+    }
+
     pub fn to_map(&self) -> BTreeMap<String, String> {
         let mut m = BTreeMap::new();
         let mut put = |k: &str, v: String| {
@@ -95,6 +106,9 @@ impl RecordingMetadata {
         put("file_index", self.file_index.to_string());
         if let Some(e) = &self.previous_recorder_error {
             put("previous_recorder_error", e.clone());
+        }
+        if let Some(e) = self.loop_epoch_unix_ns {
+            put("loop_epoch_unix_ns", e.to_string());
         }
         m
     }
@@ -129,6 +143,10 @@ impl RecordingMetadata {
             start_unix_ns: num("start_unix_ns", get("start_unix_ns")?)?,
             file_index: num("file_index", get("file_index")?)?,
             previous_recorder_error: m.get("previous_recorder_error").cloned(),
+            loop_epoch_unix_ns: m
+                .get("loop_epoch_unix_ns")
+                .map(|v| num("loop_epoch_unix_ns", v))
+                .transpose()?,
         })
     }
 }

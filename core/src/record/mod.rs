@@ -4,6 +4,7 @@
 //! `armctl replay` reads them back and re-runs them ([`resim`]); see `docs/recording.md`.
 
 pub mod cdr;
+mod clock;
 mod cycle;
 mod events;
 mod message;
@@ -12,6 +13,7 @@ pub mod resim;
 pub mod schema;
 mod topic;
 
+pub use clock::LoopClock;
 pub use cycle::{pose_arrays, pose_from_arrays, CycleRecord, GoalKind, UnrecordedInput};
 pub use events::{controller_name, derived_events};
 pub use message::{

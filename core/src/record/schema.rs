@@ -131,6 +131,11 @@ uint32 flags
 # Deadlines missed just before this cycle (control periods in which no cycle started); the
 # daemon's deadline_misses is their sum. Absent in recordings made before it was recorded.
 uint32 deadline_misses
+# Loop time of the cycle, ns (CLOCK_MONOTONIC since the loop's first cycle in realtime mode,
+# simulated time in fast mode); the header stamp is Unix time = the metadata's
+# loop_epoch_unix_ns + this. Absent in recordings made before stamps were Unix time (their
+# stamps are the loop time).
+uint64 loop_time_ns
 ";
 
 const EVENT: &str = "\

@@ -16,7 +16,7 @@ use std::time::Duration;
 
 use armd_core::record::CycleRecord;
 use armd_core::wire::{Fault, Faults, JointState, Percentiles, Status};
-use armd_ipc::clock::{monotonic_ns, sleep_until};
+use armd_ipc::clock::{monotonic_ns, sleep_until, unix_time_of_monotonic};
 use armd_ipc::link::{LinkError, LinkRobot};
 use armd_ipc::rt;
 
@@ -323,6 +323,11 @@ pub fn run_loop<const N: usize>(mut setup: RunnerSetup<N>) -> Result<LoopSummary
                 if t0.is_none() && d.newest.is_some() {
                     t0 = Some(next);
                     wall_start = Some(wake);
+                    // Loop time 0 is this deadline: its Unix time stamps the recording.
+                    setup
+                        .shared
+                        .loop_epoch_unix_ns
+                        .store(unix_time_of_monotonic(next).max(1), Ordering::Relaxed);
                 }
                 let t_ns = t0.map_or(0, |t0| next - t0);
                 loop_t_ns = t_ns;
@@ -367,6 +372,12 @@ pub fn run_loop<const N: usize>(mut setup: RunnerSetup<N>) -> Result<LoopSummary
                 let wake = monotonic_ns();
                 if wall_start.is_none() && d.newest.is_some() {
                     wall_start = Some(wake);
+                    // Simulated time 0 is put at the wall-clock time of the first cycle: the
+                    // recording shows the right date, its stamps advance at simulated rate.
+                    setup
+                        .shared
+                        .loop_epoch_unix_ns
+                        .store(unix_time_of_monotonic(wake).max(1), Ordering::Relaxed);
                 }
                 let had_plant = c.ctl.have_plant();
                 let timing = CycleTiming {

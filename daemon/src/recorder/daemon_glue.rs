@@ -17,6 +17,8 @@ pub struct RecorderContext {
     /// Fault bits raised outside the loop (`Shared::external_faults`): the recorder raises
     /// `recorder_error` here.
     pub faults: Arc<AtomicU32>,
+    /// `Shared::loop_epoch_unix_ns`: the Unix time of loop time 0, set by the loop.
+    pub loop_epoch: Arc<AtomicU64>,
 }
 
 /// Why the daemon's recorder did not start.
@@ -57,6 +59,8 @@ pub fn daemon_metadata(
         file_index: 0,
         previous_recorder_error: None,
         controller_diagnostics: Vec::new(),
+        // Set per file by the recorder thread (the loop publishes it when it starts).
+        loop_epoch_unix_ns: None,
     })
 }
 
@@ -86,6 +90,7 @@ pub fn spawn_daemon_recorder(
         files: Box::new(CreateNew),
         cpu: ctx.config.rt.housekeeping_cpu,
         faults: ctx.faults,
+        loop_epoch: ctx.loop_epoch,
     })?;
     Ok(recorder)
 }

@@ -65,6 +65,10 @@ pub struct RecorderSetup {
     /// Fault bits shown in the daemon's status (`Shared::external_faults`): the recorder
     /// holds `recorder_error` raised while [`RecorderStatus::fault`] is set.
     pub faults: Arc<AtomicU32>,
+    /// Unix time of the loop's time 0, ns, published once by the loop when it starts
+    /// (`Shared::loop_epoch_unix_ns`); 0 until then. Every stamp in a file is this epoch plus
+    /// the loop time (`armd_core::record::LoopClock`).
+    pub loop_epoch: Arc<AtomicU64>,
 }
 
 /// An event sent to the recorder by a non-real-time thread.
@@ -260,13 +264,24 @@ impl Drop for Recorder {
     }
 }
 
+type FileWriter = RecordingWriter<BufWriter<Box<dyn RecordingSink>>>;
+
 struct OpenFile {
-    writer: RecordingWriter<BufWriter<Box<dyn RecordingSink>>>,
+    writer: FileWriter,
     path: PathBuf,
     dir: PathBuf,
     index: u32,
     last_flush: Instant,
     bytes_before: u64,
+}
+
+/// A created file whose writer waits for the loop's epoch.
+struct PendingFile {
+    sink: Box<dyn RecordingSink>,
+    metadata: RecordingMetadata,
+    path: PathBuf,
+    dir: PathBuf,
+    index: u32,
 }
 
 struct State {
@@ -277,6 +292,10 @@ struct State {
     files: Box<dyn FileFactory>,
     status: Arc<Mutex<RecorderStatus>>,
     faults: Arc<AtomicU32>,
+    loop_epoch: Arc<AtomicU64>,
+    /// A file created while the loop's epoch was not known yet (recording from start): its
+    /// MCAP writer, and so its metadata, waits for the first cycle record.
+    pending: Option<PendingFile>,
     local: RecorderStatus,
     /// The last fault with where it happened, for the next file's metadata.
     fault_note: Option<String>,
@@ -312,6 +331,8 @@ impl State {
             files: setup.files,
             status,
             faults: setup.faults,
+            loop_epoch: setup.loop_epoch,
+            pending: None,
             local: RecorderStatus::default(),
             fault_note: None,
             file: None,
@@ -375,8 +396,9 @@ impl State {
     fn on_command(&mut self, cmd: Command, events: &Receiver<PendingEvent>) -> bool {
         match cmd {
             Command::Start { dir, reply } => {
-                let r = match &self.file {
-                    Some(f) => Err(RecorderError::AlreadyRecording(f.path.clone())),
+                let open = self.file.as_ref().map(|f| &f.path);
+                let r = match open.or(self.pending.as_ref().map(|p| &p.path)) {
+                    Some(path) => Err(RecorderError::AlreadyRecording(path.clone())),
                     None => self.open_file(&dir, 0),
                 };
                 self.publish_status();
@@ -389,6 +411,7 @@ impl State {
                     self.on_record(&rec);
                 }
                 self.drain_events(events);
+                self.begin_pending(true);
                 let path = self.file.as_ref().map(|f| f.path.clone());
                 let r = match self.close_file(Some("stop request")) {
                     Ok(()) => Ok(path),
@@ -437,13 +460,56 @@ impl State {
         // The fault that stopped the previous recording, if any: the new file says why the
         // one before it ends early.
         metadata.previous_recorder_error = self.fault_note.clone();
+        let pending = PendingFile {
+            sink: file,
+            metadata,
+            path: path.clone(),
+            dir: dir.to_owned(),
+            index,
+        };
+        self.next_status_t_ns = 0;
+        match self.epoch() {
+            Some(epoch) => self.begin_file(pending, epoch)?,
+            None => self.pending = Some(pending),
+        }
+        if index == 0 {
+            self.local.fault = None;
+        }
+        self.fault_note = None;
+        self.local.recording = true;
+        self.local.file = Some(path.clone());
+        tracing::info!(file = %path.display(), "recording started");
+        Ok(path)
+    }
+
+    /// The Unix time of loop time 0: as the loop published it, else (a loop that does not
+    /// publish it, e.g. a test's producer) estimated from the newest record as now minus its
+    /// loop time; None before any record.
+    fn epoch(&self) -> Option<u64> {
+        match self.loop_epoch.load(Ordering::Relaxed) {
+            0 => self.prev.map(|p| unix_now_ns().saturating_sub(p.t_ns)),
+            e => Some(e),
+        }
+    }
+
+    /// Writes a created file's header, channels, metadata (with the epoch) and
+    /// `recording_started` event.
+    fn begin_file(&mut self, p: PendingFile, epoch: u64) -> Result<(), RecorderError> {
+        let PendingFile {
+            sink,
+            mut metadata,
+            path,
+            dir,
+            index,
+        } = p;
+        metadata.loop_epoch_unix_ns = Some(epoch);
         let opts = ChunkOptions {
             chunk_bytes: self.config.chunk_bytes,
             zstd_level: self.config.zstd_level,
             message_indexes: self.config.message_indexes,
         };
         let mut writer =
-            RecordingWriter::new(BufWriter::with_capacity(256 * 1024, file), &metadata, opts)
+            RecordingWriter::new(BufWriter::with_capacity(256 * 1024, sink), &metadata, opts)
                 .map_err(|error| RecorderError::Write {
                     path: path.clone(),
                     error,
@@ -462,27 +528,38 @@ impl State {
                 path: path.clone(),
                 error,
             })?;
-        if index == 0 {
-            self.local.fault = None;
-        }
-        self.fault_note = None;
-        self.local.recording = true;
-        self.local.file = Some(path.clone());
-        self.next_status_t_ns = 0;
         self.file = Some(OpenFile {
             bytes_before: self.local.bytes_written,
             writer,
-            path: path.clone(),
-            dir: dir.to_owned(),
+            path,
+            dir,
             index,
             last_flush: Instant::now(),
         });
-        tracing::info!(file = %path.display(), "recording started");
-        Ok(path)
+        Ok(())
+    }
+
+    /// Begins a pending file once the epoch is known (`or_now`: at a stop before any cycle,
+    /// with loop time 0 = now). A failure stops the recording with a fault.
+    fn begin_pending(&mut self, or_now: bool) {
+        if self.pending.is_none() {
+            return;
+        }
+        let Some(epoch) = self.epoch().or(or_now.then(unix_now_ns)) else {
+            return;
+        };
+        let Some(p) = self.pending.take() else { return };
+        if let Err(e) = self.begin_file(p, epoch) {
+            tracing::error!("{e}; recording stopped, control continues");
+            self.local.recording = false;
+            self.local.file = None;
+            self.raise_fault(format!("{e}; recording stopped"));
+        }
     }
 
     /// Finishes the open file, if any. `why` is None when the loop has ended.
     fn close_file(&mut self, why: Option<&str>) -> Result<(), RecorderError> {
+        self.begin_pending(true);
         let Some(mut f) = self.file.take() else {
             return Ok(());
         };
@@ -629,6 +706,7 @@ impl State {
         self.deadline_misses += u64::from(rec.deadline_misses);
         self.derived_events(rec);
         self.prev = Some(*rec);
+        self.begin_pending(false);
         if self.file.is_none() {
             return;
         }

@@ -2,7 +2,8 @@
 
 use armd_core::record::schema::{MESSAGE_ENCODING, SCHEMA_ENCODING};
 use armd_core::record::{
-    CycleEncoder, CycleRecord, RecordEvent, RecordStatus, RecordingMetadata, Topic, METADATA_NAME,
+    CycleEncoder, CycleRecord, LoopClock, RecordEvent, RecordStatus, RecordingMetadata, Topic,
+    METADATA_NAME,
 };
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{Compression, WriteOptions, Writer};
@@ -87,7 +88,9 @@ pub fn mcap_sequence(cycle: u64) -> u32 {
 }
 
 impl<W: Write + Seek> RecordingWriter<W> {
-    /// Starts a file: header, schemas, channels, the metadata record.
+    /// Starts a file: header, schemas, channels, the metadata record. Stamps are
+    /// `metadata.loop_epoch_unix_ns` + loop time (the loop time itself without an epoch, the
+    /// format of older builds, which tests use to write old-format files).
     pub fn new(
         sink: W,
         metadata: &RecordingMetadata,
@@ -122,7 +125,8 @@ impl<W: Write + Seek> RecordingWriter<W> {
             mcap,
             channels,
             encoder: CycleEncoder::new(metadata.joint_names.clone(), metadata.controllers.clone())
-                .with_diagnostics(metadata.controller_diagnostics.clone()),
+                .with_diagnostics(metadata.controller_diagnostics.clone())
+                .with_clock(metadata.clock()),
             buf: Vec::with_capacity(1024),
             bytes,
             cycles: 0,
@@ -131,12 +135,19 @@ impl<W: Write + Seek> RecordingWriter<W> {
         })
     }
 
+    /// The file's loop time -> stamp mapping.
+    pub fn clock(&self) -> LoopClock {
+        self.encoder.clock
+    }
+
+    /// Writes the message in `buf`; log and publish time are the stamp of loop time `t_ns`.
     fn put(&mut self, topic: Topic, sequence: u32, t_ns: u64) -> mcap::McapResult<()> {
+        let stamp = self.encoder.clock.stamp(t_ns);
         let header = MessageHeader {
             channel_id: self.channels[topic as usize],
             sequence,
-            log_time: t_ns,
-            publish_time: t_ns,
+            log_time: stamp,
+            publish_time: stamp,
         };
         self.mcap.write_to_known_channel(&header, &self.buf)
     }
@@ -155,12 +166,12 @@ impl<W: Write + Seek> RecordingWriter<W> {
     }
 
     pub fn write_event(&mut self, ev: &RecordEvent) -> mcap::McapResult<()> {
-        ev.encode(&mut self.buf);
+        ev.encode(self.encoder.clock, &mut self.buf);
         self.put(Topic::Events, mcap_sequence(ev.cycle), ev.t_ns)
     }
 
     pub fn write_status(&mut self, st: &RecordStatus) -> mcap::McapResult<()> {
-        st.encode(&mut self.buf);
+        st.encode(self.encoder.clock, &mut self.buf);
         self.put(Topic::Status, mcap_sequence(st.cycles), st.t_ns)
     }
 

@@ -41,6 +41,9 @@ pub struct Shared {
     /// `Fault` bits raised outside the loop (`recorder_error` by the recorder thread,
     /// `safety_override` at start); the status thread ORs them into every status.
     pub external_faults: Arc<AtomicU32>,
+    /// Unix time of the loop's time 0, ns, set once by the loop at its first cycle (0 until
+    /// then); the recorder stamps every message with it plus the loop time.
+    pub loop_epoch_unix_ns: Arc<AtomicU64>,
     /// The latest joint state the loop refused (`bad_state`), for the log outside the loop.
     pub bad_state: SeqLock<BadStateNote>,
     /// Fault bits as of the loop's previous cycle (the loop's own bookkeeping).
@@ -74,6 +77,7 @@ impl Shared {
             recorder_drops: Arc::new(AtomicU64::new(0)),
             command_publish_failures: AtomicU64::new(0),
             external_faults: Arc::new(AtomicU32::new(0)),
+            loop_epoch_unix_ns: Arc::new(AtomicU64::new(0)),
             bad_state: SeqLock::new(BadStateNote::default()),
             fault_bits: AtomicU32::new(0),
             fault_raised: [const { AtomicU64::new(0) }; 32],
