@@ -399,7 +399,7 @@ pub fn decode_into_record(
             d.ms1 = r.f64("ms1").map_err(&e)?;
             d.ms2 = r.f64("ms2").map_err(&e)?;
             r.f64_array("gamma", &mut d.gamma).map_err(&e)?;
-            d.lambda = r.f64("lambda").map_err(&e)?;
+            d.lambda = r.f64("dls_lambda").map_err(&e)?;
             d.task_error = r.f64("task_error").map_err(&e)?;
             d.joint_error = r.f64("joint_error").map_err(&e)?;
             check(

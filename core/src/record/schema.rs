@@ -92,8 +92,9 @@ float64 ms1
 float64 ms2
 # Singular-condition values gamma_b, gamma_i, gamma_w (NaN if unused).
 float64[3] gamma
-# Damping factor of the damped least-squares inverse.
-float64 lambda
+# Damping factor lambda of the damped least-squares inverse (named dls_lambda: `lambda` is a
+# Python keyword, which the ROS 2 Python generator cannot use as a field name).
+float64 dls_lambda
 # Norms of the task position error (m) and joint position error (rad); NaN if not computed.
 float64 task_error
 float64 joint_error
@@ -173,6 +174,16 @@ pub struct MessageType {
 }
 
 impl MessageType {
+    /// Its own definition (the `.msg` file of an `armd_msgs` type, `ros2/armd_msgs/msg/`).
+    pub fn definition(&self) -> &'static str {
+        self.definition
+    }
+
+    /// The type's name without the package and `msg/` (`CycleTiming`).
+    pub fn short_name(&self) -> &'static str {
+        self.name.rsplit('/').next().unwrap_or(self.name)
+    }
+
     /// The concatenated ros2msg schema text: own definition, then every dependency.
     pub fn schema_text(&self) -> String {
         let mut s = String::from(self.definition);
