@@ -1,7 +1,7 @@
 //! Writes a recording of synthetic cycles through the real recorder thread (ring, thread,
 //! MCAP writer), for the Python interop test and for measuring file size.
 //!
-//! `cargo run -p armd-daemon --example record_synthetic -- DIR CYCLES`
+//! `cargo run -p armd-daemon --example record_synthetic -- DIR CYCLES [CHUNK_BYTES]`
 //!
 //! Cycle `c` (t = c ms) has `q[i] = sin(c/1000 + i)`, `qd[i] = cos(c/1000 + i)`,
 //! `tau_command[i] = 10 i + c/1000`, controller `hold` before cycle CYCLES/2 and `joint` after.
@@ -52,8 +52,8 @@ fn record(c: u64, n: u64) -> CycleRecord {
 
 fn main() -> Result<()> {
     let args: Vec<String> = std::env::args().collect();
-    if args.len() != 3 {
-        bail!("usage: record_synthetic DIR CYCLES");
+    if !(3..=4).contains(&args.len()) {
+        bail!("usage: record_synthetic DIR CYCLES [CHUNK_BYTES]");
     }
     let dir = std::path::PathBuf::from(&args[1]);
     let n: u64 = args[2].parse().context("CYCLES must be an integer")?;
@@ -74,10 +74,14 @@ fn main() -> Result<()> {
         loop_epoch_unix_ns: None,
         controller_diagnostics: Vec::new(),
     };
-    let config = RecordingConfig {
+    let mut config = RecordingConfig {
         dir: Some(dir),
         ..Default::default()
     };
+    if let Some(b) = args.get(3) {
+        // Small chunks: a file with many of them, to cut one in half (the repair test).
+        config.chunk_bytes = b.parse().context("CHUNK_BYTES must be an integer")?;
+    }
     let recorder = Recorder::spawn(RecorderSetup {
         config,
         metadata,

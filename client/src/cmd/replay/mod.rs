@@ -9,6 +9,7 @@
 
 mod csv;
 mod plot;
+mod repair;
 mod summary;
 mod verify;
 
@@ -48,6 +49,11 @@ pub struct ReplayArgs {
     /// first cycle whose controller torque differs (bit-exact for fast-mode recordings).
     #[arg(long)]
     pub verify: bool,
+    /// Rewrite FILE, a recording that was never finished (recorder killed, disk full), as a
+    /// finished file OUT (created new): every complete chunk kept, with index and summary, so
+    /// that strict readers accept it.
+    #[arg(long, value_name = "OUT", conflicts_with_all = ["summary", "plot", "export", "verify"])]
+    pub repair: Option<PathBuf>,
 }
 
 /// Progress on stderr, only when it is a terminal and the file is large.
@@ -115,6 +121,10 @@ fn stream(
 }
 
 pub fn run(args: &ReplayArgs) -> Result<ExitCode> {
+    if let Some(out) = &args.repair {
+        repair::run(&args.files, out, args.json)?;
+        return Ok(ExitCode::SUCCESS);
+    }
     let export_dir = match &args.export {
         Some(v) if v[0] == "csv" => Some(PathBuf::from(&v[1])),
         Some(v) => bail!("--export: unknown format {:?} (supported: csv)", v[0]),
