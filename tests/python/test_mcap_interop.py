@@ -117,7 +117,13 @@ def test_every_per_cycle_topic_has_every_cycle_and_metadata_is_present(synthetic
         reader = make_reader(f)
         meta = {m.name: m.metadata for m in reader.iter_metadata()}
         summary = reader.get_summary()
+        profile = reader.get_header().profile
     assert meta["armd"]["robot"] == "puma560"
+    # The ros2 profile's channel metadata: every topic offers one reliable, volatile profile.
+    assert profile == "ros2"
+    for channel in summary.channels.values():
+        qos = channel.metadata["offered_qos_profiles"]
+        assert qos.startswith("- history: 3\n  depth: 0\n  reliability: 1\n  durability: 2\n"), channel.topic
     assert meta["armd"]["controllers"] == "hold,joint"
     assert summary is not None and summary.statistics.message_count >= CYCLES * len(PER_CYCLE)
 

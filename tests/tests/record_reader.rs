@@ -165,6 +165,17 @@ fn stamps_are_unix_time_and_read_back_as_the_loop_time() {
         }
     }
     assert_eq!(per_cycle, 700 * Topic::PER_CYCLE.len() as u64);
+    // The ros2 profile's channel metadata on every channel (volatile, reliable streams).
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    assert_eq!(summary.channels.len(), Topic::ALL.len());
+    for ch in summary.channels.values() {
+        assert_eq!(
+            ch.metadata.get("offered_qos_profiles"),
+            Some(&armd_core::record::qos::offered_qos_profiles(false)),
+            "{}",
+            ch.topic
+        );
+    }
     // Readers get the loop time back: the cycles (from /timing loop_time_ns) and the events
     // (through the metadata's epoch) are as written.
     let path = temp_file("unix-stamps");

@@ -9,6 +9,7 @@ mod cycle;
 mod events;
 mod message;
 mod metadata;
+pub mod qos;
 pub mod resim;
 pub mod schema;
 mod topic;

@@ -1,5 +1,6 @@
 //! One MCAP recording file: channels with ros2msg schemas, CDR messages, the metadata record.
 
+use armd_core::record::qos::{offered_qos_profiles, OFFERED_QOS_PROFILES};
 use armd_core::record::schema::{MESSAGE_ENCODING, SCHEMA_ENCODING};
 use armd_core::record::{
     CycleEncoder, CycleRecord, LoopClock, RecordEvent, RecordStatus, RecordingMetadata, Topic,
@@ -110,12 +111,14 @@ impl<W: Write + Seek> RecordingWriter<W> {
         let bytes = sink.counter();
         let mut mcap = options.create(sink)?;
         let mut channels = [0u16; Topic::ALL.len()];
-        let no_metadata = BTreeMap::new();
+        // The ros2 profile's channel metadata: every recorded topic is a volatile stream.
+        let channel_metadata =
+            BTreeMap::from([(OFFERED_QOS_PROFILES.to_owned(), offered_qos_profiles(false))]);
         for topic in Topic::ALL {
             let ty = topic.message_type();
             let schema = mcap.add_schema(ty.name, SCHEMA_ENCODING, ty.schema_text().as_bytes())?;
             channels[topic as usize] =
-                mcap.add_channel(schema, topic.name(), MESSAGE_ENCODING, &no_metadata)?;
+                mcap.add_channel(schema, topic.name(), MESSAGE_ENCODING, &channel_metadata)?;
         }
         mcap.write_metadata(&Metadata {
             name: METADATA_NAME.to_owned(),
