@@ -4,14 +4,17 @@
 //! `armctl replay` reads them back and re-runs them ([`resim`]); see `docs/recording.md`.
 
 pub mod cdr;
+mod clock;
 mod cycle;
 mod events;
 mod message;
 mod metadata;
+pub mod qos;
 pub mod resim;
 pub mod schema;
 mod topic;
 
+pub use clock::LoopClock;
 pub use cycle::{pose_arrays, pose_from_arrays, CycleRecord, GoalKind, UnrecordedInput};
 pub use events::{controller_name, derived_events};
 pub use message::{
