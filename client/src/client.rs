@@ -50,7 +50,13 @@ use armd_ipc::services::{service_name, ServiceKind};
 pub enum Reply {
     /// `id` is the new trajectory's id for a submission, else the current trajectory's (0 =
     /// none). `message` says what happened (for `GetConfig`: the JSON document).
-    Accepted { id: u64, message: String },
+    /// `compliance_margin`: a trajectory checked for the compliance controller, the margin of
+    /// the bound (14) along it (inf σmin(J Kp⁻¹ Jᵀ) / σmax(Q); where it is: in `message`).
+    Accepted {
+        id: u64,
+        message: String,
+        compliance_margin: Option<f64>,
+    },
     /// `point` 0-based, `joint` 1-based (see docs/protocol.md).
     Rejected {
         code: u16,
@@ -78,8 +84,17 @@ impl Reply {
     /// The JSON form printed by `armctl ... --json`.
     pub fn to_json(&self) -> serde_json::Value {
         match self {
-            Reply::Accepted { id, message } => {
-                serde_json::json!({"accepted": true, "id": id, "message": message})
+            Reply::Accepted {
+                id,
+                message,
+                compliance_margin,
+            } => {
+                let mut v = serde_json::json!({"accepted": true, "id": id, "message": message});
+                if let Some(m) = compliance_margin {
+                    // H0 = 0: an infinite margin, printed as a number JSON can hold.
+                    v["compliance_margin"] = serde_json::json!(m.min(f64::MAX));
+                }
+                v
             }
             Reply::Rejected {
                 point,
@@ -335,7 +350,11 @@ impl ArmClient {
                     });
                 }
                 return Ok(if h.accepted != 0 {
-                    Reply::Accepted { id: h.id, message }
+                    Reply::Accepted {
+                        id: h.id,
+                        message,
+                        compliance_margin: h.compliance_margin(),
+                    }
                 } else {
                     Reply::Rejected {
                         code: h.code as u16,

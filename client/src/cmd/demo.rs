@@ -190,7 +190,7 @@ pub fn run(args: &DemoArgs, instance: &str) -> Result<ExitCode> {
     let waypoints = Waypoints::Task(points.clone());
     let reply = client.submit_with_reach(&waypoints, reach)?;
     let id = match &reply {
-        Reply::Accepted { id, message } => {
+        Reply::Accepted { id, message, .. } => {
             println!("accepted: {message}");
             *id
         }

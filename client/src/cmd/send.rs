@@ -104,7 +104,9 @@ pub fn report(reply: &Reply, json: bool) -> ExitCode {
         println!("{}", reply.to_json());
     } else {
         match reply {
-            Reply::Accepted { id, message } => println!("accepted (trajectory {id}): {message}"),
+            Reply::Accepted { id, message, .. } => {
+                println!("accepted (trajectory {id}): {message}")
+            }
             Reply::Rejected { message, .. } => {
                 eprintln!(
                     "rejected ({}): {message}",

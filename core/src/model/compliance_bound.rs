@@ -149,6 +149,10 @@ impl<const N: usize> PathBound<N> {
     }
 }
 
+/// Relative difference below which two σmin along a path count as equal (the infimum's
+/// location is the first of them).
+const PLATEAU_REL: f64 = 1e-9;
+
 /// inf σmin(J Kp⁻¹ Jᵀ) over the joint positions `path` (the commanded path through inverse
 /// kinematics, as the paper evaluates it "at each point in the commanded trajectory").
 pub fn path_compliance_bound<const N: usize, I>(
@@ -169,7 +173,9 @@ where
         let s = c.sigma_min();
         sup_max = sup_max.max(c.sigma_max());
         count += 1;
-        if best.is_none_or(|b| s < b.inf_sigma_min) {
+        // Where the path holds still σmin is flat to rounding: keep the first sample of such a
+        // plateau (the earliest point the infimum is reached), not one picked by rounding.
+        if best.is_none_or(|b| s < b.inf_sigma_min * (1.0 - PLATEAU_REL)) {
             best = Some(PathBound {
                 inf_sigma_min: s,
                 at_index: k,

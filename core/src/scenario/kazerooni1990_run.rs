@@ -23,6 +23,7 @@ use crate::scenario::closed_loop::{
 use crate::scenario::path::quintic;
 use crate::scenario::soltanpour2009_run::planar_ik;
 use crate::sim::{FreeSpace, PlantState, Wall, WallContact};
+use crate::trajectory::PlanarWaypoint;
 use nalgebra::{Isometry3, Translation3, Vector2, Vector3, Vector6};
 
 /// Where the approach starts in front of the wall, m.
@@ -91,6 +92,24 @@ impl WallSetup {
             Vector2::new(dx * dsx, dy * dsy),
             Vector2::new(dx * ddsx, dy * ddsy),
         )
+    }
+
+    /// The commanded path r as planar waypoints (`t,x,y` with velocity and acceleration)
+    /// every `every` s from 0 to the end: what a client submits to the daemon for this run.
+    pub fn planar_waypoints(&self, every: f64) -> Vec<PlanarWaypoint> {
+        let n = (self.duration / every).round().max(1.0) as usize;
+        (0..=n)
+            .map(|k| {
+                let t = (k as f64 * every).min(self.duration);
+                let (x, v, a) = self.command(t);
+                PlanarWaypoint {
+                    t,
+                    position: [x[0], x[1]],
+                    velocity: Some([v[0], v[1]]),
+                    acceleration: Some([a[0], a[1]]),
+                }
+            })
+            .collect()
     }
 
     /// Start posture: kin⁻¹ of r(0) on the elbow branch q2 > 0 (from `ready`).

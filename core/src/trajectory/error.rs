@@ -48,6 +48,9 @@ pub enum RejectCode {
     /// A hold, a cancel or a newer submission arrived while this submission was still being
     /// validated; nothing of it was executed.
     Superseded = 25,
+    /// The compliance controller's sufficient stability condition (14) (Kazerooni 1990) does
+    /// not hold along the interpolated path (`[controllers.compliance] bound = "reject"`).
+    ComplianceBound = 26,
 }
 
 impl RejectCode {
@@ -79,12 +82,13 @@ impl RejectCode {
             RejectCode::PlantLost => "plant_lost",
             RejectCode::FaultHold => "fault_hold",
             RejectCode::Superseded => "superseded",
+            RejectCode::ComplianceBound => "compliance_bound",
         }
     }
 
     pub fn from_u16(v: u16) -> Option<Self> {
         use RejectCode::*;
-        const ALL: [RejectCode; 25] = [
+        const ALL: [RejectCode; 26] = [
             Empty,
             TooManyPoints,
             NotFinite,
@@ -110,6 +114,7 @@ impl RejectCode {
             PlantLost,
             FaultHold,
             Superseded,
+            ComplianceBound,
         ];
         ALL.into_iter().find(|c| *c as u16 == v)
     }
@@ -337,6 +342,28 @@ pub enum TrajectoryError {
     },
     #[error("{0}")]
     UnsupportedSpace(String),
+    /// Kazerooni's (1990) sufficient condition (14) `σmax(Q) < inf σmin(J Kp⁻¹ Jᵀ)` fails
+    /// along the interpolated path; `point` is the client point that starts the segment where
+    /// the infimum is (0 in the approach segment), `t` the time there, `q` the joints there.
+    #[error(
+        "point {point}: compliance bound (14) violated: inf sigma_min(J Kp^-1 J^T) along the path is {inf_sigma_min:.3e} m/N, at t = {:.3} s (sample {sample} of {samples}, every 10 ms), q = {}, not above sigma_max(Q) = {sigma_max_q:.3e} m/N of [controllers.compliance] h0 (margin {:.3}); admissible: h0 < {inf_sigma_min:.3e} m/N (bound = \"warn\" accepts with a warning)",
+        Compact(*t), joint_list(q), inf_sigma_min / sigma_max_q
+    )]
+    ComplianceBound {
+        point: usize,
+        t: f64,
+        sample: usize,
+        samples: usize,
+        q: Vec<f64>,
+        inf_sigma_min: f64,
+        sigma_max_q: f64,
+    },
+}
+
+/// `[a, b] rad` with three decimals.
+pub(crate) fn joint_list(q: &[f64]) -> String {
+    let parts: Vec<String> = q.iter().map(|v| format!("{:.3}", Compact(*v))).collect();
+    format!("[{}] rad", parts.join(", "))
 }
 
 impl TrajectoryError {
@@ -371,6 +398,7 @@ impl TrajectoryError {
             NotAtRest { .. } => RejectCode::NotAtRest,
             Malformed { .. } => RejectCode::Malformed,
             UnsupportedSpace(_) => RejectCode::UnsupportedSpace,
+            ComplianceBound { .. } => RejectCode::ComplianceBound,
         }
     }
 
@@ -391,7 +419,8 @@ impl TrajectoryError {
             | Limit { point, .. }
             | Unreachable { point, .. }
             | NotUnitQuaternion { point, .. }
-            | NotAtRest { point, .. } => Some(*point),
+            | NotAtRest { point, .. }
+            | ComplianceBound { point, .. } => Some(*point),
             StartMismatch { .. } | StartPoseMismatch { .. } => Some(0),
             Malformed { point, .. } => *point,
         }

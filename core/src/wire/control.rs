@@ -158,6 +158,9 @@ impl ControlRequestHeader {
     }
 }
 
+/// [`ControlResponseHeader::compliance_margin`] when no bound was checked.
+pub const NO_COMPLIANCE_MARGIN: f32 = -1.0;
+
 /// Response user header.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
@@ -170,7 +173,10 @@ pub struct ControlResponseHeader {
     pub id: u64,
     /// [`RejectCode`] as `u16` (0 when accepted).
     pub code: u32,
-    pub _reserved: u32,
+    /// Accepted for the compliance controller: the margin of Kazerooni's bound (14) along the
+    /// path, inf σmin(J Kp⁻¹ Jᵀ) / σmax(Q) (above 1: satisfied); −1 when no bound was checked.
+    /// f32 in the former reserved bytes (issue 15): the layout is unchanged.
+    pub compliance_margin: f32,
     /// 0-based point index at fault, -1 for none.
     pub point: i64,
     /// 1-based joint (or task coordinate) at fault, -1 for none.
@@ -186,7 +192,7 @@ impl Default for ControlResponseHeader {
             accepted: 0,
             id: 0,
             code: 0,
-            _reserved: 0,
+            compliance_margin: NO_COMPLIANCE_MARGIN,
             point: -1,
             joint: -1,
         }
@@ -194,6 +200,11 @@ impl Default for ControlResponseHeader {
 }
 
 impl ControlResponseHeader {
+    /// The compliance margin carried, if a bound was checked (`f32::INFINITY` for H0 = 0).
+    pub fn compliance_margin(&self) -> Option<f64> {
+        (self.compliance_margin >= 0.0).then_some(self.compliance_margin as f64)
+    }
+
     pub fn accepted(id: u64) -> Self {
         Self {
             accepted: 1,

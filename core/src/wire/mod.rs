@@ -20,6 +20,7 @@ mod torque_command;
 pub use control::{
     check_encodable, decode_reach, decode_trajectory, encode_header, encode_point,
     encode_trajectory, ControlPoint, ControlRequestHeader, ControlResponseHeader, RequestKind,
+    NO_COMPLIANCE_MARGIN,
 };
 pub use faults::{Fault, Faults};
 pub use joint_state::JointState;

@@ -27,6 +27,8 @@ use armd_core::wire::{DaemonState, Fault, Faults, RequestKind, Status, PROTOCOL_
 use armd_ipc::node::{self, NodeRole};
 use armd_ipc::services::{create_request_server, service_name, ServiceKind};
 
+use armd_core::control::registry::compliance_submission_bound;
+
 use crate::commands::{LoopCommand, SendError, ServerEnds, StopKind};
 use crate::config::trajectory::trajectory_configs;
 use crate::config::DaemonConfig;
@@ -37,6 +39,9 @@ use crate::server::validation_worker::{
 };
 use crate::server::{spawn_thread, ServerError};
 use crate::shared::Shared;
+
+/// The compliance controller's name in the table.
+const COMPLIANCE: &str = "compliance";
 
 /// What the control server gets from start-up (seam (a) of docs/runtime.md).
 pub struct ControlContext<const N: usize> {
@@ -128,12 +133,16 @@ struct Submission<const N: usize> {
     generation: u64,
     answered: bool,
     q_now: JVec<N>,
+    /// It will run on the compliance controller (the bound (14) is checked along it).
+    compliance: bool,
 }
 
 struct Server<const N: usize> {
     instance: String,
     validation: ValidationConfig,
     controller_names: Vec<&'static str>,
+    /// `[controllers] tracking`: what a trajectory runs on under `hold`.
+    tracking: String,
     ends: ServerEnds<N>,
     shared: Arc<Shared>,
     recorder: Option<RecorderHandle>,
@@ -172,10 +181,15 @@ fn run<const N: usize>(
         .and_then(|r| r.get("dir"))
         .and_then(|d| d.as_str())
         .map(PathBuf::from);
+    let compliance = compliance_submission_bound::<N>(
+        ctx.config.controllers.extra.get("compliance"),
+        &ctx.config.robot,
+    )?;
     let worker = ValidationWorker::spawn(
         model,
         joint_limits,
         validation,
+        compliance,
         WorkerPlacement {
             cpu: ctx.config.rt.housekeeping_cpu,
             nice: ctx.config.control.validation_nice,
@@ -185,6 +199,7 @@ fn run<const N: usize>(
         instance: ctx.instance.clone(),
         validation,
         controller_names: ctx.controller_names,
+        tracking: ctx.config.controllers.tracking.clone(),
         ends: ctx.ends,
         shared: ctx.shared,
         recorder,
@@ -360,6 +375,19 @@ impl<const N: usize> Server<N> {
         }
     }
 
+    /// Whether a trajectory submitted now runs on the compliance controller: it is active, or
+    /// `hold` is and `[controllers] tracking` is `compliance`. (A switch after acceptance does
+    /// not re-check: the bound is a submission check.)
+    fn runs_on_compliance(&self) -> bool {
+        let status = self.shared.status.read();
+        let active = self
+            .controller_names
+            .get(status.controller_index as usize)
+            .copied()
+            .unwrap_or("");
+        active == COMPLIANCE || (active == "hold" && self.tracking == COMPLIANCE)
+    }
+
     /// The measured position, or why no trajectory can be taken now.
     fn ready_for_trajectory(&self) -> Result<JVec<N>, Reply> {
         let status = self.shared.status.read();
@@ -420,6 +448,7 @@ impl<const N: usize> Server<N> {
             generation,
             answered: false,
             q_now,
+            compliance: self.runs_on_compliance(),
         });
         self.dispatch();
     }
@@ -440,6 +469,7 @@ impl<const N: usize> Server<N> {
             // there until the worker hands this job back (`poll_validation`, `shutdown`).
             points: unsafe { PointsView::new(sub.active.payload()) },
             q_now: sub.q_now,
+            compliance: sub.compliance,
         };
         match self.worker.start(job) {
             Ok(()) => self.in_flight = Some(sub),
@@ -538,6 +568,13 @@ impl<const N: usize> Server<N> {
             .boundary_reach()
             .map(|b| format!("; {b}"))
             .unwrap_or_default();
+        // The bound (14) for the compliance controller: its margin in the header, where (and
+        // a warning when it fails under bound = "warn") in the text.
+        let bound = done
+            .bound
+            .map(|b| format!("; {}", b.summary()))
+            .unwrap_or_default();
+        let margin = done.bound.map(|b| b.margin() as f32);
         let reply = match self.ends.commands.execute_if_current(traj, sub.generation) {
             Ok(_) => {
                 self.next_id += 1;
@@ -549,13 +586,17 @@ impl<const N: usize> Server<N> {
                     validation_ms = done.validation_ms,
                     "trajectory accepted"
                 );
-                Reply::accepted(
+                let mut reply = Reply::accepted(
                     id,
                     format!(
-                        "trajectory {id}: {} points ({knots} knots), {duration:.3} s{beyond}",
+                        "trajectory {id}: {} points ({knots} knots), {duration:.3} s{beyond}{bound}",
                         done.points
                     ),
-                )
+                );
+                if let Some(m) = margin {
+                    reply.header.compliance_margin = m;
+                }
+                reply
             }
             Err(SendError::Superseded(_, kind)) => superseded_reply(&format!("a {}", kind.name())),
             Err(SendError::Full(_)) => Reply::rejected(

@@ -30,6 +30,9 @@ pub enum ServerError {
     Service(#[from] CreateError),
     #[error(transparent)]
     Config(#[from] TrajectoryConfigError),
+    /// The controller table was built from the same sections at start: not expected here.
+    #[error(transparent)]
+    Controllers(#[from] armd_core::control::registry::RegistryError),
 }
 
 /// Start thread `name` running `f`.

@@ -17,6 +17,7 @@ use std::sync::mpsc::{self, Receiver, SyncSender, TryRecvError};
 use std::sync::Arc;
 use std::time::Instant;
 
+use armd_core::control::kazerooni1990::{SubmissionBound, SubmittedBound};
 use armd_core::model::{JVec, JointLimits, RobotModel};
 use armd_core::trajectory::{Trajectory, TrajectoryError, ValidationConfig, Validator};
 use armd_core::wire::{decode_reach, decode_trajectory, ControlPoint, ControlRequestHeader};
@@ -71,6 +72,8 @@ pub struct Job<const N: usize> {
     pub points: PointsView,
     /// Measured position when the submission arrived (start check, approach segment).
     pub q_now: JVec<N>,
+    /// The trajectory will run on the compliance controller: check the bound (14) along it.
+    pub compliance: bool,
 }
 
 /// Why a job produced no trajectory.
@@ -88,6 +91,8 @@ pub struct Done<const N: usize> {
     pub ticket: u64,
     pub points: usize,
     pub result: Result<Box<Trajectory<N>>, JobError>,
+    /// The bound (14) along an accepted trajectory checked for the compliance controller.
+    pub bound: Option<SubmittedBound<N>>,
     /// Wall time of decoding + validation + building, ms.
     pub validation_ms: f64,
 }
@@ -122,6 +127,7 @@ impl<const N: usize> ValidationWorker<N> {
         model: Arc<dyn RobotModel<N>>,
         limits: JointLimits<N>,
         config: ValidationConfig,
+        compliance: Option<SubmissionBound<N>>,
         placement: WorkerPlacement,
     ) -> Result<Self, ServerError> {
         let (jobs, job_rx) = mpsc::sync_channel::<Job<N>>(1);
@@ -134,12 +140,17 @@ impl<const N: usize> ValidationWorker<N> {
                 tracing::warn!("validation worker keeps normal priority: {e}");
             }
             let validator = Validator::new(model.as_ref(), limits, config);
+            let checks = Checks {
+                validator: &validator,
+                model: model.as_ref(),
+                compliance,
+            };
             while let Ok(job) = job_rx.recv() {
                 let (ticket, points) = (job.ticket, job.points.len());
                 let started = Instant::now();
                 // A panic must not take the worker (and every later submission) with it.
                 let done = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                    run_job(&validator, job)
+                    run_job(&checks, job)
                 }))
                 .unwrap_or_else(|panic| {
                     let what = panic
@@ -152,6 +163,7 @@ impl<const N: usize> ValidationWorker<N> {
                         ticket,
                         points,
                         result: Err(JobError::Panicked(what)),
+                        bound: None,
                         validation_ms: started.elapsed().as_secs_f64() * 1e3,
                     }
                 });
@@ -232,7 +244,15 @@ impl<const N: usize> Drop for ValidationWorker<N> {
     }
 }
 
-fn run_job<const N: usize>(validator: &Validator<'_, N>, job: Job<N>) -> Done<N> {
+/// What the worker checks a submission with.
+struct Checks<'a, const N: usize> {
+    validator: &'a Validator<'a, N>,
+    model: &'a dyn RobotModel<N>,
+    /// The bound (14) of the compliance controller, when it is registered.
+    compliance: Option<SubmissionBound<N>>,
+}
+
+fn run_job<const N: usize>(checks: &Checks<'_, N>, job: Job<N>) -> Done<N> {
     let started = Instant::now();
     let points = job.points.len();
     tracing::info!(
@@ -246,9 +266,24 @@ fn run_job<const N: usize>(validator: &Validator<'_, N>, job: Job<N>) -> Done<N>
         let view = job.points;
         decode_trajectory(&job.header, view.get())
     };
-    let result = decoded
+    let validated = decoded
         .and_then(|w| Ok((w, decode_reach(&job.header)?)))
-        .and_then(|(w, reach)| validator.validate_with_reach(job.id, &w, &job.q_now, reach))
+        .and_then(|(w, reach)| {
+            checks
+                .validator
+                .validate_with_reach(job.id, &w, &job.q_now, reach)
+        });
+    // The bound (14) along the interpolated path, for a trajectory the compliance controller
+    // will run (docs/kazerooni1990.md "The bound at submission").
+    let mut bound = None;
+    let result = validated
+        .and_then(|traj| match (&checks.compliance, job.compliance) {
+            (Some(c), true) => {
+                bound = Some(c.check(checks.model, &traj)?);
+                Ok(traj)
+            }
+            _ => Ok(traj),
+        })
         .map(Box::new)
         .map_err(JobError::Rejected);
     let validation_ms = started.elapsed().as_secs_f64() * 1e3;
@@ -272,6 +307,7 @@ fn run_job<const N: usize>(validator: &Validator<'_, N>, job: Job<N>) -> Done<N>
         ticket: job.ticket,
         points,
         result,
+        bound,
         validation_ms,
     }
 }
@@ -290,6 +326,7 @@ mod tests {
             model,
             limits,
             ValidationConfig::default(),
+            None,
             WorkerPlacement { cpu: -1, nice: 0 },
         )
         .unwrap()
@@ -306,6 +343,7 @@ mod tests {
             // SAFETY: `points` outlives the job: we wait for it to come back below.
             points: unsafe { PointsView::new(&points) },
             q_now: JVec::<2>::zeros(),
+            compliance: false,
         };
         w.start(job).unwrap();
         // One at a time: a second job is refused until the first comes back.
@@ -316,6 +354,7 @@ mod tests {
             // SAFETY: refused at once, never read.
             points: unsafe { PointsView::new(&points) },
             q_now: JVec::<2>::zeros(),
+            compliance: false,
         };
         assert_eq!(w.start(second).err(), Some(WorkerUnavailable::Busy));
         loop {

@@ -11,7 +11,9 @@
 pub mod controller;
 pub mod error;
 pub mod params;
+pub mod submission_bound;
 
 pub use controller::{Compliance, COMPLIANCE_DIAGNOSTICS};
 pub use error::ComplianceError;
 pub use params::{ComplianceParams, DesiredRates};
+pub use submission_bound::{BoundPolicy, SubmissionBound, SubmittedBound, BOUND_SAMPLE_PERIOD_S};

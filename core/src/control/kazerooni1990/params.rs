@@ -5,6 +5,7 @@
 //! chosen values for the `ddarm` reproduction (§3.2), marked as chosen.
 
 use super::error::ComplianceError;
+use super::submission_bound::BoundPolicy;
 use crate::model::JVec;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -51,6 +52,9 @@ pub struct ComplianceParams {
     pub wall_normal: [f64; 3],
     /// `"command"` (default) or `"compliant"`: see [`DesiredRates`].
     pub rates: String,
+    /// What trajectory submission does when the bound (14) fails along the path:
+    /// `"reject"` (default) or `"warn"` (see [`BoundPolicy`]).
+    pub bound: BoundPolicy,
 }
 
 impl Default for ComplianceParams {
@@ -62,6 +66,7 @@ impl Default for ComplianceParams {
             t_filter: 0.05,
             wall_normal: [-1.0, 0.0, 0.0],
             rates: "command".into(),
+            bound: BoundPolicy::Reject,
         }
     }
 }

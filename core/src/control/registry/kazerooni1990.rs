@@ -7,7 +7,7 @@
 
 use super::robot::serial_chain;
 use super::RegistryError;
-use crate::control::kazerooni1990::{Compliance, ComplianceParams};
+use crate::control::kazerooni1990::{Compliance, ComplianceParams, SubmissionBound};
 
 /// The robot the compliance controller is registered for without a section.
 pub const COMPLIANCE_DEFAULT_ROBOT: &str = "ddarm";
@@ -15,19 +15,47 @@ pub const COMPLIANCE_DEFAULT_ROBOT: &str = "ddarm";
 /// The period the controller is built for; it adopts the loop's at its first step.
 const BUILD_PERIOD_S: f64 = 1e-3;
 
+fn error(message: String) -> RegistryError {
+    RegistryError::Compliance { message }
+}
+
+/// The parameters of the compliance controller for `robot` (None when not registered).
+fn params(
+    section: Option<&toml::Value>,
+    robot: &str,
+) -> Result<Option<ComplianceParams>, RegistryError> {
+    match section {
+        Some(v) => v
+            .clone()
+            .try_into()
+            .map(Some)
+            .map_err(|e: toml::de::Error| error(e.to_string().trim_end().to_owned())),
+        None if robot == COMPLIANCE_DEFAULT_ROBOT => Ok(Some(ComplianceParams::default())),
+        None => Ok(None),
+    }
+}
+
+/// The submission check of the bound (14) for the compliance controller of `robot`, from
+/// the same section the controller is built from (None when it is not registered).
+pub fn submission_bound<const N: usize>(
+    section: Option<&toml::Value>,
+    robot: &str,
+) -> Result<Option<SubmissionBound<N>>, RegistryError> {
+    let Some(params) = params(section, robot)? else {
+        return Ok(None);
+    };
+    SubmissionBound::from_params(&params)
+        .map(Some)
+        .map_err(|e| error(e.to_string()))
+}
+
 /// The compliance controller for `robot` (None when not registered).
 pub fn build<const N: usize>(
     section: Option<&toml::Value>,
     robot: &str,
 ) -> Result<Option<Compliance<N>>, RegistryError> {
-    let error = |message: String| RegistryError::Compliance { message };
-    let params: ComplianceParams = match section {
-        Some(v) => v
-            .clone()
-            .try_into()
-            .map_err(|e: toml::de::Error| error(e.to_string().trim_end().to_owned()))?,
-        None if robot == COMPLIANCE_DEFAULT_ROBOT => ComplianceParams::default(),
-        None => return Ok(None),
+    let Some(params) = params(section, robot)? else {
+        return Ok(None);
     };
     let Some(model) = serial_chain::<N>(robot) else {
         return Err(error(format!(

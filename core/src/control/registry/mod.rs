@@ -18,7 +18,9 @@ pub use build::{build_table, per_joint, select_tracking_controller, HYBRID_IK_IT
 pub use config::{ControllersConfig, HoldConfig, JointConfig};
 pub use error::RegistryError;
 pub use gains::{default_gains, RobotGains};
-pub use kazerooni1990::COMPLIANCE_DEFAULT_ROBOT;
+pub use kazerooni1990::{
+    submission_bound as compliance_submission_bound, COMPLIANCE_DEFAULT_ROBOT,
+};
 pub use sharifi2015::SHARIFI2015_DEFAULT_ROBOT;
 pub use soltanpour2009::BACKSTEPPING_DEFAULT_ROBOT;
 pub use table::{ControllerEntry, ControllerTable};
