@@ -6,7 +6,7 @@
 
 use std::path::Path;
 
-use armd_core::model::{robot_by_name, RobotModel, RobotVisitor};
+use armd_core::model::{default_pose, robot_by_name, JVec, RobotModel, RobotVisitor};
 use armd_ipc::config_file::{self, check_f64, fmt_value, ConfigFileError, OutOfRange};
 use armd_ipc::node::instance_problem;
 use serde::Deserialize;
@@ -428,6 +428,45 @@ impl PlantConfig {
     }
 }
 
+/// The start pose (`q0`, or the robot's default pose) must not put the end effector inside
+/// the configured wall: the plant would start with a penalty force of `stiffness × depth`
+/// (1e6 N/m × 1 cm = 10 kN) and throw the arm out of it.
+fn start_outside_wall<const N: usize>(
+    model: &dyn RobotModel<N>,
+    cfg: &PlantConfig,
+) -> Result<(), PlantConfigError> {
+    let Some(wall) = crate::environment::PlantEnvironment::from_config(&cfg.environment).wall
+    else {
+        return Ok(());
+    };
+    let q = if cfg.q0.is_empty() {
+        default_pose(model)
+    } else {
+        JVec::<N>::from_column_slice(&cfg.q0)
+    };
+    let p = model.fk(&q).translation.vector;
+    let depth = wall.depth(&p);
+    if depth <= 0.0 {
+        return Ok(());
+    }
+    let v3 = |v: &nalgebra::Vector3<f64>| format!("[{:.4}, {:.4}, {:.4}]", v[0], v[1], v[2]);
+    Err(PlantConfigError::Invalid {
+        key: if cfg.q0.is_empty() {
+            "q0 (the robot's default pose)".into()
+        } else {
+            "q0".into()
+        },
+        message: format!(
+            "the start pose puts the end effector {:.3} mm inside [environment.wall] (end \
+             effector at {} m; wall point {} m, normal {}): start outside the wall",
+            depth * 1e3,
+            v3(&p),
+            v3(&wall.point),
+            v3(&wall.normal)
+        ),
+    })
+}
+
 /// The per-joint settings against the configured robot.
 struct RobotChecks<'a> {
     cfg: &'a PlantConfig,
@@ -474,7 +513,7 @@ impl RobotVisitor for RobotChecks<'_> {
                 check(&format!("q0[{}]", i + 1), q, l.q_min[i], l.q_max[i], " rad")?;
             }
         }
-        Ok(())
+        start_outside_wall(model, cfg)
     }
 }
 
@@ -488,6 +527,25 @@ mod tests {
             .validate()
             .expect_err("refused")
             .to_string()
+    }
+
+    #[test]
+    fn the_wall_paths_start_is_outside_the_wall() {
+        // kin⁻¹(0.62, −0.15) on the elbow branch (the kazerooni1990-wall start, 3 cm before the
+        // wall at x = 0.65 m): accepted; the default pose of ddarm with the wall at 0.3 m: not.
+        let wall =
+            "[environment.wall]\npoint = [0.65, 0, 0]\nnormal = [-1, 0, 0]\nstiffness = 1e6\n";
+        let q0 = armd_core::scenario::kazerooni1990_run::WallSetup::spec(0.0003)
+            .q0(&armd_core::model::ddarm());
+        let ok = format!("robot = \"ddarm\"\nq0 = [{}, {}]\n{wall}", q0[0], q0[1]);
+        PlantConfig::from_toml(&ok).unwrap().validate().unwrap();
+        let e = err(
+            "robot = \"ddarm\"\n[environment.wall]\npoint = [0.3, 0, 0]\nnormal = [-1, 0, 0]\n",
+        );
+        assert!(
+            e.starts_with("q0 (the robot's default pose): the start pose puts the end effector "),
+            "{e}"
+        );
     }
 
     #[test]
@@ -517,9 +575,10 @@ mod tests {
     fn environment_parses() {
         let c = PlantConfig::from_toml(
             "[environment]\nwrench = [0, 0, -10, 0, 0, 0]\nwrench_profile = [[0, 0,0,0,0,0,0], [1, 5,0,0,0,0,0]]\n\
-             [environment.wall]\npoint = [0.5, 0, 0]\nnormal = [-1, 0, 0]\n",
+             [environment.wall]\npoint = [0.7, 0, 0]\nnormal = [-1, 0, 0]\n",
         )
         .unwrap();
+        // (0.7 m: the puma560's default pose has its end effector at x = 0.596 m, outside.)
         c.validate().unwrap();
         assert_eq!(c.environment.wall.unwrap().stiffness, 1e5);
     }

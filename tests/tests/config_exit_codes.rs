@@ -284,3 +284,26 @@ fn the_safety_override_is_logged_and_shown_in_status() {
     let s = wait_status(&instance, GUARD, |s| s["state"] == "running").expect("daemon never ran");
     assert!(!faults(&s).iter().any(|f| f == "safety_override"), "{s}");
 }
+
+#[test]
+fn regression_a_plant_starting_inside_its_wall_is_refused_naming_the_penetration() {
+    // ddarm stretched along x (q0 = [0, 0]) puts the end effector beyond a wall at x = 0.65 m:
+    // the plant would start under a 1e6 N/m penalty force. Refused at start (exit code 2).
+    let instance = unique_instance("cfgwall");
+    let f = write(
+        "wall.toml",
+        "robot = \"ddarm\"\nq0 = [0, 0]\n[environment.wall]\npoint = [0.65, 0, 0]\nnormal = [-1, 0, 0]\nstiffness = 1e6\n",
+    );
+    assert_bad_config(
+        "armd-plant",
+        &["--instance", &instance, "--config", &f],
+        EXPECTED_INSIDE_WALL,
+    );
+    // The wall path's start (3 cm before the wall) is accepted: the plant's unit test
+    // `the_wall_paths_start_is_outside_the_wall` (same validation).
+}
+
+/// l1 + l2 = 0.9 m along x against the wall at 0.65 m: 250 mm inside.
+const EXPECTED_INSIDE_WALL: &str = "armd-plant: config: q0: the start pose puts the end effector \
+     250.000 mm inside [environment.wall] (end effector at [0.9000, 0.0000, 0.0000] m; wall point \
+     [0.6500, 0.0000, 0.0000] m, normal [-1.0000, 0.0000, 0.0000]): start outside the wall";
