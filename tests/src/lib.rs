@@ -79,6 +79,24 @@ pub fn armctl_json(args: &[&str]) -> (i32, Vec<Value>, String) {
     (out.status.code().unwrap_or(-1), json, all)
 }
 
+/// Planar waypoints as the `t,x,y,vx,vy,ax,ay` CSV `armctl send` reads (shortest
+/// round-trip decimals: the daemon gets the very f64s; velocity and acceleration 0 where a
+/// waypoint has none).
+pub fn planar_csv(points: &[armd_core::trajectory::PlanarWaypoint]) -> String {
+    let mut text = String::from("t,x,y,vx,vy,ax,ay\n");
+    for p in points {
+        let (v, a) = (
+            p.velocity.unwrap_or([0.0; 2]),
+            p.acceleration.unwrap_or([0.0; 2]),
+        );
+        text.push_str(&format!(
+            "{},{},{},{},{},{},{}\n",
+            p.t, p.position[0], p.position[1], v[0], v[1], a[0], a[1]
+        ));
+    }
+    text
+}
+
 fn log_dir() -> PathBuf {
     let d = std::env::temp_dir().join("armd-tests");
     std::fs::create_dir_all(&d).expect("creating the test log directory");

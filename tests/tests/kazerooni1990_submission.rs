@@ -14,7 +14,7 @@ use armd_core::control::kazerooni1990::{BoundPolicy, SubmissionBound};
 use armd_core::model::{ddarm, RobotModel};
 use armd_core::scenario::kazerooni1990_run::WallSetup;
 use armd_core::trajectory::{ValidationConfig, Validator, Waypoints};
-use armd_tests::{bin, spawn_daemon, spawn_plant, unique_instance, wait_status};
+use armd_tests::{bin, planar_csv, spawn_daemon, spawn_plant, unique_instance, wait_status};
 use serde_json::Value;
 
 const GUARD: Duration = Duration::from_secs(60);
@@ -26,18 +26,10 @@ fn temp_dir(tag: &str) -> PathBuf {
     d
 }
 
-/// The wall path as `t,x,y,vx,vy,ax,ay` (shortest round-trip decimals: the daemon gets the
-/// same f64s the offline check uses).
+/// The wall path as `t,x,y,vx,vy,ax,ay` (the daemon gets the same f64s the offline check
+/// uses).
 fn path_csv(path: &Path, setup: &WallSetup) {
-    let mut text = String::from("t,x,y,vx,vy,ax,ay\n");
-    for p in setup.planar_waypoints(0.1) {
-        let (v, a) = (p.velocity.unwrap(), p.acceleration.unwrap());
-        text.push_str(&format!(
-            "{},{},{},{},{},{},{}\n",
-            p.t, p.position[0], p.position[1], v[0], v[1], a[0], a[1]
-        ));
-    }
-    std::fs::write(path, text).unwrap();
+    std::fs::write(path, planar_csv(&setup.planar_waypoints(0.1))).unwrap();
 }
 
 /// What the core validator says offline about the wall path for `h0` under `policy`:
