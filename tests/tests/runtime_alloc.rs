@@ -9,7 +9,8 @@
 //! loop pool serves without a system call; those are reported separately.
 //!
 //! The same on elbow2 under T_d with every backstepping law (Soltanpour & Shafiei 2009) and a
-//! planar task trajectory.
+//! planar task trajectory, and on ddarm with `compliance` (Kazerooni 1990) pressing on the
+//! plant's stiff wall (the force path of the law and its online bound in every cycle).
 //!
 //! A second part drives `ControlLoop::cycle` directly (no IPC) through the paths that only
 //! bad input reaches: refused states of every kind (`bad_state`), the fault hold, Resume, the
@@ -120,6 +121,7 @@ fn run(mode: LoopMode, tag: &str, duration: f64) -> (u64, u64, u64) {
             tracking: Some("joint"),
             switches: &["joint", "hold"],
             joint_disturbance: None,
+            wall: None,
         },
         puma560(),
         q0,
@@ -158,6 +160,7 @@ fn run_elbow2_backstepping(mode: LoopMode, tag: &str, duration: f64) -> (u64, u6
                 "backstepping-task",
             ],
             joint_disturbance: Some(vec![50.0, 10.0]),
+            wall: None,
         },
         model,
         q0,
@@ -167,6 +170,51 @@ fn run_elbow2_backstepping(mode: LoopMode, tag: &str, duration: f64) -> (u64, u6
                 armd_core::trajectory::PlanarWaypoint::new(0.0, [x.x, x.y]),
                 armd_core::trajectory::PlanarWaypoint::new(0.15, [x.x + 0.02, x.y - 0.02]),
                 armd_core::trajectory::PlanarWaypoint::new(0.3, [x.x, x.y]),
+            ];
+            armd_core::trajectory::Validator::new(
+                model,
+                *model.limits(),
+                armd_core::trajectory::ValidationConfig::default(),
+            )
+            .validate(1, &armd_core::trajectory::Waypoints::Planar(pts), &q0)
+            .unwrap()
+        },
+    )
+}
+
+/// The same on ddarm (issue 15): `compliance` from the start, a planar trajectory from the
+/// spec's approach pose (3 cm in front of the wall) to 0.5 mm beyond the wall, so that the
+/// steady state is in contact (the measured force in the law, the wall in the plant), then
+/// switches to `hold` and back.
+fn run_ddarm_compliance(mode: LoopMode, tag: &str, duration: f64) -> (u64, u64, u64) {
+    let model = armd_core::model::ddarm();
+    let setup = armd_core::scenario::kazerooni1990_run::WallSetup::spec(0.0003);
+    let q0 = setup.q0(&model);
+    let wall_x = setup.wall_x;
+    run_robot(
+        LoopRun {
+            mode,
+            tag,
+            duration,
+            robot: "ddarm",
+            initial: "compliance",
+            tracking: None,
+            switches: &["hold", "compliance"],
+            joint_disturbance: None,
+            wall: Some(armd_plant::config::WallConfig {
+                point: [wall_x, 0.0, 0.0],
+                normal: [-1.0, 0.0, 0.0],
+                stiffness: setup.wall_stiffness,
+                damping: setup.wall_damping,
+            }),
+        },
+        model,
+        q0,
+        move |model, q0| {
+            let x = model.fk(&q0).translation.vector;
+            let pts = vec![
+                armd_core::trajectory::PlanarWaypoint::new(0.0, [x.x, x.y]),
+                armd_core::trajectory::PlanarWaypoint::new(0.4, [wall_x + 5e-4, x.y]),
             ];
             armd_core::trajectory::Validator::new(
                 model,
@@ -193,6 +241,8 @@ struct LoopRun<'a> {
     switches: &'a [&'a str],
     /// Amplitudes of the plant's joint disturbance, N m.
     joint_disturbance: Option<Vec<f64>>,
+    /// The plant's wall.
+    wall: Option<armd_plant::config::WallConfig>,
 }
 
 fn run_robot<const N: usize>(
@@ -219,6 +269,7 @@ fn run_robot<const N: usize>(
                 amplitude,
                 omega: 1.0,
             });
+    plant_cfg.environment.wall = r.wall;
     let plant_model: Box<dyn RobotModel<N>> = Box::new(model.clone());
     let plant = std::thread::spawn(move || {
         armd_plant::run::run(SimPlant::new(plant_model, q0, &plant_cfg), &plant_cfg)
@@ -454,6 +505,14 @@ fn zero_allocations_per_cycle_in_steady_state() {
     assert_eq!(
         allocs, 0,
         "the loop allocated {allocs} times in {cycles} steady-state cycles (elbow2, backstepping)"
+    );
+
+    let (allocs, cycles, pool) = run_ddarm_compliance(LoopMode::Fast, "ddarm", 3.0);
+    println!("ddarm, compliance pressing on the wall, hold and back: {allocs} system allocations in {cycles} steady-state cycles; {pool} loop-pool allocations in the whole run");
+    assert!(cycles > 1000);
+    assert_eq!(
+        allocs, 0,
+        "the loop allocated {allocs} times in {cycles} steady-state cycles (ddarm, compliance)"
     );
 
     let (allocs, cycles, pool) = run(LoopMode::Realtime, "rt", 1.5);
