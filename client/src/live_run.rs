@@ -246,3 +246,56 @@ pub fn start_plant_and_daemon(children: &mut Children, setup: &LiveSetup) -> Res
     }
     Ok(recordings)
 }
+
+/// The output directory of a live scenario run: `out`, or `default` under the working
+/// directory; created, made absolute. Refuses an `instance` that is already running (a live
+/// run starts its own plant and daemon).
+pub fn live_out_dir(out: Option<&Path>, default: &str, instance: &str) -> Result<PathBuf> {
+    let out = out.map_or_else(|| PathBuf::from(default), Path::to_path_buf);
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let out = out.canonicalize().unwrap_or(out);
+    if running_status(instance, Duration::from_millis(600)).is_some() {
+        bail!(
+            "armd instance {instance:?} is already running: scenario run --live starts its own \
+             plant and daemon; pick another --instance or stop that one"
+        );
+    }
+    Ok(out)
+}
+
+/// Follow trajectory `id` (`total_s` long) to its end, then wait until the daemon's loop time
+/// has passed that end, so the recording holds all of it. The status the loop time comes
+/// from is published at a wall-clock rate, so in fast mode it can lag the loop by seconds of
+/// simulated time (regression: a fast run's recording ended 2 s into its window); the
+/// trajectory's end, seen in a status that says it ended, is a safe mark. Returns why the
+/// trajectory did not succeed (None: it did).
+pub fn follow_to_end(client: &ArmClient, id: u64, total_s: f64) -> Result<Option<String>> {
+    use armd_core::trajectory::AbortReason;
+    use armd_core::wire::TrajectoryState;
+    let loop_time =
+        || -> Result<f64> { Ok(client.status(Duration::from_secs(2))?.t_ns as f64 * 1e-9) };
+    let started = loop_time()?;
+    let (state, last) = crate::cmd::scenario_live::follow(client, id, total_s + 60.0)?;
+    eprintln!();
+    let abort_reason = match state {
+        TrajectoryState::Succeeded => None,
+        TrajectoryState::Aborted => Some(format!(
+            "trajectory {id} aborted by the daemon: {}",
+            last.map(|s| AbortReason::from_u8(s.trajectory.abort_reason).name())
+                .unwrap_or("?")
+        )),
+        TrajectoryState::None => Some(format!("trajectory {id} did not finish in time")),
+        other => Some(format!("trajectory {id} ended {}", other.name())),
+    };
+    let ended = loop_time()?.max(started + total_s);
+    let wall = Instant::now();
+    while abort_reason.is_none() && loop_time()? < ended + 0.3 {
+        if wall.elapsed().as_secs_f64() > total_s + 60.0 {
+            bail!(
+                "the daemon's loop time did not pass the trajectory's end within its length + 60 s"
+            );
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    Ok(abort_reason)
+}

@@ -10,6 +10,7 @@ pub mod replay;
 pub mod safety;
 pub mod scenario;
 pub mod scenario_live;
+pub mod scenario_live_kazerooni1990;
 pub mod scenario_live_sharifi2015;
 pub mod scenario_live_soltanpour2009;
 pub mod scenario_sweep;

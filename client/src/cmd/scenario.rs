@@ -195,9 +195,12 @@ fn run_one(args: &ScenarioRunArgs, instance: &str) -> anyhow::Result<ExitCode> {
     if args.live && s.info().name == crate::cmd::scenario_live_soltanpour2009::NAME {
         return crate::cmd::scenario_live_soltanpour2009::run(args, &controller, &params, instance);
     }
+    if args.live && s.info().name == crate::cmd::scenario_live_kazerooni1990::NAME {
+        return crate::cmd::scenario_live_kazerooni1990::run(args, &params, instance);
+    }
     if args.fast {
         bail!(
-            "--fast: scenario {} runs live in realtime only (soltanpour2009-circle has a fast live run)",
+            "--fast: scenario {} runs live in realtime only (soltanpour2009-circle and kazerooni1990-wall have a fast live run)",
             s.info().name
         );
     }

@@ -29,9 +29,8 @@
 //!   the computed error, (31)'s difference and ‖z‖ from the recorded diagnostics (carried
 //!   over stale cycles), the controller's torque.
 
-use std::path::PathBuf;
 use std::process::ExitCode;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use anyhow::{anyhow, bail, Context, Result};
 use armd_core::control::soltanpour2009::RobustBackstepping;
@@ -42,15 +41,16 @@ use armd_core::scenario::soltanpour2009_run::{
     circle_uncertainty, joint_reference, CircleRun, CircleSetup,
 };
 use armd_core::scenario::ParamSet;
-use armd_core::trajectory::{AbortReason, JointWaypoint, PlanarWaypoint, Waypoints};
-use armd_core::wire::TrajectoryState;
+use armd_core::trajectory::{JointWaypoint, PlanarWaypoint, Waypoints};
 use nalgebra::Vector2;
 
 use crate::client::Reply;
 use crate::cmd::scenario::ScenarioRunArgs;
-use crate::cmd::scenario_live::{finish_live_report, follow, newest_mcap};
-use crate::cmd::scenario_live_sharifi2015::{loop_time, window_fault};
-use crate::live_run::{connect, running_status, start_plant_and_daemon, Children, LiveSetup};
+use crate::cmd::scenario_live::{finish_live_report, newest_mcap};
+use crate::cmd::scenario_live_sharifi2015::window_fault;
+use crate::live_run::{
+    connect, follow_to_end, live_out_dir, start_plant_and_daemon, Children, LiveSetup,
+};
 use crate::recording::load_recording;
 
 /// The scenario with this live plan.
@@ -176,18 +176,11 @@ pub fn run(
         .estimate()
         .clone();
     let mode = if args.fast { "fast" } else { "realtime" };
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(format!("out/scenario-live/{NAME}-{}", law.name())));
-    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
-    let out = out.canonicalize().unwrap_or(out);
-    if running_status(instance, Duration::from_millis(600)).is_some() {
-        bail!(
-            "armd instance {instance:?} is already running: scenario run --live starts its own \
-             plant and daemon; pick another --instance or stop that one"
-        );
-    }
+    let out = live_out_dir(
+        args.out.as_deref(),
+        &format!("out/scenario-live/{NAME}-{}", law.name()),
+        instance,
+    )?;
     let cycles = (setup.duration / setup.dt).round() as usize;
     let path = if law.is_task() {
         Vec::new()
@@ -237,35 +230,8 @@ pub fn run(
             reply.code_name().unwrap_or("?")
         ),
     };
-    let started = loop_time(&client)?;
     let total = LEAD_IN_S + setup.duration + RAMP_DOWN_S;
-    let (state, last) = follow(&client, id, total + 60.0)?;
-    eprintln!();
-    let abort_reason = match state {
-        TrajectoryState::Succeeded => None,
-        TrajectoryState::Aborted => Some(format!(
-            "trajectory {id} aborted by the daemon: {}",
-            last.map(|s| AbortReason::from_u8(s.trajectory.abort_reason).name())
-                .unwrap_or("?")
-        )),
-        TrajectoryState::None => Some(format!("trajectory {id} did not finish in time")),
-        other => Some(format!("trajectory {id} ended {}", other.name())),
-    };
-    // The recording must hold the whole window: wait until the loop time has passed it. The
-    // status the loop time comes from is published at a wall-clock rate, so in fast mode it
-    // can lag the loop by seconds of simulated time: `started` may be read seconds before the
-    // trajectory really started (regression: a fast run's recording ended 2 s into its
-    // window). The trajectory's end, seen in a status that says it ended, is a safe mark.
-    let ended = loop_time(&client)?.max(started + total);
-    let wall = Instant::now();
-    while abort_reason.is_none() && loop_time(&client)? < ended + 0.3 {
-        if wall.elapsed().as_secs_f64() > total + 60.0 {
-            bail!(
-                "the daemon's loop time did not pass the trajectory's end within its length + 60 s"
-            );
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    let abort_reason = follow_to_end(&client, id, total)?;
     drop(client);
     for line in children.stop() {
         eprintln!("{line}");
