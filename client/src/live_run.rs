@@ -299,3 +299,51 @@ pub fn follow_to_end(client: &ArmClient, id: u64, total_s: f64) -> Result<Option
     }
     Ok(abort_reason)
 }
+
+/// A live run's recording, read whole after the processes stopped.
+pub struct LiveRecording {
+    pub file: PathBuf,
+    pub cycles: Vec<armd_core::record::CycleRecord>,
+    /// Index of trajectory `id`'s first cycle.
+    pub first: usize,
+}
+
+/// Stop the plant and the daemon (their exit lines printed), read the newest recording in
+/// `recordings` and find trajectory `id`'s first cycle in it.
+pub fn stop_and_load(children: &mut Children, recordings: &Path, id: u64) -> Result<LiveRecording> {
+    for line in children.stop() {
+        eprintln!("{line}");
+    }
+    let file = crate::cmd::scenario_live::newest_mcap(recordings)?;
+    let loaded = crate::recording::load_recording(&file).map_err(|e| anyhow!("{e}"))?;
+    if let Some(w) = &loaded.report.truncated {
+        eprintln!("warning: recording {}: {w}", file.display());
+    }
+    let first = loaded
+        .cycles
+        .iter()
+        .position(|r| r.trajectory_id == id)
+        .ok_or_else(|| {
+            anyhow!(
+                "recording {} has no cycle of trajectory {id}",
+                file.display()
+            )
+        })?;
+    Ok(LiveRecording {
+        file,
+        cycles: loaded.cycles,
+        first,
+    })
+}
+
+/// The `cycles` cycles from `records[from]` on, by cycle number: a cycle the recorder dropped
+/// (a full ring) is a gap in the series, not a shift of the ones after it.
+pub fn cycle_window(
+    records: &[armd_core::record::CycleRecord],
+    from: usize,
+    cycles: usize,
+) -> &[armd_core::record::CycleRecord] {
+    let c_end = records[from].cycle + cycles as u64;
+    let to = from + records[from..].partition_point(|r| r.cycle < c_end);
+    &records[from..to]
+}

@@ -35,12 +35,12 @@ use nalgebra::Vector2;
 
 use crate::client::Reply;
 use crate::cmd::scenario::ScenarioRunArgs;
-use crate::cmd::scenario_live::{finish_live_report, newest_mcap};
+use crate::cmd::scenario_live::finish_live_report;
 use crate::cmd::scenario_live_sharifi2015::window_fault;
 use crate::live_run::{
-    connect, follow_to_end, live_out_dir, start_plant_and_daemon, Children, LiveSetup,
+    connect, cycle_window, follow_to_end, live_out_dir, start_plant_and_daemon, stop_and_load,
+    Children, LiveSetup,
 };
-use crate::recording::load_recording;
 
 /// The scenario with this live plan.
 pub const NAME: &str = "kazerooni1990-wall";
@@ -136,33 +136,13 @@ pub fn run(args: &ScenarioRunArgs, params: &ParamSet, instance: &str) -> Result<
     };
     let abort_reason = follow_to_end(&client, id, setup.duration)?;
     drop(client);
-    for line in children.stop() {
-        eprintln!("{line}");
-    }
-
-    let file = newest_mcap(&recordings)?;
-    let loaded = load_recording(&file).map_err(|e| anyhow!("{e}"))?;
-    if let Some(w) = &loaded.report.truncated {
-        eprintln!("warning: recording {}: {w}", file.display());
-    }
-    let records = &loaded.cycles;
-    let from = records
-        .iter()
-        .position(|r| r.trajectory_id == id)
-        .ok_or_else(|| {
-            anyhow!(
-                "recording {} has no cycle of trajectory {id}",
-                file.display()
-            )
-        })?;
+    let rec = stop_and_load(&mut children, &recordings, id)?;
     let cycles = (setup.duration / setup.dt).round() as usize;
-    let c_end = records[from].cycle + cycles as u64;
-    let to = from + records[from..].partition_point(|r| r.cycle < c_end);
-    let window = &records[from..to];
+    let window = cycle_window(&rec.cycles, rec.first, cycles);
     let mut run = run_from_records(&setup, window)?;
     run.abort_reason = abort_reason.or_else(|| window_fault(window, cycles, setup.dt));
     let report = report_of_run(&setup, &run);
-    finish_live_report(&out, &report, args.json, &file)
+    finish_live_report(&out, &report, args.json, &rec.file)
 }
 
 /// The offline runner's series rebuilt from the recorded window (see the module docs).

@@ -46,12 +46,12 @@ use nalgebra::Vector2;
 
 use crate::client::Reply;
 use crate::cmd::scenario::ScenarioRunArgs;
-use crate::cmd::scenario_live::{finish_live_report, newest_mcap};
+use crate::cmd::scenario_live::finish_live_report;
 use crate::cmd::scenario_live_sharifi2015::window_fault;
 use crate::live_run::{
-    connect, follow_to_end, live_out_dir, start_plant_and_daemon, Children, LiveSetup,
+    connect, cycle_window, follow_to_end, live_out_dir, start_plant_and_daemon, stop_and_load,
+    Children, LiveSetup,
 };
-use crate::recording::load_recording;
 
 /// The scenario with this live plan.
 pub const NAME: &str = "soltanpour2009-circle";
@@ -233,31 +233,11 @@ pub fn run(
     let total = LEAD_IN_S + setup.duration + RAMP_DOWN_S;
     let abort_reason = follow_to_end(&client, id, total)?;
     drop(client);
-    for line in children.stop() {
-        eprintln!("{line}");
-    }
-
-    let file = newest_mcap(&recordings)?;
-    let loaded = load_recording(&file).map_err(|e| anyhow!("{e}"))?;
-    if let Some(w) = &loaded.report.truncated {
-        eprintln!("warning: recording {}: {w}", file.display());
-    }
-    let records = &loaded.cycles;
-    let first = records
-        .iter()
-        .position(|r| r.trajectory_id == id)
-        .ok_or_else(|| {
-            anyhow!(
-                "recording {} has no cycle of trajectory {id}",
-                file.display()
-            )
-        })?;
+    let rec = stop_and_load(&mut children, &recordings, id)?;
+    let (records, first) = (&rec.cycles, rec.first);
     let from = window_start(&setup, &path, &records[first..]) + first;
-    // The window by cycle number: a cycle the recorder dropped (a full ring) is a gap in the
-    // series, not a shift of the ones after it.
-    let c_end = records[from].cycle + cycles as u64;
-    let to = from + records[from..].partition_point(|r| r.cycle < c_end);
-    let window = &records[from..to];
+    let window = cycle_window(records, from, cycles);
+    let c_end = window[0].cycle + cycles as u64;
     let dropped = cycles.saturating_sub(window.len());
     if dropped > 0 && window.last().is_some_and(|r| r.cycle + 1 >= c_end) {
         eprintln!("warning: {dropped} cycles of the window are missing from the recording (recorder drops)");
@@ -282,7 +262,7 @@ pub fn run(
         if law.is_task() { "m" } else { "rad" }
     );
     let report = report_of_run(&setup, &run);
-    finish_live_report(&out, &report, args.json, &file)
+    finish_live_report(&out, &report, args.json, &rec.file)
 }
 
 /// Distance of a record's executed reference from the offline reference at `t` (task laws:
