@@ -4,7 +4,8 @@
 //! `bound = "warn"` to run it), fast mode, recording. The spec's approach-and-slide path is
 //! followed to its end while the arm loses and regains contact many times per second (the
 //! paper's Fig. 8; offline 11.4 losses/s): the plant does not fault or exit, the daemon
-//! reports no fault, and the recording reads whole with every cycle. Waits are hang guards.
+//! reports no fault, the status carries the online margin (0.27) with the `contact_margin`
+//! warning, and the recording reads whole with every cycle. Waits are hang guards.
 
 use std::process::{Command, Stdio};
 use std::time::Duration;
@@ -91,6 +92,11 @@ fn a_bouncing_contact_many_times_a_second_does_not_fault_the_plant_and_records_w
     assert!(all.contains("\"state\":\"succeeded\""), "{all}");
     let s = wait_status(&instance, GUARD, |s| s["state"] == "running").unwrap();
     assert!(faults(&s).is_empty(), "faults: {s}");
+    // The online margin (running inf σmin at the measured q over H0) in the status, and the
+    // contact_margin warning: H0 = 0.0015 is outside the bound (offline margin_min 0.274).
+    let margin = s["contact_margin"].as_f64().unwrap_or(f64::NAN);
+    assert!((margin - 0.274).abs() < 0.01, "margin {margin}: {s}");
+    assert_eq!(s["warnings"], serde_json::json!(["contact_margin"]), "{s}");
     assert!(plant.alive(), "the plant exited: {}", plant.stderr_text());
     daemon.terminate();
     let exit = daemon.wait_exit(GUARD).expect("armd did not exit");

@@ -348,11 +348,10 @@ fn switching_to_each_backstepping_law_at_rest_keeps_the_arm_still() {
         let before = wait_status(&pair.instance, GUARD, |_| true).unwrap();
         let (code, _, all) = armctl_json(&["--instance", &pair.instance, "switch", law, "--json"]);
         assert_eq!(code, 0, "{all}");
-        // The status carries 16 bytes of the name ("backstepping-tas" for both task laws):
-        // the switch is seen by the index changing and the name's first 16 bytes.
-        let short = &law[..law.len().min(16)];
+        // Regression: the status carried 16 bytes of the name, so both task laws read
+        // "backstepping-tas"; since protocol 3 the whole name (32 bytes).
         let from = wait_status(&pair.instance, GUARD, |s| {
-            s["controller"] == short && s["controller_index"] != before["controller_index"]
+            s["controller"] == law && s["controller_index"] != before["controller_index"]
         })
         .unwrap_or_else(|| panic!("no switch to {law} seen"));
         let s = pair.after(&from, 1.0);

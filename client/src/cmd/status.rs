@@ -9,7 +9,8 @@ use std::time::{Duration, Instant};
 
 use anyhow::Result;
 use armd_core::wire::{
-    from_wire_name, DaemonState, Faults, Status, TimingMode, TrajectoryState, PROTOCOL_VERSION,
+    from_wire_name, DaemonState, Faults, Status, StatusWarnings, TimingMode, TrajectoryState,
+    PROTOCOL_VERSION,
 };
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
@@ -159,7 +160,9 @@ pub fn status_json(s: &Status) -> serde_json::Value {
         "protocol": s.protocol,
         "state": DaemonState::from_u8(s.state).map_or("unknown", DaemonState::name),
         "faults": Faults(s.faults).names().collect::<Vec<_>>(),
+        "warnings": StatusWarnings::names(s.warnings),
         "controller": from_wire_name(&s.controller),
+        "contact_margin": s.contact_margin.is_finite().then_some(s.contact_margin),
         "controller_index": s.controller_index,
         "robot": from_wire_name(&s.robot),
         "mode": TimingMode::from_u8(s.mode).map_or("unknown", TimingMode::name),
@@ -208,9 +211,15 @@ pub fn status_text(s: &Status) -> String {
             .join(" ")
     };
     let tr = &s.trajectory;
+    let warnings = StatusWarnings::names(s.warnings);
+    let margin = if s.contact_margin.is_finite() {
+        format!(" | contact margin {:.3}", s.contact_margin)
+    } else {
+        String::new()
+    };
     format!(
-        "{} {} | {} | controller {} | cycles {} | t {:.3} s{}\n\
-         faults: {}\n\
+        "{} {} | {} | controller {}{margin} | cycles {} | t {:.3} s{}\n\
+         faults: {} | warnings: {}\n\
          q   [{}] rad\n\
          qd  [{}] rad/s\n\
          tau [{}] N m\n\
@@ -225,6 +234,7 @@ pub fn status_text(s: &Status) -> String {
         s.t_ns as f64 * 1e-9,
         if s.rt_active != 0 { "" } else { " (no RT)" },
         if faults.is_empty() { "none".to_string() } else { faults.join(", ") },
+        if warnings.is_empty() { "none".to_string() } else { warnings.join(", ") },
         fmt(&s.q[..n]),
         fmt(&s.qd[..n]),
         fmt(&s.tau[..n]),

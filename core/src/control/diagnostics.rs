@@ -29,6 +29,11 @@ pub enum Region {
 /// Number of controller-specific diagnostic slots in [`ControlDiagnostics::extra`].
 pub const DIAGNOSTIC_SLOTS: usize = 16;
 
+/// The diagnostic name a controller gives its stability margin (1 = at the bound, below 1
+/// the sufficient condition fails); the loop puts the active controller's value into the
+/// status (`Status::contact_margin`) and raises the `contact_margin` warning below 1.
+pub const CONTACT_MARGIN_DIAGNOSTIC: &str = "contact_margin";
+
 /// Values a controller reports each cycle. Plain data, `Copy`, no allocation.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct ControlDiagnostics {

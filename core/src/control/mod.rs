@@ -22,7 +22,9 @@ pub mod tan2004;
 
 pub use boundary_layer::{RobustForm, RobustTerm};
 pub use compliance_filter::ComplianceFilter;
-pub use diagnostics::{ControlDiagnostics, ControlMode, Region, DIAGNOSTIC_SLOTS};
+pub use diagnostics::{
+    ControlDiagnostics, ControlMode, Region, CONTACT_MARGIN_DIAGNOSTIC, DIAGNOSTIC_SLOTS,
+};
 pub use first_order_filter::FirstOrderFilter;
 pub use friction_compensation::{friction_at_reference, FRICTION_BLEND_VELOCITY};
 pub use hold::{Hold, HoldGains};

@@ -25,8 +25,8 @@ pub use control::{
 pub use faults::{Fault, Faults};
 pub use joint_state::JointState;
 pub use status::{
-    AbortReason, DaemonState, Percentiles, Status, TimingMode, TimingStats, TrajectoryProgress,
-    TrajectoryState,
+    AbortReason, DaemonState, Percentiles, Status, StatusWarnings, TimingMode, TimingStats,
+    TrajectoryProgress, TrajectoryState, STATUS_CONTROLLER_NAME,
 };
 pub use torque_command::TorqueCommand;
 
@@ -37,7 +37,9 @@ use crate::MAX_DOF;
 /// 2: `TrajectoryProgress::held` (a reserved byte before), the `armd/<i>/safety` service for
 /// hold/cancel/resume, rejection codes 23..=25 (`plant_lost`, `fault_hold`, `superseded`).
 /// Also in 2: `JointState::session` (the publishing plant's session id).
-pub const PROTOCOL_VERSION: u32 = 2;
+/// 3: `Status::controller` 32 bytes (was 16), `Status::contact_margin` and
+/// `Status::warnings` (the compliance controller's stability margin and its warning bit).
+pub const PROTOCOL_VERSION: u32 = 3;
 
 /// Why a received payload was refused.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]

@@ -234,8 +234,9 @@ pub struct Status {
     pub rt_active: u8,
     /// [`super::Faults`] bits.
     pub faults: u32,
-    /// Name of the active controller, NUL-padded.
-    pub controller: [u8; 16],
+    /// Name of the active controller, NUL-padded (32 bytes since protocol 3: at 16,
+    /// `backstepping-task` and `backstepping-task-jhat` both read `backstepping-tas`).
+    pub controller: [u8; STATUS_CONTROLLER_NAME],
     /// Name of the robot, NUL-padded.
     pub robot: [u8; 16],
     /// Cycles run since start.
@@ -257,11 +258,39 @@ pub struct Status {
     /// Largest per-cycle change of any commanded joint torque, N m, over the cycles since the
     /// previous status sample (a torque-jump detector).
     pub torque_step_max: f64,
+    /// The active controller's stability margin, where it has one (`compliance`: the running
+    /// inf σmin(J Kp⁻¹ Jᵀ) at the measured q over σmax(Q), Kazerooni 1990 (14); the bound
+    /// holds above 1); NaN otherwise.
+    pub contact_margin: f64,
+    /// [`StatusWarnings`] bits: conditions worth an operator's eye that are not faults.
+    pub warnings: u32,
+    pub reserved: u32,
     pub trajectory: TrajectoryProgress,
     pub timing: TimingStats,
 }
 
-const _: () = assert!(core::mem::size_of::<Status>() == 424);
+/// Bytes of [`Status::controller`].
+pub const STATUS_CONTROLLER_NAME: usize = 32;
+
+const _: () = assert!(core::mem::size_of::<Status>() == 456);
+
+/// Bits of [`Status::warnings`].
+pub struct StatusWarnings;
+
+impl StatusWarnings {
+    /// The active controller's [`Status::contact_margin`] is below 1: the sufficient
+    /// condition for stable contact (Kazerooni 1990 (14)) no longer holds along the motion.
+    pub const CONTACT_MARGIN: u32 = 1 << 0;
+
+    /// Names of the set bits, in bit order.
+    pub fn names(bits: u32) -> Vec<&'static str> {
+        [(Self::CONTACT_MARGIN, "contact_margin")]
+            .iter()
+            .filter(|(b, _)| bits & b != 0)
+            .map(|(_, n)| *n)
+            .collect()
+    }
+}
 
 impl Status {
     pub fn zeroed() -> Self {
@@ -273,7 +302,7 @@ impl Status {
             controller_index: 0,
             rt_active: 0,
             faults: 0,
-            controller: [0; 16],
+            controller: [0; STATUS_CONTROLLER_NAME],
             robot: [0; 16],
             cycles: 0,
             t_ns: 0,
@@ -284,6 +313,9 @@ impl Status {
             qd: [0.0; MAX_DOF],
             tau: [0.0; MAX_DOF],
             torque_step_max: 0.0,
+            contact_margin: f64::NAN,
+            warnings: 0,
+            reserved: 0,
             trajectory: TrajectoryProgress {
                 id: 0,
                 state: TrajectoryState::None as u8,

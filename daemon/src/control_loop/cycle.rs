@@ -4,12 +4,15 @@
 
 use std::sync::Arc;
 
-use armd_core::control::{ControlDiagnostics, ControlInput, ControllerTable, Reference};
+use armd_core::control::{
+    ControlDiagnostics, ControlInput, ControllerTable, Reference, CONTACT_MARGIN_DIAGNOSTIC,
+};
 use armd_core::model::{JVec, RobotModel};
 use armd_core::record::CycleRecord;
 use armd_core::wire::{
     to_wire_array, to_wire_name, AbortReason, DaemonState, Fault, Faults, JointState, Status,
-    TimingMode, TimingStats, TorqueCommand, TrajectoryState, PROTOCOL_VERSION,
+    StatusWarnings, TimingMode, TimingStats, TorqueCommand, TrajectoryState, PROTOCOL_VERSION,
+    STATUS_CONTROLLER_NAME,
 };
 use armd_core::MAX_DOF;
 use nalgebra::Vector6;
@@ -53,7 +56,11 @@ pub struct CycleTiming {
 pub struct ControlLoop<const N: usize> {
     model: Arc<dyn RobotModel<N>>,
     controllers: ControllerTable<N>,
-    controller_names: [[u8; 16]; 32],
+    controller_names: [[u8; STATUS_CONTROLLER_NAME]; 32],
+    /// Per controller: the `extra` slot named `contact_margin` (its stability margin), if any.
+    margin_slots: [Option<usize>; 32],
+    /// The active controller's margin at the last cycle (NaN: none).
+    contact_margin: f64,
     active: usize,
     hold_controller: usize,
     guard: TorqueGuard<N>,
@@ -106,9 +113,17 @@ impl<const N: usize> ControlLoop<N> {
             N <= MAX_DOF,
             "robots with more than MAX_DOF joints cannot be sent on the wire"
         );
-        let mut names = [[0u8; 16]; 32];
+        let mut names = [[0u8; STATUS_CONTROLLER_NAME]; 32];
         for (i, name) in setup.controllers.names().enumerate().take(32) {
             names[i] = to_wire_name(name);
+        }
+        let mut margin_slots = [None; 32];
+        for (i, slot) in margin_slots.iter_mut().enumerate() {
+            *slot = setup.controllers.get(i).and_then(|c| {
+                c.diagnostic_names()
+                    .iter()
+                    .position(|n| *n == CONTACT_MARGIN_DIAGNOSTIC)
+            });
         }
         let mut motion = Motion::holding(setup.model.clone(), JVec::zeros());
         motion.set_task_references(
@@ -123,6 +138,8 @@ impl<const N: usize> ControlLoop<N> {
             model: setup.model,
             controllers: setup.controllers,
             controller_names: names,
+            margin_slots,
+            contact_margin: f64::NAN,
             active: setup.initial_controller,
             hold_controller: setup.hold_controller,
             guard: setup.guard,
@@ -676,6 +693,12 @@ impl<const N: usize> ControlLoop<N> {
             };
             r.set_ee_poses(&self.model.fk(q), desired.as_ref());
         }
+        self.contact_margin = self
+            .margin_slots
+            .get(self.active)
+            .copied()
+            .flatten()
+            .map_or(f64::NAN, |k| diagnostics.extra[k]);
         r.diagnostics = diagnostics;
         r.controller = self.active as u8;
         r.trajectory_id = self.motion.trajectory_id();
@@ -709,7 +732,13 @@ impl<const N: usize> ControlLoop<N> {
             .controller_names
             .get(self.active)
             .copied()
-            .unwrap_or([0; 16]);
+            .unwrap_or([0; STATUS_CONTROLLER_NAME]);
+        s.contact_margin = self.contact_margin;
+        s.warnings = if self.contact_margin < 1.0 {
+            StatusWarnings::CONTACT_MARGIN
+        } else {
+            0
+        };
         s.robot = to_wire_name_static(self.model.name());
         s.cycles = self.cycle;
         s.t_ns = self.t_ns;
@@ -735,6 +764,6 @@ impl<const N: usize> ControlLoop<N> {
 }
 
 /// `to_wire_name` without a heap: names are short ASCII.
-fn to_wire_name_static(name: &str) -> [u8; 16] {
+fn to_wire_name_static<const L: usize>(name: &str) -> [u8; L] {
     to_wire_name(name)
 }

@@ -31,7 +31,7 @@ pub const COMPLIANCE_DIAGNOSTICS: &[&str] = &[
     "compliance_displacement_m",
     "sigma_min_m_per_n",
     "sigma_min_inf_m_per_n",
-    "contact_margin",
+    crate::control::CONTACT_MARGIN_DIAGNOSTIC,
     "ik_residual_m",
 ];
 
