@@ -53,6 +53,7 @@ const KEYS: &[(&str, &str, bool)] = &[
     ("recording", "rotate_seconds", false),
     ("recording", "status_interval_ms", false),
     ("recording", "poll_interval_ms", false),
+    ("recording", "tf_rate_hz", false),
     ("trajectory", "max_points", false),
     ("trajectory", "start_tolerance", false),
     ("trajectory", "start_tolerance_m", false),

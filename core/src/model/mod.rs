@@ -66,7 +66,7 @@ pub use singular::SingularConditions;
 pub use soft_segment::{half_chord, tip_position, HalfChord};
 pub use spatial::SpatialInertia;
 pub use symmetric_eigen::{max_eigenvalue, min_eigenvalue, spectral_norm, symmetric_eigenvalues};
-pub use urdf::{robot_urdf, serial_chain_urdf};
+pub use urdf::{joint_motion, joint_origins, robot_urdf, serial_chain_urdf, UrdfOrigins};
 
 use nalgebra::{Isometry3, SMatrix, SVector, Vector6};
 

@@ -84,7 +84,7 @@ fn write_chain<const N: usize>(
     writeln!(out, "  <link name=\"world\"/>")?;
     writeln!(out, "  <link name=\"base_link\"/>")?;
     write_fixed_joint(out, "world_to_base_link", "world", "base_link", &chain.base)?;
-    let mut previous_fixed = Isometry3::identity();
+    let origins = joint_origins(chain);
     for (i, joint) in chain.joints.iter().enumerate() {
         let parent = if i == 0 {
             "base_link".to_string()
@@ -92,20 +92,7 @@ fn write_chain<const N: usize>(
             format!("link{i}")
         };
         let child = format!("link{}", i + 1);
-        let motion_at_offset = match joint.kind {
-            JointKind::Revolute => Isometry3::from_parts(
-                Translation3::identity(),
-                UnitQuaternion::from_axis_angle(
-                    &nalgebra::Unit::new_normalize(joint.axis),
-                    joint.offset,
-                ),
-            ),
-            JointKind::Prismatic => Isometry3::from_parts(
-                Translation3::from(joint.axis * joint.offset),
-                UnitQuaternion::identity(),
-            ),
-        };
-        let origin = previous_fixed * motion_at_offset;
+        let origin = origins.joints[i];
         let fixed = *joint.fixed();
         write_link(out, &child, joint, &fixed, radius)?;
         let kind = match joint.kind {
@@ -150,7 +137,6 @@ fn write_chain<const N: usize>(
             }
         )?;
         writeln!(out, "  </joint>")?;
-        previous_fixed = fixed;
     }
     writeln!(out, "  <link name=\"tool0\"/>")?;
     let last = if N == 0 {
@@ -158,14 +144,46 @@ fn write_chain<const N: usize>(
     } else {
         format!("link{N}")
     };
-    write_fixed_joint(
-        out,
-        "tool0_joint",
-        &last,
-        "tool0",
-        &(previous_fixed * chain.tool),
-    )?;
+    write_fixed_joint(out, "tool0_joint", &last, "tool0", &origins.tool0)?;
     writeln!(out, "</robot>")
+}
+
+/// The fixed transforms of a chain's URDF frames (see the module comment): joint `i`'s
+/// origin in its parent link (`base_link` for the first), and `tool0` in `link{N}`. With
+/// these, `link{i}` = `link{i-1} * joints[i-1] * motion_i(q_i)`; the recorder's `/tf`
+/// (`crate::record::viewer`) uses the same transforms as the URDF, so the two cannot diverge.
+#[derive(Clone, Debug)]
+pub struct UrdfOrigins<const N: usize> {
+    pub joints: [Isometry3<f64>; N],
+    pub tool0: Isometry3<f64>,
+}
+
+/// The URDF origins of `chain`'s joints and of `tool0`.
+pub fn joint_origins<const N: usize>(chain: &SerialChain<N>) -> UrdfOrigins<N> {
+    let mut joints = [Isometry3::identity(); N];
+    let mut previous_fixed = Isometry3::identity();
+    for (i, joint) in chain.joints.iter().enumerate() {
+        joints[i] = previous_fixed * joint_motion(joint.kind, &joint.axis, joint.offset);
+        previous_fixed = *joint.fixed();
+    }
+    UrdfOrigins {
+        joints,
+        tool0: previous_fixed * chain.tool,
+    }
+}
+
+/// A joint's motion at joint value `v`: rotation by `v` about `axis` (revolute) or
+/// translation by `v` along it (prismatic).
+pub fn joint_motion(kind: JointKind, axis: &Vector3<f64>, v: f64) -> Isometry3<f64> {
+    match kind {
+        JointKind::Revolute => Isometry3::from_parts(
+            Translation3::identity(),
+            UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_normalize(*axis), v),
+        ),
+        JointKind::Prismatic => {
+            Isometry3::from_parts(Translation3::from(axis * v), UnitQuaternion::identity())
+        }
+    }
 }
 
 /// The length scale of the robot (sum of the link offsets), for the geometry's radii.

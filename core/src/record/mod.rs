@@ -13,6 +13,7 @@ pub mod qos;
 pub mod resim;
 pub mod schema;
 mod topic;
+pub mod viewer;
 
 pub use clock::LoopClock;
 pub use cycle::{pose_arrays, pose_from_arrays, CycleRecord, GoalKind, UnrecordedInput};

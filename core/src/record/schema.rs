@@ -268,3 +268,30 @@ pub const STATUS_TYPE: MessageType = MessageType {
     definition: STATUS,
     dependencies: &HEADER_DEPS,
 };
+
+const STRING: &str = "string data\n";
+const TF_MESSAGE: &str = "geometry_msgs/TransformStamped[] transforms\n";
+const TRANSFORM_STAMPED: &str =
+    "std_msgs/Header header\nstring child_frame_id\ngeometry_msgs/Transform transform\n";
+const TRANSFORM: &str = "geometry_msgs/Vector3 translation\ngeometry_msgs/Quaternion rotation\n";
+
+/// `/robot_description`: the URDF.
+pub const STRING_TYPE: MessageType = MessageType {
+    name: "std_msgs/msg/String",
+    definition: STRING,
+    dependencies: &[],
+};
+
+/// `/tf` and `/tf_static`.
+pub const TF_MESSAGE_TYPE: MessageType = MessageType {
+    name: "tf2_msgs/msg/TFMessage",
+    definition: TF_MESSAGE,
+    dependencies: &[
+        ("geometry_msgs/TransformStamped", TRANSFORM_STAMPED),
+        ("std_msgs/Header", HEADER),
+        ("builtin_interfaces/Time", TIME),
+        ("geometry_msgs/Transform", TRANSFORM),
+        ("geometry_msgs/Vector3", VECTOR3),
+        ("geometry_msgs/Quaternion", QUATERNION),
+    ],
+};

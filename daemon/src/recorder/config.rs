@@ -22,6 +22,8 @@ pub const ROTATE_BYTES_MIN: u64 = 1 << 20;
 pub const ROTATE_SECONDS_MAX: u64 = 7 * 86_400;
 /// Largest `status_interval_ms`.
 pub const STATUS_INTERVAL_MS_MAX: u64 = 60_000;
+/// Largest `tf_rate_hz` (1 kHz: one `/tf` per cycle of the default loop).
+pub const TF_RATE_HZ_MAX: u32 = 1000;
 /// Largest `poll_interval_ms`: the ring (`[loop].recorder_ring` = 4096 cycles by default)
 /// must be drained well before it fills.
 pub const POLL_INTERVAL_MS_MAX: u64 = 100;
@@ -54,6 +56,10 @@ pub struct RecordingConfig {
     pub status_interval_ms: u64,
     /// How long the recorder thread sleeps when the ring is empty, ms.
     pub poll_interval_ms: u64,
+    /// Rate of the `/tf` topic (every link frame from the recorded q, computed on the
+    /// recorder thread), Hz of recorded time; 0 = no `/tf`. At or above the loop's rate, one
+    /// per cycle.
+    pub tf_rate_hz: u32,
 }
 
 impl Default for RecordingConfig {
@@ -68,6 +74,7 @@ impl Default for RecordingConfig {
             rotate_seconds: 3600,
             status_interval_ms: 100,
             poll_interval_ms: 2,
+            tf_rate_hz: 100,
         }
     }
 }
@@ -151,6 +158,24 @@ impl RecordingConfig {
                 ),
             });
         }
+        if self.tf_rate_hz > TF_RATE_HZ_MAX {
+            return Err(RecordingConfigError::Invalid {
+                key: "tf_rate_hz",
+                why: format!(
+                    "must be in 0..={TF_RATE_HZ_MAX} Hz (0 = no /tf), got {}",
+                    self.tf_rate_hz
+                ),
+            });
+        }
         Ok(())
+    }
+
+    /// Period of `/tf` in loop time, ns (0 = no `/tf`).
+    pub fn tf_period_ns(&self) -> u64 {
+        if self.tf_rate_hz == 0 {
+            0
+        } else {
+            (1e9 / f64::from(self.tf_rate_hz)).round() as u64
+        }
     }
 }

@@ -129,5 +129,15 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("rotate_secs"), "{e}");
+        let cfg = DaemonConfig::from_toml("[recording]\ntf_rate_hz = 2000\n").unwrap();
+        let e = RecordingConfig::from_section(cfg.extra.get("recording")).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "[recording].tf_rate_hz: must be in 0..=1000 Hz (0 = no /tf), got 2000"
+        );
+        let off = DaemonConfig::from_toml("[recording]\ntf_rate_hz = 0\n").unwrap();
+        let off = RecordingConfig::from_section(off.extra.get("recording")).unwrap();
+        assert_eq!(off.tf_period_ns(), 0);
+        assert_eq!(RecordingConfig::default().tf_period_ns(), 10_000_000);
     }
 }

@@ -7,7 +7,8 @@
 
 use super::config::RecordingConfig;
 use super::file_name::{recording_file_name, unix_now_ns, utc_timestamp};
-use super::writer::{ChunkOptions, RecordingWriter};
+use super::writer::{mcap_sequence, ChunkOptions, RecordingWriter};
+use armd_core::record::viewer::ViewerModel;
 use armd_core::record::{
     controller_name, derived_events, event_kind, CycleRecord, RecordEvent, RecordStatus,
     RecordingMetadata,
@@ -293,6 +294,10 @@ struct State {
     status: Arc<Mutex<RecorderStatus>>,
     faults: Arc<AtomicU32>,
     loop_epoch: Arc<AtomicU64>,
+    /// The URDF and frame tree of the recorded robot (`metadata.robot`, a registry name as
+    /// for the daemon's model) for `/robot_description`, `/tf_static` and `/tf`; None for a
+    /// robot the registry does not know (test producers), whose files carry no viewer topics.
+    viewer: Option<ViewerModel>,
     /// A file created while the loop's epoch was not known yet (recording from start): its
     /// MCAP writer, and so its metadata, waits for the first cycle record.
     pending: Option<PendingFile>,
@@ -323,7 +328,15 @@ fn thread_cpu_ns() -> u64 {
 
 impl State {
     fn new(setup: RecorderSetup, status: Arc<Mutex<RecorderStatus>>) -> Self {
+        let viewer = match ViewerModel::for_robot_name(&setup.metadata.robot) {
+            Ok(v) => Some(v),
+            Err(e) => {
+                tracing::warn!("recordings carry no /robot_description and /tf: {e}");
+                None
+            }
+        };
         Self {
+            viewer,
             config: setup.config,
             metadata: setup.metadata,
             consumer: setup.consumer,
@@ -515,6 +528,19 @@ impl State {
                     error,
                 })?;
         let (t_ns, cycle) = self.prev.map_or((0, 0), |p| (p.t_ns, p.cycle));
+        if let Some(viewer) = &self.viewer {
+            writer
+                .add_viewer(
+                    viewer.clone(),
+                    self.config.tf_period_ns(),
+                    t_ns,
+                    mcap_sequence(cycle),
+                )
+                .map_err(|error| RecorderError::Write {
+                    path: path.clone(),
+                    error,
+                })?;
+        }
         let started = RecordEvent::new(
             t_ns,
             cycle,

@@ -2,6 +2,7 @@
 
 use armd_core::record::qos::{offered_qos_profiles, OFFERED_QOS_PROFILES};
 use armd_core::record::schema::{MESSAGE_ENCODING, SCHEMA_ENCODING};
+use armd_core::record::viewer::{ViewerModel, ViewerTopic};
 use armd_core::record::{
     CycleEncoder, CycleRecord, LoopClock, RecordEvent, RecordStatus, RecordingMetadata, Topic,
     METADATA_NAME,
@@ -81,6 +82,17 @@ pub struct RecordingWriter<W: Write + Seek> {
     cycles: u64,
     first_t_ns: Option<u64>,
     last_t_ns: u64,
+    viewer: Option<ViewerChannels>,
+}
+
+/// The viewer topics of one file (`armd_core::record::viewer`).
+struct ViewerChannels {
+    model: ViewerModel,
+    /// `/tf` channel; None when `/tf` is off (`tf_rate_hz = 0`).
+    tf: Option<u16>,
+    tf_period_ns: u64,
+    /// Loop time of the next `/tf` message.
+    next_tf_t_ns: Option<u64>,
 }
 
 /// The `u32` MCAP sequence of a cycle (the full cycle number is in `/timing`).
@@ -135,7 +147,71 @@ impl<W: Write + Seek> RecordingWriter<W> {
             cycles: 0,
             first_t_ns: None,
             last_t_ns: 0,
+            viewer: None,
         })
+    }
+
+    /// Adds the viewer topics: writes `/robot_description` and `/tf_static` (latched
+    /// channels) once, stamped at loop time `t_ns`, and `/tf` from every recorded cycle's q
+    /// every `tf_period_ns` of loop time (0 = no `/tf`).
+    pub fn add_viewer(
+        &mut self,
+        model: ViewerModel,
+        tf_period_ns: u64,
+        t_ns: u64,
+        sequence: u32,
+    ) -> mcap::McapResult<()> {
+        let mut ids = [0u16; ViewerTopic::ALL.len()];
+        for (k, topic) in ViewerTopic::ALL.into_iter().enumerate() {
+            if topic == ViewerTopic::Tf && tf_period_ns == 0 {
+                continue;
+            }
+            let ty = topic.message_type();
+            let schema =
+                self.mcap
+                    .add_schema(ty.name, SCHEMA_ENCODING, ty.schema_text().as_bytes())?;
+            let qos = BTreeMap::from([(
+                OFFERED_QOS_PROFILES.to_owned(),
+                offered_qos_profiles(topic.latched()),
+            )]);
+            ids[k] = self
+                .mcap
+                .add_channel(schema, topic.name(), MESSAGE_ENCODING, &qos)?;
+        }
+        let stamp = self.encoder.clock.stamp(t_ns);
+        model.encode_description(&mut self.buf);
+        self.put_on(ids[0], sequence, t_ns)?;
+        model.encode_tf_static(stamp, &mut self.buf);
+        self.put_on(ids[1], sequence, t_ns)?;
+        self.viewer = Some(ViewerChannels {
+            model,
+            tf: (tf_period_ns > 0).then_some(ids[2]),
+            tf_period_ns,
+            next_tf_t_ns: None,
+        });
+        Ok(())
+    }
+
+    /// Writes `/tf` for `rec` when it is due.
+    fn write_tf(&mut self, rec: &CycleRecord) -> mcap::McapResult<()> {
+        let Some(v) = &mut self.viewer else {
+            return Ok(());
+        };
+        let Some(channel) = v.tf else { return Ok(()) };
+        if v.next_tf_t_ns.is_some_and(|next| rec.t_ns < next) {
+            return Ok(());
+        }
+        // On the rate's grid from the first message; after a gap, restart from this cycle.
+        let next = v.next_tf_t_ns.map_or(rec.t_ns, |n| n) + v.tf_period_ns;
+        v.next_tf_t_ns = Some(if next <= rec.t_ns {
+            rec.t_ns + v.tf_period_ns
+        } else {
+            next
+        });
+        let stamp = self.encoder.clock.stamp(rec.t_ns);
+        let dof = (rec.dof as usize).min(rec.q.len());
+        v.model.encode_tf(&rec.q[..dof], stamp, &mut self.buf);
+        self.put_on(channel, mcap_sequence(rec.cycle), rec.t_ns)
     }
 
     /// The file's loop time -> stamp mapping.
@@ -145,9 +221,14 @@ impl<W: Write + Seek> RecordingWriter<W> {
 
     /// Writes the message in `buf`; log and publish time are the stamp of loop time `t_ns`.
     fn put(&mut self, topic: Topic, sequence: u32, t_ns: u64) -> mcap::McapResult<()> {
+        self.put_on(self.channels[topic as usize], sequence, t_ns)
+    }
+
+    /// Writes the message in `buf` on channel `channel_id`.
+    fn put_on(&mut self, channel_id: u16, sequence: u32, t_ns: u64) -> mcap::McapResult<()> {
         let stamp = self.encoder.clock.stamp(t_ns);
         let header = MessageHeader {
-            channel_id: self.channels[topic as usize],
+            channel_id,
             sequence,
             log_time: stamp,
             publish_time: stamp,
@@ -162,6 +243,7 @@ impl<W: Write + Seek> RecordingWriter<W> {
             self.encoder.encode(topic, rec, &mut self.buf);
             self.put(topic, seq, rec.t_ns)?;
         }
+        self.write_tf(rec)?;
         self.cycles += 1;
         self.first_t_ns.get_or_insert(rec.t_ns);
         self.last_t_ns = rec.t_ns;
