@@ -111,7 +111,7 @@ def test_every_per_cycle_topic_has_every_cycle_and_metadata_is_present(synthetic
     assert len(jd.goal_twist) == 6 and len(jd.goal_accel) == 6
     assert hasattr(jd.goal_pose.orientation, "w")
     pose = msgs["/ee_pose"][0][2]
-    assert pose.header.frame_id == "base"
+    assert pose.header.frame_id == "world"
     assert (pose.pose.orientation.w, pose.pose.orientation.x) == (1.0, 0.0)
     with open(synthetic_recording, "rb") as f:
         reader = make_reader(f)
@@ -119,11 +119,13 @@ def test_every_per_cycle_topic_has_every_cycle_and_metadata_is_present(synthetic
         summary = reader.get_summary()
         profile = reader.get_header().profile
     assert meta["armd"]["robot"] == "puma560"
-    # The ros2 profile's channel metadata: every topic offers one reliable, volatile profile.
+    # The ros2 profile's channel metadata: every topic offers one reliable profile, volatile
+    # (streams) or transient local (the once-per-file /robot_description and /tf_static).
     assert profile == "ros2"
     for channel in summary.channels.values():
         qos = channel.metadata["offered_qos_profiles"]
-        assert qos.startswith("- history: 3\n  depth: 0\n  reliability: 1\n  durability: 2\n"), channel.topic
+        durability = 1 if channel.topic in ("/robot_description", "/tf_static") else 2
+        assert qos.startswith(f"- history: 3\n  depth: 0\n  reliability: 1\n  durability: {durability}\n"), channel.topic
     assert meta["armd"]["controllers"] == "hold,joint"
     assert summary is not None and summary.statistics.message_count >= CYCLES * len(PER_CYCLE)
 

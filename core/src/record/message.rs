@@ -12,8 +12,10 @@ use crate::wire::{AbortReason, TrajectoryState};
 use crate::MAX_DOF;
 use thiserror::Error;
 
-/// Frame id of every pose and wrench: the robot base.
-pub const BASE_FRAME: &str = "base";
+/// Frame id of every pose and wrench: `world`, the root of the recording's TF tree
+/// (`/tf_static`, `/tf`; the model's forward kinematics include the base pose, so poses are in
+/// `world`, not `base_link`). Recordings made before the TF tree was recorded say `base`.
+pub const BASE_FRAME: &str = "world";
 
 /// `/controller` `trajectory_state` of a record whose state is not known (one decoded from a
 /// recording made before the state was recorded); the daemon never writes it.
