@@ -11,6 +11,7 @@ puma560) through the real recorder thread, with the default `[recording] tf_rate
 
 import json
 import os
+import re
 import subprocess
 import tempfile
 
@@ -42,7 +43,7 @@ def viewer_topics():
             text=True,
         )
         path = out.stdout.strip().splitlines()[-1]
-        topics = ["/robot_description", "/tf_static", "/tf", "/joint_states"]
+        topics = ["/robot_description", "/tf_static", "/tf", "/joint_states", "/controller"]
         msgs = {t: [] for t in topics}
         with open(path, "rb") as f:
             reader = make_reader(f, decoder_factories=[DecoderFactory()])
@@ -98,3 +99,39 @@ def test_tf_chain_at_a_recorded_q_is_the_models_fk(viewer_topics):
         pose = pose @ statics["tool0"]
         ref = json.loads(armctl("model", "puma560", "--json", "--q=" + ",".join(repr(float(v)) for v in q)))
         np.testing.assert_allclose(pose, np.array(ref["fk"]), rtol=0, atol=TOL, err_msg=f"tool0 at cycle {seq}")
+
+
+def test_the_foxglove_layout_reads_topics_and_fields_the_recording_has(viewer_topics):
+    """docs/foxglove-layout.json: the 3D panel draws /robot_description in the TF tree from
+    world, and every plotted message path names a recorded topic and a field its decoded
+    message has (an index within the robot's 6 joints / 3 gamma values)."""
+    with open(os.path.join(REPO, "docs", "foxglove-layout.json")) as f:
+        layout = json.load(f)
+    panels = layout["configById"]
+    three_d = panels["3D!arm"]
+    assert three_d["followTf"] == "world"
+    urdf = [l for l in three_d["layers"].values() if l["layerId"] == "foxglove.Urdf"]
+    assert [(l["sourceType"], l["topic"]) for l in urdf] == [("topic", "/robot_description")]
+
+    def leaves(node):
+        if isinstance(node, str):
+            return [node]
+        return leaves(node["first"]) + leaves(node["second"])
+
+    assert sorted(leaves(layout["layout"])) == sorted(panels)
+    plotted = 0
+    for panel_id, config in panels.items():
+        if not panel_id.startswith("Plot!"):
+            continue
+        for path in config["paths"]:
+            m = re.fullmatch(r"(/\w+)\.(\w+)(?:\[(\d+)\])?", path["value"])
+            assert m, path["value"]
+            topic, field, index = m.groups()
+            msg = viewer_topics[topic][0][3]
+            value = getattr(msg, field)
+            if index is not None:
+                assert int(index) < len(value), path["value"]
+            else:
+                assert isinstance(value, (int, float)), path["value"]
+            plotted += 1
+    assert plotted == 6 + 6 + 4 + 3
