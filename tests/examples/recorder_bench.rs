@@ -1,6 +1,9 @@
 //! Recorder cost at 1 kHz: file size per hour and the recorder thread's share of one core.
 //!
-//! `cargo run --release -p armd-daemon --example recorder_bench -- DIR SECONDS [ZSTD_LEVEL]`
+//! `cargo run --release -p armd-tests --example recorder_bench -- DIR SECONDS [ZSTD_LEVEL [TF_RATE_HZ]]`
+//!
+//! `TF_RATE_HZ` is `[recording] tf_rate_hz` (default 100; 0 = no `/tf`), to measure what the
+//! `/tf` topic costs the recorder.
 //!
 //! A producer thread runs the daemon's control loop (`ControlLoop`, default controller table,
 //! torque guard) against the PUMA 560 simulator on absolute 1 ms `clock_nanosleep` deadlines
@@ -62,9 +65,13 @@ fn puma() -> Result<(Box<dyn armd_core::model::RobotModel<6>>, JVec<6>)> {
 
 fn main() -> Result<()> {
     let args: Vec<String> = std::env::args().collect();
-    if !(3..=4).contains(&args.len()) {
-        bail!("usage: recorder_bench DIR SECONDS [ZSTD_LEVEL]");
+    if !(3..=5).contains(&args.len()) {
+        bail!("usage: recorder_bench DIR SECONDS [ZSTD_LEVEL [TF_RATE_HZ]]");
     }
+    let tf_rate_hz: u32 = args
+        .get(4)
+        .map_or(Ok(RecordingConfig::default().tf_rate_hz), |s| s.parse())
+        .context("TF_RATE_HZ must be 0..=1000")?;
     let zstd_level: u32 = args
         .get(3)
         .map_or(Ok(0), |s| s.parse())
@@ -119,6 +126,8 @@ fn main() -> Result<()> {
     let recorder = Recorder::spawn(RecorderSetup {
         config: RecordingConfig {
             dir: Some(dir),
+            zstd_level,
+            tf_rate_hz,
             ..RecordingConfig::default()
         },
         metadata: daemon_metadata(&cfg, 6, &names)?,
@@ -173,6 +182,7 @@ fn main() -> Result<()> {
         serde_json::json!({
             "cycles": cycles,
             "zstd_level": zstd_level,
+            "tf_rate_hz": tf_rate_hz,
             "cycles_written": status.cycles_written,
             "drops": status.drops,
             "files": status.files_finished,
