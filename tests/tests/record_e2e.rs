@@ -94,6 +94,20 @@ fn fast_mode_recording_has_every_cycle_and_verifies_bit_exactly() {
         epoch + rec.cycles.last().unwrap().t_ns,
         "the last cycle (or the final status/event at its time)"
     );
+    // The daemon's file carries the viewer topics (docs/recording.md): the URDF and the static
+    // frames once, /tf every 10th cycle (100 Hz at 1 kHz) - and still verifies below.
+    let per_topic = |topic: &str| {
+        let id = summary
+            .channels
+            .values()
+            .find(|c| c.topic == topic)
+            .unwrap_or_else(|| panic!("no {topic} channel"))
+            .id;
+        stats.channel_message_counts.get(&id).copied().unwrap_or(0)
+    };
+    assert_eq!(per_topic("/robot_description"), 1);
+    assert_eq!(per_topic("/tf_static"), 1);
+    assert_eq!(per_topic("/tf"), cycles.div_ceil(10));
 
     let (code, v, all) = replay(&["--verify", "--json"], &files);
     assert_eq!(code, 0, "{all}");
