@@ -115,10 +115,17 @@ fn a_bouncing_contact_many_times_a_second_does_not_fault_the_plant_and_records_w
             "a cycle is missing after record {k}"
         );
     }
-    // Contact: the wall pushes along −x (normal); lost when the force returns to zero.
-    let t0 = rec.cycles[0].t_ns;
+    // Contact: the wall pushes along −x (normal); lost when the force returns to zero. Time
+    // from the trajectory's first cycle (the recording starts with the daemon, a variable
+    // while before the trajectory is sent).
+    let t0 = rec
+        .cycles
+        .iter()
+        .find(|c| c.trajectory_id != 0)
+        .expect("no cycle of the trajectory recorded")
+        .t_ns;
     let (mut losses, mut in_contact, mut span) = (0usize, false, (f64::NAN, 0.0));
-    for c in &rec.cycles {
+    for c in rec.cycles.iter().filter(|c| c.t_ns >= t0) {
         let t = (c.t_ns - t0) as f64 * 1e-9;
         if !(1.5..=5.0).contains(&t) {
             continue;
