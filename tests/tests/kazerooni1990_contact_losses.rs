@@ -10,6 +10,7 @@
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
+use armctl::cmd::scenario_live_kazerooni1990::plant_config;
 use armctl::recording::load_recording;
 use armd_core::model::ddarm;
 use armd_core::scenario::kazerooni1990_run::WallSetup;
@@ -26,14 +27,15 @@ fn a_bouncing_contact_many_times_a_second_does_not_fault_the_plant_and_records_w
     let dir = fresh_dir("k90bounce", "run");
     let setup = WallSetup::spec(0.0015);
     let q0 = setup.q0(&ddarm());
-    let wall = setup.wall();
+    // The live plan's plant configuration (the scenario's integration step and wall).
     let plant_cfg = dir.join("plant.toml");
     std::fs::write(
         &plant_cfg,
         format!(
-            "brake_after = 5.0\nq0 = [{}, {}]\n\n[environment.wall]\npoint = [{}, 0.0, 0.0]\n\
-             normal = [-1.0, 0.0, 0.0]\nstiffness = {:?}\ndamping = {:?}\n",
-            q0[0], q0[1], wall.point.x, wall.stiffness, wall.damping
+            "brake_after = 5.0\nq0 = [{}, {}]\n{}",
+            q0[0],
+            q0[1],
+            plant_config(&setup)
         ),
     )
     .unwrap();
