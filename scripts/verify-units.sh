@@ -14,4 +14,13 @@ for unit in armd.service armd-plant.service; do
 done
 # The units run as user armd; verify needs it to exist only for User= lookups it does not do.
 systemd-analyze verify "$tmp/armd.service" "$tmp/armd-plant.service"
+# The exposure score of each unit (0 = locked down, 10 = unprotected; issue 17 asks for 3.0 or
+# better): --threshold is in tenths and makes the command fail above it.
+for unit in armd.service armd-plant.service; do
+  score="$(systemd-analyze security --offline=yes --threshold=30 "$tmp/$unit" 2>&1 | tail -1)" || {
+    echo "verify-units: systemd/$unit is above the exposure threshold 3.0: $score" >&2
+    exit 1
+  }
+  echo "verify-units: systemd/$unit ${score#→ }"
+done
 echo "verify-units: ok"
