@@ -97,6 +97,12 @@ pub fn planar_csv(points: &[armd_core::trajectory::PlanarWaypoint]) -> String {
     text
 }
 
+/// Print a figure of the fault suite (`scripts/faults.sh` collects these lines into its
+/// table): `FIGURE <case>: <text>`. Figures are reported, never asserted.
+pub fn figure(case: &str, text: &str) {
+    println!("FIGURE {case}: {text}");
+}
+
 fn log_dir() -> PathBuf {
     let d = std::env::temp_dir().join("armd-tests");
     std::fs::create_dir_all(&d).expect("creating the test log directory");

@@ -147,6 +147,10 @@ fn regression_status_watchers_in_every_subscriber_slot_do_not_lock_out_hold() {
         w.kill().unwrap();
         let _ = w.wait();
     }
+    armd_tests::figure(
+        "status readers at the service's capacity",
+        &format!("{LIMIT} of {LIMIT} subscriber slots watched: one more reader gets the busy message naming status_max_subscribers (exit 6); hold, resume, cancel and send answered; status readable again once a slot is freed"),
+    );
 }
 
 #[test]

@@ -60,9 +60,12 @@ fn regression_ten_million_point_request_is_rejected_before_decoding() {
     let log = rig.daemon.stderr_text();
     assert!(log.contains("submission refused before decoding: too many points"));
     assert!(!log.contains("validating submission"), "{log}");
-    println!(
-        "daemon memory around a 10^7-point request: VmRSS {} -> {} kB, VmHWM {} -> {} kB, VmLck {} -> {} kB",
-        before.0, after.0, before.1, after.1, before.2, after.2
+    armd_tests::figure(
+        "oversized request (10^7 points)",
+        &format!(
+            "refused before decoding; daemon VmRSS {} -> {} kB, VmHWM {} -> {} kB, VmLck {} -> {} kB",
+            before.0, after.0, before.1, after.1, before.2, after.2
+        ),
     );
     // The client refuses the same before building anything, once it knows the limit.
     client.set_point_limit(PointLimit::FromDaemon);

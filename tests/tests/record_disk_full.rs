@@ -176,9 +176,12 @@ fn regression_full_disk_stopped_recording_silently_recorder_error_until_restart(
     // The first file is readable up to its last complete chunk.
     let (md, report) = read(&first);
     assert_eq!(md.expect("metadata").previous_recorder_error, None);
-    println!(
-        "first file: {} bytes, {} cycles, finished {}, truncated {:?}",
-        report.file_bytes, report.cycles, report.finished, report.truncated
+    armd_tests::figure(
+        "disk full mid-recording",
+        &format!(
+            "the file cut by the full disk: {} bytes, {} cycles readable, finished {}, truncated {:?}",
+            report.file_bytes, report.cycles, report.finished, report.truncated
+        ),
     );
     assert!(report.cycles > 500, "{report:?}");
     assert_eq!(report.decode_errors, 0, "{report:?}");

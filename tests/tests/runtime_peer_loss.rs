@@ -5,7 +5,7 @@
 use std::time::Duration;
 
 use armd_tests::{
-    f64s, faults, spawn_daemon, spawn_plant, status, unique_instance, wait_log, wait_status,
+    f64s, faults, figure, spawn_daemon, spawn_plant, status, unique_instance, wait_log, wait_status,
 };
 
 const GUARD: Duration = Duration::from_secs(20);
@@ -30,9 +30,12 @@ fn plant_sigkill_raises_plant_lost_then_a_new_plant_is_reanchored_without_a_torq
     .expect("plant_lost never reported");
     let last = lost["last_state_cycle"].as_u64().unwrap();
     let at = lost["plant_lost_cycle"].as_u64().unwrap();
-    println!(
-        "plant_lost raised {} cycles after the last sample",
-        at - last
+    figure(
+        "plant SIGKILL",
+        &format!(
+            "plant_lost raised {} cycles after the last sample",
+            at - last
+        ),
     );
     assert!(
         // The default loop.plant_lost_after is 20 cycles; a few more for the status's sampling.
@@ -75,7 +78,10 @@ fn plant_sigkill_raises_plant_lost_then_a_new_plant_is_reanchored_without_a_torq
         .zip(&tau_after)
         .map(|(a, b)| (a - b).abs())
         .fold(0.0, f64::max);
-    println!("after re-anchoring: largest per-cycle torque step {worst_step:.3e} N m, |tau_after - tau_before| {diff:.3e} N m");
+    figure(
+        "plant restart (re-anchor)",
+        &format!("largest per-cycle torque step after re-anchoring {worst_step:.3e} N m, |tau_after - tau_before| {diff:.3e} N m"),
+    );
     assert!(
         worst_step < 1.0,
         "torque jump of {worst_step} N m after re-anchoring"
@@ -105,7 +111,10 @@ fn daemon_sigkill_makes_the_plant_brake() {
         .and_then(|r| r.split_whitespace().next())
         .and_then(|n| n.parse().ok())
         .expect("period count in the log line");
-    println!("{line}");
+    figure(
+        "plant brake after daemon SIGKILL",
+        line.split("braking: ").nth(1).unwrap_or(&line),
+    );
     assert!(
         periods <= 25,
         "braked after {periods} periods (> 25 ms at 1 kHz)"

@@ -50,6 +50,10 @@ fn regression_a_second_plant_with_another_start_pose_refuses_to_start() {
         .zip(&q1)
         .map(|(a, b)| (a - b).abs())
         .fold(0.0, f64::max);
+    armd_tests::figure(
+        "a second plant",
+        &format!("refused with one line naming the first (pid); the loop never saw it: no fault, |q change| {moved:.1e} rad over 500 cycles"),
+    );
     assert!(
         moved < 1e-3,
         "the arm moved {moved} rad: {before} -> {after}"
@@ -118,4 +122,8 @@ fn a_plant_for_another_robot_than_the_daemon_refuses_naming_both() {
         "{err}"
     );
     assert!(daemon.alive() && daemon2.alive());
+    armd_tests::figure(
+        "a wrong-robot plant",
+        "refused with one line naming both robots and joint counts; both daemons kept running",
+    );
 }
