@@ -48,6 +48,17 @@ fn replay_summary(file: &str) -> Value {
     serde_json::from_slice(&out.stdout).expect("replay summary JSON")
 }
 
+/// SIGTERM the (still running) daemon: it exits 0 and its recording is finished and reads
+/// without a decode error.
+fn stop_and_check_the_recording(daemon: &mut Proc, dir: &Path) {
+    assert!(daemon.alive(), "armd died:\n{}", daemon.stderr_text());
+    daemon.terminate();
+    assert!(daemon.wait_exit(GUARD).expect("armd exit").success());
+    let summary = replay_summary(&mcap_files(dir)[0]);
+    assert_eq!(summary["files"][0]["finished"], true, "{summary}");
+    assert_eq!(summary["files"][0]["decode_errors"], 0, "{summary}");
+}
+
 fn start(tag: &str, record: &Path) -> (String, Proc, Proc) {
     let instance = unique_instance(tag);
     let plant = spawn_plant(&instance, &[]);
@@ -93,13 +104,7 @@ fn a_stopped_plant_raises_plant_lost_and_is_reanchored_bumplessly_when_continued
     );
     assert!(worst_step < 1.0, "torque jump of {worst_step} N m");
     assert!(moved < 1e-2, "the arm moved {moved} rad");
-    assert!(daemon.alive());
-    daemon.terminate();
-    assert!(daemon.wait_exit(GUARD).expect("armd exit").success());
-    let files = mcap_files(&dir);
-    let summary = replay_summary(&files[0]);
-    assert_eq!(summary["files"][0]["finished"], true, "{summary}");
-    assert_eq!(summary["files"][0]["decode_errors"], 0, "{summary}");
+    stop_and_check_the_recording(&mut daemon, &dir);
 }
 
 #[test]
@@ -153,13 +158,7 @@ fn a_stopped_daemon_makes_the_plant_brake_and_both_continue_where_they_were() {
         drift_after < 1e-3,
         "the arm moved {drift_after} rad after the daemon came back"
     );
-    assert!(daemon.alive());
-    daemon.terminate();
-    assert!(daemon.wait_exit(GUARD).expect("armd exit").success());
-    let files = mcap_files(&dir);
-    let summary = replay_summary(&files[0]);
-    assert_eq!(summary["files"][0]["finished"], true, "{summary}");
-    assert_eq!(summary["files"][0]["decode_errors"], 0, "{summary}");
+    stop_and_check_the_recording(&mut daemon, &dir);
 }
 
 #[test]
