@@ -203,38 +203,26 @@ fn strings(v: &[&str]) -> Vec<String> {
     v.iter().map(|s| s.to_string()).collect()
 }
 
-/// `armd-plant --instance NAME ARGS...`
-pub fn spawn_plant(instance: &str, args: &[&str]) -> Proc {
+/// `BINARY --instance NAME ARGS...`, its logs tagged with the instance and the start time (a
+/// restarted process gets logs of its own).
+fn spawn_for_instance(binary: &str, instance: &str, args: &[&str]) -> Proc {
     let mut a = strings(&["--instance", instance]);
     a.extend(strings(args));
-    Proc::spawn(
-        "armd-plant",
-        &a,
-        &format!(
-            "{instance}-{}",
-            std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .unwrap()
-                .as_nanos()
-        ),
-    )
+    let started = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .as_nanos();
+    Proc::spawn(binary, &a, &format!("{instance}-{started}"))
+}
+
+/// `armd-plant --instance NAME ARGS...`
+pub fn spawn_plant(instance: &str, args: &[&str]) -> Proc {
+    spawn_for_instance("armd-plant", instance, args)
 }
 
 /// `armd --instance NAME ARGS...`
 pub fn spawn_daemon(instance: &str, args: &[&str]) -> Proc {
-    let mut a = strings(&["--instance", instance]);
-    a.extend(strings(args));
-    Proc::spawn(
-        "armd",
-        &a,
-        &format!(
-            "{instance}-{}",
-            std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .unwrap()
-                .as_nanos()
-        ),
-    )
+    spawn_for_instance("armd", instance, args)
 }
 
 /// `armctl --instance NAME status --json`, parsed; None when no daemon answers.
