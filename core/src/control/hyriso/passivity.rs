@@ -87,7 +87,9 @@ impl SpongTerm {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::hyriso::regressor::{actuation_of, HyrisoRegressor, ROW_PARAMETERS};
+    use crate::control::hyriso::regressor::{
+        actuation_of, parameters_of, HyrisoRegressor, ROW_PARAMETERS,
+    };
     use crate::control::hyriso::sliding::{PlanarReference, SlidingReference};
     use crate::model::{hyriso_from, HyrisoParams, JMat, RobotModel};
     use nalgebra::Vector2;
@@ -102,7 +104,10 @@ mod tests {
     }
 
     /// H10: with p from (9) applied through the true robot (τ = A_true p), the plant's q̈
-    /// satisfies M_0 ṡ + C_0 s + D_0 s + K_s s = Y_2 Θ̃_2 (ṡ = q̈ − a), to 1e-8.
+    /// satisfies M_0 ṡ + C_0 s + D_0 s + K_s s = Y_2 Θ̃_2 (ṡ = q̈ − a), to 1e-8. C is the
+    /// Christoffel matrix the regressor is built on (`christoffel_times`): the identity needs
+    /// the same C as Y, and the model's own `coriolis_matrix` is another factorisation (equal
+    /// to it only when multiplied by q̇).
     #[test]
     fn h10_the_closed_loop_identity_holds_with_the_plants_acceleration() {
         let nominal = HyrisoParams::nominal();
@@ -141,7 +146,7 @@ mod tests {
             let a_inv = JMat::<6>::from_diagonal(&a_true.map(|x| 1.0 / x));
             let lhs = a_inv
                 * (truth.mass_matrix(&q) * s_dot
-                    + truth.coriolis_matrix(&q, &qd) * sig.s
+                    + reg.christoffel_times(&parameters_of(&p), &q, &qd, &sig.s)
                     + truth.damping_matrix() * sig.s)
                 + ks.component_mul(&sig.s);
             let rhs = y2 * (theta_hat - theta_true);

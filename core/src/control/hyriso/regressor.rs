@@ -11,7 +11,24 @@
 //!
 //! Column j of Y is the same expression for a robot that has parameter j equal to 1 and every
 //! other of the 16 zero (the mass matrix and the Christoffel C are sums over point masses
-//! and inertias; K and D are diagonal). The unit robots are built once, at construction.
+//! and inertias; K and D are diagonal).
+//!
+//! Point-mass form (how it is computed): each of the 12 inertial parameters is one unit point
+//! mass or one unit rotational inertia (about z) fixed on a link of the augmented chain. For a
+//! point mass at p(q) with the position Jacobian J = ∂p/∂q (the augmented chain's J_aug
+//! composed with the map, J = J_aug Jξ), M = Jᵀ J and the Christoffel matrix is exactly Jᵀ J̇
+//! (Γ_ijk = J_i · ∂²p/∂q_j∂q_k), so the column is
+//!
+//! ```text
+//! Jᵀ (J a + J̇(q̇) v − g)          (g: the chain's gravity; zero in hyriso's horizontal plane)
+//! ```
+//!
+//! and for a rotational inertia with angular-velocity row j_ω (z) it is j_ωᵀ(j_ω a + j̇_ω v).
+//! `J̇(q̇) v` is a symmetric bilinear form B(q̇, v) of which the kinematic pass gives the
+//! diagonal `J̇(w) w` (point_jacobian.rs); polarisation gives it exactly,
+//! `B(q̇, v) = ¼ [f(q̇ + v) − f(q̇ − v)]`: two kinematic passes of the 12-joint chain serve all
+//! 12 columns, instead of 12 mass matrices and 12 Christoffel matrices (the reference form,
+//! kept as the test's oracle: `physical_reference`).
 //!
 //! Per-row form: with the actuator map τ = A p, row i of (4) is (1/a_i) Y_i Θ. The review
 //! writes `Y_2 Θ_2 = M_0 a + C_0 v + D_0 v + K_0 q + G_0` with M_0 = A⁻¹M, which is not
@@ -22,9 +39,14 @@
 //! `(θ_j / a_i) / (θ_nom,j / a_nom,i)`, so Θ_2 = 1 for the nominal robot and Γ = γ I is
 //! meaningful; Y_2's columns carry the nominal values.
 
-use nalgebra::{SMatrix, SVector};
+use nalgebra::{SMatrix, SVector, Vector3};
 
-use crate::model::{hyriso_from, Hyriso, HyrisoParams, JVec, RobotModel};
+use crate::model::{
+    hyriso_from, Hyriso, HyrisoParams, JVec, JointKind, LinkPoint, PointKinematics,
+};
+// The reference form (tests) evaluates the unit robots' dynamics.
+#[cfg(test)]
+use crate::model::RobotModel;
 
 /// Physical parameters of the hyriso dynamics.
 pub const PARAMETERS: usize = 16;
@@ -121,11 +143,54 @@ pub fn actuation_of(p: &HyrisoParams) -> JVec<ROWS> {
     ])
 }
 
+/// Links of the augmented chain.
+const AUGMENTED: usize = 12;
+
+/// What one inertial parameter is on the augmented chain.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum UnitBody {
+    /// A unit point mass (1 kg) at a point of a link.
+    PointMass(LinkPoint),
+    /// A unit rotational inertia (1 kg m², about z) on a link: its angular-velocity row over
+    /// the augmented coordinates (1 for every revolute joint up to the link).
+    Inertia([f64; AUGMENTED]),
+}
+
 /// Builds Y and Y_2 for robots with the geometry of `nominal` (lengths are not estimated).
 pub struct HyrisoRegressor {
+    /// The nominal robot: its augmented chain and map (the geometry every column shares).
+    robot: Hyriso,
+    bodies: [UnitBody; INERTIAL],
+    /// The point masses' points, in `bodies` order (for one kinematic pass).
+    points: [LinkPoint; INERTIAL],
+    point_count: usize,
+    /// The unit robots of the reference form (the tests' oracle).
+    #[cfg(test)]
     unit: [Hyriso; INERTIAL],
     nominal: Parameters,
     actuation: JVec<ROWS>,
+}
+
+/// The one body of a unit robot (every other link massless), as a [`UnitBody`].
+fn unit_body(unit: &Hyriso) -> UnitBody {
+    let joints = unit.augmented().joints();
+    let (link, inertial) = joints
+        .iter()
+        .enumerate()
+        .find(|(_, j)| j.inertial.m != 0.0 || j.inertial.i.norm() != 0.0)
+        .map(|(k, j)| (k, j.inertial))
+        .expect("a unit robot has one body");
+    if inertial.m != 0.0 {
+        UnitBody::PointMass(LinkPoint::new(link, inertial.r))
+    } else {
+        let mut row = [0.0; AUGMENTED];
+        for (k, j) in joints.iter().enumerate().take(link + 1) {
+            if j.kind == JointKind::Revolute {
+                row[k] = 1.0;
+            }
+        }
+        UnitBody::Inertia(row)
+    }
 }
 
 /// The curvature rows (where K and D act).
@@ -134,15 +199,89 @@ const CURVATURE_ROWS: [usize; 2] = [3, 5];
 impl HyrisoRegressor {
     /// For the nominal model `nominal` (its Θ and A set the normalisation).
     pub fn new(nominal: &HyrisoParams) -> Self {
+        let unit: [Hyriso; INERTIAL] =
+            std::array::from_fn(|j| hyriso_from(&unit_inertial(nominal, j)));
+        let bodies: [UnitBody; INERTIAL] = std::array::from_fn(|j| unit_body(&unit[j]));
+        let mut points = [LinkPoint::new(0, Vector3::zeros()); INERTIAL];
+        let mut point_count = 0;
+        for b in &bodies {
+            if let UnitBody::PointMass(p) = b {
+                points[point_count] = *p;
+                point_count += 1;
+            }
+        }
         Self {
-            unit: std::array::from_fn(|j| hyriso_from(&unit_inertial(nominal, j))),
+            robot: hyriso_from(nominal),
+            bodies,
+            points,
+            point_count,
+            #[cfg(test)]
+            unit,
             nominal: parameters_of(nominal),
             actuation: actuation_of(nominal),
         }
     }
 
-    /// Y(q, q̇, v, a), physical.
+    /// Y(q, q̇, v, a), physical (the point-mass form, module docs).
     pub fn physical(
+        &self,
+        q: &JVec<ROWS>,
+        qd: &JVec<ROWS>,
+        v: &JVec<ROWS>,
+        a: &JVec<ROWS>,
+    ) -> Regressor {
+        let chain = self.robot.augmented();
+        let s = self.robot.augmented_state(q, qd);
+        let jxi = s.jxi;
+        // J̇ξ(q̇) v: the map's part of the second derivative.
+        let jxi_dot_v = self.robot.jxi_dot(q, qd) * v;
+        // B_aug(ξ̇, u) for u = Jξ v by polarisation of the augmented J̇(w) w.
+        let u = jxi * v;
+        let empty = PointKinematics {
+            position: Vector3::zeros(),
+            jacobian: SMatrix::zeros(),
+            jdot_qd: Vector3::zeros(),
+        };
+        let mut plus = [empty; INERTIAL];
+        let mut minus = [empty; INERTIAL];
+        let points = &self.points[..self.point_count];
+        chain
+            .link_points_kinematics(&s.xi, &(s.xid + u), points, &mut plus)
+            .expect("the unit bodies' links are on the chain");
+        chain
+            .link_points_kinematics(&s.xi, &(s.xid - u), points, &mut minus)
+            .expect("the unit bodies' links are on the chain");
+        let g = chain.gravity;
+        let mut y = Regressor::zeros();
+        let mut next_point = 0;
+        for (j, body) in self.bodies.iter().enumerate() {
+            let col = match body {
+                UnitBody::PointMass(_) => {
+                    let k = &plus[next_point];
+                    let b = (k.jdot_qd - minus[next_point].jdot_qd) * 0.25;
+                    next_point += 1;
+                    let jq = k.jacobian * jxi;
+                    jq.transpose() * (jq * a + b + k.jacobian * jxi_dot_v - g)
+                }
+                UnitBody::Inertia(row) => {
+                    let row = nalgebra::SMatrix::<f64, 1, AUGMENTED>::from_row_slice(row);
+                    let jw = row * jxi;
+                    jw.transpose() * (jw * a + row * jxi_dot_v)
+                }
+            };
+            y.set_column(j, &col);
+        }
+        for (k, row) in CURVATURE_ROWS.iter().enumerate() {
+            y[(*row, INERTIAL + k)] = q[*row];
+            y[(*row, INERTIAL + 2 + k)] = v[*row];
+        }
+        y
+    }
+
+    /// Y(q, q̇, v, a), physical, from the unit robots' mass, Christoffel and gravity terms
+    /// (12 of each per call): the definition, the oracle of the point-mass form.
+    #[cfg(test)]
+    fn physical_reference(
         &self,
         q: &JVec<ROWS>,
         qd: &JVec<ROWS>,
@@ -160,6 +299,25 @@ impl HyrisoRegressor {
             y[(*row, INERTIAL + 2 + k)] = v[*row];
         }
         y
+    }
+
+    /// `C(q, q̇) v` of a robot with this geometry and the parameters `theta`, C the
+    /// Christoffel matrix the regressor uses (module docs): the inertial columns of
+    /// `Y(q, q̇, v, 0) − Y(q, q̇, 0, 0)` weighted by Θ.
+    pub fn christoffel_times(
+        &self,
+        theta: &Parameters,
+        q: &JVec<ROWS>,
+        qd: &JVec<ROWS>,
+        v: &JVec<ROWS>,
+    ) -> JVec<ROWS> {
+        let zero = JVec::<ROWS>::zeros();
+        let y = self.physical(q, qd, v, &zero) - self.physical(q, qd, &zero, &zero);
+        let mut out = JVec::<ROWS>::zeros();
+        for j in 0..INERTIAL {
+            out += y.column(j) * theta[j];
+        }
+        out
     }
 
     /// Y_2 of a physical Y: row i, block i, column j = Y_ij θ_nom,j / a_nom,i.
@@ -232,7 +390,11 @@ mod tests {
         for _ in 0..20 {
             let q = JVec::<6>::from_fn(|_, _| 1.2 * rnd());
             let qd = JVec::<6>::from_fn(|_, _| 2.0 * rnd());
-            let v = JVec::<6>::from_fn(|_, _| 2.0 * rnd());
+            // v = q̇: C q̇ does not depend on how C is factorised (the model's is not the
+            // Christoffel matrix the regressor uses, see below); C at v ≠ q̇ is checked
+            // against the Christoffel symbols in its own test.
+            let _ = rnd();
+            let v = qd;
             let a = JVec::<6>::from_fn(|_, _| 5.0 * rnd());
             let physical = truth.mass_matrix(&q) * a
                 + truth.coriolis_matrix(&q, &qd) * v
@@ -248,6 +410,95 @@ mod tests {
             let got = reg.per_row(&y) * theta2;
             let err = (got - expected).norm();
             assert!(err <= 1e-10 * expected.norm().max(1.0), "per row: {err}");
+        }
+    }
+
+    /// The point-mass form equals the unit robots' dynamics column by column, at random states
+    /// including large curvatures, to 1e-10 relative, wherever that comparison is free of the
+    /// choice of C: at v = q̇ (C q̇ is the same for every factorisation) and at q̇ = 0 (M a).
+    /// At v ≠ q̇ they differ by design: the model's `coriolis_matrix` of the hybrid robot is a
+    /// valid factorisation (Ṁ − 2C skew) but not the Christoffel one, and the regressor uses
+    /// the Christoffel matrix (next test).
+    #[test]
+    fn the_point_mass_form_equals_the_unit_robots_dynamics() {
+        let reg = HyrisoRegressor::new(&HyrisoParams::nominal());
+        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut rnd = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for _ in 0..50 {
+            let q = JVec::<6>::from_fn(|_, _| 1.5 * rnd());
+            let qd = JVec::<6>::from_fn(|_, _| 3.0 * rnd());
+            let v = JVec::<6>::from_fn(|_, _| 3.0 * rnd());
+            let a = JVec::<6>::from_fn(|_, _| 10.0 * rnd());
+            for (qd, v) in [(qd, qd), (JVec::zeros(), v)] {
+                let fast = reg.physical(&q, &qd, &v, &a);
+                let reference = reg.physical_reference(&q, &qd, &v, &a);
+                for j in 0..PARAMETERS {
+                    let (f, r) = (fast.column(j), reference.column(j));
+                    let err = (f - r).norm();
+                    assert!(
+                        err <= 1e-10 * r.norm().max(1e-3),
+                        "column {j} ({}): {err:e}\nfast {f}\nreference {r}",
+                        PARAMETER_NAMES[j]
+                    );
+                }
+            }
+        }
+    }
+
+    /// The regressor's C (its inertial columns at a = 0, linear in v) is the Christoffel matrix
+    /// of each unit robot's M(q), `C_ij = Σ_k ½(∂_k M_ij + ∂_j M_ik − ∂_i M_jk) q̇_k`, with M's
+    /// derivatives by central differences (h = 1e-6): to 1e-7 relative.
+    #[test]
+    fn the_regressors_coriolis_matrix_is_the_christoffel_one() {
+        let reg = HyrisoRegressor::new(&HyrisoParams::nominal());
+        let mut seed = 0x1234_5678_9abc_def1_u64;
+        let mut rnd = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let h = 1e-6;
+        for _ in 0..5 {
+            let q = JVec::<6>::from_fn(|_, _| 1.2 * rnd());
+            let qd = JVec::<6>::from_fn(|_, _| 2.0 * rnd());
+            for (j, robot) in reg.unit.iter().enumerate() {
+                let dm: Vec<JMat<6>> = (0..6)
+                    .map(|k| {
+                        let mut e = JVec::<6>::zeros();
+                        e[k] = h;
+                        (robot.mass_matrix(&(q + e)) - robot.mass_matrix(&(q - e))) / (2.0 * h)
+                    })
+                    .collect();
+                let mut christoffel = JMat::<6>::zeros();
+                for r in 0..6 {
+                    for c in 0..6 {
+                        for k in 0..6 {
+                            christoffel[(r, c)] +=
+                                0.5 * (dm[k][(r, c)] + dm[c][(r, k)] - dm[r][(c, k)]) * qd[k];
+                        }
+                    }
+                }
+                let mut c = JMat::<6>::zeros();
+                for i in 0..6 {
+                    let mut e = JVec::<6>::zeros();
+                    e[i] = 1.0;
+                    let y = reg.physical(&q, &qd, &e, &JVec::zeros())
+                        - reg.physical(&q, &qd, &JVec::zeros(), &JVec::zeros());
+                    c.set_column(i, &y.column(j));
+                }
+                let err = (c - christoffel).norm();
+                assert!(
+                    err <= 1e-7 * christoffel.norm().max(1e-3),
+                    "column {j} ({}): {err:e}",
+                    PARAMETER_NAMES[j]
+                );
+            }
         }
     }
 
