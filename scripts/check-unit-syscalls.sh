@@ -39,12 +39,19 @@ wait \$tracer
 WRAPPER
   chmod +x "$tmp/bin/$b"
 done
-instance="syscalls$$"
-if ! "$tmp/bin/armctl" demo --instance "$instance" --out "$tmp/out" > "$tmp/demo.log" 2>&1; then
-  echo "check-unit-syscalls: the demo failed under strace:" >&2
-  tail -20 "$tmp/demo.log" >&2
-  exit 1
-fi
+# Under strace everything is several times slower; on a loaded machine the demo's 30 s wait
+# for the daemon's first answer has run out once: one more try before failing.
+demo_ok=""
+for attempt in 1 2; do
+  rm -rf "$tmp/trace"/* "$tmp/out"
+  if "$tmp/bin/armctl" demo --instance "syscalls$$-$attempt" --out "$tmp/out" > "$tmp/demo.log" 2>&1; then
+    demo_ok=1
+    break
+  fi
+  echo "check-unit-syscalls: the demo failed under strace (attempt $attempt):" >&2
+  tail -5 "$tmp/demo.log" >&2
+done
+[ -n "$demo_ok" ] || exit 1
 
 # Every name in a group, recursively.
 expand() {
