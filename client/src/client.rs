@@ -233,7 +233,7 @@ pub struct ArmClient {
     control: OnceCell<RequestClient>,
     safety: OnceCell<RequestClient>,
     status: OnceCell<StatusReader>,
-    node: Node<ipc::Service>,
+    node: Node<armd_ipc::iceoryx::Service>,
     instance: String,
     timeout: Duration,
     point_limit: PointLimit,

@@ -22,7 +22,7 @@ use crate::services::{iceoryx_service_name, service_name, ServiceKind, REQUEST};
 
 /// The client port of a request-response service (control or safety).
 pub type RequestClient =
-    Client<ipc::Service, [ControlPoint], ControlRequestHeader, [u8], ControlResponseHeader>;
+    Client<iceoryx::Service, [ControlPoint], ControlRequestHeader, [u8], ControlResponseHeader>;
 
 /// Why a service of an armd instance could not be opened.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
@@ -56,6 +56,18 @@ pub enum ConnectError {
     },
     #[error("cannot use iceoryx2 here: {0}")]
     NoNode(&'static str),
+    /// armd's iceoryx2 root directory cannot be used (one line from [`iceoryx::RootError`]).
+    #[error("{0}")]
+    Root(String),
+}
+
+impl From<iceoryx::RootError> for ConnectError {
+    fn from(e: iceoryx::RootError) -> Self {
+        if let iceoryx::RootError::PermissionDenied { .. } = e {
+            return ConnectError::PermissionDenied(e.to_string());
+        }
+        ConnectError::Root(e.to_string())
+    }
 }
 
 fn busy_text(
@@ -103,9 +115,14 @@ fn limit_keys(kind: ServiceKind) -> (&'static str, &'static str) {
 }
 
 /// A node for a client process (signals are left to the process).
-pub fn client_node() -> Result<Node<ipc::Service>, ConnectError> {
+pub fn client_node() -> Result<Node<iceoryx::Service>, ConnectError> {
     crate::node::anonymous().map_err(|e| {
             use iceoryx2::node::NodeCreationFailure as F;
+            let e = match e {
+                crate::node::NodeError::Root(root) => return (*root).into(),
+                crate::node::NodeError::Create { reason, .. } => reason,
+                crate::node::NodeError::BadName { .. } => F::InternalError,
+            };
             // iceoryx2 reports a directory it may not write as an internal error: look first.
             if let Some(problem) = permission_problem() {
                 return ConnectError::PermissionDenied(problem);
@@ -115,16 +132,16 @@ pub fn client_node() -> Result<Node<ipc::Service>, ConnectError> {
                     "permission denied creating a node (run armctl as the user armd runs as)"
                 }
                 F::SystemCorrupted => {
-                    "its node registry was removed while in use (another process cleaned /tmp/iceoryx2); try again"
+                    "its node registry was removed while in use (another process cleaned armd's iceoryx2 root); try again"
                 }
-                _ => "creating a node failed (are /tmp/iceoryx2 and /dev/shm writable?)",
+                _ => "creating a node failed (is armd's iceoryx2 root writable?)",
             })
         })
 }
 
 /// Why this process may not use the iceoryx2 directories of the daemon, if it may not.
 pub fn permission_problem() -> Option<String> {
-    let config = iceoryx::config();
+    let config = iceoryx::config().ok()?;
     let root = config.global.root_path().as_str().to_string();
     let dirs = [
         root.clone(),
@@ -154,21 +171,7 @@ pub fn permission_problem() -> Option<String> {
 }
 
 fn user_name(uid: u32) -> String {
-    // SAFETY: getpwuid_r writes into our buffers only; the result points into `buf`.
-    unsafe {
-        let mut pw: libc::passwd = std::mem::zeroed();
-        let mut buf = [0 as libc::c_char; 1024];
-        let mut out: *mut libc::passwd = std::ptr::null_mut();
-        if libc::getpwuid_r(uid, &mut pw, buf.as_mut_ptr(), buf.len(), &mut out) == 0
-            && !out.is_null()
-            && !pw.pw_name.is_null()
-        {
-            if let Ok(name) = std::ffi::CStr::from_ptr(pw.pw_name).to_str() {
-                return name.to_string();
-            }
-        }
-    }
-    format!("uid {uid}")
+    iceoryx::root::bare_user_name(uid)
 }
 
 /// `armd/<instance>/<kind>` as an iceoryx2 service name.
@@ -186,9 +189,12 @@ fn protocol_verifier() -> Result<AttributeVerifier, ConnectError> {
 
 /// The node limit of an existing service (for the `busy` message), if it can be read.
 fn node_limit(name: &ServiceName, pattern: MessagingPattern) -> Option<usize> {
-    let details =
-        <ipc::Service as iceoryx2::service::Service>::details(name, iceoryx::config(), pattern)
-            .ok()??;
+    let details = <iceoryx::Service as iceoryx2::service::Service>::details(
+        name,
+        iceoryx::config().ok()?,
+        pattern,
+    )
+    .ok()??;
     let s = &details.static_details;
     match pattern {
         MessagingPattern::RequestResponse => Some(s.request_response().max_nodes()),
@@ -346,7 +352,7 @@ impl Names {
 /// Open request-response service `kind` (control or safety) of `instance` and create a
 /// client port on it.
 pub fn open_request_client(
-    node: &Node<ipc::Service>,
+    node: &Node<iceoryx::Service>,
     instance: &str,
     kind: ServiceKind,
 ) -> Result<RequestClient, ConnectError> {
@@ -377,9 +383,9 @@ pub fn open_request_client(
 
 /// Open the status service of `instance` and subscribe to it.
 pub fn open_status_subscriber(
-    node: &Node<ipc::Service>,
+    node: &Node<iceoryx::Service>,
     instance: &str,
-) -> Result<Subscriber<ipc::Service, Status, ()>, ConnectError> {
+) -> Result<Subscriber<iceoryx::Service, Status, ()>, ConnectError> {
     use iceoryx2::port::subscriber::SubscriberCreateError as C;
     let names = Names::new(instance, ServiceKind::Status);
     let name = iceoryx_name(instance, ServiceKind::Status)?;
@@ -398,9 +404,9 @@ pub fn open_status_subscriber(
 /// Whether `instance` serves `kind` (no port is created, so no capacity is taken).
 pub fn service_exists(instance: &str, kind: ServiceKind) -> Result<bool, ConnectError> {
     let name = iceoryx_name(instance, kind)?;
-    <ipc::Service as iceoryx2::service::Service>::does_exist(
+    <iceoryx::Service as iceoryx2::service::Service>::does_exist(
         &name,
-        iceoryx::config(),
+        iceoryx::config()?,
         kind.pattern(),
     )
     .map_err(|_| {

@@ -23,6 +23,7 @@ use iceoryx2::prelude::*;
 use iceoryx2::service::attribute::AttributeVerifier;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 
+use crate::iceoryx;
 use crate::node::{self, NodeError, NodeRole};
 use crate::services::{
     attribute, iceoryx_service_name, service_name, verifier, AttributeError, PubSubQos,
@@ -103,7 +104,7 @@ pub fn link_verifier(robot: &LinkRobot) -> Result<AttributeVerifier, AttributeEr
 /// After a failed open of a plant-link service: when the service exists with another
 /// protocol, robot or joint count, the error that says so (None: something else went wrong).
 fn diagnose(name: &ServiceName, pattern: MessagingPattern, robot: &LinkRobot) -> Option<LinkError> {
-    let details = ipc::Service::details(name, crate::iceoryx::config(), pattern).ok()??;
+    let details = iceoryx::Service::details(name, iceoryx::config().ok()?, pattern).ok()??;
     let set = details.static_details.attributes();
     let protocol = attribute(set, PROTOCOL_ATTRIBUTE_KEY).unwrap_or_else(|| "?".into());
     if protocol != PROTOCOL_VERSION.to_string() {
@@ -141,7 +142,7 @@ fn open_error<E: std::fmt::Debug>(
 
 /// Everything needed to open one of the two link services.
 struct LinkService<'a> {
-    node: &'a Node<ipc::Service>,
+    node: &'a Node<iceoryx::Service>,
     name: ServiceName,
     verifier: &'a AttributeVerifier,
     robot: &'a LinkRobot<'a>,
@@ -149,7 +150,7 @@ struct LinkService<'a> {
 
 impl<'a> LinkService<'a> {
     fn new(
-        node: &'a Node<ipc::Service>,
+        node: &'a Node<iceoryx::Service>,
         kind: ServiceKind,
         verifier: &'a AttributeVerifier,
         robot: &'a LinkRobot<'a>,
@@ -171,7 +172,7 @@ impl<'a> LinkService<'a> {
     fn pubsub<T: std::fmt::Debug + ZeroCopySend + Copy + 'static>(
         &self,
         qos: PubSubQos,
-    ) -> Result<publish_subscribe::PortFactory<ipc::Service, T, ()>, LinkError> {
+    ) -> Result<publish_subscribe::PortFactory<iceoryx::Service, T, ()>, LinkError> {
         self.node
             .service_builder(&self.name)
             .publish_subscribe::<T>()
@@ -193,7 +194,7 @@ impl<'a> LinkService<'a> {
     }
 
     /// The event service of the same name.
-    fn event(&self) -> Result<event::PortFactory<ipc::Service>, LinkError> {
+    fn event(&self) -> Result<event::PortFactory<iceoryx::Service>, LinkError> {
         self.node
             .service_builder(&self.name)
             .event()
@@ -216,9 +217,9 @@ impl<'a> LinkService<'a> {
     /// one publisher slot is in use.
     fn publisher<T: std::fmt::Debug + ZeroCopySend + Copy + 'static>(
         &self,
-        service: &publish_subscribe::PortFactory<ipc::Service, T, ()>,
+        service: &publish_subscribe::PortFactory<iceoryx::Service, T, ()>,
         taken: impl FnOnce(String) -> LinkError,
-    ) -> Result<Publisher<ipc::Service, T, ()>, LinkError> {
+    ) -> Result<Publisher<iceoryx::Service, T, ()>, LinkError> {
         service
             .publisher_builder()
             .backpressure_strategy(BackpressureStrategy::DiscardData)
@@ -233,11 +234,11 @@ impl<'a> LinkService<'a> {
 /// The plant's ports: publish joint states (and wake the daemon), receive torque commands
 /// (and be woken by the daemon). Fields are dropped in order: the ports before the node.
 pub struct PlantPorts {
-    pub state_publisher: Publisher<ipc::Service, JointState, ()>,
-    pub state_notifier: Notifier<ipc::Service>,
-    pub command_subscriber: Subscriber<ipc::Service, TorqueCommand, ()>,
-    pub command_listener: Listener<ipc::Service>,
-    pub node: Node<ipc::Service>,
+    pub state_publisher: Publisher<iceoryx::Service, JointState, ()>,
+    pub state_notifier: Notifier<iceoryx::Service>,
+    pub command_subscriber: Subscriber<iceoryx::Service, TorqueCommand, ()>,
+    pub command_listener: Listener<iceoryx::Service>,
+    pub node: Node<iceoryx::Service>,
 }
 
 impl PlantPorts {
@@ -291,11 +292,11 @@ impl PlantPorts {
 /// The daemon loop's ports: receive joint states (and be woken by the plant), publish torque
 /// commands (and wake the plant). Created on the loop thread (iceoryx2 ports are not `Send`).
 pub struct LoopPorts {
-    pub command_publisher: Publisher<ipc::Service, TorqueCommand, ()>,
-    pub command_notifier: Notifier<ipc::Service>,
-    pub state_subscriber: Subscriber<ipc::Service, JointState, ()>,
-    pub state_listener: Listener<ipc::Service>,
-    pub node: Node<ipc::Service>,
+    pub command_publisher: Publisher<iceoryx::Service, TorqueCommand, ()>,
+    pub command_notifier: Notifier<iceoryx::Service>,
+    pub state_subscriber: Subscriber<iceoryx::Service, JointState, ()>,
+    pub state_listener: Listener<iceoryx::Service>,
+    pub node: Node<iceoryx::Service>,
 }
 
 impl LoopPorts {

@@ -44,6 +44,9 @@ impl NodeRole {
 pub enum NodeError {
     #[error("{name:?} cannot name an iceoryx2 node")]
     BadName { name: String },
+    /// Boxed: a root error is large, and every link error carries a node error.
+    #[error(transparent)]
+    Root(Box<iceoryx::RootError>),
     #[error("creating the iceoryx2 node {name:?}: {reason:?}")]
     Create {
         name: String,
@@ -51,16 +54,22 @@ pub enum NodeError {
     },
 }
 
+impl From<iceoryx::RootError> for NodeError {
+    fn from(e: iceoryx::RootError) -> Self {
+        NodeError::Root(Box::new(e))
+    }
+}
+
 /// A node named `name` with armd's iceoryx2 configuration.
-pub fn named(name: &str) -> Result<Node<ipc::Service>, NodeError> {
+pub fn named(name: &str) -> Result<Node<iceoryx::Service>, NodeError> {
     let node_name = NodeName::new(name).map_err(|_| NodeError::BadName {
         name: name.to_owned(),
     })?;
     NodeBuilder::new()
         .name(&node_name)
-        .config(iceoryx::config())
+        .config(iceoryx::config()?)
         .signal_handling_mode(SignalHandlingMode::Disabled)
-        .create::<ipc::Service>()
+        .create::<iceoryx::Service>()
         .map_err(|reason| NodeError::Create {
             name: name.to_owned(),
             reason,
@@ -68,16 +77,20 @@ pub fn named(name: &str) -> Result<Node<ipc::Service>, NodeError> {
 }
 
 /// The node of `role` on `instance`.
-pub fn for_role(role: NodeRole, instance: &str) -> Result<Node<ipc::Service>, NodeError> {
+pub fn for_role(role: NodeRole, instance: &str) -> Result<Node<iceoryx::Service>, NodeError> {
     named(&role.node_name(instance))
 }
 
 /// An unnamed node with armd's iceoryx2 configuration (client processes).
-pub fn anonymous() -> Result<Node<ipc::Service>, iceoryx2::node::NodeCreationFailure> {
+pub fn anonymous() -> Result<Node<iceoryx::Service>, NodeError> {
     NodeBuilder::new()
-        .config(iceoryx::config())
+        .config(iceoryx::config()?)
         .signal_handling_mode(SignalHandlingMode::Disabled)
-        .create::<ipc::Service>()
+        .create::<iceoryx::Service>()
+        .map_err(|reason| NodeError::Create {
+            name: "(anonymous)".to_owned(),
+            reason,
+        })
 }
 
 /// The pid of a live process (other than this one) holding an iceoryx2 node named `name`.
@@ -85,9 +98,12 @@ pub fn anonymous() -> Result<Node<ipc::Service>, iceoryx2::node::NodeCreationFai
 /// refuses to start while its node name is taken.
 pub fn live_node_pid(name: &str) -> Option<u32> {
     let mut found = None;
+    let Ok(config) = iceoryx::config() else {
+        return None;
+    };
     // A node list that cannot be read finds nothing: the services' own one-publisher limits
     // still refuse a second daemon or plant.
-    let _ = Node::<ipc::Service>::list(iceoryx::config(), |state| {
+    let _ = Node::<iceoryx::Service>::list(config, |state| {
         if let NodeState::Alive(view) = &state {
             if let Some(d) = view.details() {
                 if d.name().as_str() == name && d.process_id().value() as u32 != std::process::id()

@@ -19,6 +19,8 @@ use armd_core::wire::{
     ControlPoint, ControlRequestHeader, ControlResponseHeader, Status, PROTOCOL_VERSION,
 };
 use iceoryx2::prelude::*;
+
+use crate::iceoryx;
 use iceoryx2::service::attribute::{AttributeKey, AttributeValue, AttributeVerifier};
 use iceoryx2::service::port_factory::{publish_subscribe, request_response};
 
@@ -256,15 +258,15 @@ fn name_of(instance: &str, kind: ServiceKind) -> Result<ServiceName, CreateError
 }
 
 /// The status service's factory.
-pub type StatusService = publish_subscribe::PortFactory<ipc::Service, Status, ()>;
+pub type StatusService = publish_subscribe::PortFactory<iceoryx::Service, Status, ()>;
 
 /// The daemon's status publisher on `armd/<instance>/status` (the service is created with
 /// [`STATUS`] and `limits`, or opened if it exists). Never blocks: DiscardData.
 pub fn create_status_publisher(
-    node: &Node<ipc::Service>,
+    node: &Node<iceoryx::Service>,
     instance: &str,
     limits: ServiceLimits,
-) -> Result<iceoryx2::port::publisher::Publisher<ipc::Service, Status, ()>, CreateError> {
+) -> Result<iceoryx2::port::publisher::Publisher<iceoryx::Service, Status, ()>, CreateError> {
     use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenError as O;
     use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenOrCreateError as E;
     let name = name_of(instance, ServiceKind::Status)?;
@@ -305,7 +307,7 @@ pub fn create_status_publisher(
 
 /// The factory of a request-response service (control or safety).
 pub type RequestService = request_response::PortFactory<
-    ipc::Service,
+    iceoryx::Service,
     [ControlPoint],
     ControlRequestHeader,
     [u8],
@@ -314,7 +316,7 @@ pub type RequestService = request_response::PortFactory<
 
 /// The server port of a request-response service.
 pub type RequestServer = iceoryx2::port::server::Server<
-    ipc::Service,
+    iceoryx::Service,
     [ControlPoint],
     ControlRequestHeader,
     [u8],
@@ -324,7 +326,7 @@ pub type RequestServer = iceoryx2::port::server::Server<
 /// The daemon's server port on `armd/<instance>/control` or `.../safety` (the service is
 /// created with [`REQUEST`] and `limits`, or opened if it exists).
 pub fn create_request_server(
-    node: &Node<ipc::Service>,
+    node: &Node<iceoryx::Service>,
     instance: &str,
     kind: ServiceKind,
     limits: ServiceLimits,

@@ -52,6 +52,8 @@ pub struct PlantConfig {
     pub faults: FaultConfig,
     /// Real-time set-up of the step thread (`[rt]`, `crate::rt_config`).
     pub rt: PlantRtConfig,
+    /// `[ipc]`: the private iceoryx2 root directory, the daemon's (docs/runtime.md).
+    pub ipc: armd_ipc::iceoryx::IpcConfig,
 }
 
 impl Default for PlantConfig {
@@ -69,6 +71,7 @@ impl Default for PlantConfig {
             environment: EnvironmentConfig::default(),
             faults: FaultConfig::default(),
             rt: PlantRtConfig::default(),
+            ipc: armd_ipc::iceoryx::IpcConfig::default(),
         }
     }
 }

@@ -161,6 +161,8 @@ impl Refusals {
 
 /// Run the plant until SIGTERM/SIGINT or `faults.exit_after`.
 pub fn run<const N: usize>(mut plant: SimPlant<N>, cfg: &PlantConfig) -> Result<(), PlantError> {
+    // The private iceoryx2 root, created and checked before the first node (issue 17).
+    armd_ipc::iceoryx::use_root(cfg.ipc.root.as_deref()).map_err(|e| LinkError::Node(e.into()))?;
     let link = PlantLink::open(&LinkRobot {
         instance: &cfg.instance,
         name: plant.model().name(),

@@ -12,6 +12,8 @@ use std::time::{Duration, Instant};
 
 use serde_json::Value;
 
+pub mod local_user;
+
 /// `target/<profile>/` of the running test binary.
 pub fn bin_dir() -> PathBuf {
     let exe = std::env::current_exe().expect("current_exe");
@@ -117,9 +119,24 @@ impl Proc {
     }
 
     pub fn spawn_with_env(binary: &str, args: &[String], tag: &str, env: &[(&str, &str)]) -> Proc {
+        Self::spawn_full(binary, args, tag, env, None)
+    }
+
+    /// `binary ARGS...` with `env` added, in the working directory `cwd` (None: the test's).
+    pub fn spawn_full(
+        binary: &str,
+        args: &[String],
+        tag: &str,
+        env: &[(&str, &str)],
+        cwd: Option<&Path>,
+    ) -> Proc {
         let log = log_dir().join(format!("{tag}.{binary}.stderr"));
         let stdout = log_dir().join(format!("{tag}.{binary}.stdout"));
-        let child = Command::new(bin(binary))
+        let mut cmd = Command::new(bin(binary));
+        if let Some(dir) = cwd {
+            cmd.current_dir(dir);
+        }
+        let child = cmd
             .args(args)
             .stdin(Stdio::null())
             .stdout(std::fs::File::create(&stdout).expect("stdout log"))
@@ -195,6 +212,23 @@ impl Drop for Proc {
 
 fn strings(v: &[&str]) -> Vec<String> {
     v.iter().map(|s| s.to_string()).collect()
+}
+
+/// `BINARY ARGS...` started in the working directory `cwd`.
+pub fn spawn_in(cwd: &Path, binary: &str, args: &[&str]) -> Proc {
+    Proc::spawn_full(
+        binary,
+        &strings(args),
+        &format!(
+            "cwd-{}",
+            std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .unwrap()
+                .as_nanos()
+        ),
+        &[],
+        Some(cwd),
+    )
 }
 
 /// `armd-plant --instance NAME ARGS...`

@@ -104,6 +104,12 @@ fn as_nobody() -> Option<Command> {
     let mut c = Command::new("setpriv");
     c.args(["--reuid=65534", "--regid=65534", "--clear-groups"]);
     c.arg(bin("armctl"));
+    // nobody's own default root would be a directory of nobody's, where no daemon runs: point
+    // it at the daemon's (root's default root, issue 17).
+    c.env(
+        armd_ipc::iceoryx::root::ROOT_ENV,
+        armd_ipc::iceoryx::root::default_root(),
+    );
     Some(c)
 }
 
@@ -136,8 +142,9 @@ fn regression_non_root_armctl_prints_one_line_saying_what_to_do() {
         assert_eq!(out.status.code(), Some(1), "{args:?}: {stderr}");
         assert_eq!(stderr.lines().count(), 1, "{args:?}: {stderr}");
         assert!(
-            stderr.starts_with("armctl: permission denied: iceoryx2's directory ")
-                && stderr.contains("is not writable by user nobody; run armctl as the user armd runs as (root, e.g. `sudo armctl ...`)"),
+            stderr.starts_with("armctl: permission denied: armd's iceoryx2 root ")
+                && stderr.contains("is not accessible to user nobody (")
+                && stderr.contains("owner root (uid 0), mode 700); run it as the user armd runs as (root, e.g. `sudo armctl ...`)"),
             "{args:?}: {stderr}"
         );
         assert_clean(&stderr);

@@ -73,9 +73,9 @@ impl StatusError {
 /// A subscription to one instance's status (one subscriber slot of `armd/<i>/status`).
 pub struct StatusReader {
     // The port before the node: it is dropped first.
-    subscriber: Subscriber<ipc::Service, Status, ()>,
+    subscriber: Subscriber<armd_ipc::iceoryx::Service, Status, ()>,
     instance: String,
-    _node: Option<Node<ipc::Service>>,
+    _node: Option<Node<armd_ipc::iceoryx::Service>>,
 }
 
 impl StatusReader {
@@ -91,7 +91,10 @@ impl StatusReader {
     }
 
     /// Subscribe on `node` (which must outlive the reader).
-    pub fn open_on(node: &Node<ipc::Service>, instance: &str) -> Result<Self, ConnectError> {
+    pub fn open_on(
+        node: &Node<armd_ipc::iceoryx::Service>,
+        instance: &str,
+    ) -> Result<Self, ConnectError> {
         let subscriber = armd_ipc::client::open_status_subscriber(node, instance)?;
         Ok(Self {
             subscriber,

@@ -69,6 +69,8 @@ pub struct DaemonConfig {
     pub controllers: ControllersConfig,
     /// `[control]`: client-facing service limits, validation worker priority.
     pub control: crate::config::control::ControlConfig,
+    /// `[ipc]`: the private iceoryx2 root directory (docs/runtime.md).
+    pub ipc: armd_ipc::iceoryx::IpcConfig,
     /// Sections owned by other components (recording, trajectory, ...), kept raw.
     #[serde(flatten)]
     pub extra: toml::Table,
@@ -87,6 +89,7 @@ impl Default for DaemonConfig {
             status: StatusConfig::default(),
             controllers: ControllersConfig::default(),
             control: crate::config::control::ControlConfig::default(),
+            ipc: armd_ipc::iceoryx::IpcConfig::default(),
             extra: toml::Table::new(),
         }
     }

@@ -10,7 +10,6 @@ use armd_core::wire::{
     RequestKind, PROTOCOL_VERSION,
 };
 use iceoryx2::active_request::ActiveRequest;
-use iceoryx2::prelude::*;
 
 use crate::commands::{CommandSender, LoopCommand};
 use crate::control_loop::wrench_guard::RELEASE_FRACTION;
@@ -21,8 +20,13 @@ use crate::shared::Shared;
 const TAKE_WAIT: Duration = Duration::from_millis(100);
 
 /// A request being answered (control or safety service).
-pub(crate) type Active =
-    ActiveRequest<ipc::Service, [ControlPoint], ControlRequestHeader, [u8], ControlResponseHeader>;
+pub(crate) type Active = ActiveRequest<
+    armd_ipc::iceoryx::Service,
+    [ControlPoint],
+    ControlRequestHeader,
+    [u8],
+    ControlResponseHeader,
+>;
 
 /// An answer to one request.
 pub(crate) struct Reply {
