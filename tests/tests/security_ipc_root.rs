@@ -33,14 +33,18 @@ fn clean_attack_leftovers() {
     let _ = std::fs::remove_dir_all("/tmp/armd-0");
 }
 
-/// Every file and directory under `dir` (as root sees them).
+/// Every file and directory under `dir` (as root sees them). Other tests' daemons share the
+/// root: what they remove while this walks is skipped.
 fn tree(dir: &Path) -> Vec<PathBuf> {
     let mut out = Vec::new();
     let mut todo = vec![dir.to_path_buf()];
     while let Some(d) = todo.pop() {
-        for e in std::fs::read_dir(&d).unwrap().flatten() {
+        let Ok(entries) = std::fs::read_dir(&d) else {
+            continue;
+        };
+        for e in entries.flatten() {
             let p = e.path();
-            if e.file_type().unwrap().is_dir() {
+            if e.file_type().is_ok_and(|t| t.is_dir()) {
                 todo.push(p.clone());
             }
             out.push(p);
