@@ -27,7 +27,10 @@ pub type RequestClient =
 /// Why a service of an armd instance could not be opened.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum ConnectError {
-    #[error("no armd instance {instance:?} is running (service {service} does not exist)")]
+    #[error(
+        "no armd instance {instance:?} is running (service {service} does not exist){}",
+        iceoryx::root::service_root_hint().unwrap_or_default()
+    )]
     NoDaemon { instance: String, service: String },
     #[error("{}", busy_text(instance, service, slots, *limit, key))]
     Busy {

@@ -262,3 +262,51 @@ fn regression_a_config_iceoryx2_toml_in_the_working_directory_is_not_read() {
         "iceoryx2 used the planted configuration"
     );
 }
+
+/// Removes the directory it was made for when dropped.
+struct RemoveOnDrop(PathBuf);
+
+impl Drop for RemoveOnDrop {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// Issue 17: "root's `armctl status` says 'no armd instance is running'" under the shipped
+/// units: each user has a root of their own, so root's armctl looks in root's. It still finds
+/// no daemon there, but now says where the service's instances are and how to reach them.
+#[test]
+fn regression_another_users_armctl_is_told_where_the_service_instances_are() {
+    let service = LocalUser::create("svc");
+    let run_armd = Path::new(armd_ipc::iceoryx::root::SERVICE_RUNTIME_DIR);
+    assert!(
+        !run_armd.exists(),
+        "{run_armd:?} exists (an installed armd service?): this test needs to create it"
+    );
+    std::fs::create_dir(run_armd).unwrap();
+    let _remove = RemoveOnDrop(run_armd.to_path_buf());
+    let chown = Command::new("chown")
+        .arg(format!("{0}:{0}", service.name))
+        .arg(run_armd)
+        .output()
+        .unwrap();
+    assert!(chown.status.success(), "{chown:?}");
+    let instance = armd_tests::unique_instance("shint");
+    let out = Command::new(bin("armctl"))
+        .args(["--instance", &instance, "status", "--timeout", "0.5"])
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    let hint = format!(
+        "; the armd service's instances are in /run/armd/iceoryx2, which belongs to {0}: run `runuser -u {0} -- armctl ...`\n",
+        service.name
+    );
+    assert!(
+        stderr.starts_with(&format!("armctl: no armd instance {instance:?} is running"))
+            && stderr.ends_with(&hint),
+        "{stderr}"
+    );
+}

@@ -120,6 +120,22 @@ pub fn default_root() -> PathBuf {
     PathBuf::from(format!("/tmp/armd-{uid}")).join(ROOT_DIR_NAME)
 }
 
+/// When the service account's runtime directory (`/run/armd`) exists but belongs to another
+/// user than this process's, the clause that tells a client where the service's instances
+/// are: each user has a root of their own, so another user's armctl finds no daemon in its
+/// own (issue 17: root's `armctl status` said only "no armd instance is running").
+pub fn service_root_hint() -> Option<String> {
+    let meta = fs::metadata(SERVICE_RUNTIME_DIR).ok()?;
+    let me = euid();
+    if !meta.is_dir() || meta.uid() == me {
+        return None;
+    }
+    let owner = bare_user_name(meta.uid());
+    Some(format!(
+        "; the armd service's instances are in {SERVICE_RUNTIME_DIR}/{ROOT_DIR_NAME}, which belongs to {owner}: run `runuser -u {owner} -- armctl ...`"
+    ))
+}
+
 /// Creates `root` (and the directories missing above it, each 0700) if it does not exist, and
 /// checks that it can be trusted (module documentation).
 pub fn prepare(root: &Path) -> Result<(), RootError> {
