@@ -12,6 +12,8 @@ use std::time::{Duration, Instant};
 
 use serde_json::Value;
 
+pub mod local_user;
+
 /// `target/<profile>/` of the running test binary.
 pub fn bin_dir() -> PathBuf {
     let exe = std::env::current_exe().expect("current_exe");
@@ -123,9 +125,24 @@ impl Proc {
     }
 
     pub fn spawn_with_env(binary: &str, args: &[String], tag: &str, env: &[(&str, &str)]) -> Proc {
+        Self::spawn_full(binary, args, tag, env, None)
+    }
+
+    /// `binary ARGS...` with `env` added, in the working directory `cwd` (None: the test's).
+    pub fn spawn_full(
+        binary: &str,
+        args: &[String],
+        tag: &str,
+        env: &[(&str, &str)],
+        cwd: Option<&Path>,
+    ) -> Proc {
         let log = log_dir().join(format!("{tag}.{binary}.stderr"));
         let stdout = log_dir().join(format!("{tag}.{binary}.stdout"));
-        let child = Command::new(bin(binary))
+        let mut cmd = Command::new(bin(binary));
+        if let Some(dir) = cwd {
+            cmd.current_dir(dir);
+        }
+        let child = cmd
             .args(args)
             .stdin(Stdio::null())
             .stdout(std::fs::File::create(&stdout).expect("stdout log"))
@@ -203,16 +220,26 @@ fn strings(v: &[&str]) -> Vec<String> {
     v.iter().map(|s| s.to_string()).collect()
 }
 
+/// Nanoseconds since the Unix epoch: tags a process's logs (a restarted one gets its own).
+fn start_stamp() -> u128 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .as_nanos()
+}
+
+/// `BINARY ARGS...` started in the working directory `cwd`.
+pub fn spawn_in(cwd: &Path, binary: &str, args: &[&str]) -> Proc {
+    let tag = format!("cwd-{}", start_stamp());
+    Proc::spawn_full(binary, &strings(args), &tag, &[], Some(cwd))
+}
+
 /// `BINARY --instance NAME ARGS...`, its logs tagged with the instance and the start time (a
 /// restarted process gets logs of its own).
 fn spawn_for_instance(binary: &str, instance: &str, args: &[&str]) -> Proc {
     let mut a = strings(&["--instance", instance]);
     a.extend(strings(args));
-    let started = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .unwrap()
-        .as_nanos();
-    Proc::spawn(binary, &a, &format!("{instance}-{started}"))
+    Proc::spawn(binary, &a, &format!("{instance}-{}", start_stamp()))
 }
 
 /// `armd-plant --instance NAME ARGS...`
