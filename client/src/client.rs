@@ -42,6 +42,7 @@ use armd_core::wire::{
 use iceoryx2::prelude::*;
 
 use crate::cmd::status::{StatusError, StatusReader};
+use crate::exit_code;
 use armd_ipc::client::{ConnectError, RequestClient};
 use armd_ipc::services::{service_name, ServiceKind};
 
@@ -161,13 +162,17 @@ pub enum RequestError {
     Protocol { instance: String, got: u32 },
     #[error("armd instance {instance:?}: its configuration is not readable: {what}")]
     BadConfig { instance: String, what: String },
+    #[error("armd instance {instance:?}: its recording status is not readable: {what}")]
+    BadRecordingStatus { instance: String, what: String },
 }
 
 impl RequestError {
+    /// armctl's exit code for this failure ([`crate::exit_code`]).
     pub fn exit_code(&self) -> u8 {
         match self {
-            RequestError::Connect(e) => e.exit_code(),
-            _ => 1,
+            RequestError::Connect(e) => exit_code::of_connect(e),
+            RequestError::NoAnswer { .. } => exit_code::NOT_ANSWERING,
+            _ => exit_code::FAILURE,
         }
     }
 
@@ -198,10 +203,13 @@ pub enum WaitError {
 }
 
 impl WaitError {
+    /// armctl's exit code for this failure ([`crate::exit_code`]): a trajectory still running
+    /// at the timeout did not succeed; a daemon gone silent is not answering.
     pub fn exit_code(&self) -> u8 {
         match self {
             WaitError::Status(e) => e.exit_code(),
-            _ => 1,
+            WaitError::Timeout { .. } => exit_code::NOT_SUCCEEDED,
+            WaitError::DaemonSilent { .. } => exit_code::NOT_ANSWERING,
         }
     }
 
@@ -493,18 +501,40 @@ impl ArmClient {
         self.command(RequestKind::StopRecording, "")
     }
 
-    /// The daemon's configuration (robot, limits, controllers, tolerances, service limits).
-    pub fn config(&self) -> Result<serde_json::Value, RequestError> {
-        let bad = |what: String| RequestError::BadConfig {
-            instance: self.instance.clone(),
-            what,
-        };
-        match self.command(RequestKind::GetConfig, "")? {
+    /// A request answered with a JSON document; `bad` names what is wrong with the answer (not
+    /// JSON, or rejected: `KIND rejected: MESSAGE`).
+    fn json_answer(
+        &self,
+        kind: RequestKind,
+        bad: impl Fn(String) -> RequestError,
+    ) -> Result<serde_json::Value, RequestError> {
+        match self.command(kind, "")? {
             Reply::Accepted { message, .. } => {
                 serde_json::from_str(&message).map_err(|e| bad(format!("not JSON: {e}")))
             }
-            Reply::Rejected { message, .. } => Err(bad(format!("GetConfig rejected: {message}"))),
+            Reply::Rejected { message, .. } => {
+                Err(bad(format!("{} rejected: {message}", kind.name())))
+            }
         }
+    }
+
+    /// The daemon's configuration (robot, limits, controllers, tolerances, service limits).
+    pub fn config(&self) -> Result<serde_json::Value, RequestError> {
+        self.json_answer(RequestKind::GetConfig, |what| RequestError::BadConfig {
+            instance: self.instance.clone(),
+            what,
+        })
+    }
+
+    /// The recorder's state (`RecordingStatus`): `recording`, `file`, `files_finished`,
+    /// `cycles_written`, `bytes_written`, `drops`, `fault` (docs/protocol.md).
+    pub fn recording_status(&self) -> Result<serde_json::Value, RequestError> {
+        self.json_answer(RequestKind::RecordingStatus, |what| {
+            RequestError::BadRecordingStatus {
+                instance: self.instance.clone(),
+                what,
+            }
+        })
     }
 
     /// The newest status, waiting up to `timeout` (subscribes to the status on first use).

@@ -1,7 +1,10 @@
 //! armctl: the client library and command implementations for armd.
 
+pub mod cli_error;
 pub mod client;
 pub mod cmd;
+pub mod exit_code;
 pub mod live_run;
 pub mod plot;
+pub mod progress;
 pub mod recording;

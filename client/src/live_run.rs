@@ -276,7 +276,6 @@ pub fn follow_to_end(client: &ArmClient, id: u64, total_s: f64) -> Result<Option
         || -> Result<f64> { Ok(client.status(Duration::from_secs(2))?.t_ns as f64 * 1e-9) };
     let started = loop_time()?;
     let (state, last) = crate::cmd::scenario_live::follow(client, id, total_s + 60.0)?;
-    eprintln!();
     let abort_reason = match state {
         TrajectoryState::Succeeded => None,
         TrajectoryState::Aborted => Some(format!(

@@ -2,8 +2,10 @@
 
 use std::process::ExitCode;
 
+use armctl::cli_error::CliError;
 use armctl::cmd;
 use armctl::cmd::safety::SafetyVerb;
+use armctl::exit_code;
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 #[derive(Parser)]
@@ -16,6 +18,10 @@ struct Cli {
     /// Daemon instance to talk to (iceoryx2 service prefix armd/<instance>/...).
     #[arg(long, global = true, default_value = "arm0")]
     instance: String,
+    /// Machine-readable output: one JSON object per line on stdout, errors as
+    /// {"error": CODE, "message": TEXT} on stdout (also accepted after the verb).
+    #[arg(long, global = true)]
+    json: bool,
     #[command(subcommand)]
     command: Command,
 }
@@ -48,6 +54,9 @@ enum Command {
     Switch(cmd::switch::SwitchArgs),
     /// Summarise, plot, export or re-verify MCAP recordings offline.
     Replay(cmd::replay::ReplayArgs),
+    /// Start, stop or ask about the daemon's MCAP recording.
+    #[command(subcommand)]
+    Record(cmd::record::RecordCommand),
     /// Shell completions for bash, zsh, fish, elvish or powershell, on standard output.
     Completions { shell: clap_complete::Shell },
     /// Man pages generated from the command line: armctl(1) on standard output, or with
@@ -56,6 +65,56 @@ enum Command {
         #[arg(long)]
         out: Option<std::path::PathBuf>,
     },
+}
+
+impl Command {
+    /// The verb's own `--json` flag (kept so `armctl VERB --json` parses as before; clap does
+    /// not propagate the global flag into a verb that has its own), if it has one.
+    fn json_flag(&mut self) -> Option<&mut bool> {
+        use cmd::bench::BenchCommand;
+        use cmd::scenario::ScenarioCommand;
+        match self {
+            Command::Model(a) => Some(&mut a.json),
+            Command::Status(a) => Some(&mut a.json),
+            Command::Bench(BenchCommand::Dynamics(a)) => Some(&mut a.json),
+            Command::Scenario(ScenarioCommand::Run(a)) => Some(&mut a.json),
+            Command::Scenario(ScenarioCommand::List(a)) => Some(&mut a.json),
+            Command::Scenario(ScenarioCommand::Show(a)) => Some(&mut a.json),
+            Command::Scenario(ScenarioCommand::Sweep(a)) => Some(&mut a.json),
+            Command::Demo(a) => Some(&mut a.json),
+            Command::Send(a) => Some(&mut a.json),
+            Command::Hold(a) | Command::Resume(a) | Command::Cancel(a) => Some(&mut a.json),
+            Command::Switch(a) => Some(&mut a.json),
+            Command::Replay(a) => Some(&mut a.json),
+            Command::Urdf(_)
+            | Command::Record(_)
+            | Command::Completions { .. }
+            | Command::Man { .. } => None,
+        }
+    }
+}
+
+/// A command line clap refused: its message and exit code 2, as JSON on stdout when `--json`
+/// is among the arguments (help and version requests print as clap does).
+fn usage_error(e: clap::Error) -> ExitCode {
+    use clap::error::ErrorKind;
+    let wants_json = std::env::args_os().any(|a| a == "--json");
+    let informational = matches!(
+        e.kind(),
+        ErrorKind::DisplayHelp
+            | ErrorKind::DisplayVersion
+            | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+    );
+    if !wants_json || informational {
+        e.exit();
+    }
+    let message = e.render().to_string();
+    let message = message.trim().trim_start_matches("error: ");
+    println!(
+        "{}",
+        serde_json::json!({"error": "usage", "message": message})
+    );
+    ExitCode::from(exit_code::USAGE)
 }
 
 /// `armctl completions SHELL`.
@@ -101,14 +160,29 @@ fn main() -> ExitCode {
         )
         .into_boxed_str(),
     );
-    let matches = Cli::command().long_version(long_version).get_matches();
-    let cli = match Cli::from_arg_matches(&matches) {
+    let matches = match Cli::command()
+        .long_version(long_version)
+        .after_help(exit_code::help_text())
+        .try_get_matches()
+    {
+        Ok(m) => m,
+        Err(e) => return usage_error(e),
+    };
+    let mut cli = match Cli::from_arg_matches(&matches) {
         Ok(cli) => cli,
-        Err(e) => e.exit(),
+        Err(e) => return usage_error(e),
+    };
+    // `armctl --json VERB` and `armctl VERB --json` mean the same.
+    let json = match cli.command.json_flag() {
+        Some(flag) => {
+            *flag |= cli.json;
+            *flag
+        }
+        None => cli.json,
     };
     let result = match &cli.command {
         Command::Model(args) => cmd::model::run(args),
-        Command::Urdf(args) => cmd::urdf::run(args),
+        Command::Urdf(args) => cmd::urdf::run(args, json),
         Command::Bench(args) => cmd::bench::run(args),
         Command::Scenario(args) => cmd::scenario::run(args, &cli.instance),
         Command::Status(args) => cmd::status::run(args, &cli.instance),
@@ -119,14 +193,21 @@ fn main() -> ExitCode {
         Command::Cancel(args) => cmd::safety::run(SafetyVerb::Cancel, args, &cli.instance),
         Command::Switch(args) => cmd::switch::run(args, &cli.instance),
         Command::Replay(args) => cmd::replay::run(args),
+        Command::Record(args) => cmd::record::run(args, &cli.instance, json),
         Command::Completions { shell } => completions(*shell),
         Command::Man { out } => man_pages(out.as_deref()),
     };
+    // Every failure is reported here, once: one line on stderr, or the JSON error object on
+    // stdout; the exit code is its class's (armctl::exit_code).
     match result {
         Ok(code) => code,
         Err(err) => {
-            eprintln!("armctl: {err:#}");
-            ExitCode::from(1)
+            if json {
+                println!("{}", CliError::json_of(&err));
+            } else {
+                eprintln!("{}", CliError::text_of(&err));
+            }
+            ExitCode::from(CliError::exit_of(&err))
         }
     }
 }

@@ -59,7 +59,7 @@ fn safety_factor_scales_the_bounds_and_the_text_form_names_them() {
 }
 
 #[test]
-fn bad_bounds_settings_are_one_line_and_exit_2() {
+fn bad_bounds_settings_are_one_line_and_exit_3() {
     let cases: [(&[&str], &str); 3] = [
         (
             &["model", "elbow2", "--bounds", "--safety-factor", "0.5"],
@@ -76,7 +76,7 @@ fn bad_bounds_settings_are_one_line_and_exit_2() {
     ];
     for (args, message) in cases {
         let (code, out, err) = armctl(args);
-        assert_eq!(code, 2, "{args:?}");
+        assert_eq!(code, 3, "{args:?}");
         assert_eq!(err, format!("{message}\n"), "{args:?}");
         assert!(out.is_empty());
     }

@@ -104,7 +104,7 @@ fn planar_robots_report_z_zero_and_a_determinant() {
 }
 
 #[test]
-fn bad_input_gets_one_line_naming_the_argument_and_exit_2() {
+fn bad_input_gets_one_line_naming_the_argument_and_exit_3() {
     let cases: [(&[&str], &str); 6] = [
         (
             &["model", "puma600", "--q", "0"],
@@ -133,7 +133,8 @@ fn bad_input_gets_one_line_naming_the_argument_and_exit_2() {
     ];
     for (args, message) in cases {
         let (code, out, err) = armctl(args);
-        assert_eq!(code, 2, "{args:?}");
+        // 3 (bad input), not 2: 2 is clap's, for a command line that does not parse.
+        assert_eq!(code, 3, "{args:?}");
         assert_eq!(err, format!("{message}\n"), "{args:?}");
         assert!(out.is_empty());
     }
@@ -191,7 +192,7 @@ fn compliance_bound_of_the_ddarm_matches_the_closed_form_and_the_spec() {
 }
 
 #[test]
-fn compliance_bound_errors_are_one_line_with_exit_code_2() {
+fn compliance_bound_errors_are_one_line_with_exit_code_3() {
     let (code, _, err) = armctl(&[
         "model",
         "puma560",
@@ -201,7 +202,7 @@ fn compliance_bound_errors_are_one_line_with_exit_code_2() {
         "--kp",
         "1,1,1,1,1,1",
     ]);
-    assert_eq!(code, 2);
+    assert_eq!(code, 3);
     assert_eq!(
         err,
         "armctl model: compliance bound: robot puma560 has 3 translational task rows for 6 joints (the \
@@ -216,7 +217,7 @@ fn compliance_bound_errors_are_one_line_with_exit_code_2() {
         "--kp",
         "300",
     ]);
-    assert_eq!(code, 2);
+    assert_eq!(code, 3);
     assert_eq!(
         err,
         "armctl model: --kp: expected 2 comma-separated values for ddarm, got 1\n"
@@ -230,7 +231,7 @@ fn compliance_bound_errors_are_one_line_with_exit_code_2() {
         "--kp",
         "300,-1",
     ]);
-    assert_eq!(code, 2);
+    assert_eq!(code, 3);
     assert!(
         err.starts_with("armctl model: compliance bound: kp must be symmetric positive definite"),
         "{err}"

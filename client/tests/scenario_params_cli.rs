@@ -44,13 +44,12 @@ fn show_lists_keys_units_defaults_and_docs() {
 fn list_json_names_every_scenario() {
     let (code, out, _) = armctl(&["scenario", "list", "--json"]);
     assert_eq!(code, 0);
-    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
-    let names: Vec<&str> = v
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|s| s["name"].as_str().unwrap())
+    // One object per line.
+    let rows: Vec<serde_json::Value> = out
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
         .collect();
+    let names: Vec<&str> = rows.iter().map(|s| s["name"].as_str().unwrap()).collect();
     assert_eq!(
         names,
         [
@@ -63,7 +62,7 @@ fn list_json_names_every_scenario() {
             "kazerooni1990-wall"
         ]
     );
-    assert_eq!(v[1]["duration_s"], 15.0);
+    assert_eq!(rows[1]["duration_s"], 15.0);
 }
 
 #[test]

@@ -24,9 +24,9 @@ fn urdf_to_stdout_and_to_a_file_are_the_same_document() {
 }
 
 #[test]
-fn an_unknown_robot_is_one_line_and_exit_2() {
+fn an_unknown_robot_is_one_line_and_exit_3() {
     let (code, out, err) = armctl(&["urdf", "puma600"]);
-    assert_eq!(code, 2);
+    assert_eq!(code, 3);
     assert!(out.is_empty());
     assert_eq!(
         err.trim_end(),

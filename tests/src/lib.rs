@@ -366,5 +366,10 @@ pub fn run_live_scenario(instance: &str, name: &str, extra: &[&str], out: &Path)
         panic!("stdout is not the metrics JSON ({e}):\n{stdout}\nstderr:\n{stderr}")
     });
     assert_eq!(run.status.code(), Some(0), "{metrics}\nstderr:\n{stderr}");
+    // Into a pipe the progress is plain lines (docs/cli.md).
+    assert!(
+        !stderr.contains('\r') && !stderr.contains('\x1b'),
+        "escape codes in the piped progress: {stderr:?}"
+    );
     metrics
 }

@@ -30,6 +30,17 @@ fn the_demo_runs_end_to_end_and_cleans_up() {
     .unwrap();
     assert_eq!(run.status.code(), Some(0), "{summary}");
     assert_eq!(summary["trajectory_state"], "succeeded", "{summary}");
+    // --json: stdout holds only the summary object, on one line; the progress drawn into
+    // the pipe (stderr) is plain lines (docs/cli.md).
+    let lines: Vec<&str> = stdout.lines().collect();
+    assert_eq!(lines.len(), 1, "{stdout}");
+    let printed: serde_json::Value = serde_json::from_str(lines[0]).expect("summary JSON line");
+    assert_eq!(printed["trajectory_state"], "succeeded", "{stdout}");
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(
+        !stderr.contains('\r') && !stderr.contains('\x1b'),
+        "escape codes in the piped progress: {stderr:?}"
+    );
     assert_eq!(summary["scenario"], "tan2004-boundary");
     // Tan, Xi & Wang (2004) Fig. 4, live (issue 16): the paper's whole line, reach =
     // boundary; the hybrid reaches |gamma_b| < mu_b, switches to joint level once and stays

@@ -72,6 +72,7 @@ fn rejections_carry_code_point_joint_and_exact_message() {
     assert_eq!(
         out[0],
         serde_json::json!({
+            "error": "rejected",
             "accepted": false,
             "code": "position_limit",
             "message": "point 3, joint 2: position 4.600 rad beyond limit [-0.785, 3.927]",

@@ -101,6 +101,7 @@ fn armctl_refuses_a_file_longer_than_the_daemon_limit_before_sending() {
     assert_eq!(
         out[0],
         serde_json::json!({
+            "error": "rejected",
             "accepted": false,
             "code": "too_many_points",
             "message": format!(

@@ -182,7 +182,7 @@ fn verify_fails_at_the_cycle_whose_recorded_input_was_altered() {
         let path = temp(&format!("altered-{altered}"));
         write(&path, &cfg, &records);
         let (code, json, all) = replay(&["--verify", "--json", path.to_str().unwrap()]);
-        assert_eq!(code, 2, "{all}");
+        assert_eq!(code, 8, "{all}");
         assert_eq!(json["ok"], false, "{all}");
         assert_eq!(json["mismatch"]["cycle"], altered as u64, "{all}");
         assert_eq!(json["checked_cycles"], altered as u64, "{all}");
@@ -388,7 +388,7 @@ fn verify_of_a_task_space_recording_fails_at_the_cycle_whose_input_was_altered()
         let path = temp(&format!("hybrid-altered-{what}"));
         write(&path, &cfg, &records);
         let (code, json, all) = replay(&["--verify", "--json", path.to_str().unwrap()]);
-        assert_eq!(code, 2, "{what}: {all}");
+        assert_eq!(code, 8, "{what}: {all}");
         assert_eq!(
             json["mismatch"]["cycle"],
             (altered + delay) as u64,
@@ -403,7 +403,7 @@ fn verify_of_a_task_space_recording_fails_at_the_cycle_whose_input_was_altered()
     let path = temp("hybrid-no-reset-flag");
     write(&path, &cfg, &records);
     let (code, json, all) = replay(&["--verify", "--json", path.to_str().unwrap()]);
-    assert_eq!(code, 2, "{all}");
+    assert_eq!(code, 8, "{all}");
     assert_eq!(json["mismatch"]["cycle"], LOST.end, "{all}");
     std::fs::remove_file(&path).unwrap();
 }

@@ -16,6 +16,7 @@ use clap::{Args, Subcommand};
 use serde::Serialize;
 
 use super::model::load_robot;
+use crate::cli_error::CliError;
 
 #[derive(Subcommand, Debug, Clone)]
 pub enum BenchCommand {
@@ -151,19 +152,14 @@ impl RobotVisitor for Measure {
     }
 }
 
-/// Run the dynamics benchmark on an already validated robot name.
-pub fn bench_dynamics(args: &DynamicsArgs) -> Result<Option<DynamicsBench>> {
-    let robot = match load_robot(&args.robot) {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("armctl bench dynamics: --robot: {e}");
-            return Ok(None);
-        }
-    };
+/// Run the dynamics benchmark (an unknown robot: the `bad_input` error, exit 3).
+pub fn bench_dynamics(args: &DynamicsArgs) -> Result<DynamicsBench> {
+    let robot = load_robot(&args.robot)
+        .map_err(|e| CliError::bad_input("bench dynamics", format!("--robot: {e}")))?;
     let (calls, [rnea, crba, aba, jac, cycle]) = robot.visit(Measure {
         batches: args.batches,
     });
-    Ok(Some(DynamicsBench {
+    Ok(DynamicsBench {
         robot: robot.name().to_string(),
         dof: robot.dof(),
         states: STATES,
@@ -174,17 +170,15 @@ pub fn bench_dynamics(args: &DynamicsArgs) -> Result<Option<DynamicsBench>> {
         aba_ns: aba,
         jacobian_ns: jac,
         cycle_terms_ns: cycle,
-    }))
+    })
 }
 
 pub fn run(command: &BenchCommand) -> Result<ExitCode> {
     match command {
         BenchCommand::Dynamics(args) => {
-            let Some(report) = bench_dynamics(args)? else {
-                return Ok(ExitCode::from(2));
-            };
+            let report = bench_dynamics(args)?;
             if args.json {
-                println!("{}", serde_json::to_string_pretty(&report)?);
+                println!("{}", serde_json::to_string(&report)?);
             } else {
                 println!(
                     "bench dynamics: {} ({} joints), {} states, median of {} batches of {} calls",

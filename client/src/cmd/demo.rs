@@ -16,7 +16,9 @@
 //! unreachable goal and its geometric minimum, and the largest torques against the limits.
 //! After the trajectory ends the demo keeps watching for `--hold-after` seconds (it stays).
 //!
-//! Exit codes: 0 the trajectory succeeded; 1 error; 4 rejected; 5 it ended otherwise.
+//! Exit codes (crate::exit_code): 0 the trajectory succeeded; 1 error; 4 rejected; 5 it ended
+//! otherwise; 7 no daemon answering. Progress on stderr (a bar only on a terminal); with
+//! `--json` stdout holds only the summary object.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -32,10 +34,12 @@ use armd_core::trajectory::{ReachPolicy, TaskWaypoint, Trajectory, Waypoints};
 use armd_core::wire::{from_wire_name, Status, TrajectoryState};
 use nalgebra::{Isometry3, Translation3};
 
+use crate::cli_error::CliError;
 use crate::client::Reply;
-use crate::cmd::send::{progress_bar, ReachArg, EXIT_NOT_SUCCEEDED, EXIT_REJECTED};
+use crate::cmd::send::ReachArg;
 use crate::live_run::{connect, running_status, start_plant_and_daemon, Children, LiveSetup};
 use crate::plot::{plot_panels, Panel, Series};
+use crate::progress::Progress;
 
 #[derive(clap::Args, Debug)]
 pub struct DemoArgs {
@@ -128,10 +132,18 @@ pub fn run(args: &DemoArgs, instance: &str) -> Result<ExitCode> {
         .with_context(|| format!("creating {}", args.out.display()))?;
     let out = args.out.canonicalize().unwrap_or_else(|_| args.out.clone());
 
+    // Under --json stdout holds only the summary object; the running commentary goes to stderr.
+    let say = |line: &str| {
+        if args.json {
+            eprintln!("{line}");
+        } else {
+            println!("{line}");
+        }
+    };
     let mut children = Children::default();
     let already = running_status(instance, Duration::from_millis(600)).is_some();
     let recordings = if already {
-        println!("armd instance {instance:?} is running: using it");
+        say(&format!("armd instance {instance:?} is running: using it"));
         out.join("recordings")
     } else {
         start_plant_and_daemon(
@@ -175,28 +187,32 @@ pub fn run(args: &DemoArgs, instance: &str) -> Result<ExitCode> {
             // The daemon records already (started with --record): that file has the run.
             Some((_, file)) => Some((file.to_string(), false)),
             None => {
-                println!("recording: {message}");
+                say(&format!("recording: {message}"));
                 None
             }
         },
     };
 
-    println!(
+    say(&format!(
         "sending {} task-space points (reach = {}): the Tan 2004 Fig. 4 line x 0.700 -> {:.3} m into the boundary singularity, controller {controller}",
         points.len(),
         reach.name(),
         args.x_end
-    );
+    ));
     let waypoints = Waypoints::Task(points.clone());
     let reply = client.submit_with_reach(&waypoints, reach)?;
     let id = match &reply {
         Reply::Accepted { id, message, .. } => {
-            println!("accepted: {message}");
+            say(&format!("accepted: {message}"));
             *id
         }
         Reply::Rejected { message, .. } => {
-            eprintln!("rejected ({}): {message}", reply.code_name().unwrap_or("?"));
-            return Ok(ExitCode::from(EXIT_REJECTED));
+            return Err(CliError::rejected(
+                reply.code_name().unwrap_or("unknown"),
+                message,
+                reply.to_json(),
+            )
+            .into());
         }
     };
 
@@ -208,6 +224,7 @@ pub fn run(args: &DemoArgs, instance: &str) -> Result<ExitCode> {
     let mut t0_ns = None;
     let mut ended: Option<(TrajectoryState, Instant)> = None;
     let start = Instant::now();
+    let mut progress = Progress::on_stderr();
     let state = loop {
         let s = client.status(Duration::from_secs(2))?;
         let p = s.trajectory;
@@ -221,7 +238,7 @@ pub fn run(args: &DemoArgs, instance: &str) -> Result<ExitCode> {
             });
             let st = TrajectoryState::from_u8(p.state).unwrap_or(TrajectoryState::None);
             if ended.is_none() {
-                progress_bar(p.fraction, p.tracking_error);
+                progress.trajectory(p.fraction, p.tracking_error);
                 last = Some(s);
                 if st != TrajectoryState::Executing {
                     ended = Some((st, Instant::now()));
@@ -239,7 +256,7 @@ pub fn run(args: &DemoArgs, instance: &str) -> Result<ExitCode> {
             break ended.map_or(TrajectoryState::None, |(st, _)| st);
         }
     };
-    eprintln!();
+    progress.finish();
     // Stop only a recording the demo started itself; one from --record ends with the daemon.
     let recorded = match recording {
         Some((file, true)) => match client.stop_recording()? {
@@ -280,13 +297,16 @@ pub fn run(args: &DemoArgs, instance: &str) -> Result<ExitCode> {
         println!("plot: {}", plot.display());
     }
     for line in children.stop() {
-        println!("{line}");
+        say(&line);
     }
-    Ok(if state == TrajectoryState::Succeeded {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(EXIT_NOT_SUCCEEDED)
-    })
+    if state != TrajectoryState::Succeeded {
+        return Err(CliError::not_succeeded(format!(
+            "the demo's trajectory {id} ended {}",
+            state.name()
+        ))
+        .into());
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 /// The trajectory the daemon builds from the same points (no approach: the demo starts the

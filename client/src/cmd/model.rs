@@ -1,8 +1,8 @@
 //! `armctl model <robot> --q ...`: kinematics and dynamics of a robot model at one state.
 //!
-//! Exit codes: 0 on success; 2 on bad input (unknown robot, unreadable robot file, wrong
-//! number of values, a non-numeric or non-finite value), with one line on stderr naming the
-//! argument.
+//! Exit codes (crate::exit_code): 0 on success; 3 on bad input (unknown robot, unreadable
+//! robot file, wrong number of values, a non-numeric or non-finite value), with one line on
+//! stderr naming the argument (2 stays clap's: a command line that does not parse).
 
 use std::collections::BTreeMap;
 use std::process::ExitCode;
@@ -11,6 +11,8 @@ use anyhow::Result;
 use armd_core::model::{robot_by_name, AnyRobot, RobotModel, RobotVisitor};
 use armd_ipc::bounded_read::{read_input_to_string, InputFile};
 use clap::Args;
+
+use crate::cli_error::CliError;
 use nalgebra::DMatrix;
 use serde::Serialize;
 
@@ -393,15 +395,9 @@ pub fn run(args: &ModelArgs) -> Result<ExitCode> {
     if args.bounds.bounds {
         return super::model_bounds::run(args);
     }
-    let report = match model_report(args) {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("armctl model: {e}");
-            return Ok(ExitCode::from(2));
-        }
-    };
+    let report = model_report(args).map_err(|e| CliError::bad_input("model", e))?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        println!("{}", serde_json::to_string(&report)?);
     } else {
         print!("{}", render_table(&report));
     }

@@ -2,7 +2,7 @@
 //! `armd_core::model::bounds` (k_M, k_C, k_G overall and per row, inertia minima, friction)
 //! sampled over the robot's joint limits and velocity limits.
 //!
-//! Exit codes as `armctl model`: 0 on success, 2 on bad input (one line naming the option).
+//! Exit codes as `armctl model`: 0 on success, 3 on bad input (one line naming the option).
 
 use std::process::ExitCode;
 
@@ -11,6 +11,8 @@ use armd_core::control::soltanpour2009::Law;
 use armd_core::model::{elbow2, model_bounds, BoundsConfig, ModelBounds, RobotModel, RobotVisitor};
 use armd_core::scenario::soltanpour2009_run::{circle_uncertainty, CircleSetup};
 use clap::Args;
+
+use crate::cli_error::CliError;
 
 use super::model::{load_robot, parse_values, InputError, ModelArgs};
 
@@ -187,13 +189,7 @@ pub fn render_bounds(b: &ModelBounds) -> String {
 }
 
 pub fn run(args: &ModelArgs) -> Result<ExitCode> {
-    let report = match bounds_report(args) {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("armctl model: {e}");
-            return Ok(ExitCode::from(2));
-        }
-    };
+    let report = bounds_report(args).map_err(|e| CliError::bad_input("model", e))?;
     // elbow2 (Soltanpour & Shafiei 2009): the lumped uncertainty η along the paper's circle
     // with the paper's 0.9 estimate, i.e. the suggested robust gain α.
     let eta = if args.robot == "elbow2" && !args.rigid {
@@ -211,7 +207,7 @@ pub fn run(args: &ModelArgs) -> Result<ExitCode> {
         if let (Some(eta), Some(map)) = (&eta, value.as_object_mut()) {
             map.insert("lumped_uncertainty".into(), serde_json::to_value(eta)?);
         }
-        println!("{}", serde_json::to_string_pretty(&value)?);
+        println!("{value}");
     } else {
         print!("{}", render_bounds(&report));
         if let Some(eta) = &eta {

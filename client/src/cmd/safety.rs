@@ -8,7 +8,7 @@
 //! Sent on the safety service (`armd/<i>/safety`): capacity of its own, no status
 //! subscription, never behind a validation. Accepted = taken by the loop.
 //!
-//! Exit codes: 0 accepted; 1 error; 2 no daemon; 4 rejected; 6 busy.
+//! Exit codes (crate::exit_code): 0 accepted; 1 error; 4 rejected; 6 busy; 7 no daemon.
 
 use std::process::ExitCode;
 
@@ -32,14 +32,11 @@ pub struct SafetyArgs {
 }
 
 pub fn run(verb: SafetyVerb, args: &SafetyArgs, instance: &str) -> Result<ExitCode> {
-    let client = match connect(instance, args.json) {
-        Ok(c) => c,
-        Err(code) => return Ok(code),
-    };
+    let client = connect(instance)?;
     let reply = match verb {
         SafetyVerb::Hold => client.hold(),
         SafetyVerb::Resume => client.resume(),
         SafetyVerb::Cancel => client.cancel(),
     };
-    Ok(report_request(reply, args.json))
+    report_request(reply, args.json)
 }

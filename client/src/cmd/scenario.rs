@@ -11,7 +11,8 @@
 //!   stdout. `--duration S` is `--set duration=S`.
 //! - `armctl scenario sweep NAME --set KEY=V1,V2... [--zip]`: see `scenario_sweep.rs`.
 //!
-//! Exit codes: 0 the run completed; 1 it diverged or was aborted, or the command failed.
+//! Exit codes (crate::exit_code): 0 the run completed; 5 it diverged or was aborted (after the
+//! metrics); 1 the command failed.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -39,7 +40,7 @@ pub enum ScenarioCommand {
 
 #[derive(Args, Debug)]
 pub struct ScenarioListArgs {
-    /// Print a JSON array.
+    /// Print one JSON object per scenario, one per line.
     #[arg(long)]
     pub json: bool,
 }
@@ -118,7 +119,10 @@ fn list(args: &ScenarioListArgs) -> anyhow::Result<ExitCode> {
                 })
             })
             .collect();
-        println!("{}", serde_json::to_string_pretty(&rows)?);
+        // One object per line (one per scenario), as every --json output.
+        for row in rows {
+            println!("{row}");
+        }
         return Ok(ExitCode::SUCCESS);
     }
     for s in SCENARIOS {
@@ -132,7 +136,7 @@ fn list(args: &ScenarioListArgs) -> anyhow::Result<ExitCode> {
 fn show(args: &ScenarioShowArgs) -> anyhow::Result<ExitCode> {
     let s = find_scenario(&args.name)?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&describe(s))?);
+        println!("{}", serde_json::to_string(&describe(s))?);
         return Ok(ExitCode::SUCCESS);
     }
     let info = s.info();
@@ -225,15 +229,24 @@ fn run_one(args: &ScenarioRunArgs, instance: &str) -> anyhow::Result<ExitCode> {
         write_report(dir, &report)?;
     }
     if args.json {
-        println!("{}", report.metrics.to_json_text(true)?);
+        println!("{}", report.metrics.to_json_text(false)?);
     } else {
         print_summary(&report.summary, args.out.as_deref());
     }
-    Ok(if report.completed {
-        ExitCode::SUCCESS
+    completed(&report)
+}
+
+/// Success for a run that completed; else the `not_succeeded` error (exit 5), after the
+/// metrics were printed.
+pub fn completed(report: &ScenarioReport) -> anyhow::Result<ExitCode> {
+    if report.completed {
+        Ok(ExitCode::SUCCESS)
     } else {
-        ExitCode::from(1)
-    })
+        Err(crate::cli_error::CliError::not_succeeded(
+            "the run did not complete (it diverged or was aborted; see the metrics)",
+        )
+        .into())
+    }
 }
 
 /// `metrics.json` and every figure of `report` into `dir` (created if missing).

@@ -38,8 +38,8 @@ use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use crate::client::Reply;
 use crate::cmd::demo::boundary_waypoints;
 use crate::cmd::scenario::{print_summary, write_report, ScenarioRunArgs};
-use crate::cmd::send::progress_bar;
 use crate::live_run::{connect, running_status, start_plant_and_daemon, Children, LiveSetup};
+use crate::progress::Progress;
 use crate::recording::load_recording;
 
 /// Spacing of the joint waypoints sent for joint-line scenarios, s.
@@ -209,18 +209,18 @@ pub fn run(
         let reply = client.submit_with_reach(&piece.waypoints, piece.reach)?;
         let id = match &reply {
             Reply::Accepted { id, .. } => *id,
-            Reply::Rejected { message, .. } => bail!(
-                "the daemon rejected the scenario's trajectory {} ({}): {message}",
-                k + 1,
-                reply.code_name().unwrap_or("?")
-            ),
+            Reply::Rejected { .. } => {
+                return Err(crate::cmd::scenario_live::rejected(
+                    &format!("the scenario's trajectory {}", k + 1),
+                    &reply,
+                ))
+            }
         };
         if started.is_none() {
             started = Some(Instant::now());
             first_id = Some(id);
         }
         let (state, last) = follow(&client, id, duration + 30.0)?;
-        eprintln!();
         abort_reason = match state {
             TrajectoryState::Succeeded => None,
             TrajectoryState::Aborted => {
@@ -282,9 +282,24 @@ pub fn run(
     finish_live_report(&out, &report, args.json, &file)
 }
 
+/// The error for a trajectory of a live run that the daemon rejected (exit 4, `rejected`):
+/// `the daemon rejected WHAT (REJECT_CODE): MESSAGE`.
+pub(crate) fn rejected(what: &str, reply: &Reply) -> anyhow::Error {
+    let (Reply::Rejected { message, .. } | Reply::Accepted { message, .. }) = reply;
+    crate::cli_error::CliError::new(
+        crate::exit_code::REJECTED,
+        "rejected",
+        format!(
+            "the daemon rejected {what} ({}): {message}",
+            reply.code_name().unwrap_or("?")
+        ),
+    )
+    .into()
+}
+
 /// The end of every live run: the report (metrics.json, plots) in `out`, the metrics on stdout
-/// (`--json`) or the summary naming the recording, and the exit code (1 when the run did not
-/// complete).
+/// (`--json`) or the summary naming the recording, and the exit code (5, `not_succeeded`, when
+/// the run did not complete).
 pub(crate) fn finish_live_report(
     out: &Path,
     report: &ScenarioReport,
@@ -293,16 +308,12 @@ pub(crate) fn finish_live_report(
 ) -> Result<ExitCode> {
     write_report(out, report)?;
     if json {
-        println!("{}", report.metrics.to_json_text(true)?);
+        println!("{}", report.metrics.to_json_text(false)?);
     } else {
         print_summary(&report.summary, Some(out));
         println!("  recording: {}", recording.display());
     }
-    Ok(if report.completed {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(1)
-    })
+    crate::cmd::scenario::completed(report)
 }
 
 /// Follow trajectory `id` in the status until it stops executing (or `timeout_s` passes):
@@ -314,11 +325,13 @@ pub(crate) fn follow(
 ) -> Result<(TrajectoryState, Option<Status>)> {
     let start = Instant::now();
     let mut last = None;
+    // Ends its line when dropped, on every return.
+    let mut progress = Progress::on_stderr();
     loop {
         let s = client.status(Duration::from_secs(2))?;
         let p = s.trajectory;
         if p.id == id {
-            progress_bar(p.fraction, p.tracking_error);
+            progress.trajectory(p.fraction, p.tracking_error);
             let st = TrajectoryState::from_u8(p.state).unwrap_or(TrajectoryState::None);
             last = Some(s);
             if st != TrajectoryState::Executing {

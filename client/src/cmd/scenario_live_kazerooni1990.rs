@@ -129,10 +129,12 @@ pub fn run(args: &ScenarioRunArgs, params: &ParamSet, instance: &str) -> Result<
             }
             *id
         }
-        Reply::Rejected { message, .. } => bail!(
-            "the daemon rejected the scenario's trajectory ({}): {message}",
-            reply.code_name().unwrap_or("?")
-        ),
+        Reply::Rejected { .. } => {
+            return Err(crate::cmd::scenario_live::rejected(
+                "the scenario's trajectory",
+                &reply,
+            ))
+        }
     };
     let abort_reason = follow_to_end(&client, id, setup.duration)?;
     drop(client);

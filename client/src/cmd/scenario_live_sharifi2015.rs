@@ -234,11 +234,12 @@ fn send_pieces(
         let reply = client.submit(&piece.waypoints)?;
         let id = match &reply {
             Reply::Accepted { id, .. } => *id,
-            Reply::Rejected { message, .. } => bail!(
-                "the daemon rejected the scenario's trajectory {} ({}): {message}",
-                k + 1,
-                reply.code_name().unwrap_or("?")
-            ),
+            Reply::Rejected { .. } => {
+                return Err(crate::cmd::scenario_live::rejected(
+                    &format!("the scenario's trajectory {}", k + 1),
+                    &reply,
+                ))
+            }
         };
         if started.is_none() {
             started = Some(Instant::now());
@@ -246,7 +247,6 @@ fn send_pieces(
             sent.first_start_s = loop_time(client)?;
         }
         let (state, last) = follow(client, id, duration + 30.0)?;
-        eprintln!();
         let reason = match state {
             TrajectoryState::Succeeded => None,
             TrajectoryState::Aborted => Some(format!(

@@ -225,10 +225,12 @@ pub fn run(
     let reply = client.submit(&waypoints)?;
     let id = match &reply {
         Reply::Accepted { id, .. } => *id,
-        Reply::Rejected { message, .. } => bail!(
-            "the daemon rejected the scenario's trajectory ({}): {message}",
-            reply.code_name().unwrap_or("?")
-        ),
+        Reply::Rejected { .. } => {
+            return Err(crate::cmd::scenario_live::rejected(
+                "the scenario's trajectory",
+                &reply,
+            ))
+        }
     };
     let total = LEAD_IN_S + setup.duration + RAMP_DOWN_S;
     let abort_reason = follow_to_end(&client, id, total)?;

@@ -206,9 +206,14 @@ pub fn run(args: &ScenarioSweepArgs) -> anyhow::Result<ExitCode> {
             png.display()
         );
     }
-    Ok(if kept.iter().all(|r| r.completed) {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(1)
-    })
+    let failed = kept.iter().filter(|r| !r.completed).count();
+    if failed > 0 {
+        return Err(crate::cli_error::CliError::not_succeeded(format!(
+            "scenario {}: {failed} of {} runs did not complete",
+            info.name,
+            kept.len()
+        ))
+        .into());
+    }
+    Ok(ExitCode::SUCCESS)
 }

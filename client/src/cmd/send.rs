@@ -1,12 +1,11 @@
 //! `armctl send FILE`: submit a trajectory file (CSV or JSON, see docs/protocol.md).
 //!
-//! Exit codes: 0 accepted (with `--wait`: succeeded); 1 error talking to the daemon; 2 no
-//! daemon; 3 unreadable or malformed file; 4 rejected (by the daemon, or by armctl before
+//! Exit codes (crate::exit_code): 0 accepted (with `--wait`: succeeded); 1 error talking to
+//! the daemon; 3 unreadable or malformed file; 4 rejected (by the daemon, or by armctl before
 //! sending: too many points); 5 (`--wait`) the trajectory ended otherwise than succeeded
-//! (aborted, cancelled, preempted, refused by the loop after a fault, daemon stopping);
-//! 6 busy (every slot of the service in use).
+//! (aborted, cancelled, preempted, refused by the loop after a fault, daemon stopping, still
+//! running at `--timeout`); 6 busy (every slot of the service in use); 7 no daemon answering.
 
-use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
@@ -16,13 +15,10 @@ use armd_core::trajectory::{parse_trajectory_reach, AbortReason, ReachPolicy, Sp
 use armd_core::wire::TrajectoryState;
 use armd_ipc::bounded_read::{read_input, InputFile};
 
-use crate::client::{ArmClient, Outcome, Reply};
-
-pub const EXIT_NO_DAEMON: u8 = 2;
-pub const EXIT_BAD_FILE: u8 = 3;
-pub const EXIT_REJECTED: u8 = 4;
-pub const EXIT_NOT_SUCCEEDED: u8 = 5;
-pub const EXIT_BUSY: u8 = 6;
+use crate::cli_error::CliError;
+use crate::client::{ArmClient, Outcome, Reply, RequestError, WaitError};
+use crate::exit_code;
+use crate::progress::Progress;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum SpaceArg {
@@ -98,71 +94,65 @@ fn parse_wait_seconds(text: &str) -> Result<Duration, BadSeconds> {
     parse_seconds(text, 1e6)
 }
 
-/// Prints a reply the way every armctl command does and returns the exit code for it.
-pub fn report(reply: &Reply, json: bool) -> ExitCode {
-    if json {
-        println!("{}", reply.to_json());
-    } else {
-        match reply {
-            Reply::Accepted { id, message, .. } => {
-                println!("accepted (trajectory {id}): {message}")
+/// Prints an accepted reply the way every armctl command does; a rejection is the `rejected`
+/// error (exit 4; under `--json` the reply's keys with `"error": "rejected"`).
+pub fn report(reply: &Reply, json: bool) -> Result<()> {
+    match reply {
+        Reply::Accepted { id, message, .. } => {
+            if json {
+                println!("{}", reply.to_json());
+            } else {
+                println!("accepted (trajectory {id}): {message}");
             }
-            Reply::Rejected { message, .. } => {
-                eprintln!(
-                    "rejected ({}): {message}",
-                    reply.code_name().unwrap_or("unknown")
-                )
-            }
+            Ok(())
         }
-    }
-    if reply.is_accepted() {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(EXIT_REJECTED)
+        Reply::Rejected { message, .. } => Err(CliError::rejected(
+            reply.code_name().unwrap_or("unknown"),
+            message,
+            reply.to_json(),
+        )
+        .into()),
     }
 }
 
-/// Print a failure to reach the daemon or to get an answer, on one line (JSON:
-/// `{"accepted": false, "code": ..., "message": ...}`), and return its exit code.
-pub fn fail(code: &str, message: &str, exit: u8, json: bool) -> ExitCode {
-    if json {
-        println!(
-            "{}",
-            serde_json::json!({"accepted": false, "code": code, "message": message})
-        );
-    } else {
-        eprintln!("armctl: {message}");
-    }
-    ExitCode::from(exit)
+/// A failure to reach the daemon or to get an answer, with its exit class; its JSON form
+/// keeps the `"accepted": false` of a reply.
+fn request_failure(code: &'static str, message: String, exit: u8) -> CliError {
+    CliError::new(exit, code, message).with_details(serde_json::json!({"accepted": false}))
 }
 
-/// A client of `instance`, or the exit code after printing why there is none.
-pub fn connect(instance: &str, json: bool) -> std::result::Result<ArmClient, ExitCode> {
+impl From<RequestError> for CliError {
+    fn from(e: RequestError) -> Self {
+        request_failure(e.code_name(), e.to_string(), e.exit_code())
+    }
+}
+
+impl From<WaitError> for CliError {
+    fn from(e: WaitError) -> Self {
+        request_failure(e.code_name(), e.to_string(), e.exit_code())
+    }
+}
+
+/// A client of `instance` (no daemon: exit 7, busy: 6).
+pub fn connect(instance: &str) -> std::result::Result<ArmClient, CliError> {
     ArmClient::connect(instance)
-        .map_err(|e| fail(e.code_name(), &e.to_string(), e.exit_code(), json))
+        .map_err(|e| request_failure(e.code_name(), e.to_string(), exit_code::of_connect(&e)))
 }
 
-/// Print the outcome of a request the way every armctl command does; its exit code.
+/// Print the outcome of a request the way every armctl command does.
 pub fn report_request(
-    result: std::result::Result<Reply, crate::client::RequestError>,
+    result: std::result::Result<Reply, RequestError>,
     json: bool,
-) -> ExitCode {
-    match result {
-        Ok(reply) => report(&reply, json),
-        Err(e) => fail(e.code_name(), &e.to_string(), e.exit_code(), json),
-    }
+) -> Result<ExitCode> {
+    report(&result.map_err(CliError::from)?, json)?;
+    Ok(ExitCode::SUCCESS)
 }
 
-fn bad_file(message: String, point: Option<usize>, json: bool) -> ExitCode {
-    if json {
-        println!(
-            "{}",
-            serde_json::json!({"accepted": false, "code": "malformed", "message": message, "point": point, "joint": null})
-        );
-    } else {
-        eprintln!("armctl: {message}");
-    }
-    ExitCode::from(EXIT_BAD_FILE)
+/// An unreadable or malformed trajectory file (exit 3).
+fn bad_file(message: String, point: Option<usize>) -> CliError {
+    CliError::new(exit_code::BAD_INPUT, "bad_input", message).with_details(serde_json::json!(
+        {"accepted": false, "code": "malformed", "point": point, "joint": null}
+    ))
 }
 
 pub fn outcome_json(o: &Outcome) -> serde_json::Value {
@@ -176,103 +166,53 @@ pub fn outcome_json(o: &Outcome) -> serde_json::Value {
     })
 }
 
-/// A one-line progress bar on stderr.
-pub fn progress_bar(fraction: f64, error: f64) {
-    let width = 40;
-    // A non-finite fraction (never sent by armd) draws an empty bar; clamp keeps NaN.
-    let shown = if fraction.is_finite() {
-        fraction.clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    let filled = (shown * width as f64).round() as usize;
-    eprint!(
-        "\r[{}{}] {:5.1} %  tracking error {:.2e}",
-        "#".repeat(filled),
-        " ".repeat(width - filled),
-        100.0 * fraction,
-        error
-    );
-    // A progress bar that cannot be flushed is only shown late.
-    let _ = std::io::stderr().flush();
-}
-
 pub fn run(args: &SendArgs, instance: &str) -> Result<ExitCode> {
     // Bounded: a regular file of at most TRAJECTORY_FILE_MAX_BYTES (the error names the path).
-    let bytes = match read_input(&args.file, InputFile::Trajectory) {
-        Ok(b) => b,
-        Err(e) => return Ok(bad_file(e.to_string(), None, args.json)),
-    };
+    let bytes =
+        read_input(&args.file, InputFile::Trajectory).map_err(|e| bad_file(e.to_string(), None))?;
     let space = args.space.map(|s| match s {
         SpaceArg::Joint => Space::Joint,
         SpaceArg::Task => Space::Task,
         SpaceArg::Planar => Space::Planar,
     });
-    let (waypoints, file_reach) = match parse_trajectory_reach(&bytes, space) {
-        Ok(w) => w,
-        Err(e) => {
-            return Ok(bad_file(
-                format!("{}: {e}", args.file.display()),
-                e.point,
-                args.json,
-            ))
-        }
-    };
-    let client = match connect(instance, args.json) {
-        Ok(c) => c,
-        Err(code) => return Ok(code),
-    };
+    let (waypoints, file_reach) = parse_trajectory_reach(&bytes, space)
+        .map_err(|e| bad_file(format!("{}: {e}", args.file.display()), e.point))?;
+    let client = connect(instance)?;
     let reach = args.reach.map_or(file_reach, ReachPolicy::from);
-    let reply = match client.submit_with_reach(&waypoints, reach) {
-        Ok(r) => r,
-        Err(e) => {
-            return Ok(fail(
-                e.code_name(),
-                &e.to_string(),
-                e.exit_code(),
-                args.json,
-            ))
-        }
-    };
-    let code = report(&reply, args.json);
+    let reply = client
+        .submit_with_reach(&waypoints, reach)
+        .map_err(CliError::from)?;
+    report(&reply, args.json)?;
     let Reply::Accepted { id, .. } = reply else {
-        return Ok(code);
+        unreachable!("report returns the rejection as an error")
     };
     if !args.wait {
-        return Ok(code);
+        return Ok(ExitCode::SUCCESS);
     }
-    let outcome = match client.wait(id, args.timeout, |p| {
-        if !args.json {
-            progress_bar(p.fraction, p.tracking_error);
+    // Progress for a person only: not with --json (stdout holds the JSON lines).
+    let mut progress = (!args.json).then(Progress::on_stderr);
+    let waited = client.wait(id, args.timeout, |p| {
+        if let Some(bar) = progress.as_mut() {
+            bar.trajectory(p.fraction, p.tracking_error);
         }
-    }) {
-        Ok(o) => o,
-        Err(e) => {
-            if !args.json {
-                eprintln!();
-            }
-            return Ok(fail(
-                e.code_name(),
-                &e.to_string(),
-                e.exit_code(),
-                args.json,
-            ));
-        }
+    });
+    drop(progress);
+    let outcome = waited.map_err(CliError::from)?;
+    let ended = match outcome.abort_reason {
+        AbortReason::None => format!("trajectory {id}: {}", outcome.state.name()),
+        r => format!("trajectory {id}: {} ({})", outcome.state.name(), r.name()),
     };
+    if outcome.state != TrajectoryState::Succeeded {
+        return Err(CliError::not_succeeded(ended)
+            .with_details(outcome_json(&outcome))
+            .into());
+    }
     if args.json {
         println!("{}", outcome_json(&outcome));
     } else {
-        eprintln!();
-        match outcome.abort_reason {
-            AbortReason::None => println!("trajectory {id}: {}", outcome.state.name()),
-            r => println!("trajectory {id}: {} ({})", outcome.state.name(), r.name()),
-        }
+        println!("{ended}");
     }
-    Ok(if outcome.state == TrajectoryState::Succeeded {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(EXIT_NOT_SUCCEEDED)
-    })
+    Ok(ExitCode::SUCCESS)
 }
 
 #[cfg(test)]

@@ -1,9 +1,10 @@
 //! `armctl status`: the daemon's status, once (`--json` for machines) or live (`--watch`).
 //!
-//! Exit codes: 0 status read; 1 error; 2 no daemon answered (service missing or silent);
-//! 6 busy (every subscriber slot of the status service in use).
+//! Exit codes (crate::exit_code): 0 status read; 1 error; 6 busy (every subscriber slot of the
+//! status service in use); 7 no daemon answered (service missing or silent). `--watch` redraws
+//! the block in place on a terminal, and prints one line per update otherwise.
 
-use std::io::Write;
+use std::io::{IsTerminal, Write};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
@@ -15,6 +16,7 @@ use armd_core::wire::{
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 
+use crate::exit_code;
 use armd_ipc::client::ConnectError;
 use armd_ipc::services::{service_name, ServiceKind};
 
@@ -53,11 +55,12 @@ pub enum StatusError {
 }
 
 impl StatusError {
+    /// armctl's exit code for this failure ([`crate::exit_code`]).
     pub fn exit_code(&self) -> u8 {
         match self {
-            StatusError::Connect(e) => e.exit_code(),
-            StatusError::Silent { .. } => 2,
-            _ => 1,
+            StatusError::Connect(e) => exit_code::of_connect(e),
+            StatusError::Silent { .. } => exit_code::NOT_ANSWERING,
+            _ => exit_code::FAILURE,
         }
     }
 
@@ -259,42 +262,34 @@ pub fn status_text(s: &Status) -> String {
     )
 }
 
-/// Print a failure on one line (JSON: `{"code": ..., "message": ...}`) and return its exit code.
-fn fail(e: &StatusError, json: bool) -> ExitCode {
-    if json {
-        println!(
-            "{}",
-            serde_json::json!({"code": e.code_name(), "message": e.to_string()})
-        );
-    } else {
-        eprintln!("armctl: {e}");
-    }
-    ExitCode::from(e.exit_code())
+/// The text view on one line (the block's lines joined by ` | `), for `--watch` into a pipe
+/// or a file: one line per update, no escape codes.
+pub fn status_line(s: &Status) -> String {
+    status_text(s).lines().collect::<Vec<_>>().join(" | ")
 }
 
 pub fn run(args: &StatusArgs, instance: &str) -> Result<ExitCode> {
     let timeout = args.timeout;
-    let reader = match StatusReader::open(instance) {
-        Ok(r) => r,
-        Err(e) => return Ok(fail(&e.into(), args.json)),
-    };
+    let reader = StatusReader::open(instance).map_err(StatusError::from)?;
+    // Redrawn in place only on a terminal.
+    let live_view = args.watch && std::io::stdout().is_terminal();
     let mut first = true;
     loop {
-        let s = match reader.next(if first {
-            timeout
-        } else {
-            Duration::from_secs(1)
-        }) {
-            Ok(Some(s)) => s,
-            Ok(None) => return Ok(fail(&reader.silent(), args.json)),
-            Err(e) => return Ok(fail(&e, args.json)),
-        };
+        let s = reader
+            .next(if first {
+                timeout
+            } else {
+                Duration::from_secs(1)
+            })?
+            .ok_or_else(|| reader.silent())?;
         let mut out = std::io::stdout().lock();
         if args.json {
             writeln!(out, "{}", status_json(&s))?;
-        } else if args.watch {
+        } else if live_view {
             // Clear screen and home the cursor: a live view.
             writeln!(out, "\x1b[2J\x1b[H{}", status_text(&s))?;
+        } else if args.watch {
+            writeln!(out, "{}", status_line(&s))?;
         } else {
             writeln!(out, "{}", status_text(&s))?;
         }

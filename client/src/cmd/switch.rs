@@ -1,7 +1,8 @@
 //! `armctl switch CONTROLLER`: bumpless switch to another controller (the reference is
 //! re-anchored at the measured state).
 //!
-//! Exit codes: 0 accepted; 1 error; 2 no daemon; 4 rejected (unknown controller); 6 busy.
+//! Exit codes (crate::exit_code): 0 accepted; 1 error; 4 rejected (unknown controller);
+//! 6 busy; 7 no daemon.
 
 use std::process::ExitCode;
 
@@ -19,12 +20,6 @@ pub struct SwitchArgs {
 }
 
 pub fn run(args: &SwitchArgs, instance: &str) -> Result<ExitCode> {
-    let client = match connect(instance, args.json) {
-        Ok(c) => c,
-        Err(code) => return Ok(code),
-    };
-    Ok(report_request(
-        client.switch_controller(&args.controller),
-        args.json,
-    ))
+    let client = connect(instance)?;
+    report_request(client.switch_controller(&args.controller), args.json)
 }

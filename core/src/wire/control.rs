@@ -41,6 +41,10 @@ pub enum RequestKind {
     StopRecording = 7,
     /// The daemon's configuration as JSON (robot, limits, controllers, tolerances).
     GetConfig = 8,
+    /// The recorder's state as JSON (recording, file, bytes and cycles written, drops,
+    /// fault). A daemon older than this request answers `malformed` ("unknown request kind
+    /// 9"), so it needs no protocol version of its own.
+    RecordingStatus = 9,
 }
 
 impl RequestKind {
@@ -55,6 +59,7 @@ impl RequestKind {
             StartRecording,
             StopRecording,
             GetConfig,
+            RecordingStatus,
         ]
         .into_iter()
         .find(|k| *k as u32 == v)
@@ -79,6 +84,7 @@ impl RequestKind {
             RequestKind::StartRecording => "start_recording",
             RequestKind::StopRecording => "stop_recording",
             RequestKind::GetConfig => "get_config",
+            RequestKind::RecordingStatus => "recording_status",
         }
     }
 }

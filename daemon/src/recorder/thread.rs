@@ -102,6 +102,22 @@ pub struct RecorderStatus {
     pub thread_cpu_ns: u64,
 }
 
+impl RecorderStatus {
+    /// The answer to a `RecordingStatus` request (`armctl record status`; keys in
+    /// docs/protocol.md).
+    pub fn to_json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "recording": self.recording,
+            "file": self.file.as_ref().map(|f| f.display().to_string()),
+            "files_finished": self.files_finished,
+            "cycles_written": self.cycles_written,
+            "bytes_written": self.bytes_written,
+            "drops": self.drops,
+            "fault": self.fault,
+        })
+    }
+}
+
 /// Why a recording could not start or stopped. The OS error is part of the message and not
 /// also a `source()`: `{:#}` (anyhow's chain) would print it twice otherwise.
 #[derive(Debug, Error)]

@@ -333,6 +333,13 @@ impl<const N: usize> Server<N> {
                 },
             },
             RequestKind::GetConfig => Reply::accepted(0, self.config_json.clone()),
+            RequestKind::RecordingStatus => match &self.recorder {
+                None => Reply::rejected(
+                    RejectCode::Internal,
+                    "recording is not available in this daemon",
+                ),
+                Some(r) => Reply::accepted(0, r.status().to_json().to_string()),
+            },
         };
         respond(&active, &reply);
     }

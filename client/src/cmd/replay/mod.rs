@@ -1,8 +1,9 @@
 //! `armctl replay FILE...`: summarise, plot, export and re-verify recordings offline.
 //!
 //! Several files are read in the order given as one recording (the files of a rotated
-//! recording, oldest first). Exit codes: 0 success; 1 error (unreadable file, bad arguments);
-//! 2 `--verify` found a cycle whose recomputed command differs from the recorded one.
+//! recording, oldest first). Exit codes (crate::exit_code): 0 success; 1 error (unreadable
+//! file, bad arguments); 8 `--verify` found a cycle whose recomputed command differs from the
+//! recorded one (`"error": "verify_mismatch"` after the verify result).
 //!
 //! [`summary`] (statistics, text and JSON), [`csv`] (`--export csv`), [`plot`] (`--plot`) and
 //! [`verify`] (`--verify`, on `armd_core::record::resim`) each take the cycles streamed here.
@@ -13,7 +14,6 @@ mod repair;
 mod summary;
 mod verify;
 
-use std::io::IsTerminal;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -22,6 +22,9 @@ use anyhow::{bail, Result};
 use armd_core::record::CycleRecord;
 use clap::Args;
 
+use crate::cli_error::CliError;
+use crate::exit_code;
+use crate::progress::Progress;
 use crate::recording::{read_recording, RecordingItem};
 use csv::CsvExport;
 use plot::PlotData;
@@ -56,20 +59,16 @@ pub struct ReplayArgs {
     pub repair: Option<PathBuf>,
 }
 
-/// Progress on stderr, only when it is a terminal and the file is large.
-fn progress_printer(path: &Path) -> impl FnMut(u64, u64) + '_ {
-    let tty = std::io::stderr().is_terminal();
+/// Progress of reading a large file (over 8 MB) on stderr: a bar on a terminal, else a plain
+/// line per second (crate::progress).
+fn progress_printer(path: &Path) -> impl FnMut(u64, u64) {
+    let name = path.display().to_string();
+    let mut progress = Progress::on_stderr();
     move |read, total| {
-        if tty && total > 8 << 20 {
-            let pct = (read * 100).checked_div(total).unwrap_or(100);
-            eprint!(
-                "\r{}: {pct:3}% ({:.1}/{:.1} MB)",
-                path.display(),
-                read as f64 / 1e6,
-                total as f64 / 1e6
-            );
+        if total > 8 << 20 {
+            progress.bytes(&name, read, total);
             if read >= total {
-                eprintln!();
+                progress.finish();
             }
         }
     }
@@ -130,7 +129,7 @@ pub fn run(args: &ReplayArgs) -> Result<ExitCode> {
         Some(v) => bail!("--export: unknown format {:?} (supported: csv)", v[0]),
         None => None,
     };
-    let mut code = ExitCode::SUCCESS;
+    let mut mismatch = None;
     if args.verify {
         let outcome = verify::verify(&args.files)?;
         if args.json {
@@ -139,7 +138,7 @@ pub fn run(args: &ReplayArgs) -> Result<ExitCode> {
             println!("{}", outcome.describe());
         }
         if !outcome.ok() {
-            code = ExitCode::from(2);
+            mismatch = Some(outcome.describe());
         }
     }
     let summary = args.summary || (!args.verify && args.plot.is_none() && export_dir.is_none());
@@ -180,5 +179,11 @@ pub fn run(args: &ReplayArgs) -> Result<ExitCode> {
             }
         }
     }
-    Ok(code)
+    match mismatch {
+        // After everything else asked for was written.
+        Some(what) => {
+            Err(CliError::new(exit_code::VERIFY_MISMATCH, "verify_mismatch", what).into())
+        }
+        None => Ok(ExitCode::SUCCESS),
+    }
 }
