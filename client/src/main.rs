@@ -117,11 +117,17 @@ fn usage_error(e: clap::Error) -> ExitCode {
     ExitCode::from(exit_code::USAGE)
 }
 
+/// The command line with the exit-code table after the help (so `--help` and the man page
+/// list every code).
+fn cli_command() -> clap::Command {
+    Cli::command().after_help(exit_code::help_text())
+}
+
 /// `armctl completions SHELL`.
 fn completions(shell: clap_complete::Shell) -> anyhow::Result<ExitCode> {
     use anyhow::Context;
     use std::io::Write;
-    let mut command = Cli::command();
+    let mut command = cli_command();
     // Generated into memory first: clap_complete panics on a failed write (a closed pipe).
     let mut script = Vec::new();
     clap_complete::generate(shell, &mut command, "armctl", &mut script);
@@ -134,7 +140,7 @@ fn completions(shell: clap_complete::Shell) -> anyhow::Result<ExitCode> {
 /// `armctl man [--out DIR]`.
 fn man_pages(out: Option<&std::path::Path>) -> anyhow::Result<ExitCode> {
     use anyhow::Context;
-    let command = Cli::command();
+    let command = cli_command();
     match out {
         None => clap_mangen::Man::new(command)
             .render(&mut std::io::stdout())
@@ -160,11 +166,7 @@ fn main() -> ExitCode {
         )
         .into_boxed_str(),
     );
-    let matches = match Cli::command()
-        .long_version(long_version)
-        .after_help(exit_code::help_text())
-        .try_get_matches()
-    {
+    let matches = match cli_command().long_version(long_version).try_get_matches() {
         Ok(m) => m,
         Err(e) => return usage_error(e),
     };

@@ -41,6 +41,11 @@ fn man_pages_are_generated_from_the_command_line() {
     let (code, out, _) = armctl(&["man"]);
     assert_eq!(code, 0);
     assert!(out.contains(".TH armctl 1"), "{out}");
+    // The exit codes are in the man page as in --help (docs/cli.md).
+    assert!(
+        out.contains("Exit codes:") && out.contains("replay \\-\\-verify found a mismatch"),
+        "{out}"
+    );
     let dir = std::env::temp_dir().join(format!("armd-man-test-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let (code, _, err) = armctl(&["man", "--out", dir.to_str().unwrap()]);
