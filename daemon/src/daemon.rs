@@ -111,6 +111,7 @@ pub fn run_robot<const N: usize>(
 ) -> Result<LoopSummary> {
     // The private iceoryx2 root, created and checked before the first node (issue 17).
     armd_ipc::iceoryx::use_root(cfg.ipc.root.as_deref())?;
+    armd_ipc::iceoryx::warn_unless_on_ram_filesystem();
     // Before any service is touched: a second daemon on the same instance would fight the
     // first one for the robot (and publish a confusing status).
     if let Some(pid) = live_node_pid(&NodeRole::Loop.node_name(&cfg.instance)) {

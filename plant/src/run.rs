@@ -163,6 +163,7 @@ impl Refusals {
 pub fn run<const N: usize>(mut plant: SimPlant<N>, cfg: &PlantConfig) -> Result<(), PlantError> {
     // The private iceoryx2 root, created and checked before the first node (issue 17).
     armd_ipc::iceoryx::use_root(cfg.ipc.root.as_deref()).map_err(|e| LinkError::Node(e.into()))?;
+    armd_ipc::iceoryx::warn_unless_on_ram_filesystem();
     let link = PlantLink::open(&LinkRobot {
         instance: &cfg.instance,
         name: plant.model().name(),

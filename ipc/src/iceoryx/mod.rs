@@ -93,6 +93,19 @@ pub fn config() -> Result<&'static Config, RootError> {
     }
 }
 
+/// Logs a warning when the chosen root is not on a RAM file system (the default roots are, on a
+/// normal system: /run and $XDG_RUNTIME_DIR are tmpfs; on this project's VM /run is not).
+pub fn warn_unless_on_ram_filesystem() {
+    if let Some(root) = chosen_root() {
+        if root::is_on_ram_filesystem(root) == Some(false) {
+            tracing::warn!(
+                root = %root.display(),
+                "the IPC root is not on a RAM file system (tmpfs): its shared memory is file-backed and written back to disk (I/O, write faults on the loop's pages); give it a tmpfs directory ([ipc] root, or ARMD_IPC_ROOT)"
+            );
+        }
+    }
+}
+
 /// The root directory chosen by [`use_root`], if one was.
 pub fn chosen_root() -> Option<&'static Path> {
     CHOSEN.get().map(|c| c.root.as_path())

@@ -95,6 +95,23 @@ pub enum RootError {
 
 /// The root directory this process uses unless a configuration file names one (precedence
 /// 1 (environment) to 5 above).
+/// Whether `path` lies on a RAM file system (tmpfs or ramfs). The root's files are mapped as
+/// shared memory: on a disk file system the kernel writes their dirty pages back, which costs
+/// I/O and write faults on the loop's pages after each writeback. `None`: `statfs` failed.
+pub fn is_on_ram_filesystem(path: &Path) -> Option<bool> {
+    const TMPFS_MAGIC: i64 = 0x0102_1994;
+    const RAMFS_MAGIC: i64 = 0x8584_58f6;
+    let c = std::ffi::CString::new(path.as_os_str().as_encoded_bytes()).ok()?;
+    // SAFETY: statfs(2) writes only into the zeroed struct we own; `c` is NUL-terminated.
+    let mut st: libc::statfs = unsafe { std::mem::zeroed() };
+    if unsafe { libc::statfs(c.as_ptr(), &mut st) } != 0 {
+        return None;
+    }
+    #[allow(clippy::unnecessary_cast)] // f_type's integer type differs between targets
+    let kind = st.f_type as i64;
+    Some(kind == TMPFS_MAGIC || kind == RAMFS_MAGIC)
+}
+
 pub fn default_root() -> PathBuf {
     if let Some(env) = std::env::var_os(ROOT_ENV).filter(|v| !v.is_empty()) {
         return PathBuf::from(env);
@@ -293,6 +310,21 @@ fn passwd_name(uid: u32) -> Option<String> {
         );
     }
     None
+}
+
+#[cfg(test)]
+mod ram_filesystem_tests {
+    use super::*;
+
+    #[test]
+    fn dev_shm_is_a_ram_file_system_and_the_source_tree_is_not() {
+        assert_eq!(is_on_ram_filesystem(Path::new("/dev/shm")), Some(true));
+        assert_eq!(
+            is_on_ram_filesystem(Path::new(env!("CARGO_MANIFEST_DIR"))),
+            Some(false)
+        );
+        assert_eq!(is_on_ram_filesystem(Path::new("/nonexistent/armd")), None);
+    }
 }
 
 #[cfg(test)]
