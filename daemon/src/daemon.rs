@@ -111,7 +111,6 @@ pub fn run_robot<const N: usize>(
 ) -> Result<LoopSummary> {
     // The private iceoryx2 root, created and checked before the first node (issue 17).
     armd_ipc::iceoryx::use_root(cfg.ipc.root.as_deref())?;
-    armd_ipc::iceoryx::warn_unless_on_ram_filesystem();
     // Before any service is touched: a second daemon on the same instance would fight the
     // first one for the robot (and publish a confusing status).
     if let Some(pid) = live_node_pid(&NodeRole::Loop.node_name(&cfg.instance)) {
@@ -226,6 +225,8 @@ pub fn run_robot<const N: usize>(
     crate::server::control::spawn(ctx, Some(recorder.handle()))?;
 
     tracing::info!(instance = %cfg.instance, mode = ?cfg.mode, controller = %cfg.controller, "armd started");
+    // Once running (a refused start says only why it was refused).
+    armd_ipc::iceoryx::warn_unless_on_ram_filesystem();
     let mut bad_state_log = crate::control_loop::state_screen::BadStateLog::new(&cfg.robot, N);
     while !loop_thread.is_finished() {
         bad_state_log.poll(&shared.bad_state.read());

@@ -163,7 +163,6 @@ impl Refusals {
 pub fn run<const N: usize>(mut plant: SimPlant<N>, cfg: &PlantConfig) -> Result<(), PlantError> {
     // The private iceoryx2 root, created and checked before the first node (issue 17).
     armd_ipc::iceoryx::use_root(cfg.ipc.root.as_deref()).map_err(|e| LinkError::Node(e.into()))?;
-    armd_ipc::iceoryx::warn_unless_on_ram_filesystem();
     let link = PlantLink::open(&LinkRobot {
         instance: &cfg.instance,
         name: plant.model().name(),
@@ -215,6 +214,8 @@ pub fn run<const N: usize>(mut plant: SimPlant<N>, cfg: &PlantConfig) -> Result<
     let freerun = cfg.mode == PlantMode::Freerun;
     let mut refusals = Refusals::default();
     tracing::info!(robot = plant.model().name(), instance = %cfg.instance, mode = ?cfg.mode, "plant running");
+    // Once running (a refused start says only why it was refused).
+    armd_ipc::iceoryx::warn_unless_on_ram_filesystem();
     // Periods counted on the plant's own clock while no command arrives; also the free-run
     // clock. Absolute deadlines, re-armed after every command in stepped mode.
     let mut next_tick = monotonic_ns() + period_ns;
