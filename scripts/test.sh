@@ -9,6 +9,20 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --workspace --bins
+
+# The process tests' IPC root on a RAM file system. Run as root, armd's processes use
+# /run/armd-0/iceoryx2 (docs/runtime.md "The private IPC root"), whose shared memory is
+# file-backed: where /run is a disk file system (ext4 on this project's VM) writeback and
+# journal commits under a busy suite stalled a SCHED_FIFO loop for 133 ms (runtime_freerun
+# drifted). A real-time host has /run on tmpfs; give the tests the same.
+if [ "$(id -u)" = 0 ] && [ "$(stat -f -c %T /run)" != tmpfs ]; then
+  mkdir -p /run/armd-0
+  if [ "$(stat -f -c %T /run/armd-0)" != tmpfs ]; then
+    mount -t tmpfs -o mode=0700,size=1g armd-ipc /run/armd-0
+    echo "scripts/test.sh: /run is not tmpfs here; mounted a tmpfs on /run/armd-0 for the tests' IPC root" >&2
+  fi
+fi
+
 cargo test --workspace
 
 venv=target/python-venv
