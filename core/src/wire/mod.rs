@@ -14,6 +14,7 @@
 mod control;
 mod faults;
 mod joint_state;
+pub mod socket;
 mod status;
 mod torque_command;
 
