@@ -13,6 +13,7 @@
 //! unless `[guard] allow_beyond_robot_limits = true`; the daemon then logs each such setting
 //! and raises the `safety_override` warning flag in its status.
 
+pub mod access;
 pub mod cli;
 pub mod control;
 pub mod trajectory;
@@ -400,8 +401,14 @@ fn check_cpu(key: &'static str, cpu: i32) -> Result<(), ConfigError> {
 }
 
 /// Top-level sections other components own; any other unknown key is reported.
-pub const KNOWN_EXTRA_SECTIONS: &[&str] =
-    &["recording", "trajectory", "executor", "control", "plant"];
+pub const KNOWN_EXTRA_SECTIONS: &[&str] = &[
+    "recording",
+    "trajectory",
+    "executor",
+    "control",
+    "plant",
+    "access",
+];
 
 impl DaemonConfig {
     /// Unknown top-level keys (probably typos), for a warning.
@@ -599,6 +606,11 @@ impl DaemonConfig {
                 message: e.to_string(),
             },
         )?;
+        access::AccessConfig::from_section(self.extra.get("access")).map_err(|e| {
+            ConfigError::Section {
+                message: e.to_string(),
+            }
+        })?;
         trajectory::trajectory_configs(&self.extra, self.cycle.period).map_err(|e| {
             ConfigError::Section {
                 message: format!("{e:#}"),

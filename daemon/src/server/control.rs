@@ -30,10 +30,13 @@ use armd_ipc::services::{create_request_server, service_name, ServiceKind};
 use armd_core::control::registry::compliance_submission_bound;
 
 use crate::commands::{LoopCommand, SendError, ServerEnds, StopKind};
+use crate::config::access::AccessConfig;
 use crate::config::trajectory::trajectory_configs;
 use crate::config::DaemonConfig;
 use crate::recorder::RecorderHandle;
-use crate::server::reply::{check_request, issue_safety, respond, Active, Reply, SafetyCommand};
+use crate::server::reply::{
+    check_request, issue_safety, Incoming, Reply, SafetyCommand, SocketRequest,
+};
 use crate::server::validation_worker::{
     Done, Job, JobError, PointsView, ValidationWorker, WorkerPlacement,
 };
@@ -115,21 +118,58 @@ pub fn spawn<const N: usize>(
         limits: ctx.config.control.safety_limits(),
         housekeeping_cpu: ctx.config.rt.housekeeping_cpu,
     })?;
+    let (to_control, socket_requests) = std::sync::mpsc::sync_channel(SOCKET_QUEUE);
+    let socket = spawn_socket(&ctx, validation.max_points, to_control)?;
     spawn_thread("armd-control", move || {
-        if let Err(e) = run(ctx, validation, recorder) {
+        if let Err(e) = run(ctx, validation, recorder, socket_requests) {
             tracing::error!("control server stopped: {e}");
         }
         if safety.join().is_err() {
             tracing::error!("the safety server thread panicked");
         }
+        if socket.is_some_and(|s| s.join().is_err()) {
+            tracing::error!("the socket server thread panicked");
+        }
     })
+}
+
+/// Socket requests waiting for the control server at most (one more is answered `busy`).
+const SOCKET_QUEUE: usize = 16;
+
+/// The operators' socket ([`crate::server::socket`]), unless `[access] socket_enabled` is
+/// false (or it cannot be created: logged, the daemon runs without it).
+fn spawn_socket<const N: usize>(
+    ctx: &ControlContext<N>,
+    max_points: usize,
+    control: std::sync::mpsc::SyncSender<SocketRequest>,
+) -> Result<Option<std::thread::JoinHandle<()>>, ServerError> {
+    let access = AccessConfig::from_section(ctx.config.extra.get("access"))?;
+    if !access.socket_enabled {
+        tracing::info!("operators' socket disabled ([access] socket_enabled = false)");
+        return Ok(None);
+    }
+    let root = armd_ipc::iceoryx::chosen_root()
+        .map(std::path::Path::to_path_buf)
+        .unwrap_or_else(armd_ipc::iceoryx::root::default_root);
+    Ok(crate::server::socket::spawn(
+        crate::server::socket::SocketContext {
+            instance: ctx.instance.clone(),
+            path: access.socket_path(&ctx.instance, &root),
+            access,
+            sender: ctx.ends.commands.clone(),
+            shared: ctx.shared.clone(),
+            control,
+            max_points,
+            housekeeping_cpu: ctx.config.rt.housekeeping_cpu,
+        },
+    ))
 }
 
 /// A submission the server holds: its request (the payload the worker reads lives in it), the
 /// stop generation when it arrived, and whether it has been answered already (superseded).
 struct Submission<const N: usize> {
     ticket: u64,
-    active: Active,
+    active: Incoming,
     generation: u64,
     answered: bool,
     q_now: JVec<N>,
@@ -162,6 +202,7 @@ fn run<const N: usize>(
     ctx: ControlContext<N>,
     validation: ValidationConfig,
     recorder: Option<RecorderHandle>,
+    socket_requests: std::sync::mpsc::Receiver<SocketRequest>,
 ) -> Result<(), ServerError> {
     if let Err(e) = armd_ipc::rt::pin_current_thread(ctx.config.rt.housekeeping_cpu) {
         tracing::debug!("control server not pinned: {e}");
@@ -235,7 +276,7 @@ fn run<const N: usize>(
             match server.receive() {
                 Ok(Some(active)) => {
                     busy = true;
-                    s.handle(active);
+                    s.handle(Incoming::Iceoryx(active));
                 }
                 Ok(None) => break,
                 Err(e) => {
@@ -244,6 +285,10 @@ fn run<const N: usize>(
                     break;
                 }
             }
+        }
+        while let Ok(request) = socket_requests.try_recv() {
+            busy = true;
+            s.handle(Incoming::Socket(request));
         }
         busy |= s.poll_validation();
         s.supersede_on_stop();
@@ -254,6 +299,11 @@ fn run<const N: usize>(
         }
     }
     s.shutdown();
+    // Socket requests that arrived at the end: answered like the pending ones.
+    while let Ok(request) = socket_requests.try_recv() {
+        Incoming::Socket(request)
+            .respond(&Reply::rejected(RejectCode::Busy, "the daemon is stopping"));
+    }
     Ok(())
 }
 
@@ -286,11 +336,11 @@ fn config_json<const N: usize>(
 }
 
 impl<const N: usize> Server<N> {
-    fn handle(&mut self, active: Active) {
-        let h = *active.user_header();
+    fn handle(&mut self, active: Incoming) {
+        let h = active.header();
         let kind = match check_request(&h) {
             Ok(k) => k,
-            Err(reply) => return respond(&active, &reply),
+            Err(reply) => return active.respond(&reply),
         };
         let reply = match kind {
             RequestKind::SubmitTrajectory => return self.receive_submission(active),
@@ -341,7 +391,7 @@ impl<const N: usize> Server<N> {
                 Some(r) => Reply::accepted(0, r.status().to_json().to_string()),
             },
         };
-        respond(&active, &reply);
+        active.respond(&reply);
     }
 
     fn start_recording(&mut self, dir: &str) -> Reply {
@@ -412,8 +462,8 @@ impl<const N: usize> Server<N> {
 
     /// A new submission: O(1) checks, then it waits for the worker (superseding any older one
     /// not yet handed to the loop).
-    fn receive_submission(&mut self, active: Active) {
-        let points = active.payload().len();
+    fn receive_submission(&mut self, active: Incoming) {
+        let points = active.points().len();
         let limit = self.validation.max_points;
         // Before anything is decoded or allocated: the request's length is all we look at.
         if points > limit {
@@ -429,11 +479,11 @@ impl<const N: usize> Server<N> {
             };
             let mut reply = Reply::from_error(&e);
             reply.text.push_str(" ([trajectory] max_points)");
-            return respond(&active, &reply);
+            return active.respond(&reply);
         }
         let q_now = match self.ready_for_trajectory() {
             Ok(q) => q,
-            Err(reply) => return respond(&active, &reply),
+            Err(reply) => return active.respond(&reply),
         };
         let (generation, _) = self.ends.commands.stop_generation();
         let ticket = self.next_ticket;
@@ -471,19 +521,18 @@ impl<const N: usize> Server<N> {
         let job = Job {
             ticket: sub.ticket,
             id: self.next_id,
-            header: *sub.active.user_header(),
+            header: sub.active.header(),
             // SAFETY: `sub.active` (which holds the payload) moves into `in_flight` and stays
             // there until the worker hands this job back (`poll_validation`, `shutdown`).
-            points: unsafe { PointsView::new(sub.active.payload()) },
+            points: unsafe { PointsView::new(sub.active.points()) },
             q_now: sub.q_now,
             compliance: sub.compliance,
         };
         match self.worker.start(job) {
             Ok(()) => self.in_flight = Some(sub),
-            Err(e) => respond(
-                &sub.active,
-                &Reply::rejected(RejectCode::Internal, e.to_string()),
-            ),
+            Err(e) => sub
+                .active
+                .respond(&Reply::rejected(RejectCode::Internal, e.to_string())),
         }
     }
 
@@ -512,10 +561,8 @@ impl<const N: usize> Server<N> {
                 if let Some(sub) = self.in_flight.take() {
                     tracing::error!(submission = sub.ticket, "{e}");
                     if !sub.answered {
-                        respond(
-                            &sub.active,
-                            &Reply::rejected(RejectCode::Internal, e.to_string()),
-                        );
+                        sub.active
+                            .respond(&Reply::rejected(RejectCode::Internal, e.to_string()));
                     }
                 }
                 return true;
@@ -547,16 +594,15 @@ impl<const N: usize> Server<N> {
             Ok(t) => t,
             Err(JobError::Rejected(e)) => {
                 tracing::info!(code = e.code().name(), "trajectory rejected: {e}");
-                return respond(&sub.active, &Reply::from_error(&e));
+                return sub.active.respond(&Reply::from_error(&e));
             }
             Err(JobError::Panicked(what)) => {
-                return respond(
-                    &sub.active,
-                    &Reply::rejected(
-                        RejectCode::Internal,
-                        format!("internal error while validating (a bug in armd, please report it): {what}"),
+                return sub.active.respond(&Reply::rejected(
+                    RejectCode::Internal,
+                    format!(
+                        "internal error while validating (a bug in armd, please report it): {what}"
                     ),
-                );
+                ));
             }
         };
         // The state may have changed while it was validated (a fault, the plant lost).
@@ -565,7 +611,7 @@ impl<const N: usize> Server<N> {
                 code = code.name(),
                 "validated trajectory refused: {message}"
             );
-            return respond(&sub.active, &Reply::rejected(code, message));
+            return sub.active.respond(&Reply::rejected(code, message));
         }
         let id = self.next_id;
         let duration = traj.duration();
@@ -611,18 +657,18 @@ impl<const N: usize> Server<N> {
                 "the loop's command ring is full; try again",
             ),
         };
-        respond(&sub.active, &reply);
+        sub.active.respond(&reply);
     }
 
     /// Answer what is pending, then let the worker finish with the request memory.
     fn shutdown(&mut self) {
         let stopping = Reply::rejected(RejectCode::Busy, "the daemon is stopping");
         if let Some(sub) = self.waiting.take() {
-            respond(&sub.active, &stopping);
+            sub.active.respond(&stopping);
         }
         if let Some(sub) = self.in_flight.as_mut() {
             if !sub.answered {
-                respond(&sub.active, &stopping);
+                sub.active.respond(&stopping);
                 sub.answered = true;
             }
         }
@@ -649,7 +695,7 @@ fn supersede<const N: usize>(sub: &Submission<N>, by: &str) {
         "submission {} superseded by {by} (answered)",
         sub.ticket
     );
-    respond(&sub.active, &superseded_reply(by));
+    sub.active.respond(&superseded_reply(by));
 }
 
 #[cfg(test)]

@@ -2,11 +2,13 @@
 //! the control server ([`control`], `armd/<i>/control`, with the [`validation_worker`]), the
 //! safety server ([`safety`], `armd/<i>/safety`: hold, cancel, resume) and the status thread
 //! ([`status`], `armd/<i>/status` and sd_notify). [`reply`] holds what the two
-//! request-response servers share.
+//! request-response servers share; [`socket`] serves the same requests to operators on a Unix
+//! socket.
 
 pub mod control;
 pub mod reply;
 pub mod safety;
+pub mod socket;
 pub mod status;
 pub mod validation_worker;
 
@@ -30,6 +32,8 @@ pub enum ServerError {
     Service(#[from] CreateError),
     #[error(transparent)]
     Config(#[from] TrajectoryConfigError),
+    #[error(transparent)]
+    Access(#[from] crate::config::access::AccessConfigError),
     /// The controller table was built from the same sections at start: not expected here.
     #[error(transparent)]
     Controllers(#[from] armd_core::control::registry::RegistryError),

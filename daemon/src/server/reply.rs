@@ -28,7 +28,54 @@ pub(crate) type Active = ActiveRequest<
     ControlResponseHeader,
 >;
 
+/// A request that came over the operators' socket ([`crate::server::socket`]): its header,
+/// its points (owned: the validation worker reads them, as it reads an iceoryx2 request's
+/// shared memory), and where its one answer goes.
+pub(crate) struct SocketRequest {
+    pub(crate) header: ControlRequestHeader,
+    pub(crate) points: Vec<ControlPoint>,
+    pub(crate) answer: std::sync::mpsc::SyncSender<Reply>,
+}
+
+/// A request for the control server, from either transport: every request is handled by the
+/// same code whichever way it came.
+pub(crate) enum Incoming {
+    Iceoryx(Active),
+    Socket(SocketRequest),
+}
+
+impl Incoming {
+    pub(crate) fn header(&self) -> ControlRequestHeader {
+        match self {
+            Incoming::Iceoryx(a) => *a.user_header(),
+            Incoming::Socket(r) => r.header,
+        }
+    }
+
+    /// The request's points (their memory lives as long as `self`, and does not move when
+    /// `self` does).
+    pub(crate) fn points(&self) -> &[ControlPoint] {
+        match self {
+            Incoming::Iceoryx(a) => a.payload(),
+            Incoming::Socket(r) => &r.points,
+        }
+    }
+
+    /// Answer the request (see [`respond`]; a socket client that has gone is not an error).
+    pub(crate) fn respond(&self, reply: &Reply) {
+        match self {
+            Incoming::Iceoryx(a) => respond(a, reply),
+            Incoming::Socket(r) => {
+                if r.answer.try_send(reply.clone()).is_err() {
+                    tracing::debug!("socket client gone before its answer");
+                }
+            }
+        }
+    }
+}
+
 /// An answer to one request.
+#[derive(Clone, Debug)]
 pub(crate) struct Reply {
     pub(crate) header: ControlResponseHeader,
     pub(crate) text: String,

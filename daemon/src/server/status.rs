@@ -85,6 +85,7 @@ fn run(setup: StatusContext) -> Result<(), ServerError> {
         }
         // A status that cannot be published (no memory for the sample) is replaced by the
         // next one a period later; subscribers see the newest.
+        setup.shared.published.write(&s);
         if let Ok(sample) = publisher.loan_uninit() {
             let _ = sample.write_payload(s).send();
         }

@@ -18,6 +18,9 @@ use seqlock::SeqLock;
 pub struct Shared {
     /// The loop's latest status (timing percentiles are filled in by the status thread).
     pub status: SeqLock<Status>,
+    /// The status as the status thread last published it (its only writer), for the
+    /// operators' socket.
+    pub published: SeqLock<Status>,
     pub wake_latency: Histogram,
     pub compute: Histogram,
     pub cycle: Histogram,
@@ -66,6 +69,7 @@ impl Shared {
     pub fn new() -> Self {
         Self {
             status: SeqLock::new(Status::zeroed()),
+            published: SeqLock::new(Status::zeroed()),
             wake_latency: Histogram::new(),
             compute: Histogram::new(),
             cycle: Histogram::new(),
