@@ -32,17 +32,19 @@
 //! ```
 
 use std::cell::{Cell, OnceCell};
+use std::path::Path;
 use std::time::{Duration, Instant};
 
 use armd_core::trajectory::{AbortReason, ReachPolicy, RejectCode, TrajectoryError, Waypoints};
 use armd_core::wire::{
-    self, encode_header, encode_point, ControlPoint, ControlRequestHeader, DaemonState,
-    RequestKind, Status, TrajectoryProgress, TrajectoryState, PROTOCOL_VERSION,
+    self, encode_header, encode_point, ControlPoint, ControlRequestHeader, ControlResponseHeader,
+    DaemonState, RequestKind, Status, TrajectoryProgress, TrajectoryState, PROTOCOL_VERSION,
 };
 use iceoryx2::prelude::*;
 
 use crate::cmd::status::{StatusError, StatusReader};
 use crate::exit_code;
+use crate::socket::{SocketClient, SocketFailure};
 use armd_ipc::client::{ConnectError, RequestClient};
 use armd_ipc::services::{service_name, ServiceKind};
 
@@ -235,13 +237,19 @@ fn nan_max(a: f64, b: f64) -> f64 {
 /// (the status comes at ~50 Hz; this leaves room for stalls of a loaded machine).
 const STATUS_SILENCE: Duration = Duration::from_secs(5);
 
+enum Transport {
+    Iceoryx(Node<armd_ipc::iceoryx::Service>),
+    Socket(SocketClient),
+}
+
 /// A connection to one armd instance.
 pub struct ArmClient {
     // Ports before the node: they are dropped first.
     control: OnceCell<RequestClient>,
     safety: OnceCell<RequestClient>,
     status: OnceCell<StatusReader>,
-    node: Node<armd_ipc::iceoryx::Service>,
+    /// iceoryx2 (the service user), or the operators' socket ([`crate::socket`]).
+    transport: Transport,
     instance: String,
     timeout: Duration,
     point_limit: PointLimit,
@@ -252,7 +260,31 @@ pub struct ArmClient {
 impl ArmClient {
     /// A client of instance `instance`. Fails with [`ConnectError::NoDaemon`] when no daemon
     /// serves it; opens no port yet (each is opened on first use).
+    ///
+    /// The transport: the socket when forced (`--socket`, `ARMD_SOCKET`), else iceoryx2 when
+    /// this user's root serves the instance, else the daemon's socket at its default place
+    /// ([`crate::socket`]).
     pub fn connect(instance: &str) -> Result<Self, ConnectError> {
+        let transport = match crate::socket::forced_socket() {
+            Some(path) => Transport::Socket(SocketClient::open(path, instance)?),
+            None => match Self::iceoryx_node(instance) {
+                Ok(node) => Transport::Iceoryx(node),
+                Err(e) => Transport::Socket(crate::socket::fallback(instance, e)?),
+            },
+        };
+        Ok(Self {
+            control: OnceCell::new(),
+            safety: OnceCell::new(),
+            status: OnceCell::new(),
+            transport,
+            instance: instance.into(),
+            timeout: Duration::from_secs(30),
+            point_limit: PointLimit::FromDaemon,
+            daemon_max_points: Cell::new(None),
+        })
+    }
+
+    fn iceoryx_node(instance: &str) -> Result<Node<armd_ipc::iceoryx::Service>, ConnectError> {
         let node = armd_ipc::client::client_node()?;
         if !armd_ipc::client::service_exists(instance, ServiceKind::Control)? {
             return Err(ConnectError::NoDaemon {
@@ -260,16 +292,15 @@ impl ArmClient {
                 service: service_name(instance, ServiceKind::Control),
             });
         }
-        Ok(Self {
-            control: OnceCell::new(),
-            safety: OnceCell::new(),
-            status: OnceCell::new(),
-            node,
-            instance: instance.into(),
-            timeout: Duration::from_secs(30),
-            point_limit: PointLimit::FromDaemon,
-            daemon_max_points: Cell::new(None),
-        })
+        Ok(node)
+    }
+
+    /// The socket this client talks through, if not iceoryx2.
+    pub fn socket(&self) -> Option<&Path> {
+        match &self.transport {
+            Transport::Socket(s) => Some(s.path()),
+            Transport::Iceoryx(_) => None,
+        }
     }
 
     /// How long to wait for an answer (validation of very large trajectories takes a while).
@@ -286,7 +317,11 @@ impl ArmClient {
         &self.instance
     }
 
-    fn port(&self, kind: ServiceKind) -> Result<&RequestClient, ConnectError> {
+    fn port(
+        &self,
+        node: &Node<armd_ipc::iceoryx::Service>,
+        kind: ServiceKind,
+    ) -> Result<&RequestClient, ConnectError> {
         let cell = match kind {
             ServiceKind::Safety => &self.safety,
             _ => &self.control,
@@ -294,7 +329,7 @@ impl ArmClient {
         if let Some(p) = cell.get() {
             return Ok(p);
         }
-        let port = armd_ipc::client::open_request_client(&self.node, &self.instance, kind)?;
+        let port = armd_ipc::client::open_request_client(node, &self.instance, kind)?;
         Ok(cell.get_or_init(|| port))
     }
 
@@ -302,7 +337,10 @@ impl ArmClient {
         if let Some(r) = self.status.get() {
             return Ok(r);
         }
-        let reader = StatusReader::open_on(&self.node, &self.instance)?;
+        let reader = match &self.transport {
+            Transport::Iceoryx(node) => StatusReader::open_on(node, &self.instance)?,
+            Transport::Socket(socket) => StatusReader::over_socket(socket.clone(), &self.instance),
+        };
         Ok(self.status.get_or_init(|| reader))
     }
 
@@ -322,7 +360,13 @@ impl ArmClient {
         len: usize,
         point: impl FnMut(usize) -> ControlPoint,
     ) -> Result<Reply, RequestError> {
-        let client = self.port(kind)?;
+        let node = match &self.transport {
+            Transport::Iceoryx(node) => node,
+            Transport::Socket(socket) => {
+                return self.request_on_socket(socket, kind, header, len, point)
+            }
+        };
+        let client = self.port(node, kind)?;
         let mut request = client.loan_slice_uninit(len).map_err(|_| {
             self.transport(
                 kind,
@@ -349,28 +393,7 @@ impl ArmClient {
                 )
             })?;
             if let Some(response) = received {
-                let h = *response.user_header();
-                let message = String::from_utf8_lossy(response.payload()).into_owned();
-                if h.protocol != PROTOCOL_VERSION {
-                    return Err(RequestError::Protocol {
-                        instance: self.instance.clone(),
-                        got: h.protocol,
-                    });
-                }
-                return Ok(if h.accepted != 0 {
-                    Reply::Accepted {
-                        id: h.id,
-                        message,
-                        compliance_margin: h.compliance_margin(),
-                    }
-                } else {
-                    Reply::Rejected {
-                        code: h.code as u16,
-                        point: usize::try_from(h.point).ok(),
-                        joint: usize::try_from(h.joint).ok(),
-                        message,
-                    }
-                });
+                return self.reply(response.user_header(), response.payload());
             }
             if start.elapsed() > self.timeout {
                 return Err(RequestError::NoAnswer {
@@ -380,6 +403,62 @@ impl ArmClient {
                 });
             }
             std::thread::sleep(Duration::from_millis(1));
+        }
+    }
+
+    /// The answer in a response header and its text.
+    fn reply(&self, h: &ControlResponseHeader, text: &[u8]) -> Result<Reply, RequestError> {
+        let message = String::from_utf8_lossy(text).into_owned();
+        if h.protocol != PROTOCOL_VERSION {
+            return Err(RequestError::Protocol {
+                instance: self.instance.clone(),
+                got: h.protocol,
+            });
+        }
+        Ok(if h.accepted != 0 {
+            Reply::Accepted {
+                id: h.id,
+                message,
+                compliance_margin: h.compliance_margin(),
+            }
+        } else {
+            Reply::Rejected {
+                code: h.code as u16,
+                point: usize::try_from(h.point).ok(),
+                joint: usize::try_from(h.joint).ok(),
+                message,
+            }
+        })
+    }
+
+    /// [`ArmClient::request`] on the operators' socket (the daemon hands it to the same
+    /// handler; `kind` only names the service in messages).
+    fn request_on_socket(
+        &self,
+        socket: &SocketClient,
+        kind: ServiceKind,
+        header: ControlRequestHeader,
+        len: usize,
+        point: impl FnMut(usize) -> ControlPoint,
+    ) -> Result<Reply, RequestError> {
+        let points: Vec<ControlPoint> = (0..len).map(point).collect();
+        match socket.exchange(&header, &points, self.timeout) {
+            Ok((h, text)) => self.reply(&h, &text),
+            Err(SocketFailure::Connect(e)) => Err(e.into()),
+            Err(SocketFailure::NoAnswer) => Err(RequestError::NoAnswer {
+                instance: self.instance.clone(),
+                service: socket.service(),
+                seconds: self.timeout.as_secs_f64(),
+            }),
+            Err(SocketFailure::Broken(what)) => Err(RequestError::Transport {
+                instance: self.instance.clone(),
+                service: format!(
+                    "{} ({})",
+                    socket.service(),
+                    service_name(&self.instance, kind)
+                ),
+                what,
+            }),
         }
     }
 

@@ -8,3 +8,4 @@ pub mod live_run;
 pub mod plot;
 pub mod progress;
 pub mod recording;
+pub mod socket;

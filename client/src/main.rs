@@ -22,6 +22,11 @@ struct Cli {
     /// {"error": CODE, "message": TEXT} on stdout (also accepted after the verb).
     #[arg(long, global = true)]
     json: bool,
+    /// Talk to the daemon through its operators' socket at PATH (for members of the daemon's
+    /// [access] group; also ARMD_SOCKET). Unset: iceoryx2 when this user may use the
+    /// daemon's root, else the socket at its default place.
+    #[arg(long, global = true, value_name = "PATH")]
+    socket: Option<std::path::PathBuf>,
     #[command(subcommand)]
     command: Command,
 }
@@ -182,6 +187,9 @@ fn main() -> ExitCode {
         }
         None => cli.json,
     };
+    if let Some(path) = &cli.socket {
+        armctl::socket::force_socket(path.clone());
+    }
     let result = match &cli.command {
         Command::Model(args) => cmd::model::run(args),
         Command::Urdf(args) => cmd::urdf::run(args, json),

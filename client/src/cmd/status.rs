@@ -4,6 +4,7 @@
 //! status service in use); 7 no daemon answered (service missing or silent). `--watch` redraws
 //! the block in place on a terminal, and prints one line per update otherwise.
 
+use std::cell::RefCell;
 use std::io::{IsTerminal, Write};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
@@ -17,6 +18,8 @@ use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 
 use crate::exit_code;
+use crate::socket::{SocketClient, SocketFailure};
+use armd_core::wire::socket::status_from_bytes;
 use armd_ipc::client::ConnectError;
 use armd_ipc::services::{service_name, ServiceKind};
 
@@ -73,24 +76,57 @@ impl StatusError {
     }
 }
 
-/// A subscription to one instance's status (one subscriber slot of `armd/<i>/status`).
+/// A subscription to one instance's status (one subscriber slot of `armd/<i>/status`), or,
+/// for an operator, polling the daemon's socket ([`crate::socket`]) at about the status rate.
 pub struct StatusReader {
-    // The port before the node: it is dropped first.
-    subscriber: Subscriber<armd_ipc::iceoryx::Service, Status, ()>,
+    source: Source,
     instance: String,
-    _node: Option<Node<armd_ipc::iceoryx::Service>>,
 }
 
+enum Source {
+    Iceoryx {
+        // The port before the node: it is dropped first.
+        subscriber: Subscriber<armd_ipc::iceoryx::Service, Status, ()>,
+        _node: Option<Node<armd_ipc::iceoryx::Service>>,
+    },
+    Socket {
+        socket: SocketClient,
+        /// The bytes of the status returned last: a poll that finds the same is no update.
+        last: RefCell<Option<Vec<u8>>>,
+    },
+}
+
+/// How often a socket reader asks for the status (the daemon publishes at `[status] rate`,
+/// 50 Hz by default).
+const SOCKET_POLL: Duration = Duration::from_millis(10);
+
 impl StatusReader {
-    /// Subscribe with a node of its own.
+    /// Subscribe with a node of its own (or use the socket, chosen as [`ArmClient::connect`]
+    /// does: crate::client::ArmClient).
     pub fn open(instance: &str) -> Result<Self, ConnectError> {
-        let node = armd_ipc::client::client_node()?;
-        let subscriber = armd_ipc::client::open_status_subscriber(&node, instance)?;
-        Ok(Self {
-            subscriber,
-            instance: instance.into(),
-            _node: Some(node),
-        })
+        if let Some(path) = crate::socket::forced_socket() {
+            return Ok(Self::over_socket(
+                SocketClient::open(path, instance)?,
+                instance,
+            ));
+        }
+        let subscribed = armd_ipc::client::client_node().and_then(|node| {
+            let subscriber = armd_ipc::client::open_status_subscriber(&node, instance)?;
+            Ok((node, subscriber))
+        });
+        match subscribed {
+            Ok((node, subscriber)) => Ok(Self {
+                source: Source::Iceoryx {
+                    subscriber,
+                    _node: Some(node),
+                },
+                instance: instance.into(),
+            }),
+            Err(e) => Ok(Self::over_socket(
+                crate::socket::fallback(instance, e)?,
+                instance,
+            )),
+        }
     }
 
     /// Subscribe on `node` (which must outlive the reader).
@@ -100,17 +136,34 @@ impl StatusReader {
     ) -> Result<Self, ConnectError> {
         let subscriber = armd_ipc::client::open_status_subscriber(node, instance)?;
         Ok(Self {
-            subscriber,
+            source: Source::Iceoryx {
+                subscriber,
+                _node: None,
+            },
             instance: instance.into(),
-            _node: None,
         })
+    }
+
+    /// Read the status through the daemon's socket.
+    pub fn over_socket(socket: SocketClient, instance: &str) -> Self {
+        Self {
+            source: Source::Socket {
+                socket,
+                last: RefCell::new(None),
+            },
+            instance: instance.into(),
+        }
     }
 
     /// The error for a status service that publishes nothing.
     pub fn silent(&self) -> StatusError {
+        let service = match &self.source {
+            Source::Iceoryx { .. } => service_name(&self.instance, ServiceKind::Status),
+            Source::Socket { socket, .. } => socket.service(),
+        };
         StatusError::Silent {
             instance: self.instance.clone(),
-            service: service_name(&self.instance, ServiceKind::Status),
+            service,
         }
     }
 
@@ -118,18 +171,10 @@ impl StatusReader {
     pub fn next(&self, timeout: Duration) -> Result<Option<Status>, StatusError> {
         let start = Instant::now();
         loop {
-            let mut newest = None;
-            loop {
-                match self.subscriber.receive() {
-                    Ok(Some(sample)) => newest = Some(*sample.payload()),
-                    Ok(None) => break,
-                    Err(_) => {
-                        return Err(StatusError::Receive {
-                            instance: self.instance.clone(),
-                        })
-                    }
-                }
-            }
+            let newest = match &self.source {
+                Source::Iceoryx { subscriber, .. } => self.receive(subscriber)?,
+                Source::Socket { socket, last } => self.poll_socket(socket, last, timeout)?,
+            };
             if let Some(s) = newest {
                 if s.protocol != PROTOCOL_VERSION {
                     return Err(StatusError::Protocol {
@@ -142,12 +187,67 @@ impl StatusReader {
             if start.elapsed() >= timeout {
                 return Ok(None);
             }
-            std::thread::sleep(Duration::from_millis(5));
+            std::thread::sleep(match self.source {
+                Source::Iceoryx { .. } => Duration::from_millis(5),
+                Source::Socket { .. } => SOCKET_POLL,
+            });
         }
+    }
+
+    fn receive(
+        &self,
+        subscriber: &Subscriber<armd_ipc::iceoryx::Service, Status, ()>,
+    ) -> Result<Option<Status>, StatusError> {
+        let mut newest = None;
+        loop {
+            match subscriber.receive() {
+                Ok(Some(sample)) => newest = Some(*sample.payload()),
+                Ok(None) => return Ok(newest),
+                Err(_) => {
+                    return Err(StatusError::Receive {
+                        instance: self.instance.clone(),
+                    })
+                }
+            }
+        }
+    }
+
+    /// One status request on the socket: a status not seen before, or `None`.
+    fn poll_socket(
+        &self,
+        socket: &SocketClient,
+        last: &RefCell<Option<Vec<u8>>>,
+        timeout: Duration,
+    ) -> Result<Option<Status>, StatusError> {
+        let (header, bytes) = match socket.status_bytes(timeout.max(Duration::from_secs(1))) {
+            Ok(answer) => answer,
+            Err(SocketFailure::Connect(e)) => return Err(e.into()),
+            Err(SocketFailure::NoAnswer) => return Ok(None),
+            Err(SocketFailure::Broken(_)) => {
+                return Err(StatusError::Receive {
+                    instance: self.instance.clone(),
+                })
+            }
+        };
+        if header.protocol != PROTOCOL_VERSION {
+            return Err(StatusError::Protocol {
+                instance: self.instance.clone(),
+                got: header.protocol,
+            });
+        }
+        let Some(status) = status_from_bytes(&bytes).filter(|_| header.accepted != 0) else {
+            return Err(StatusError::Receive {
+                instance: self.instance.clone(),
+            });
+        };
+        if last.borrow().as_deref() == Some(bytes.as_slice()) {
+            return Ok(None);
+        }
+        *last.borrow_mut() = Some(bytes);
+        Ok(Some(status))
     }
 }
 
-/// One status of `instance`, waiting up to `timeout`.
 pub fn read_status(instance: &str, timeout: Duration) -> Result<Status, StatusError> {
     let reader = StatusReader::open(instance)?;
     reader.next(timeout)?.ok_or_else(|| reader.silent())

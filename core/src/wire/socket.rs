@@ -36,7 +36,10 @@ pub enum FrameError {
     /// The peer closed the connection cleanly before a frame began.
     #[error("the connection was closed")]
     Closed,
-    #[error("truncated frame: {got} of {expected} bytes arrived")]
+    #[error("truncated frame: {got} of its 4 length bytes arrived")]
+    TruncatedLength { got: usize },
+    /// `got` of the body's `expected` bytes (after the 4-byte length).
+    #[error("truncated frame: {got} of {expected} bytes arrived (after its length)")]
     Truncated { expected: usize, got: usize },
     #[error("frame of {len} bytes is shorter than its {min}-byte header")]
     Short { len: usize, min: usize },
@@ -126,12 +129,12 @@ fn read_len(r: &mut impl Read) -> Result<usize, FrameError> {
     while got < 4 {
         match r.read(&mut len[got..]) {
             Ok(0) if got == 0 => return Err(FrameError::Closed),
-            Ok(0) => return Err(FrameError::Truncated { expected: 4, got }),
+            Ok(0) => return Err(FrameError::TruncatedLength { got }),
             Ok(n) => got += n,
             Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
             Err(e) if got > 0 => {
                 let _ = e;
-                return Err(FrameError::Truncated { expected: 4, got });
+                return Err(FrameError::TruncatedLength { got });
             }
             Err(e) => return Err(e.into()),
         }
@@ -280,10 +283,7 @@ mod tests {
             other => panic!("expected Truncated, got {other:?}"),
         }
         match read_request(&mut &bytes[..2], 10) {
-            Err(FrameError::Truncated {
-                expected: 4,
-                got: 2,
-            }) => {}
+            Err(FrameError::TruncatedLength { got: 2 }) => {}
             other => panic!("expected a truncated length, got {other:?}"),
         }
         assert!(matches!(

@@ -1,0 +1,277 @@
+//! Issue 17 §1.2: operators in the daemon's `[access] group` reach it through its Unix
+//! socket without the service account; other local users are refused with one line; a
+//! client that misbehaves on the socket blocks no one else. The tests create local users and
+//! a group, so they need root (and fail saying so otherwise).
+
+mod protocol_rig;
+
+use std::io::{Read, Write};
+use std::os::unix::fs::{MetadataExt, PermissionsExt};
+use std::os::unix::net::UnixStream;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+use armd_core::wire::socket::{read_response, write_request};
+use armd_core::wire::{ControlRequestHeader, RequestKind};
+use armd_ipc::iceoryx::root::{default_root, ROOT_ENV};
+use armd_tests::bin;
+use armd_tests::local_user::{require_root, LocalUser};
+use protocol_rig::Rig;
+use serde_json::Value;
+
+/// A local group that exists while the guard lives.
+struct TestGroup {
+    name: String,
+    gid: u32,
+}
+
+impl TestGroup {
+    fn create(tag: &str) -> TestGroup {
+        require_root(tag);
+        let name = format!("armdg{}{tag}", std::process::id());
+        let _ = Command::new("groupdel").arg(&name).output();
+        let out = Command::new("groupadd").arg(&name).output().unwrap();
+        assert!(out.status.success(), "groupadd {name}: {out:?}");
+        let line = Command::new("getent")
+            .args(["group", &name])
+            .output()
+            .unwrap();
+        let gid = String::from_utf8_lossy(&line.stdout)
+            .split(':')
+            .nth(2)
+            .unwrap()
+            .parse()
+            .unwrap();
+        TestGroup { name, gid }
+    }
+
+    fn add(&self, user: &LocalUser) {
+        let out = Command::new("usermod")
+            .args(["-a", "-G", &self.name, &user.name])
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "usermod: {out:?}");
+    }
+}
+
+impl Drop for TestGroup {
+    fn drop(&mut self) {
+        let _ = Command::new("groupdel").arg(&self.name).output();
+    }
+}
+
+/// A directory for the socket: 0750, root and `group` (as systemd's `RuntimeDirectory=` with
+/// `RuntimeDirectoryMode=0750` and `Group=` would make it).
+fn socket_dir(tag: &str, group: Option<&TestGroup>) -> PathBuf {
+    let dir = std::env::temp_dir()
+        .join("armd-tests")
+        .join(format!("sock-{}-{tag}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    std::os::unix::fs::chown(&dir, Some(0), group.map(|g| g.gid)).unwrap();
+    std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o750)).unwrap();
+    // The rig's directory above must be traversable (it is 0755 in /tmp).
+    dir
+}
+
+fn access_toml(socket: &Path, group: &str, extra: &str) -> String {
+    format!(
+        "[access]\nsocket = \"{}\"\ngroup = \"{group}\"\n{extra}\n",
+        socket.display()
+    )
+}
+
+/// `armctl --instance I --socket P ARGS` as `user`: exit code, stdout lines, stderr.
+fn armctl_as(
+    user: &LocalUser,
+    rig: &Rig,
+    socket: &Path,
+    args: &[&str],
+) -> (i32, Vec<String>, String) {
+    let out = Command::new("runuser")
+        .args(["-u", &user.name, "--"])
+        .arg(bin("armctl"))
+        .args(["--instance", &rig.instance, "--socket"])
+        .arg(socket)
+        .args(args)
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout)
+            .lines()
+            .map(str::to_owned)
+            .collect(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn json_lines(lines: &[String]) -> Vec<Value> {
+    protocol_rig::parse_lines(lines)
+}
+
+#[test]
+fn operators_in_the_group_are_served_and_outsiders_refused_with_one_line() {
+    let operator = LocalUser::create("op");
+    let outsider = LocalUser::create("ou");
+    let group = TestGroup::create("g");
+    group.add(&operator);
+    let dir = socket_dir("served", Some(&group));
+    let socket = dir.join("arm.sock");
+    let mut rig = Rig::start_with("ssock", &access_toml(&socket, &group.name, ""));
+
+    // The socket: 0660, the access group, the daemon's user.
+    let meta = std::fs::symlink_metadata(&socket).unwrap();
+    assert_eq!(meta.permissions().mode() & 0o777, 0o660);
+    assert_eq!((meta.uid(), meta.gid()), (0, group.gid));
+
+    // The outsider: refused with one line naming the socket and the group; exit code 1.
+    for args in [&["status"][..], &["hold"][..]] {
+        let (code, out, err) = armctl_as(&outsider, &rig, &socket, args);
+        assert_eq!(code, 1, "{args:?}: {out:?} {err}");
+        assert_eq!(
+            err,
+            format!(
+                "armctl: permission denied on {}: armctl must run as a member of group {} (or as the service user)\n",
+                socket.display(),
+                group.name
+            ),
+            "{args:?}"
+        );
+    }
+
+    // The operator: status, send --wait (a small trajectory) and hold are served.
+    let (code, out, err) = armctl_as(&operator, &rig, &socket, &["status", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let status = &json_lines(&out)[0];
+    assert_eq!(status["state"], "running", "{status}");
+    let q = rig.q();
+    let file = rig.sweep("sweep.csv", &q, 0.2, 1.0, 101);
+    let (code, out, err) = armctl_as(
+        &operator,
+        &rig,
+        &socket,
+        &["send", &file, "--wait", "--json"],
+    );
+    assert_eq!(code, 0, "{out:?} {err}");
+    let out = json_lines(&out);
+    assert_eq!(out[0]["accepted"], true, "{out:?}");
+    assert_eq!(out[1]["state"], "succeeded", "{out:?}");
+    let (code, out, err) = armctl_as(&operator, &rig, &socket, &["hold", "--json"]);
+    assert_eq!(code, 0, "{out:?} {err}");
+    assert_eq!(json_lines(&out)[0]["accepted"], true, "{out:?}");
+    // Each commanding request is logged with its client.
+    rig.wait_log_line(
+        &format!("socket: hold from uid {} pid", operator.uid),
+        Duration::from_secs(5),
+    );
+
+    // The operator cannot be the plant: iceoryx2 stays the service user's.
+    let plant = Command::new("runuser")
+        .args(["-u", &operator.name, "--"])
+        .arg(bin("armd-plant"))
+        .args(["--instance", &rig.instance])
+        .env(ROOT_ENV, default_root())
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&plant.stderr);
+    assert!(!plant.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("permission denied: armd's iceoryx2 root"),
+        "{stderr}"
+    );
+    rig.assert_alive();
+    let (code, _, err) = armctl_as(&operator, &rig, &socket, &["resume"]);
+    assert_eq!(code, 0, "{err}");
+    drop(rig);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The status request on a raw connection, answered?
+fn status_answered(socket: &Path) -> bool {
+    let mut s = UnixStream::connect(socket).unwrap();
+    s.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+    let h = ControlRequestHeader {
+        kind: armd_core::wire::socket::SOCKET_STATUS_KIND,
+        ..Default::default()
+    };
+    write_request(&mut s, &h, &[]).unwrap();
+    matches!(read_response(&mut s, 1 << 20), Ok((h, b)) if h.accepted == 1 && b.len() == 456)
+}
+
+#[test]
+fn a_half_frame_or_an_oversized_length_does_not_block_another_client() {
+    require_root("a_half_frame_or_an_oversized_length_does_not_block_another_client");
+    let dir = socket_dir("frames", None);
+    let socket = dir.join("arm.sock");
+    // The daemon's own group: the socket may be 0660 (root's group 0 exists).
+    let rig = Rig::start_with(
+        "sframe",
+        &access_toml(&socket, "root", "max_connections = 3\nio_timeout_ms = 1000"),
+    );
+
+    // Half a frame, then silence: this connection holds its own thread only.
+    let mut frame = Vec::new();
+    let h = ControlRequestHeader::command(RequestKind::GetConfig, "");
+    write_request(&mut frame, &h, &[]).unwrap();
+    let mut half = UnixStream::connect(&socket).unwrap();
+    half.write_all(&frame[..100]).unwrap();
+    assert!(
+        status_answered(&socket),
+        "a half frame blocked another client"
+    );
+
+    // An oversized length: refused from the length alone, answered, closed.
+    let mut big = UnixStream::connect(&socket).unwrap();
+    big.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+    big.write_all(&(264u32 + 2_000_000 * 200).to_le_bytes())
+        .unwrap();
+    let (h, text) = read_response(&mut big, 1 << 20).unwrap();
+    let text = String::from_utf8_lossy(&text);
+    assert_eq!(h.accepted, 0);
+    assert_eq!(
+        armd_core::trajectory::RejectCode::from_u16(h.code as u16),
+        Some(armd_core::trajectory::RejectCode::TooManyPoints),
+        "{text}"
+    );
+    assert!(
+        text.contains("2000000 points") && text.ends_with("(connection closed)"),
+        "{text}"
+    );
+    let mut rest = Vec::new();
+    assert_eq!(big.read_to_end(&mut rest).unwrap(), 0);
+
+    // The half frame (its 4-byte length and 96 of its 264 body bytes) is dropped after [access] io_timeout_ms, answered `truncated`.
+    half.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+    let (h, text) = read_response(&mut half, 1 << 20).unwrap();
+    let text = String::from_utf8_lossy(&text);
+    assert_eq!(h.accepted, 0);
+    assert!(
+        text.starts_with("truncated frame: 96 of 264 bytes arrived (after its length)"),
+        "{text}"
+    );
+
+    // Connections beyond max_connections get one `busy` answer.
+    let idle: Vec<UnixStream> = (0..3)
+        .map(|_| UnixStream::connect(&socket).unwrap())
+        .collect();
+    std::thread::sleep(Duration::from_millis(200));
+    let mut extra = UnixStream::connect(&socket).unwrap();
+    extra
+        .set_read_timeout(Some(Duration::from_secs(5)))
+        .unwrap();
+    let (h, text) = read_response(&mut extra, 1 << 20).unwrap();
+    assert_eq!(
+        armd_core::trajectory::RejectCode::from_u16(h.code as u16),
+        Some(armd_core::trajectory::RejectCode::Busy)
+    );
+    assert!(String::from_utf8_lossy(&text).contains("all 3 connections in use"));
+    drop(idle);
+    std::thread::sleep(Duration::from_millis(200));
+    assert!(status_answered(&socket));
+    drop(rig);
+    let _ = std::fs::remove_dir_all(&dir);
+}
