@@ -210,7 +210,11 @@ pub fn fallback(instance: &str, iceoryx: ConnectError) -> Result<SocketClient, C
             | ConnectError::NoNode(_)
     );
     match default_socket(instance) {
-        Some(path) if usable => SocketClient::open(path, instance),
+        Some(path) if usable => match SocketClient::open(path, instance) {
+            // A stale socket (its daemon killed): the iceoryx2 answer says it better.
+            Err(ConnectError::NoDaemon { .. }) => Err(iceoryx),
+            other => other,
+        },
         _ => Err(iceoryx),
     }
 }
