@@ -211,8 +211,15 @@ pub fn fallback(instance: &str, iceoryx: ConnectError) -> Result<SocketClient, C
     );
     match default_socket(instance) {
         Some(path) if usable => match SocketClient::open(path, instance) {
-            // A stale socket (its daemon killed): the iceoryx2 answer says it better.
+            // A stale socket (its daemon killed): the iceoryx2 answer says it better. So it
+            // does when this user pointed armctl at the service's root (ARMD_IPC_ROOT) and
+            // may use neither: it names the root and the user to run as.
             Err(ConnectError::NoDaemon { .. }) => Err(iceoryx),
+            Err(ConnectError::PermissionDenied(_))
+                if matches!(iceoryx, ConnectError::PermissionDenied(_)) =>
+            {
+                Err(iceoryx)
+            }
             other => other,
         },
         _ => Err(iceoryx),

@@ -298,7 +298,12 @@ fn regression_another_users_armctl_is_told_where_the_service_instances_are() {
         .output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    // No daemon answering: exit 7 since issue 18 (client/src/exit_code.rs; 2 before).
+    assert_eq!(
+        out.status.code(),
+        Some(i32::from(armctl::exit_code::NOT_ANSWERING)),
+        "{stderr}"
+    );
     assert_eq!(stderr.lines().count(), 1, "{stderr}");
     let hint = format!(
         "; the armd service's instances are in /run/armd/iceoryx2, which belongs to {0}: run `runuser -u {0} -- armctl ...`\n",
