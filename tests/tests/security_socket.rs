@@ -159,6 +159,16 @@ fn operators_in_the_group_are_served_and_outsiders_refused_with_one_line() {
     let out = json_lines(&out);
     assert_eq!(out[0]["accepted"], true, "{out:?}");
     assert_eq!(out[1]["state"], "succeeded", "{out:?}");
+    // ARMD_SOCKET does what --socket does.
+    let env_status = Command::new("runuser")
+        .args(["-u", &operator.name, "--"])
+        .arg(bin("armctl"))
+        .args(["--instance", &rig.instance, "status", "--json"])
+        .env("ARMD_SOCKET", &socket)
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    assert!(env_status.status.success(), "{env_status:?}");
     let (code, out, err) = armctl_as(&operator, &rig, &socket, &["hold", "--json"]);
     assert_eq!(code, 0, "{out:?} {err}");
     assert_eq!(json_lines(&out)[0]["accepted"], true, "{out:?}");
