@@ -18,7 +18,9 @@ cargo build --workspace --bins
 if [ "$(id -u)" = 0 ] && [ "$(stat -f -c %T /run)" != tmpfs ]; then
   mkdir -p /run/armd-0
   if [ "$(stat -f -c %T /run/armd-0)" != tmpfs ]; then
-    mount -t tmpfs -o mode=0700,size=1g armd-ipc /run/armd-0
+    # No size limit beyond tmpfs's default (half the RAM): protocol_large writes 2 GB of points
+    # into one request's shared memory, which a 1 GB tmpfs ended with SIGBUS.
+    mount -t tmpfs -o mode=0700 armd-ipc /run/armd-0
     echo "scripts/test.sh: /run is not tmpfs here; mounted a tmpfs on /run/armd-0 for the tests' IPC root" >&2
   fi
 fi
