@@ -172,6 +172,10 @@ pub fn bind(path: &Path, group: &str) -> Result<(UnixListener, u32), SocketError
             );
             0o600
         }
+        // Already the group (the units' `Group=armd`: a new file gets the creator's group):
+        // no chown, which the units' `SystemCallFilter=~@privileged` refuses with EPERM
+        // (@privileged holds @chown; found under systemd by scripts/check-units-nspawn.sh).
+        Some(gid) if std::fs::metadata(&tmp).is_ok_and(|m| m.gid() == gid) => 0o660,
         Some(gid) => match std::os::unix::fs::chown(&tmp, None, Some(gid)) {
             Ok(()) => 0o660,
             Err(e) => {
