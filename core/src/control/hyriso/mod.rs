@@ -26,3 +26,14 @@ pub use controller::{HyrisoPassivity, PassivityLaw, PassivityParams};
 pub use joint_limit_barrier::{JointLimitBarrier, JointLimitForm};
 pub use obstacle_barrier::PointObstacle;
 pub use sliding::{PlanarReference, SlidingError, SlidingReference, SlidingSignals};
+
+/// The tests' deterministic uniform numbers in [-1, 1) (xorshift64), one stream per seed.
+#[cfg(test)]
+pub(crate) fn test_rng(mut seed: u64) -> impl FnMut() -> f64 {
+    move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    }
+}

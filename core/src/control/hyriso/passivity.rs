@@ -94,15 +94,6 @@ mod tests {
     use crate::model::{hyriso_from, HyrisoParams, JMat, RobotModel};
     use nalgebra::Vector2;
 
-    fn rng(mut seed: u64) -> impl FnMut() -> f64 {
-        move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        }
-    }
-
     /// H10: with p from (9) applied through the true robot (τ = A_true p), the plant's q̈
     /// satisfies M_0 ṡ + C_0 s + D_0 s + K_s s = Y_2 Θ̃_2 (ṡ = q̈ − a), to 1e-8. C is the
     /// Christoffel matrix the regressor is built on (`christoffel_times`): the identity needs
@@ -123,7 +114,7 @@ mod tests {
         let sr = SlidingReference::planar(5.0);
         let ks = SlidingGain::from([1.0, 0.5, 0.1, 2.5, 0.05, 1.0]);
         let theta_true = reg.row_parameters(&p);
-        let mut rnd = rng(0x9e37_79b9_7f4a_7c15);
+        let mut rnd = crate::control::hyriso::test_rng(0x9e37_79b9_7f4a_7c15);
         let q0 = JVec::<6>::from([-0.2966, 0.4820, 0.5247, 0.6474, 0.5419, 0.5335]);
         for _ in 0..10 {
             let q = q0 + JVec::<6>::from_fn(|_, _| 0.2 * rnd());
@@ -163,7 +154,7 @@ mod tests {
             rho: 2.0,
             epsilon: 0.05,
         };
-        let mut rnd = rng(0x1234_5678_9abc_def1);
+        let mut rnd = crate::control::hyriso::test_rng(0x1234_5678_9abc_def1);
         let (mut inside, mut outside) = (0, 0);
         for k in 0..2000 {
             let scale = 10f64.powf(-3.0 + 4.0 * (k as f64 / 2000.0));

@@ -380,13 +380,7 @@ mod tests {
         let truth = hyriso_from(&p);
         let theta2 = reg.row_parameters(&p);
         let a_true = actuation_of(&p);
-        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
-        let mut rnd = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut rnd = crate::control::hyriso::test_rng(0x2545_f491_4f6c_dd1d_u64);
         for _ in 0..20 {
             let q = JVec::<6>::from_fn(|_, _| 1.2 * rnd());
             let qd = JVec::<6>::from_fn(|_, _| 2.0 * rnd());
@@ -422,13 +416,7 @@ mod tests {
     #[test]
     fn the_point_mass_form_equals_the_unit_robots_dynamics() {
         let reg = HyrisoRegressor::new(&HyrisoParams::nominal());
-        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
-        let mut rnd = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut rnd = crate::control::hyriso::test_rng(0x9e37_79b9_7f4a_7c15_u64);
         for _ in 0..50 {
             let q = JVec::<6>::from_fn(|_, _| 1.5 * rnd());
             let qd = JVec::<6>::from_fn(|_, _| 3.0 * rnd());
@@ -456,13 +444,7 @@ mod tests {
     #[test]
     fn the_regressors_coriolis_matrix_is_the_christoffel_one() {
         let reg = HyrisoRegressor::new(&HyrisoParams::nominal());
-        let mut seed = 0x1234_5678_9abc_def1_u64;
-        let mut rnd = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut rnd = crate::control::hyriso::test_rng(0x1234_5678_9abc_def1_u64);
         let h = 1e-6;
         for _ in 0..5 {
             let q = JVec::<6>::from_fn(|_, _| 1.2 * rnd());
