@@ -1,14 +1,16 @@
 #!/usr/bin/env bash
 # Soak: armd-plant + armd in realtime with defaults and recording on, a client driving a looping
 # joint trajectory with preemptions, hold/resume and controller switches, and cyclictest on the
-# plant's CPU (CPU 0) at the same time, for MINUTES (default 60). Then it reports, as a figures
+# plant's CPU (CPU 0) and on the loop's CPU (CPU 1, one priority below the loop) at the same
+# time, for MINUTES (default 60). Then it reports, as a figures
 # block for docs/runtime.md ("Soak"): cycles, deadline misses, wake-up p99/p99.9/max, missing
 # samples, plant_lost events (re-anchors), recorder drops, RSS of both processes at start (5 s),
 # after the first minute and at the end, the recording's size, `armctl replay --verify`, the
 # machine's own stalls (cyclictest wake-ups later than one period and later than the plant-loss
 # threshold), and PASS/FAIL against the issue's criteria: RSS growth after the first minute
 # under 1 MB (both processes), zero recorder drops, plant losses within the stalls over the
-# threshold and deadline misses within cyclictest's missed periods, verify OK.
+# threshold (CPU 0) and deadline misses within cyclictest's missed periods on the loop's own
+# CPU, verify OK.
 # Needs root (SCHED_FIFO, mlockall, /dev/cpu_dma_latency) and cyclictest (installed with
 # apt-get install rt-tests when missing and running as root).
 # Usage: scripts/soak.sh [MINUTES, default 60]   (fractions allowed: 0.5 = 30 s)
@@ -70,6 +72,11 @@ done
 start_ns="$(date +%s%N)"
 cyclictest -m -q -p 80 -a 0 -t 1 -i 1000 -D "${SECS}s" -h 100000 > "$tmp/cyclictest.txt" &
 CT=$!; PIDS="$PIDS $CT"
+# The loop's own CPU (1, the default rt.cpu) has stalls of its own, not those of CPU 0: a second
+# cyclictest measures them, one priority below the loop (79 < 80) so that it never delays the
+# loop; a loop cycle that delays it (tens of us) cannot turn into a missed 1 ms period.
+cyclictest -m -q -p 79 -a 1 -t 1 -i 1000 -D "${SECS}s" -h 100000 > "$tmp/cyclictest_loop_cpu.txt" &
+CTL=$!; PIDS="$PIDS $CTL"
 
 elapsed() { echo $(( ($(date +%s%N) - start_ns) / 1000000000 )); }
 sleep 5
@@ -97,7 +104,7 @@ while [ "$(elapsed)" -lt "$((SECS - 12))" ]; do
     rss_plant_1m="$(rss_kb "$PLANT")"; rss_armd_1m="$(rss_kb "$ARMD")"
   fi
 done
-wait "$CT"
+wait "$CT" "$CTL"
 C status --json > "$tmp/status.json"
 rss_plant_end="$(rss_kb "$PLANT")"; rss_armd_end="$(rss_kb "$ARMD")"
 : "${rss_plant_1m:=$rss_plant_start}"; : "${rss_armd_1m:=$rss_armd_start}"
@@ -119,19 +126,29 @@ secs, lost_after = int(sys.argv[2]), int(sys.argv[3])
 ps, p1, pe, as_, a1, ae = (int(v) for v in sys.argv[4:10])
 rec_bytes, verify, errors, steps = int(sys.argv[10]), sys.argv[11], int(sys.argv[12]), int(sys.argv[13])
 load0, load1, busy0, busy1 = sys.argv[14:18]
-hist, mx, over = [], 0, 0
-for line in (tmp / "cyclictest.txt").read_text().splitlines():
-    if line.startswith("# Max Latencies:"):
-        mx = int(line.split(":")[1].split()[0])
-    elif line.startswith("# Histogram Overflows:"):
-        over = int(line.split(":")[1].split()[0])
-    elif line and not line.startswith("#"):
-        us, n = line.split()[:2]
-        if int(n):
-            hist.append((int(us), int(n)))
+def histogram(name):
+    """(latency us, count) pairs, max us and overflows of one cyclictest -h run."""
+    hist, mx, over = [], 0, 0
+    for line in (tmp / name).read_text().splitlines():
+        if line.startswith("# Max Latencies:"):
+            mx = int(line.split(":")[1].split()[0])
+        elif line.startswith("# Histogram Overflows:"):
+            over = int(line.split(":")[1].split()[0])
+        elif line and not line.startswith("#"):
+            us, n = line.split()[:2]
+            if int(n):
+                hist.append((int(us), int(n)))
+    return hist, mx, over
+def missed_periods(hist, mx, over):
+    # Like armd, cyclictest skips the deadlines already past after a late wake-up.
+    return sum(n * (us // 1000) for us, n in hist) + over * (mx // 1000)
+hist, mx, over = histogram("cyclictest.txt")
 ct_late = sum(n for us, n in hist if us > 1000) + over
-ct_missed = sum(n * (us // 1000) for us, n in hist) + over * (mx // 1000)
+ct_missed = missed_periods(hist, mx, over)
 ct_stalls = sum(n for us, n in hist if us > lost_after * 1000) + over
+lhist, lmx, lover = histogram("cyclictest_loop_cpu.txt")
+lct_late = sum(n for us, n in lhist if us > 1000) + lover
+lct_missed = missed_periods(lhist, lmx, lover)
 st = json.loads((tmp / "status.json").read_text())
 t = st["timing"]
 w = t["wake_latency_us"]
@@ -141,12 +158,12 @@ checks = {
     "RSS growth after the first minute < 1 MB": grow_p < 1024 and grow_a < 1024,
     "zero recorder drops": t["recorder_drops"] == 0,
     "plant_lost within the stalls > threshold": plant_lost <= ct_stalls,
-    "deadline misses within cyclictest's missed periods": t["deadline_misses"] <= ct_missed,
+    "deadline misses within cyclictest's missed periods on the loop's CPU": t["deadline_misses"] <= lct_missed,
     "replay --verify OK": verify == "OK",
 }
 print(f"soak: {secs} s ({secs / 60:.1f} min), realtime, defaults, recording on; load {load0} -> {load1}, compilers running {busy0} -> {busy1}")
 print(f"  cycles                 {st['cycles']}")
-print(f"  deadline misses        {t['deadline_misses']}   (cyclictest on CPU 0 at the same time: {ct_missed} missed periods, {ct_late} wake-ups > 1 ms)")
+print(f"  deadline misses        {t['deadline_misses']}   (cyclictest at the same time, on the loop's CPU 1: {lct_missed} missed periods, {lct_late} wake-ups > 1 ms, max {lmx} us; on CPU 0: {ct_missed} missed periods, {ct_late} wake-ups > 1 ms)")
 print(f"  wake-up latency, us    p99 {w['p99']:.0f}, p99.9 {w['p999']:.0f}, max {w['max']:.0f}")
 print(f"  missing samples        {t['missing_samples']}  (skipped {t['skipped_samples']}, duplicate {t['duplicate_samples']})")
 print(f"  plant_lost events      {plant_lost}   (cyclictest wake-ups > {lost_after} ms on the plant's CPU: {ct_stalls}; max {mx} us)")

@@ -120,7 +120,11 @@ impl Default for LoopConfig {
             // threshold declared a live plant lost each time (docs/runtime.md, "Plant loss").
             plant_lost_after: 20,
             fast_sample_timeout: 0.1,
-            recorder_ring: 4096,
+            // 32 768 records (40.6 MB, 32.8 s at 1 kHz), not 4096 (4.1 s): the recorder thread's
+            // writes stalled for about 14 s while another process wrote 481 MB to the same
+            // disk (the 60-minute soak, docs/runtime.md), and a 4.1 s ring dropped 10 141
+            // records. Locked memory stays within the units' LimitMEMLOCK (128 MB).
+            recorder_ring: 32_768,
             command_ring: 64,
         }
     }

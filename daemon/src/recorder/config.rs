@@ -24,7 +24,7 @@ pub const ROTATE_SECONDS_MAX: u64 = 7 * 86_400;
 pub const STATUS_INTERVAL_MS_MAX: u64 = 60_000;
 /// Largest `tf_rate_hz` (1 kHz: one `/tf` per cycle of the default loop).
 pub const TF_RATE_HZ_MAX: u32 = 1000;
-/// Largest `poll_interval_ms`: the ring (`[loop].recorder_ring` = 4096 cycles by default)
+/// Largest `poll_interval_ms`: the ring (`[loop].recorder_ring` = 32 768 cycles by default)
 /// must be drained well before it fills.
 pub const POLL_INTERVAL_MS_MAX: u64 = 100;
 
