@@ -255,6 +255,8 @@ pub struct ArmClient {
     point_limit: PointLimit,
     /// `[trajectory] max_points` of the daemon, once asked.
     daemon_max_points: Cell<Option<Option<usize>>>,
+    /// Who this client says it is, in every request ([`crate::client_name`]).
+    identity: wire::ClientIdentity,
 }
 
 impl ArmClient {
@@ -281,7 +283,16 @@ impl ArmClient {
             timeout: Duration::from_secs(30),
             point_limit: PointLimit::FromDaemon,
             daemon_max_points: Cell::new(None),
+            identity: crate::client_name::this_process(crate::client_name::client_name()),
         })
+    }
+
+    /// Declare `name` in this client's requests (instead of the process's
+    /// [`crate::client_name::client_name`]); checked as `--client-name` is.
+    pub fn set_client_name(&mut self, name: &str) -> Result<(), wire::ClientNameError> {
+        wire::check_client_name(name)?;
+        self.identity = crate::client_name::this_process(name);
+        Ok(())
     }
 
     fn iceoryx_node(instance: &str) -> Result<Node<armd_ipc::iceoryx::Service>, ConnectError> {
@@ -360,6 +371,10 @@ impl ArmClient {
         len: usize,
         point: impl FnMut(usize) -> ControlPoint,
     ) -> Result<Reply, RequestError> {
+        let header = ControlRequestHeader {
+            client: self.identity,
+            ..header
+        };
         let node = match &self.transport {
             Transport::Iceoryx(node) => node,
             Transport::Socket(socket) => {

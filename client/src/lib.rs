@@ -2,6 +2,7 @@
 
 pub mod cli_error;
 pub mod client;
+pub mod client_name;
 pub mod cmd;
 pub mod exit_code;
 pub mod live_run;

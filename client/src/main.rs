@@ -27,6 +27,10 @@ struct Cli {
     /// daemon's root, else the socket at its default place.
     #[arg(long, global = true, value_name = "PATH")]
     socket: Option<std::path::PathBuf>,
+    /// The name this client declares in its requests (shown with its uid and pid in the
+    /// daemon's status, log and recording): 1 to 32 printable ASCII characters, no spaces.
+    #[arg(long, global = true, value_name = "NAME", default_value = armctl::client_name::DEFAULT_CLIENT_NAME, value_parser = parse_client_name)]
+    client_name: String,
     #[command(subcommand)]
     command: Command,
 }
@@ -97,6 +101,13 @@ impl Command {
             | Command::Man { .. } => None,
         }
     }
+}
+
+/// `--client-name NAME`, checked as the daemon expects it.
+fn parse_client_name(name: &str) -> Result<String, String> {
+    armd_core::wire::check_client_name(name)
+        .map(|()| name.to_owned())
+        .map_err(|e| e.to_string())
 }
 
 /// A command line clap refused: its message and exit code 2, as JSON on stdout when `--json`
@@ -187,6 +198,8 @@ fn main() -> ExitCode {
         }
         None => cli.json,
     };
+    // Checked by clap already.
+    let _ = armctl::client_name::set_client_name(&cli.client_name);
     if let Some(path) = &cli.socket {
         armctl::socket::force_socket(path.clone());
     }

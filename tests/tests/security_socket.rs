@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-use armd_core::wire::socket::{read_response, write_request};
+use armd_core::wire::socket::{read_response, write_request, REQUEST_HEADER_BYTES, STATUS_BYTES};
 use armd_core::wire::{ControlRequestHeader, RequestKind};
 use armd_ipc::iceoryx::root::{default_root, ROOT_ENV};
 use armd_tests::bin;
@@ -172,9 +172,9 @@ fn operators_in_the_group_are_served_and_outsiders_refused_with_one_line() {
     let (code, out, err) = armctl_as(&operator, &rig, &socket, &["hold", "--json"]);
     assert_eq!(code, 0, "{out:?} {err}");
     assert_eq!(json_lines(&out)[0]["accepted"], true, "{out:?}");
-    // Each commanding request is logged with its client.
+    // Each commanding request is logged with its client (the ids from SO_PEERCRED).
     rig.wait_log_line(
-        &format!("socket: hold from uid {} pid", operator.uid),
+        &format!("hold from armctl (uid {}, pid", operator.uid),
         Duration::from_secs(5),
     );
 
@@ -209,7 +209,7 @@ fn status_answered(socket: &Path) -> bool {
         ..Default::default()
     };
     write_request(&mut s, &h, &[]).unwrap();
-    matches!(read_response(&mut s, 1 << 20), Ok((h, b)) if h.accepted == 1 && b.len() == 456)
+    matches!(read_response(&mut s, 1 << 20), Ok((h, b)) if h.accepted == 1 && b.len() == STATUS_BYTES)
 }
 
 #[test]
@@ -237,7 +237,7 @@ fn a_half_frame_or_an_oversized_length_does_not_block_another_client() {
     // An oversized length: refused from the length alone, answered, closed.
     let mut big = UnixStream::connect(&socket).unwrap();
     big.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
-    big.write_all(&(264u32 + 2_000_000 * 200).to_le_bytes())
+    big.write_all(&(REQUEST_HEADER_BYTES as u32 + 2_000_000 * 200).to_le_bytes())
         .unwrap();
     let (h, text) = read_response(&mut big, 1 << 20).unwrap();
     let text = String::from_utf8_lossy(&text);
@@ -254,13 +254,16 @@ fn a_half_frame_or_an_oversized_length_does_not_block_another_client() {
     let mut rest = Vec::new();
     assert_eq!(big.read_to_end(&mut rest).unwrap(), 0);
 
-    // The half frame (its 4-byte length and 96 of its 264 body bytes) is dropped after [access] io_timeout_ms, answered `truncated`.
+    // The half frame (its 4-byte length and 96 of its 312 body bytes) is dropped after
+    // [access] io_timeout_ms, answered `truncated`.
     half.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
     let (h, text) = read_response(&mut half, 1 << 20).unwrap();
     let text = String::from_utf8_lossy(&text);
     assert_eq!(h.accepted, 0);
     assert!(
-        text.starts_with("truncated frame: 96 of 264 bytes arrived (after its length)"),
+        text.starts_with(&format!(
+            "truncated frame: 96 of {REQUEST_HEADER_BYTES} bytes arrived (after its length)"
+        )),
         "{text}"
     );
 
@@ -279,6 +282,186 @@ fn a_half_frame_or_an_oversized_length_does_not_block_another_client() {
         Some(armd_core::trajectory::RejectCode::Busy)
     );
     assert!(String::from_utf8_lossy(&text).contains("all 3 connections in use"));
+    drop(idle);
+    std::thread::sleep(Duration::from_millis(200));
+    assert!(status_answered(&socket));
+    drop(rig);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The status's `last_command` once its `count` reached `count` (read with `read`; the status
+/// thread publishes at its rate, so a status read right after a command may predate it).
+fn last_command_after(count: u64, read: impl Fn() -> Value) -> Value {
+    let deadline = std::time::Instant::now() + Duration::from_secs(10);
+    loop {
+        let last = read();
+        if last["count"].as_u64() >= Some(count) || std::time::Instant::now() > deadline {
+            return last;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+#[test]
+fn read_only_members_read_and_hold_but_every_other_command_is_refused_naming_the_rule() {
+    let operator = LocalUser::create("rop");
+    let viewer = LocalUser::create("rvi");
+    let group = TestGroup::create("rg");
+    let viewers = TestGroup::create("rv");
+    group.add(&operator);
+    group.add(&viewer);
+    // A supplementary group of the viewer's (its primary group is its own).
+    viewers.add(&viewer);
+    let dir = socket_dir("readonly", Some(&group));
+    let socket = dir.join("arm.sock");
+    let mut rig = Rig::start_with(
+        "sro",
+        &access_toml(
+            &socket,
+            &group.name,
+            &format!("read_only_groups = [\"{}\"]", viewers.name),
+        ),
+    );
+    let refusal = |kind: &str| {
+        format!(
+            "read-only client: uid {} is in group \"{}\" ([access] read_only_groups in the daemon's config), which may read status and hold the arm but not {kind}",
+            viewer.uid, viewers.name
+        )
+    };
+
+    // Reads are served.
+    let (code, out, err) = armctl_as(&viewer, &rig, &socket, &["status", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(json_lines(&out)[0]["state"], "running");
+    let (code, _, err) = armctl_as(&viewer, &rig, &socket, &["record", "status"]);
+    assert_eq!(code, 0, "{err}");
+
+    // A submission is refused with the rule, exit 4; nothing moves.
+    let q = rig.q();
+    let file = rig.sweep("ro.csv", &q, 0.2, 1.0, 101);
+    let (code, out, err) = armctl_as(&viewer, &rig, &socket, &["send", &file, "--json"]);
+    assert_eq!(code, 4, "{out:?} {err}");
+    let reply = &json_lines(&out)[0];
+    assert_eq!(reply["error"], "rejected", "{reply}");
+    assert_eq!(reply["code"], "read_only", "{reply}");
+    assert_eq!(reply["message"], refusal("submit_trajectory"), "{reply}");
+    for (args, kind) in [
+        (&["resume", "--json"][..], "resume"),
+        (&["cancel", "--json"][..], "cancel"),
+        (&["switch", "hold", "--json"][..], "switch_controller"),
+        (&["record", "stop", "--json"][..], "stop_recording"),
+    ] {
+        let (code, out, err) = armctl_as(&viewer, &rig, &socket, args);
+        assert_eq!(code, 4, "{args:?}: {out:?} {err}");
+        let reply = &json_lines(&out)[0];
+        assert_eq!(reply["code"], "read_only", "{args:?}: {reply}");
+        assert_eq!(reply["message"], refusal(kind), "{args:?}: {reply}");
+    }
+    let status = &rig.wait_running();
+    assert_eq!(
+        status["trajectory"]["id"], 0,
+        "a read-only send moved the arm"
+    );
+
+    // Hold is a safety stop: allowed.
+    let (code, out, err) = armctl_as(&viewer, &rig, &socket, &["hold", "--json"]);
+    assert_eq!(code, 0, "{out:?} {err}");
+    assert_eq!(json_lines(&out)[0]["accepted"], true, "{out:?}");
+
+    // The viewer's refused command is the last one, with the kernel's uid and its name.
+    let (code, out, err) = armctl_as(
+        &viewer,
+        &rig,
+        &socket,
+        &["--client-name", "wall-screen", "resume", "--json"],
+    );
+    assert_eq!(code, 4, "{out:?} {err}");
+    assert_eq!(json_lines(&out)[0]["message"], refusal("resume"), "{out:?}");
+    // Commands so far: send, resume, cancel, switch, record stop, hold, this resume. The
+    // status thread publishes at [status] rate: a status read at once may predate it.
+    let last = last_command_after(7, || {
+        let (_, out, _) = armctl_as(&operator, &rig, &socket, &["status", "--json"]);
+        json_lines(&out)[0]["last_command"].clone()
+    });
+    let last = &last;
+    assert_eq!(last["request"], "resume", "{last}");
+    assert_eq!(last["accepted"], false, "{last}");
+    assert_eq!(last["code"], "read_only", "{last}");
+    assert_eq!(last["client"], "wall-screen", "{last}");
+    assert_eq!(last["uid"], viewer.uid, "{last}");
+    assert_eq!(last["transport"], "socket", "{last}");
+    assert_eq!(last["verified"], true, "{last}");
+
+    // The operator (not in the read-only group) commands as before.
+    let (code, out, err) = armctl_as(&operator, &rig, &socket, &["resume", "--json"]);
+    assert_eq!(code, 0, "{out:?} {err}");
+    let (code, out, err) = armctl_as(
+        &operator,
+        &rig,
+        &socket,
+        &["send", &file, "--wait", "--json"],
+    );
+    assert_eq!(code, 0, "{out:?} {err}");
+    assert_eq!(json_lines(&out)[1]["state"], "succeeded", "{out:?}");
+    let last = last_command_after(9, || {
+        let (_, out, _) = armctl_as(&operator, &rig, &socket, &["status", "--json"]);
+        json_lines(&out)[0]["last_command"].clone()
+    });
+    assert_eq!(
+        (&last["request"], &last["accepted"], &last["uid"]),
+        (
+            &Value::from("submit_trajectory"),
+            &Value::from(true),
+            &Value::from(operator.uid)
+        ),
+        "{last}"
+    );
+    rig.assert_alive();
+    drop(rig);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn one_uid_holding_its_cap_of_idle_connections_does_not_lock_another_operator_out() {
+    let operator = LocalUser::create("cap");
+    let group = TestGroup::create("cg");
+    group.add(&operator);
+    let dir = socket_dir("percap", Some(&group));
+    let socket = dir.join("arm.sock");
+    let rig = Rig::start_with(
+        "scap",
+        &access_toml(
+            &socket,
+            &group.name,
+            "max_connections = 6\nmax_connections_per_uid = 2",
+        ),
+    );
+    // This test's uid (root) holds its two idle connections; a third is refused `busy`
+    // naming the rule, and closed.
+    let idle: Vec<UnixStream> = (0..2)
+        .map(|_| UnixStream::connect(&socket).unwrap())
+        .collect();
+    std::thread::sleep(Duration::from_millis(200));
+    let mut extra = UnixStream::connect(&socket).unwrap();
+    extra
+        .set_read_timeout(Some(Duration::from_secs(5)))
+        .unwrap();
+    let (h, text) = read_response(&mut extra, 1 << 20).unwrap();
+    assert_eq!(
+        armd_core::trajectory::RejectCode::from_u16(h.code as u16),
+        Some(armd_core::trajectory::RejectCode::Busy)
+    );
+    assert_eq!(
+        String::from_utf8_lossy(&text),
+        "uid 0 already holds 2 connections to the operators' socket, as many as one uid may (`max_connections_per_uid` in the [access] section of the daemon's config); close one and try again"
+    );
+    let mut rest = Vec::new();
+    assert_eq!(extra.read_to_end(&mut rest).unwrap(), 0, "not closed");
+    // Another operator is served meanwhile.
+    let (code, out, err) = armctl_as(&operator, &rig, &socket, &["status", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(json_lines(&out)[0]["state"], "running");
+    // Once one idle connection closes, this uid is served again.
     drop(idle);
     std::thread::sleep(Duration::from_millis(200));
     assert!(status_answered(&socket));

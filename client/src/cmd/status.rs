@@ -10,9 +10,10 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use anyhow::Result;
+use armd_core::trajectory::RejectCode;
 use armd_core::wire::{
-    from_wire_name, DaemonState, Faults, Status, StatusWarnings, TimingMode, TrajectoryState,
-    PROTOCOL_VERSION,
+    from_wire_name, DaemonState, Faults, LastCommand, RequestKind, Status, StatusWarnings,
+    TimingMode, TrajectoryState, PROTOCOL_VERSION,
 };
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
@@ -302,7 +303,56 @@ pub fn status_json(s: &Status) -> serde_json::Value {
             "clamped_cycles": t.clamped_cycles,
             "rate_limited_cycles": t.rate_limited_cycles,
         },
+        "last_command": last_command_json(&s.last_command),
     })
+}
+
+/// The request kind's name of a last command (`#k` for one this armctl does not know).
+fn command_name(c: &LastCommand) -> String {
+    RequestKind::from_u32(c.kind).map_or_else(|| format!("#{}", c.kind), |k| k.name().to_owned())
+}
+
+/// `last_command` of the JSON status: null before the first command.
+fn last_command_json(c: &LastCommand) -> serde_json::Value {
+    if c.count == 0 {
+        return serde_json::Value::Null;
+    }
+    let client = &c.client;
+    serde_json::json!({
+        "request": command_name(c),
+        "accepted": c.accepted == 1,
+        "code": (c.accepted != 1).then(|| RejectCode::from_u16(c.code as u16).map_or("unknown", RejectCode::name)),
+        "client": client.name(),
+        "uid": client.uid,
+        "gid": client.gid,
+        "pid": client.pid,
+        "transport": client.transport().name(),
+        "verified": client.transport().verified(),
+        "cycle": c.cycle,
+        "t": c.t_ns as f64 * 1e-9,
+        "count": c.count,
+    })
+}
+
+/// `submit_trajectory from armctl (uid 1000, pid 42, socket): accepted at cycle 1200`.
+fn last_command_text(c: &LastCommand) -> String {
+    if c.count == 0 {
+        return "none".into();
+    }
+    let answer = if c.accepted == 1 {
+        "accepted".to_owned()
+    } else {
+        format!(
+            "rejected ({})",
+            RejectCode::from_u16(c.code as u16).map_or("unknown", RejectCode::name)
+        )
+    };
+    format!(
+        "{} from {}: {answer} at cycle {}",
+        command_name(c),
+        c.client.describe(),
+        c.cycle
+    )
 }
 
 /// The compact human view (one block, redrawn in place with --watch).
@@ -331,7 +381,8 @@ pub fn status_text(s: &Status) -> String {
          tau [{}] N m\n\
          trajectory {}: {}{} {:.0}% err {:.2e}\n\
          wake latency us p50 {:.1} p99 {:.1} p99.9 {:.1} max {:.1} | compute us p50 {:.1} p99 {:.1} max {:.1} | cycle us p50 {:.1} p99 {:.1}\n\
-         deadline misses {} | missing samples {} | skipped {} | recorder drops {}",
+         deadline misses {} | missing samples {} | skipped {} | recorder drops {}\n\
+         last command: {}",
         from_wire_name(&s.robot),
         TimingMode::from_u8(s.mode).map_or("unknown", TimingMode::name),
         DaemonState::from_u8(s.state).map_or("unknown", DaemonState::name),
@@ -362,6 +413,7 @@ pub fn status_text(s: &Status) -> String {
         t.missing_samples,
         t.skipped_samples,
         t.recorder_drops,
+        last_command_text(&s.last_command),
     )
 }
 

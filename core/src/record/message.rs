@@ -507,6 +507,9 @@ pub mod event_kind {
     pub const RECORDING_STARTED: &str = "recording_started";
     pub const RECORDING_STOPPED: &str = "recording_stopped";
     pub const RECORDER_DROPS: &str = "recorder_drops";
+    /// A commanding request answered (accepted or rejected), with its client's identity
+    /// (issue 17 §1.3; not part of the resimulated state).
+    pub const CLIENT_REQUEST: &str = "client_request";
 }
 
 /// One `/events` message.

@@ -51,6 +51,9 @@ pub enum RejectCode {
     /// The compliance controller's sufficient stability condition (14) (Kazerooni 1990) does
     /// not hold along the interpolated path (`[controllers.compliance] bound = "reject"`).
     ComplianceBound = 26,
+    /// The client is read-only (`[access] read_only_groups`): it may read and hold, not
+    /// command (protocol 4). 35: 27..=34 are reserved for other components.
+    ReadOnly = 35,
 }
 
 impl RejectCode {
@@ -83,12 +86,13 @@ impl RejectCode {
             RejectCode::FaultHold => "fault_hold",
             RejectCode::Superseded => "superseded",
             RejectCode::ComplianceBound => "compliance_bound",
+            RejectCode::ReadOnly => "read_only",
         }
     }
 
     pub fn from_u16(v: u16) -> Option<Self> {
         use RejectCode::*;
-        const ALL: [RejectCode; 26] = [
+        const ALL: [RejectCode; 27] = [
             Empty,
             TooManyPoints,
             NotFinite,
@@ -115,6 +119,7 @@ impl RejectCode {
             FaultHold,
             Superseded,
             ComplianceBound,
+            ReadOnly,
         ];
         ALL.into_iter().find(|c| *c as u16 == v)
     }

@@ -15,7 +15,7 @@
 
 use iceoryx2::prelude::ZeroCopySend;
 
-use super::PROTOCOL_VERSION;
+use super::{ClientIdentity, PROTOCOL_VERSION};
 use crate::trajectory::{
     JointWaypoint, PlanarWaypoint, ReachPolicy, RejectCode, Space, TaskWaypoint, TrajectoryError,
     Waypoints,
@@ -74,6 +74,14 @@ impl RequestKind {
         )
     }
 
+    /// Whether the request changes what the arm does or records (everything but the reads:
+    /// `GetConfig`, `RecordingStatus`). Commanding requests are refused to read-only clients
+    /// (except hold), shown as the status's last command and evented in the recording. A
+    /// kind added later counts as commanding unless it is listed here.
+    pub fn is_commanding(self) -> bool {
+        !matches!(self, RequestKind::GetConfig | RequestKind::RecordingStatus)
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             RequestKind::SubmitTrajectory => "submit_trajectory",
@@ -130,9 +138,12 @@ pub struct ControlRequestHeader {
     /// Controller name (`SwitchController`) or recording directory (`StartRecording`),
     /// UTF-8, NUL-padded.
     pub name: [u8; 248],
+    /// Who sends it (protocol 4): the declared name, uid, gid and pid. Over the operators'
+    /// socket the daemon replaces the ids with the connection's `SO_PEERCRED`.
+    pub client: ClientIdentity,
 }
 
-const _: () = assert!(core::mem::size_of::<ControlRequestHeader>() == 264);
+const _: () = assert!(core::mem::size_of::<ControlRequestHeader>() == 312);
 
 impl Default for ControlRequestHeader {
     fn default() -> Self {
@@ -145,6 +156,7 @@ impl Default for ControlRequestHeader {
             has_second: 0,
             reach: 0,
             name: [0; 248],
+            client: ClientIdentity::default(),
         }
     }
 }

@@ -11,6 +11,7 @@
 //! the version in its first field (a receiver drops and reports samples whose version
 //! differs).
 
+mod client;
 mod control;
 mod faults;
 mod joint_state;
@@ -18,6 +19,10 @@ pub mod socket;
 mod status;
 mod torque_command;
 
+pub use client::{
+    check_client_name, printable_name, ClientIdentity, ClientNameError, ClientTransport,
+    LastCommand, CLIENT_NAME_BYTES,
+};
 pub use control::{
     check_encodable, decode_reach, decode_trajectory, encode_header, encode_point,
     encode_trajectory, ControlPoint, ControlRequestHeader, ControlResponseHeader, RequestKind,
@@ -40,7 +45,9 @@ use crate::MAX_DOF;
 /// Also in 2: `JointState::session` (the publishing plant's session id).
 /// 3: `Status::controller` 32 bytes (was 16), `Status::contact_margin` and
 /// `Status::warnings` (the compliance controller's stability margin and its warning bit).
-pub const PROTOCOL_VERSION: u32 = 3;
+/// 4: `ControlRequestHeader::client` (the client's identity, 312 bytes, was 264) and
+/// `Status::last_command` (544 bytes, was 456); the reject code `read_only` (35).
+pub const PROTOCOL_VERSION: u32 = 4;
 
 /// Why a received payload was refused.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]

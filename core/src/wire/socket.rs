@@ -3,12 +3,12 @@
 //!
 //! One frame per request and per response, each a little-endian `u32` length of the body,
 //! then the body:
-//! - request body: a [`ControlRequestHeader`] (264 bytes, `#[repr(C)]`, native byte order:
+//! - request body: a [`ControlRequestHeader`] (312 bytes, `#[repr(C)]`, native byte order:
 //!   the socket is local) followed by `n` [`ControlPoint`]s (200 bytes each); the length must
-//!   be exactly `264 + 200 n`. The kind [`SOCKET_STATUS_KIND`] (socket-only) asks for the
+//!   be exactly `312 + 200 n`. The kind [`SOCKET_STATUS_KIND`] (socket-only) asks for the
 //!   newest status;
 //! - response body: a [`ControlResponseHeader`] (40 bytes) followed by the UTF-8 text of the
-//!   answer, or, for the status request, the [`Status`] (456 bytes).
+//!   answer, or, for the status request, the [`Status`] (544 bytes).
 //!
 //! A request's length is checked against the receiver's point limit *before* anything is
 //! read or allocated, so an oversized length costs nothing.
@@ -264,7 +264,7 @@ mod tests {
         };
         p.values[2] = -0.25;
         let bytes = frame(&h, &[p, ControlPoint::default()]);
-        assert_eq!(bytes.len(), 4 + 264 + 2 * 200);
+        assert_eq!(bytes.len(), 4 + 312 + 2 * 200);
         let (got, points) = read_request(&mut bytes.as_slice(), 10).unwrap();
         assert_eq!(got, h);
         assert_eq!(got.name(), "compliance");
@@ -278,7 +278,7 @@ mod tests {
         let cut = &bytes[..4 + 100];
         match read_request(&mut &cut[..], 10) {
             Err(FrameError::Truncated { expected, got }) => {
-                assert_eq!((expected, got), (464, 100));
+                assert_eq!((expected, got), (512, 100));
             }
             other => panic!("expected Truncated, got {other:?}"),
         }
@@ -303,7 +303,7 @@ mod tests {
             | Err(FrameError::Misaligned { .. }) => {}
             other => panic!("expected a refused length, got {other:?}"),
         }
-        let len = (264 + 1001 * 200) as u32;
+        let len = (312 + 1001 * 200) as u32;
         match read_request(&mut &len.to_le_bytes()[..], limit) {
             Err(FrameError::TooManyPoints {
                 points: 1001,
@@ -317,14 +317,14 @@ mod tests {
     fn request_length_must_be_header_plus_whole_points() {
         assert!(matches!(
             request_points(100, 10),
-            Err(FrameError::Short { len: 100, min: 264 })
+            Err(FrameError::Short { len: 100, min: 312 })
         ));
         assert!(matches!(
-            request_points(264 + 199, 10),
-            Err(FrameError::Misaligned { len: 463 })
+            request_points(312 + 199, 10),
+            Err(FrameError::Misaligned { len: 511 })
         ));
-        assert_eq!(request_points(264, 10).unwrap(), 0);
-        assert_eq!(request_points(264 + 2000, 10).unwrap(), 10);
+        assert_eq!(request_points(312, 10).unwrap(), 0);
+        assert_eq!(request_points(312 + 2000, 10).unwrap(), 10);
     }
 
     #[test]
@@ -346,11 +346,11 @@ mod tests {
         s.cycles = 12345;
         s.q[3] = 0.5;
         let bytes = status_bytes(&s).to_vec();
-        assert_eq!(bytes.len(), 456);
+        assert_eq!(bytes.len(), 544);
         // (Compared as bytes: a zeroed status holds NaN margins, never equal to themselves.)
         let back = status_from_bytes(&bytes).unwrap();
         assert_eq!(status_bytes(&back), &bytes[..]);
         assert_eq!((back.cycles, back.q[3]), (12345, 0.5));
-        assert_eq!(status_from_bytes(&bytes[..455]), None);
+        assert_eq!(status_from_bytes(&bytes[..543]), None);
     }
 }

@@ -2,7 +2,7 @@
 
 use iceoryx2::prelude::ZeroCopySend;
 
-use super::PROTOCOL_VERSION;
+use super::{LastCommand, PROTOCOL_VERSION};
 use crate::MAX_DOF;
 
 /// What the daemon is doing.
@@ -267,12 +267,15 @@ pub struct Status {
     pub reserved: u32,
     pub trajectory: TrajectoryProgress,
     pub timing: TimingStats,
+    /// The last commanding request answered and its client (protocol 4; filled in by the
+    /// status thread, never by the loop).
+    pub last_command: LastCommand,
 }
 
 /// Bytes of [`Status::controller`].
 pub const STATUS_CONTROLLER_NAME: usize = 32;
 
-const _: () = assert!(core::mem::size_of::<Status>() == 456);
+const _: () = assert!(core::mem::size_of::<Status>() == 544);
 
 /// Bits of [`Status::warnings`].
 pub struct StatusWarnings;
@@ -327,6 +330,7 @@ impl Status {
                 tracking_error: 0.0,
             },
             timing: TimingStats::default(),
+            last_command: LastCommand::default(),
         }
     }
 }

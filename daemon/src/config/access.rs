@@ -29,6 +29,15 @@ pub struct AccessConfig {
     pub io_timeout_ms: u64,
     /// How long a connection may stay idle between requests, ms.
     pub idle_timeout_ms: u64,
+    /// Groups whose members are read-only on the socket (issue 17 §1.3): a client whose uid
+    /// is in one of them (primary or supplementary group, resolved when it connects) gets
+    /// status, config and recording status, and `hold` (anyone who can see the arm may stop
+    /// it); every other commanding request is refused `read_only`. Each must exist.
+    pub read_only_groups: Vec<String>,
+    /// Connections one uid may hold at once (unset: 4, or `max_connections` when that is
+    /// smaller): one beyond is answered `busy` and closed, so that one operator cannot take
+    /// every connection and lock the others out. At most `max_connections`.
+    pub max_connections_per_uid: Option<usize>,
 }
 
 impl Default for AccessConfig {
@@ -40,6 +49,8 @@ impl Default for AccessConfig {
             max_connections: 16,
             io_timeout_ms: 2000,
             idle_timeout_ms: 10_000,
+            read_only_groups: Vec::new(),
+            max_connections_per_uid: None,
         }
     }
 }
@@ -57,7 +68,12 @@ pub enum AccessConfigError {
     },
     #[error("access.socket: must be an absolute path, got {0:?}")]
     NotAbsolute(PathBuf),
+    #[error("access.read_only_groups: there is no group {0:?} on this host")]
+    UnknownGroup(String),
 }
+
+/// `max_connections_per_uid` when unset (capped at `max_connections`).
+pub const DEFAULT_MAX_CONNECTIONS_PER_UID: usize = 4;
 
 impl AccessConfig {
     /// The section as configured (`None`: the defaults), checked.
@@ -93,7 +109,35 @@ impl AccessConfig {
                 return Err(AccessConfigError::NotAbsolute(p.clone()));
             }
         }
+        if let Some(n) = c.max_connections_per_uid {
+            if !(1..=c.max_connections).contains(&n) {
+                return Err(AccessConfigError::OutOfRange {
+                    key: "max_connections_per_uid",
+                    range: format!("1..={} (max_connections)", c.max_connections),
+                    value: n.to_string(),
+                });
+            }
+        }
+        c.read_only_gids()?;
         Ok(c)
+    }
+
+    /// Connections one uid may hold at once.
+    pub fn per_uid_limit(&self) -> usize {
+        self.max_connections_per_uid
+            .unwrap_or(DEFAULT_MAX_CONNECTIONS_PER_UID.min(self.max_connections))
+    }
+
+    /// The read-only groups with their gids (an unknown group is an error naming the key).
+    pub fn read_only_gids(&self) -> Result<Vec<(String, u32)>, AccessConfigError> {
+        self.read_only_groups
+            .iter()
+            .map(|g| {
+                crate::server::socket::group_id(g)
+                    .map(|gid| (g.clone(), gid))
+                    .ok_or_else(|| AccessConfigError::UnknownGroup(g.clone()))
+            })
+            .collect()
     }
 
     /// The socket's path for `instance` whose iceoryx2 root is `root`.
@@ -126,6 +170,13 @@ mod tests {
         let c = section("").unwrap();
         assert_eq!(c.group, "armd");
         assert_eq!(c.max_connections, 16);
+        assert_eq!(c.per_uid_limit(), 4);
+        assert_eq!(
+            section("[access]\nmax_connections = 3")
+                .unwrap()
+                .per_uid_limit(),
+            3
+        );
         assert_eq!(
             c.socket_path("arm0", Path::new("/run/armd/iceoryx2")),
             PathBuf::from("/run/armd/arm0.sock")
@@ -146,6 +197,21 @@ mod tests {
                 .to_string(),
             "access.socket: must be an absolute path, got \"rel.sock\""
         );
+        assert_eq!(
+            section("[access]\nmax_connections = 8\nmax_connections_per_uid = 9")
+                .unwrap_err()
+                .to_string(),
+            "access.max_connections_per_uid: must be in 1..=8 (max_connections), got 9"
+        );
+        assert_eq!(
+            section("[access]\nread_only_groups = [\"no-such-group-armd\"]")
+                .unwrap_err()
+                .to_string(),
+            "access.read_only_groups: there is no group \"no-such-group-armd\" on this host"
+        );
+        // root's group exists on every host.
+        let c = section("[access]\nread_only_groups = [\"root\"]").unwrap();
+        assert_eq!(c.read_only_gids().unwrap(), vec![("root".to_string(), 0)]);
         assert!(section("[access]\ngroupp = \"x\"")
             .unwrap_err()
             .to_string()

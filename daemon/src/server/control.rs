@@ -34,6 +34,7 @@ use crate::config::access::AccessConfig;
 use crate::config::trajectory::trajectory_configs;
 use crate::config::DaemonConfig;
 use crate::recorder::RecorderHandle;
+use crate::server::client_log::ClientLog;
 use crate::server::reply::{
     check_request, issue_safety, Incoming, Reply, SafetyCommand, SocketRequest,
 };
@@ -111,23 +112,25 @@ pub fn spawn<const N: usize>(
     recorder: Option<RecorderHandle>,
 ) -> Result<std::thread::JoinHandle<()>, ServerError> {
     let (validation, _) = trajectory_configs(&ctx.config.extra, ctx.config.cycle.period)?;
+    let log = Arc::new(ClientLog::new(ctx.shared.clone(), recorder.clone()));
     let safety = crate::server::safety::spawn(crate::server::safety::SafetyContext {
         instance: ctx.instance.clone(),
         sender: ctx.ends.commands.clone(),
         shared: ctx.shared.clone(),
         limits: ctx.config.control.safety_limits(),
         housekeeping_cpu: ctx.config.rt.housekeeping_cpu,
+        log: log.clone(),
     })?;
     let (to_control, socket_requests) = std::sync::mpsc::sync_channel(SOCKET_QUEUE);
-    let socket = spawn_socket(&ctx, validation.max_points, to_control)?;
+    let socket = spawn_socket(&ctx, validation.max_points, to_control, &log)?;
     spawn_thread("armd-control", move || {
-        if let Err(e) = run(ctx, validation, recorder, socket_requests) {
+        if let Err(e) = run(ctx, validation, recorder, socket_requests, log) {
             tracing::error!("control server stopped: {e}");
         }
         if safety.join().is_err() {
             tracing::error!("the safety server thread panicked");
         }
-        if socket.is_some_and(|s| s.join().is_err()) {
+        if socket.is_some_and(|s| s.stop_and_join().is_err()) {
             tracing::error!("the socket server thread panicked");
         }
     })
@@ -142,7 +145,8 @@ fn spawn_socket<const N: usize>(
     ctx: &ControlContext<N>,
     max_points: usize,
     control: std::sync::mpsc::SyncSender<SocketRequest>,
-) -> Result<Option<std::thread::JoinHandle<()>>, ServerError> {
+    log: &Arc<ClientLog>,
+) -> Result<Option<crate::server::socket::SocketThread>, ServerError> {
     let access = AccessConfig::from_section(ctx.config.extra.get("access"))?;
     if !access.socket_enabled {
         tracing::info!("operators' socket disabled ([access] socket_enabled = false)");
@@ -161,6 +165,7 @@ fn spawn_socket<const N: usize>(
             control,
             max_points,
             housekeeping_cpu: ctx.config.rt.housekeeping_cpu,
+            log: log.clone(),
         },
     ))
 }
@@ -203,6 +208,7 @@ fn run<const N: usize>(
     validation: ValidationConfig,
     recorder: Option<RecorderHandle>,
     socket_requests: std::sync::mpsc::Receiver<SocketRequest>,
+    log: Arc<ClientLog>,
 ) -> Result<(), ServerError> {
     if let Err(e) = armd_ipc::rt::pin_current_thread(ctx.config.rt.housekeeping_cpu) {
         tracing::debug!("control server not pinned: {e}");
@@ -276,7 +282,7 @@ fn run<const N: usize>(
             match server.receive() {
                 Ok(Some(active)) => {
                     busy = true;
-                    s.handle(Incoming::Iceoryx(active));
+                    s.handle(Incoming::Iceoryx(active, log.clone()));
                 }
                 Ok(None) => break,
                 Err(e) => {
@@ -288,7 +294,7 @@ fn run<const N: usize>(
         }
         while let Ok(request) = socket_requests.try_recv() {
             busy = true;
-            s.handle(Incoming::Socket(request));
+            s.handle(Incoming::Socket(Box::new(request), log.clone()));
         }
         busy |= s.poll_validation();
         s.supersede_on_stop();
@@ -301,7 +307,7 @@ fn run<const N: usize>(
     s.shutdown();
     // Socket requests that arrived at the end: answered like the pending ones.
     while let Ok(request) = socket_requests.try_recv() {
-        Incoming::Socket(request)
+        Incoming::Socket(Box::new(request), log.clone())
             .respond(&Reply::rejected(RejectCode::Busy, "the daemon is stopping"));
     }
     Ok(())

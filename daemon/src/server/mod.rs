@@ -5,6 +5,8 @@
 //! request-response servers share; [`socket`] serves the same requests to operators on a Unix
 //! socket.
 
+pub(crate) mod access_class;
+pub(crate) mod client_log;
 pub mod control;
 pub mod reply;
 pub mod safety;

@@ -2,17 +2,19 @@
 //! request, checking a request's protocol and kind, and issuing a safety command so that
 //! "accepted" means the loop has taken it.
 
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use armd_core::trajectory::{RejectCode, TrajectoryError};
 use armd_core::wire::{
-    ControlPoint, ControlRequestHeader, ControlResponseHeader, DaemonState, Fault, Faults,
-    RequestKind, PROTOCOL_VERSION,
+    ClientIdentity, ControlPoint, ControlRequestHeader, ControlResponseHeader, DaemonState, Fault,
+    Faults, RequestKind, PROTOCOL_VERSION,
 };
 use iceoryx2::active_request::ActiveRequest;
 
 use crate::commands::{CommandSender, LoopCommand};
 use crate::control_loop::wrench_guard::RELEASE_FRACTION;
+use crate::server::client_log::{declared, ClientLog};
 use crate::shared::Shared;
 
 /// How long a hold, cancel or resume waits for the loop to take it before it is answered
@@ -35,20 +37,31 @@ pub(crate) struct SocketRequest {
     pub(crate) header: ControlRequestHeader,
     pub(crate) points: Vec<ControlPoint>,
     pub(crate) answer: std::sync::mpsc::SyncSender<Reply>,
+    /// The connection's client: its declared name, uid/gid/pid from `SO_PEERCRED`.
+    pub(crate) client: ClientIdentity,
 }
 
 /// A request for the control server, from either transport: every request is handled by the
-/// same code whichever way it came.
+/// same code whichever way it came, and its answer noted with its client ([`ClientLog`]).
 pub(crate) enum Incoming {
-    Iceoryx(Active),
-    Socket(SocketRequest),
+    Iceoryx(Active, Arc<ClientLog>),
+    // Boxed: a header and an identity are far larger than an iceoryx2 request handle.
+    Socket(Box<SocketRequest>, Arc<ClientLog>),
 }
 
 impl Incoming {
     pub(crate) fn header(&self) -> ControlRequestHeader {
         match self {
-            Incoming::Iceoryx(a) => *a.user_header(),
-            Incoming::Socket(r) => r.header,
+            Incoming::Iceoryx(a, _) => *a.user_header(),
+            Incoming::Socket(r, _) => r.header,
+        }
+    }
+
+    /// Who sent it: declared over iceoryx2, verified over the socket.
+    pub(crate) fn client(&self) -> ClientIdentity {
+        match self {
+            Incoming::Iceoryx(a, _) => declared(&a.user_header().client),
+            Incoming::Socket(r, _) => r.client,
         }
     }
 
@@ -56,20 +69,28 @@ impl Incoming {
     /// `self` does).
     pub(crate) fn points(&self) -> &[ControlPoint] {
         match self {
-            Incoming::Iceoryx(a) => a.payload(),
-            Incoming::Socket(r) => &r.points,
+            Incoming::Iceoryx(a, _) => a.payload(),
+            Incoming::Socket(r, _) => &r.points,
         }
     }
 
-    /// Answer the request (see [`respond`]; a socket client that has gone is not an error).
+    /// Answer the request (see [`respond`]; a socket client that has gone is not an error),
+    /// and note a commanding one with its client.
     pub(crate) fn respond(&self, reply: &Reply) {
-        match self {
-            Incoming::Iceoryx(a) => respond(a, reply),
-            Incoming::Socket(r) => {
+        let log = match self {
+            Incoming::Iceoryx(a, log) => {
+                respond(a, reply);
+                log
+            }
+            Incoming::Socket(r, log) => {
                 if r.answer.try_send(reply.clone()).is_err() {
                     tracing::debug!("socket client gone before its answer");
                 }
+                log
             }
+        };
+        if let Some(kind) = RequestKind::from_u32(self.header().kind) {
+            log.note(&self.client(), kind, reply);
         }
     }
 }

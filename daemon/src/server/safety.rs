@@ -18,7 +18,10 @@ use armd_core::trajectory::RejectCode;
 use armd_ipc::node::{self, NodeRole};
 use armd_ipc::services::{create_request_server, service_name, ServiceKind, ServiceLimits};
 
+use armd_core::wire::RequestKind;
+
 use crate::commands::CommandSender;
+use crate::server::client_log::{declared, ClientLog};
 use crate::server::reply::{check_request, issue_safety, respond, Reply, SafetyCommand};
 use crate::server::{spawn_thread, ServerError};
 use crate::shared::Shared;
@@ -34,6 +37,8 @@ pub struct SafetyContext<const N: usize> {
     pub shared: Arc<Shared>,
     pub limits: ServiceLimits,
     pub housekeeping_cpu: i32,
+    /// Where answered commands are noted with their (declared) client.
+    pub(crate) log: Arc<ClientLog>,
 }
 
 /// Open the service and start the thread; it ends once the loop is done.
@@ -82,6 +87,9 @@ fn run<const N: usize>(setup: SafetyContext<N>) -> Result<(), ServerError> {
                         ),
                     };
                     respond(&active, &reply);
+                    if let Some(kind) = RequestKind::from_u32(h.kind) {
+                        setup.log.note(&declared(&h.client), kind, &reply);
+                    }
                 }
                 Ok(None) => break,
                 Err(e) => {

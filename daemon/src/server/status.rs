@@ -71,6 +71,13 @@ fn run(setup: StatusContext) -> Result<(), ServerError> {
         s.timing.cycle_ns = setup.shared.cycle.percentiles(&mut scratch);
         s.torque_step_max = setup.shared.take_torque_step_max();
         s.faults |= setup.shared.external_faults.load(Ordering::Relaxed);
+        // The servers' slot (the loop leaves `last_command` zeroed); a panicked holder left a
+        // whole value.
+        s.last_command = *setup
+            .shared
+            .last_command
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner());
         faults_seen.log_transitions(&setup.shared, &s);
         let failures = setup
             .shared

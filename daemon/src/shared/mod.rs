@@ -1,12 +1,13 @@
 //! State the loop shares with the non-real-time threads, lock-free.
 //!
 //! The loop is the only writer of everything here except `stop` and the torque-step window,
-//! which the status thread resets by swapping in zero.
+//! which the status thread resets by swapping in zero, and `last_command` (the servers'; the
+//! loop never touches it).
 
 use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
 use std::sync::Arc;
 
-use armd_core::wire::Status;
+use armd_core::wire::{LastCommand, Status};
 
 pub mod histogram;
 pub mod seqlock;
@@ -56,6 +57,9 @@ pub struct Shared {
     /// its samples.
     fault_raised: [AtomicU64; 32],
     fault_cleared: [AtomicU64; 32],
+    /// The last commanding request answered, with its client (written by the servers through
+    /// `server::client_log`, read by the status thread). A lock, so the loop never touches it.
+    pub last_command: std::sync::Mutex<LastCommand>,
 }
 
 /// How often fault `bit` has been raised and cleared so far.
@@ -86,6 +90,7 @@ impl Shared {
             fault_bits: AtomicU32::new(0),
             fault_raised: [const { AtomicU64::new(0) }; 32],
             fault_cleared: [const { AtomicU64::new(0) }; 32],
+            last_command: std::sync::Mutex::new(LastCommand::default()),
         }
     }
 

@@ -293,8 +293,8 @@ pub fn bare_user_name(uid: u32) -> String {
     passwd_name(uid).unwrap_or_else(|| format!("uid {uid}"))
 }
 
-/// The passwd entry's name of `uid`.
-fn passwd_name(uid: u32) -> Option<String> {
+/// The passwd entry's name of `uid` (also how the daemon finds a socket client's groups).
+pub fn passwd_name(uid: u32) -> Option<String> {
     let mut buf = vec![0 as libc::c_char; 4096];
     // SAFETY: a zeroed passwd is a valid out-parameter for getpwuid_r.
     let mut pwd: libc::passwd = unsafe { std::mem::zeroed() };

@@ -155,6 +155,9 @@ impl Stats {
             "faults": self.events.iter().filter(|e| e.kind == event_kind::FAULT).map(|e| json!({
                 "cycle": e.cycle, "fault": e.detail,
             })).collect::<Vec<_>>(),
+            "client_requests": self.events.iter().filter(|e| e.kind == event_kind::CLIENT_REQUEST).map(|e| json!({
+                "cycle": e.cycle, "request": e.detail,
+            })).collect::<Vec<_>>(),
             "trajectories": {
                 "accepted": count(event_kind::TRAJECTORY_ACCEPTED),
                 "finished": count(event_kind::TRAJECTORY_FINISHED),
@@ -238,6 +241,23 @@ pub(super) fn human_summary(s: &Stats) -> String {
         let _ = write!(o, "; cycle {}: {}", e.cycle, e.detail);
     }
     let _ = writeln!(o);
+    // Who commanded the arm (issue 17 §1.3): one line per request, the first 20.
+    let requests: Vec<_> = s
+        .events
+        .iter()
+        .filter(|e| e.kind == event_kind::CLIENT_REQUEST)
+        .collect();
+    let _ = writeln!(o, "clients:   {} commanding requests", requests.len());
+    for e in requests.iter().take(20) {
+        let _ = writeln!(o, "  cycle {}: {}", e.cycle, e.detail);
+    }
+    if requests.len() > 20 {
+        let _ = writeln!(
+            o,
+            "  ... {} more (--json lists them all)",
+            requests.len() - 20
+        );
+    }
     for r in &s.reports {
         if let Some(w) = &r.truncated {
             let _ = writeln!(o, "warning:   {}: {w}", r.path.display());
