@@ -315,3 +315,108 @@ fn regression_another_users_armctl_is_told_where_the_service_instances_are() {
         "{stderr}"
     );
 }
+
+/// What the literal attack changed outside armd's root, undone when the test ends (also when
+/// it fails): files and directories it created are removed; a file that was there before
+/// (another iceoryx2 user's) gets its bytes back and is never deleted.
+struct LiteralAttack {
+    created: Vec<PathBuf>,
+    restore: Vec<(PathBuf, Vec<u8>)>,
+}
+
+impl Drop for LiteralAttack {
+    fn drop(&mut self) {
+        for (path, bytes) in &self.restore {
+            let _ = std::fs::write(path, bytes);
+        }
+        for path in self.created.iter().rev() {
+            if path.is_dir() {
+                let _ = std::fs::remove_dir_all(path);
+            } else {
+                let _ = std::fs::remove_file(path);
+            }
+        }
+    }
+}
+
+/// Issue 17, literally: an outsider writes garbage into iceoryx2's global management files in
+/// /dev/shm (`iox2_*global_mgmt`, created when absent), truncates them, and pre-creates
+/// iceoryx2's fixed directory under the temp directory with files of its own; armd (its
+/// private root) starts and runs a trajectory regardless.
+#[test]
+fn regression_the_literal_dev_shm_and_tmp_attack_of_the_issue_cannot_stop_a_start() {
+    let outsider = LocalUser::create("lit");
+    let _alone = attacks_alone();
+    let mut attack = LiteralAttack {
+        created: Vec::new(),
+        restore: Vec::new(),
+    };
+    let mut targets: Vec<PathBuf> = std::fs::read_dir("/dev/shm")
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| {
+            let name = p.file_name().unwrap().to_string_lossy();
+            name.starts_with("iox2_") && name.ends_with("global_mgmt")
+        })
+        .collect();
+    for path in &targets {
+        attack
+            .restore
+            .push((path.clone(), std::fs::read(path).unwrap_or_default()));
+    }
+    {
+        // And one of the outsider's own (world-writable, as iceoryx2 made them), so that the
+        // attack is made even where every file there is another's and read-only.
+        let path = PathBuf::from(format!(
+            "/dev/shm/iox2_armdtest{}_node.global_mgmt",
+            std::process::id()
+        ));
+        attack.created.push(path.clone());
+        let made = outsider.sh(&format!("umask 0; : > {}", quoted(&path)), &[]);
+        assert!(made.status.success(), "{made:?}");
+        targets.push(path);
+    }
+    // $TMPDIR/iceoryx2: pre-created with the outsider's own files when absent; when another
+    // user's is already there (a foreign directory is the attack's state too), left alone.
+    let tmp_dir = std::env::temp_dir().join("iceoryx2");
+    if !tmp_dir.exists() {
+        attack.created.push(tmp_dir.clone());
+        let pre = outsider.sh(
+            &format!(
+                "mkdir -p {d}/nodes {d}/services && head -c 256 /dev/urandom > {d}/nodes/garbage && head -c 256 /dev/urandom > {d}/services/garbage.service",
+                d = quoted(&tmp_dir)
+            ),
+            &[],
+        );
+        assert!(pre.status.success(), "{pre:?}");
+    }
+    let mut attacks = 0;
+    for path in &targets {
+        let wrote = outsider.sh(&format!("head -c 64 /dev/urandom > {}", quoted(path)), &[]);
+        // A pre-existing file the outsider may not write (not 0666) is no attack it can make.
+        if wrote.status.success() {
+            attacks += 1;
+            let rig = Rig::start("slitg");
+            a_trajectory_completes(&rig);
+        }
+        let cut = outsider.sh(&format!("truncate -s 0 {}", quoted(path)), &[]);
+        if cut.status.success() {
+            attacks += 1;
+            let rig = Rig::start("slitt");
+            a_trajectory_completes(&rig);
+        }
+    }
+    assert!(
+        attacks >= 2,
+        "the outsider could not write its own file: {targets:?}"
+    );
+    // Nothing of armd's went to either place.
+    assert!(!default_root().starts_with("/dev/shm") && !default_root().starts_with("/tmp"));
+    drop(attack);
+    assert!(!std::path::Path::new(&format!(
+        "/dev/shm/iox2_armdtest{}_node.global_mgmt",
+        std::process::id()
+    ))
+    .exists());
+}
