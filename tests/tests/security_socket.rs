@@ -468,3 +468,48 @@ fn one_uid_holding_its_cap_of_idle_connections_does_not_lock_another_operator_ou
     drop(rig);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The voluntary context switches of `pid`'s thread named `name` (its wake-ups from sleep).
+fn thread_wakeups(pid: u32, name: &str) -> Option<u64> {
+    for task in std::fs::read_dir(format!("/proc/{pid}/task"))
+        .ok()?
+        .flatten()
+    {
+        let comm = std::fs::read_to_string(task.path().join("comm")).unwrap_or_default();
+        if comm.trim() != name {
+            continue;
+        }
+        let status = std::fs::read_to_string(task.path().join("status")).ok()?;
+        return status
+            .lines()
+            .find_map(|l| l.strip_prefix("voluntary_ctxt_switches:"))
+            .and_then(|v| v.trim().parse().ok());
+    }
+    None
+}
+
+/// Regression (issue 17 §1.2 hand-back): the accepting thread polled every 5 ms, about 200
+/// wake-ups a second with nobody connecting. Asleep in poll(2) now, it wakes for a connection
+/// (or its stop) only.
+#[test]
+fn regression_the_idle_accepting_thread_does_not_wake_up() {
+    require_root("regression_the_idle_accepting_thread_does_not_wake_up");
+    let dir = socket_dir("idle", None);
+    let socket = dir.join("arm.sock");
+    let rig = Rig::start_with("sidle", &access_toml(&socket, "root", ""));
+    let pid = rig.daemon.pid();
+    assert!(status_answered(&socket));
+    let before = thread_wakeups(pid, "armd-socket").expect("no armd-socket thread");
+    std::thread::sleep(Duration::from_millis(500));
+    let idle = thread_wakeups(pid, "armd-socket").unwrap() - before;
+    // 5 ms polling: ~100 in this half second.
+    assert!(
+        idle <= 2,
+        "{idle} wake-ups of the idle accepting thread in 0.5 s"
+    );
+    // A connection wakes it, and is served.
+    assert!(status_answered(&socket));
+    assert!(thread_wakeups(pid, "armd-socket").unwrap() > before + idle);
+    drop(rig);
+    let _ = std::fs::remove_dir_all(&dir);
+}
