@@ -1,6 +1,11 @@
 //! `hyriso-adaptive` and `hyriso-robust`: the passivity-based task-space laws of the HyRiSo
-//! review on the planar tip position of the `hyriso` robot, without null-space subtasks so
-//! far (ψ_s = 0).
+//! review on the planar tip position of the `hyriso` robot, with the null-space subtasks of
+//! a [`SubtaskSet`] (obstacles over the body's control points, joint limits; none: ψ_s = 0).
+//!
+//! ψ_s enters v through (I − J⁺J) and a = v̇ takes its full derivative, including
+//! (I − J⁺J)ψ̇_s with ψ̇_s the central directional difference along q̇ ([`SlidingReference`]):
+//! so ṡ = q̈ − a holds exactly and the passivity argument (H10) is the same with and without
+//! subtasks (chosen; dropping ψ̇_s would leave a disturbance Y-term the laws do not cancel).
 //!
 //! Each step: the reference (a task reference, or a joint reference mapped through the
 //! model: the hold) gives X_d, Ẋ_d, Ẍ_d; [`SlidingReference`] gives s, v, a; the regressor
@@ -18,11 +23,12 @@
 use super::passivity::{passivity_command, AdaptiveEstimate, SlidingGain, SpongTerm};
 use super::regressor::{actuation_of, HyrisoRegressor, RowParameters};
 use super::sliding::{PlanarReference, SlidingReference};
+use super::subtasks::SubtaskSet;
 use crate::control::{
     ControlDiagnostics, ControlInput, ControlMode, ControlOutput, Controller, Reference,
     DIAGNOSTIC_SLOTS,
 };
-use crate::model::{HyrisoParams, JVec, RobotModel};
+use crate::model::{hyriso_from, Hyriso, HyrisoParams, JVec, RobotModel};
 use nalgebra::Vector2;
 
 /// Which law.
@@ -71,7 +77,7 @@ impl Default for PassivityParams {
 }
 
 /// `extra` slots.
-pub const DIAGNOSTICS: [&str; 8] = [
+pub const DIAGNOSTICS: [&str; 11] = [
     "task_error_m",
     "task_error_x_m",
     "task_error_y_m",
@@ -80,6 +86,9 @@ pub const DIAGNOSTICS: [&str; 8] = [
     "det_jjt_m4",
     "robust_term_norm",
     "ultimate_bound",
+    "min_obstacle_distance_m",
+    "obstacle_violation",
+    "joint_limit_violation",
 ];
 
 /// The controller.
@@ -93,6 +102,10 @@ pub struct HyrisoPassivity {
     actuation: JVec<6>,
     /// λ_min(Q), Q = D_0 + K_s of the nominal robot (diagonal), for δ.
     lambda_min_q: f64,
+    /// The nominal robot, for the control points' kinematics (the uncertainty is in the
+    /// dynamics and the actuators; lengths are known).
+    body: Hyriso,
+    subtasks: SubtaskSet,
 }
 
 impl HyrisoPassivity {
@@ -117,7 +130,24 @@ impl HyrisoPassivity {
                     .map(|i| d[i] / a[i] + params.ks[i])
                     .fold(f64::INFINITY, f64::min)
             },
+            body: hyriso_from(nominal),
+            subtasks: SubtaskSet::none(),
         }
+    }
+
+    /// The same controller with these subtasks.
+    pub fn with_subtasks(mut self, subtasks: SubtaskSet) -> Self {
+        self.subtasks = subtasks;
+        self
+    }
+
+    /// Replace the subtasks (between cycles; a `Copy` value: no allocation).
+    pub fn set_subtasks(&mut self, subtasks: SubtaskSet) {
+        self.subtasks = subtasks;
+    }
+
+    pub fn subtasks(&self) -> &SubtaskSet {
+        &self.subtasks
     }
 
     pub fn law(&self) -> PassivityLaw {
@@ -179,11 +209,16 @@ impl Controller<6> for HyrisoPassivity {
 
     fn step(&mut self, model: &dyn RobotModel<6>, input: &ControlInput<6>) -> ControlOutput<6> {
         let r = self.planar_reference(model, &input.reference);
+        let (subtasks, body) = (&self.subtasks, &self.body);
+        let field = |q: &JVec<6>| subtasks.psi(body, q).0;
         let no_subtask = |_: &JVec<6>| JVec::<6>::zeros();
-        let sig = match self
-            .sliding
-            .signals(model, &input.q, &input.qd, &r, &no_subtask)
-        {
+        let psi: &dyn Fn(&JVec<6>) -> JVec<6> = if subtasks.is_empty() {
+            &no_subtask
+        } else {
+            &field
+        };
+        let status = (!subtasks.is_empty()).then(|| subtasks.psi(body, &input.q).1);
+        let sig = match self.sliding.signals(model, &input.q, &input.qd, &r, psi) {
             Ok(sig) => sig,
             Err(_) => {
                 return ControlOutput {
@@ -218,6 +253,11 @@ impl Controller<6> for HyrisoPassivity {
             PassivityLaw::Robust => self.ultimate_bound(),
             PassivityLaw::Adaptive => f64::NAN,
         };
+        if let Some(st) = status {
+            extra[8] = st.min_obstacle_distance;
+            extra[9] = f64::from(u8::from(st.obstacle_violation));
+            extra[10] = f64::from(u8::from(st.joint_limit_violation));
+        }
         ControlOutput {
             tau: self.actuation.component_mul(&p),
             diagnostics: ControlDiagnostics {

@@ -12,20 +12,26 @@
 //! - [`passivity`]: the command p = Y_2 Θ − K_s s, the adaptive estimate (9) and the robust
 //!   (Spong) term (17)-(19) with its ultimate bound.
 //!
-//! - [`controller`]: `hyriso-adaptive` / `hyriso-robust` as controllers (offline so far: not
-//!   in the registry; no subtasks; the plant does not model A yet).
+//! - [`control_points`]: the body points Ω (joints, chord midpoints) with their Jacobians;
+//! - [`subtasks`]: the composed null-space term ψ_s of the obstacle and joint-limit
+//!   subtasks, a `Copy` set of fixed capacity;
+//! - [`controller`]: `hyriso-adaptive` / `hyriso-robust` as controllers.
 
+pub mod control_points;
 pub mod controller;
 pub mod joint_limit_barrier;
 pub mod obstacle_barrier;
 pub mod passivity;
 pub mod regressor;
 pub mod sliding;
+pub mod subtasks;
 
+pub use control_points::{control_points, ControlPoint, CONTROL_POINT_NAMES};
 pub use controller::{HyrisoPassivity, PassivityLaw, PassivityParams};
 pub use joint_limit_barrier::{JointLimitBarrier, JointLimitForm};
 pub use obstacle_barrier::PointObstacle;
 pub use sliding::{PlanarReference, SlidingError, SlidingReference, SlidingSignals};
+pub use subtasks::{SubtaskError, SubtaskSet, SubtaskStatus, MAX_OBSTACLES};
 
 /// The tests' deterministic uniform numbers in [-1, 1) (xorshift64), one stream per seed.
 #[cfg(test)]
