@@ -10,7 +10,8 @@
 //!
 //! The same on elbow2 under T_d with every backstepping law (Soltanpour & Shafiei 2009) and a
 //! planar task trajectory, and on ddarm with `compliance` (Kazerooni 1990) pressing on the
-//! plant's stiff wall (the force path of the law and its online bound in every cycle).
+//! plant's stiff wall (the force path of the law and its online bound in every cycle), and
+//! on hyriso with both HyRiSo laws (issue 13), their obstacle and joint-limit subtasks active.
 //!
 //! A second part drives `ControlLoop::cycle` directly (no IPC) through the paths that only
 //! bad input reaches: refused states of every kind (`bad_state`), the fault hold, Resume, the
@@ -122,6 +123,7 @@ fn run(mode: LoopMode, tag: &str, duration: f64) -> (u64, u64, u64) {
             switches: &["joint", "hold"],
             joint_disturbance: None,
             wall: None,
+            controllers: "",
         },
         puma560(),
         q0,
@@ -161,6 +163,7 @@ fn run_elbow2_backstepping(mode: LoopMode, tag: &str, duration: f64) -> (u64, u6
             ],
             joint_disturbance: Some(vec![50.0, 10.0]),
             wall: None,
+            controllers: "",
         },
         model,
         q0,
@@ -207,6 +210,7 @@ fn run_ddarm_compliance(mode: LoopMode, tag: &str, duration: f64) -> (u64, u64, 
                 stiffness: setup.wall_stiffness,
                 damping: setup.wall_damping,
             }),
+            controllers: "",
         },
         model,
         q0,
@@ -243,16 +247,48 @@ struct LoopRun<'a> {
     joint_disturbance: Option<Vec<f64>>,
     /// The plant's wall.
     wall: Option<armd_plant::config::WallConfig>,
+    /// `[controllers]` as TOML ("" = the defaults).
+    controllers: &'a str,
 }
 
-fn run_robot<const N: usize>(
+/// The same on hyriso (issue 13): from the spec's bent q0 on hold, a joint trajectory on
+/// `joint`, then both HyRiSo laws with an obstacle near the body and the joint-limit subtask
+/// (so ψ_s, its three kinematic passes and the status run in every counted cycle), and back.
+fn run_hyriso(mode: LoopMode, tag: &str, duration: f64) -> (u64, u64, u64) {
+    let q0 = JVec::<6>::from([-0.2966, 0.4820, 0.5247, 0.6474, 0.5419, 0.5335]);
+    run_robot(
+        LoopRun {
+            mode,
+            tag,
+            duration,
+            robot: "hyriso",
+            initial: "hold",
+            tracking: Some("joint"),
+            switches: &["hyriso-adaptive", "hyriso-robust", "hold"],
+            joint_disturbance: None,
+            wall: None,
+            controllers:
+                "[hyriso.subtasks]\nobstacles = [[0.5, 0.2, 0.3, 0.01]]\njoint_limits = true\n",
+        },
+        armd_core::model::hyriso(),
+        q0,
+        |_, q0| {
+            let mut q1 = q0;
+            q1[1] += 0.05;
+            armd_core::trajectory::Trajectory::from_joint_points(
+                1,
+                &[(0.0, q0), (0.15, q1), (0.3, q0)],
+            )
+            .unwrap()
+        },
+    )
+}
+
+fn run_robot<const N: usize, M: RobotModel<N> + Clone + 'static>(
     r: LoopRun,
-    model: armd_core::model::SerialChain<N>,
+    model: M,
     q0: JVec<N>,
-    trajectory: impl FnOnce(
-        &armd_core::model::SerialChain<N>,
-        JVec<N>,
-    ) -> armd_core::trajectory::Trajectory<N>,
+    trajectory: impl FnOnce(&M, JVec<N>) -> armd_core::trajectory::Trajectory<N>,
 ) -> (u64, u64, u64) {
     let pool_before = loop_pool::pool_allocations();
     let instance = format!("alloc-{}-{}", r.tag, std::process::id());
@@ -270,13 +306,20 @@ fn run_robot<const N: usize>(
                 omega: 1.0,
             });
     plant_cfg.environment.wall = r.wall;
+    if r.robot == "hyriso" {
+        // The default brake (200 N m s/rad held over a period) diverges the light distal
+        // modes of hyriso once the loop has stopped (the `hold` gains' rule: kd T
+        // λ_max(M⁻¹) < 2); hyriso's hold damping instead.
+        plant_cfg.brake_damping = vec![0.014];
+    }
     let plant_model: Box<dyn RobotModel<N>> = Box::new(model.clone());
     let plant = std::thread::spawn(move || {
         armd_plant::run::run(SimPlant::new(plant_model, q0, &plant_cfg), &plant_cfg)
     });
     std::thread::sleep(Duration::from_millis(100));
 
-    let controllers = build_table::<N>(&ControllersConfig::default(), r.robot).unwrap();
+    let config: ControllersConfig = toml::from_str(r.controllers).unwrap();
+    let controllers = build_table::<N>(&config, r.robot).unwrap();
     let initial = controllers.index_of(r.initial).unwrap();
     let hold = controllers.index_of("hold").unwrap();
     let tracking = r.tracking.map(|t| controllers.index_of(t).unwrap());
@@ -513,6 +556,14 @@ fn zero_allocations_per_cycle_in_steady_state() {
     assert_eq!(
         allocs, 0,
         "the loop allocated {allocs} times in {cycles} steady-state cycles (ddarm, compliance)"
+    );
+
+    let (allocs, cycles, pool) = run_hyriso(LoopMode::Fast, "hyriso", 2.5);
+    println!("hyriso, both HyRiSo laws with their subtasks, hold and back: {allocs} system allocations in {cycles} steady-state cycles; {pool} loop-pool allocations in the whole run");
+    assert!(cycles > 1000);
+    assert_eq!(
+        allocs, 0,
+        "the loop allocated {allocs} times in {cycles} steady-state cycles (hyriso)"
     );
 
     let (allocs, cycles, pool) = run(LoopMode::Realtime, "rt", 1.5);

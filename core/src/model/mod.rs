@@ -54,7 +54,10 @@ pub use hyriso::{
 };
 pub use limits::JointLimits;
 pub use linalg::{solve_lu, solve_spd};
-pub use perturbation::{ChainPerturbation, Factor, PerturbationError, PerturbationFactors};
+pub use perturbation::{
+    ChainPerturbation, Factor, HyrisoPerturbation, HyrisoPerturbationError, PerturbationError,
+    PerturbationFactors,
+};
 pub use point_jacobian::{LinkPoint, PointJacobianError, PointKinematics};
 pub use puma560::{puma560, puma560_file, puma560_singular_conditions, PUMA560_TOML};
 pub use registry::{

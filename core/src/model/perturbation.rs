@@ -23,7 +23,7 @@
 //! [`SerialChain::to_scaled_dynamics`] and [`super::elbow2_estimated`] are thin callers.
 
 use super::chain::{Dh, Joint, JointKind, SerialChain};
-use super::JVec;
+use super::{HyrisoParams, JVec};
 use nalgebra::{Isometry3, Translation3};
 use serde::{Deserialize, Serialize};
 
@@ -237,6 +237,106 @@ impl PerturbationFactors {
         };
         p.validate()?;
         Ok(p)
+    }
+}
+
+/// Factors of a perturbed hybrid rigid-soft robot (`hyriso`): a controller's nominal model
+/// (or a plant) that differs from the robot in the parameter groups of the HyRiSo review's
+/// uncertainty ("mass, stiffness, damping, and actuation"), one factor each. Exactly this
+/// scales, in [`HyrisoParams`]:
+///
+/// | group | fields |
+/// |---|---|
+/// | `mass` | `rigid_mass`, `soft_mass`, `motor_mass`, `ee_mass` |
+/// | `inertia` | `motor_inertia`, `ee_inertia` |
+/// | `stiffness` | `stiffness` (K of both segments) |
+/// | `damping` | `damping` (D of both segments) |
+/// | `joint_actuation` | `joint_actuation` (A of the four revolute joints) |
+/// | `soft_actuation` | `soft_actuation` (A of the two curvatures) |
+///
+/// Lengths and limits are not changed. Missing groups are 1 (TOML/JSON: `mass = 0.8`, ...).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct HyrisoPerturbation {
+    pub mass: f64,
+    pub inertia: f64,
+    pub stiffness: f64,
+    pub damping: f64,
+    pub joint_actuation: f64,
+    pub soft_actuation: f64,
+}
+
+impl Default for HyrisoPerturbation {
+    fn default() -> Self {
+        Self {
+            mass: 1.0,
+            inertia: 1.0,
+            stiffness: 1.0,
+            damping: 1.0,
+            joint_actuation: 1.0,
+            soft_actuation: 1.0,
+        }
+    }
+}
+
+/// A hyriso factor that cannot be applied.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+#[error("uncertainty.{group}: the factor must be finite and > 0, got {value}")]
+pub struct HyrisoPerturbationError {
+    pub group: &'static str,
+    pub value: f64,
+}
+
+impl HyrisoPerturbation {
+    /// The spec's controller-side model of HY1a (spec §3.2): masses and inertias × 0.8,
+    /// K × 1.3, D × 0.7, soft actuator gains × 0.7, revolute × 1.1.
+    pub fn spec_nominal() -> Self {
+        Self {
+            mass: 0.8,
+            inertia: 0.8,
+            stiffness: 1.3,
+            damping: 0.7,
+            joint_actuation: 1.1,
+            soft_actuation: 0.7,
+        }
+    }
+
+    /// Every factor is finite and positive.
+    pub fn validate(&self) -> Result<(), HyrisoPerturbationError> {
+        for (group, value) in [
+            ("mass", self.mass),
+            ("inertia", self.inertia),
+            ("stiffness", self.stiffness),
+            ("damping", self.damping),
+            ("joint_actuation", self.joint_actuation),
+            ("soft_actuation", self.soft_actuation),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(HyrisoPerturbationError { group, value });
+            }
+        }
+        Ok(())
+    }
+
+    /// `params` with every group scaled (call [`Self::validate`] first).
+    pub fn apply(&self, params: &HyrisoParams) -> HyrisoParams {
+        let mut p = *params;
+        let scale = |v: &mut [f64], k: f64| v.iter_mut().for_each(|x| *x *= k);
+        scale(&mut p.rigid_mass, self.mass);
+        scale(&mut p.soft_mass, self.mass);
+        scale(&mut p.motor_mass, self.mass);
+        p.ee_mass *= self.mass;
+        scale(&mut p.motor_inertia, self.inertia);
+        p.ee_inertia *= self.inertia;
+        scale(&mut p.stiffness, self.stiffness);
+        scale(&mut p.damping, self.damping);
+        scale(&mut p.joint_actuation, self.joint_actuation);
+        scale(&mut p.soft_actuation, self.soft_actuation);
+        p
+    }
+
+    pub fn is_identity(&self) -> bool {
+        *self == Self::default()
     }
 }
 

@@ -108,6 +108,11 @@ pub fn build_table<const N: usize>(
     {
         table.push(Box::new(controller));
     }
+    // The HyRiSo review: `hyriso-adaptive`, `hyriso-robust`, parameters from
+    // [controllers.hyriso]; only on the hyriso robot.
+    for controller in super::hyriso::build::<N>(cfg.extra.get("hyriso"), robot)? {
+        table.push(controller);
+    }
     select_tracking_controller(&mut table, &cfg.tracking)?;
     Ok(table)
 }

@@ -31,6 +31,9 @@ pub enum RegistryError {
     /// `[controllers.compliance]` (Kazerooni 1990) could not be read or built.
     #[error("[controllers.compliance]: {message}")]
     Compliance { message: String },
+    /// `[controllers.hyriso]` (the HyRiSo review) could not be read or built.
+    #[error("[controllers.hyriso]: {message}")]
+    Hyriso { message: String },
     /// `[controllers] tracking` names no controller of the table.
     #[error(
         "controllers.tracking: unknown controller {name:?} (controllers that track \

@@ -8,6 +8,7 @@ mod build;
 mod config;
 mod error;
 mod gains;
+mod hyriso;
 mod kazerooni1990;
 mod robot;
 mod sharifi2015;
@@ -18,6 +19,7 @@ pub use build::{build_table, per_joint, select_tracking_controller, HYBRID_IK_IT
 pub use config::{ControllersConfig, HoldConfig, JointConfig};
 pub use error::RegistryError;
 pub use gains::{default_gains, RobotGains};
+pub use hyriso::{HyrisoConfig, HyrisoSubtasksConfig, HYRISO_ROBOT};
 pub use kazerooni1990::{
     submission_bound as compliance_submission_bound, COMPLIANCE_DEFAULT_ROBOT,
 };
