@@ -6,13 +6,19 @@
 
 use std::path::Path;
 
-use armd_core::model::{default_pose, robot_by_name, JVec, RobotModel, RobotVisitor};
+use armd_core::model::{
+    default_pose, hyriso_from, robot_by_name, AnyRobot, HyrisoParams, HyrisoPerturbation, JVec,
+    RobotModel, RobotVisitor, UnknownRobotError,
+};
 use armd_ipc::config_file::{self, check_f64, fmt_value, ConfigFileError, OutOfRange};
 use armd_ipc::node::instance_problem;
 use serde::Deserialize;
 use thiserror::Error;
 
 use crate::rt_config::PlantRtConfig;
+
+/// The robot whose parameters `[uncertainty]` perturbs.
+const HYRISO: &str = "hyriso";
 
 /// How the plant advances time.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, clap::ValueEnum)]
@@ -48,6 +54,10 @@ pub struct PlantConfig {
     pub fast_brake_after: f64,
     /// Joint damping applied while braking, N m s/rad per joint (one value = all joints).
     pub brake_damping: Vec<f64>,
+    /// `[uncertainty]`: the simulated robot's parameters relative to the robot's nominal ones
+    /// (the daemon's model), one factor per group, for the built-in `hyriso` only: masses,
+    /// inertias, K, D and the actuator gains (docs/hyriso.md, "Actuators"). Identity by default.
+    pub uncertainty: HyrisoPerturbation,
     pub environment: EnvironmentConfig,
     pub faults: FaultConfig,
     /// Real-time set-up of the step thread (`[rt]`, `crate::rt_config`).
@@ -68,6 +78,7 @@ impl Default for PlantConfig {
             brake_after: 20e-3,
             fast_brake_after: 1.0,
             brake_damping: vec![200.0],
+            uncertainty: HyrisoPerturbation::default(),
             environment: EnvironmentConfig::default(),
             faults: FaultConfig::default(),
             rt: PlantRtConfig::default(),
@@ -408,10 +419,53 @@ impl PlantConfig {
             });
         }
         self.rt.validate()?;
-        let robot = robot_by_name(&self.robot).map_err(|e| PlantConfigError::UnknownRobot {
-            message: e.to_string(),
-        })?;
+        if let Err(e) = self.uncertainty.validate() {
+            return Err(PlantConfigError::Invalid {
+                key: format!("uncertainty.{}", e.group),
+                message: format!("the factor must be finite and > 0, got {}", e.value),
+            });
+        }
+        if !self.uncertainty.is_identity() && self.robot != HYRISO {
+            return Err(PlantConfigError::Invalid {
+                key: "uncertainty".into(),
+                message: format!(
+                    "the parameter factors apply to the robot {HYRISO} only, not {}",
+                    self.robot
+                ),
+            });
+        }
+        let robot = self
+            .plant_robot()
+            .map_err(|e| PlantConfigError::UnknownRobot {
+                message: e.to_string(),
+            })?;
         robot.visit(RobotChecks { cfg: self })
+    }
+
+    /// The simulated robot: the registry's (or the robot file's), with `uncertainty`
+    /// applied for hyriso.
+    pub fn plant_robot(&self) -> Result<AnyRobot, UnknownRobotError> {
+        if self.robot == HYRISO && !self.uncertainty.is_identity() {
+            let truth = self.uncertainty.apply(&HyrisoParams::nominal());
+            return Ok(AnyRobot::Hyriso(Box::new(hyriso_from(&truth))));
+        }
+        robot_by_name(&self.robot)
+    }
+
+    /// The plant's actuators relative to the nominal ones, per row (A_true A_nom⁻¹, diagonal):
+    /// a command is the nominal generalised force τ_cmd = A_nom p, the plant applies
+    /// A_true p = (A_true A_nom⁻¹) τ_cmd. Empty: 1 on every row (rigid robots, exact
+    /// actuators).
+    pub fn actuation_ratio(&self) -> Vec<f64> {
+        if self.robot != HYRISO || self.uncertainty.is_identity() {
+            return Vec::new();
+        }
+        let (j, s) = (
+            self.uncertainty.joint_actuation,
+            self.uncertainty.soft_actuation,
+        );
+        // q = [θ1, θ2, θ3, κ3, θ4, κ4] (model::HYRISO_COORDINATES).
+        vec![j, j, j, s, j, s]
     }
 
     /// Integration substeps per period.
@@ -530,6 +584,38 @@ mod tests {
             .validate()
             .expect_err("refused")
             .to_string()
+    }
+
+    #[test]
+    fn the_uncertainty_applies_to_hyriso_only_and_is_checked() {
+        assert_eq!(
+            err("[uncertainty]\nmass = 0.8\n"),
+            "uncertainty: the parameter factors apply to the robot hyriso only, not puma560"
+        );
+        assert_eq!(
+            err("robot = \"hyriso\"\n[uncertainty]\nsoft_actuation = -0.7\n"),
+            "uncertainty.soft_actuation: the factor must be finite and > 0, got -0.7"
+        );
+        let c = PlantConfig::from_toml(
+            "robot = \"hyriso\"\n[uncertainty]\nmass = 0.8\ninertia = 0.8\njoint_actuation = 1.1\nsoft_actuation = 0.7\n",
+        )
+        .unwrap();
+        c.validate().unwrap();
+        assert_eq!(c.actuation_ratio(), vec![1.1, 1.1, 1.1, 0.7, 1.1, 0.7]);
+        let armd_core::model::AnyRobot::Hyriso(truth) = c.plant_robot().unwrap() else {
+            panic!("hyriso has six variables")
+        };
+        let nominal = armd_core::model::hyriso();
+        let q = JVec::<6>::from([-0.3, 0.5, 0.5, 0.6, 0.5, 0.5]);
+        let (mt, mn) = (truth.mass_matrix(&q), nominal.mass_matrix(&q));
+        assert!(
+            (mt - mn * 0.8).norm() < 1e-12 * mn.norm(),
+            "masses and inertias × 0.8"
+        );
+        assert!(PlantConfig::from_toml("robot = \"hyriso\"\n")
+            .unwrap()
+            .actuation_ratio()
+            .is_empty());
     }
 
     #[test]

@@ -15,7 +15,7 @@ pub mod rt_config;
 pub mod run;
 pub mod sim_plant;
 
-use armd_core::model::{robot_by_name, OwnedRobotVisitor, RobotModel};
+use armd_core::model::{OwnedRobotVisitor, RobotModel};
 
 pub use run::PlantError;
 
@@ -54,5 +54,5 @@ impl OwnedRobotVisitor for RunPlant<'_> {
 
 /// Build the configured robot and run the plant until asked to stop.
 pub fn run(cfg: &PlantConfig) -> Result<(), PlantError> {
-    robot_by_name(&cfg.robot)?.into_visit(RunPlant { cfg })
+    cfg.plant_robot()?.into_visit(RunPlant { cfg })
 }

@@ -60,6 +60,9 @@ pub struct SimPlant<const N: usize> {
     /// Torque actually applied during the last period (commanded or brake).
     tau_applied: JVec<N>,
     brake_damping: JVec<N>,
+    /// A_true A_nom⁻¹ per row: commands are nominal generalised forces (A_nom p), the plant
+    /// applies A_true p (`PlantConfig::actuation_ratio`; 1 for exact actuators).
+    actuation_ratio: JVec<N>,
     period: f64,
     substeps: usize,
     brake_after_periods: u32,
@@ -116,6 +119,10 @@ impl<const N: usize> SimPlant<N> {
             tau: JVec::zeros(),
             tau_applied: JVec::zeros(),
             brake_damping,
+            actuation_ratio: {
+                let r = cfg.actuation_ratio();
+                JVec::<N>::from_fn(|i, _| r.get(i).copied().unwrap_or(1.0))
+            },
             period: cfg.period,
             substeps: cfg.substeps(),
             brake_after_periods: cfg.brake_after_periods(),
@@ -186,7 +193,7 @@ impl<const N: usize> SimPlant<N> {
     /// Take a command as the new held torque. Refused commands leave the torque unchanged.
     pub fn accept(&mut self, cmd: &TorqueCommand) -> Result<(), WireError> {
         cmd.validate(N)?;
-        self.tau = JVec::<N>::from_fn(|i, _| cmd.tau[i]);
+        self.tau = JVec::<N>::from_fn(|i, _| cmd.tau[i] * self.actuation_ratio[i]);
         self.fast_driver = cmd.flags & TorqueCommand::FLAG_DAEMON_SPINNING != 0;
         self.last_command_seq = cmd.seq;
         self.periods_without_command = 0;
@@ -303,6 +310,34 @@ mod tests {
     fn plant() -> SimPlant<6> {
         let q0 = JVec::<6>::from([0.0, 0.6, -2.2, 0.0, 0.6, 0.0]);
         SimPlant::new(Box::new(puma560()), q0, &PlantConfig::default())
+    }
+
+    /// The actuator map: a command is the nominal generalised force A_nom p; a plant whose
+    /// actuators differ applies A_true p (soft rows × 0.7, revolute × 1.1 here), and with
+    /// exact actuators exactly the command.
+    #[test]
+    fn a_hyriso_plant_applies_its_own_actuator_gains() {
+        let q0 = JVec::<6>::from([-0.2966, 0.4820, 0.5247, 0.6474, 0.5419, 0.5335]);
+        let mut cmd = TorqueCommand::zeroed(6);
+        cmd.tau[..6].copy_from_slice(&[0.1, -0.2, 0.05, 0.3, -0.01, 0.02]);
+        for (toml, ratio) in [
+            ("robot = \"hyriso\"\n", [1.0; 6]),
+            (
+                "robot = \"hyriso\"\n[uncertainty]\njoint_actuation = 1.1\nsoft_actuation = 0.7\n",
+                [1.1, 1.1, 1.1, 0.7, 1.1, 0.7],
+            ),
+        ] {
+            let cfg = PlantConfig::from_toml(toml).unwrap();
+            let armd_core::model::AnyRobot::Hyriso(model) = cfg.plant_robot().unwrap() else {
+                panic!("hyriso has six variables")
+            };
+            let mut p = SimPlant::new(model, q0, &cfg);
+            p.accept(&cmd).unwrap();
+            p.advance();
+            for i in 0..6 {
+                assert_eq!(p.tau_applied[i], cmd.tau[i] * ratio[i], "row {i}");
+            }
+        }
     }
 
     #[test]
