@@ -60,7 +60,8 @@ fn bad_names_and_live_are_errors_with_exit_code_1() {
         stderr.contains(
             "unknown scenario \"nope\" (known: tan2004-boundary, tan2004-interior-wrist, \
              sharifi2015-rest, sharifi2015-exercise, sharifi2015-noise, soltanpour2009-circle, \
-             kazerooni1990-wall)"
+             kazerooni1990-wall, hyriso-circle, hyriso-circle-disturbed, hyriso-obstacles, \
+             hyriso-joint-limits)"
         ),
         "{stderr}"
     );

@@ -59,7 +59,11 @@ fn list_json_names_every_scenario() {
             "sharifi2015-exercise",
             "sharifi2015-noise",
             "soltanpour2009-circle",
-            "kazerooni1990-wall"
+            "kazerooni1990-wall",
+            "hyriso-circle",
+            "hyriso-circle-disturbed",
+            "hyriso-obstacles",
+            "hyriso-joint-limits"
         ]
     );
     assert_eq!(rows[1]["duration_s"], 15.0);
@@ -106,7 +110,8 @@ fn bad_assignments_are_one_line_errors_with_exit_1() {
             &["scenario", "show", "nope"],
             "armctl: unknown scenario \"nope\" (known: tan2004-boundary, tan2004-interior-wrist, \
              sharifi2015-rest, sharifi2015-exercise, sharifi2015-noise, soltanpour2009-circle, \
-             kazerooni1990-wall)\n",
+             kazerooni1990-wall, hyriso-circle, hyriso-circle-disturbed, hyriso-obstacles, \
+             hyriso-joint-limits)\n",
         ),
     ];
     for (args, message) in cases {

@@ -1,7 +1,8 @@
-//! Claims of the HyRiSo review on the spec's HY1a circle (spec §3.2, §4), offline, without
-//! the scenario framework (not built yet): the true `hyriso` plant, the controller on the
-//! spec's nominal model (masses and inertias × 0.8, K × 1.3, D × 0.7; the actuation factors
-//! are not exercised, docs/hyriso.md), the circle c = (0.45, 0.25) m, r = 0.1 m, ω = 2π/5,
+//! Claims of the HyRiSo review on the spec's HY1a circle (spec §3.2, §4), offline, with a
+//! loop of its own (the scenario framework's runs, with the actuation factors, are in
+//! `hyriso_scenarios.rs`): the true `hyriso` plant, the controller on the spec's nominal
+//! model (masses and inertias × 0.8, K × 1.3, D × 0.7; the actuation factors are not
+//! exercised here, docs/hyriso.md), the circle c = (0.45, 0.25) m, r = 0.1 m, ω = 2π/5,
 //! from rest at the spec's q0 (tip at X_d(0)), 1 ms, RK4 with 2 substeps, 10 s.
 
 use armd_core::control::hyriso::{HyrisoPassivity, PassivityLaw, PassivityParams};

@@ -207,6 +207,7 @@ fn inconsistent_and_unknown_parameters_are_named() {
         e.to_string(),
         "unknown scenario \"nope\" (known: tan2004-boundary, tan2004-interior-wrist, \
          sharifi2015-rest, sharifi2015-exercise, sharifi2015-noise, soltanpour2009-circle, \
-         kazerooni1990-wall)"
+         kazerooni1990-wall, hyriso-circle, hyriso-circle-disturbed, hyriso-obstacles, \
+         hyriso-joint-limits)"
     );
 }

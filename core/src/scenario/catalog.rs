@@ -113,6 +113,10 @@ pub static SCENARIOS: &[&dyn ScenarioDefinition] = &[
     &super::sharifi2015::NOISE,
     &super::soltanpour2009::CIRCLE,
     &super::kazerooni1990::WALL,
+    &super::hyriso::CIRCLE,
+    &super::hyriso::CIRCLE_DISTURBED,
+    &super::hyriso::OBSTACLES,
+    &super::hyriso::JOINT_LIMITS,
 ];
 
 /// The scenario called `name`.

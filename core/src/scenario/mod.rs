@@ -14,6 +14,8 @@ mod catalog;
 mod closed_loop;
 mod definition;
 pub mod figure;
+pub mod hyriso;
+pub mod hyriso_run;
 pub mod kazerooni1990;
 pub mod kazerooni1990_run;
 mod metrics;

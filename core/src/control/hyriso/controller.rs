@@ -58,7 +58,10 @@ pub struct PassivityParams {
     pub ks: [f64; 6],
     /// γ of Γ = γ I (adaptive). Spec: 1.
     pub gamma: f64,
-    /// ρ ≥ ‖Θ_0 − Θ_2‖ (robust), normalised units. Spec: 1.2 × the true distance.
+    /// ρ (robust), normalised units; the theory wants ρ ≥ ‖Θ_0 − Θ_2‖ (spec: 1.2 × the true
+    /// distance, 3.9 for the spec's HY1a model). Default 0.1 (chosen): with ε = 0.05 the
+    /// sampled loop diverges within milliseconds for ρ ≥ 0.5 (1.0, the spec's value;
+    /// docs/hyriso.md), and 0.1 is the largest tried that runs.
     pub rho: f64,
     /// ε (robust), actuator units × rad/s. Spec: 0.05.
     pub epsilon: f64,
@@ -70,7 +73,7 @@ impl Default for PassivityParams {
             lambda: 5.0,
             ks: [1.0, 0.5, 0.1, 2.5, 0.05, 1.0],
             gamma: 1.0,
-            rho: 1.0,
+            rho: 0.1,
             epsilon: 0.05,
         }
     }
@@ -106,6 +109,10 @@ pub struct HyrisoPassivity {
     /// dynamics and the actuators; lengths are known).
     body: Hyriso,
     subtasks: SubtaskSet,
+    /// The last step's Y_2ᵀ s and δu (zero for the adaptive law): with the true Θ_2 (known
+    /// in simulation only) they give the cross term sᵀY_2(Θ̃_0 + δu) of (20)-(22) (H11).
+    last_y2t_s: RowParameters,
+    last_delta_u: RowParameters,
 }
 
 impl HyrisoPassivity {
@@ -132,6 +139,8 @@ impl HyrisoPassivity {
             },
             body: hyriso_from(nominal),
             subtasks: SubtaskSet::none(),
+            last_y2t_s: RowParameters::zeros(),
+            last_delta_u: RowParameters::zeros(),
         }
     }
 
@@ -148,6 +157,11 @@ impl HyrisoPassivity {
 
     pub fn subtasks(&self) -> &SubtaskSet {
         &self.subtasks
+    }
+
+    /// The last step's (Y_2ᵀ s, δu) (H11's cross term with a known Θ̃_0).
+    pub fn last_cross_term_factors(&self) -> (&RowParameters, &RowParameters) {
+        (&self.last_y2t_s, &self.last_delta_u)
     }
 
     pub fn law(&self) -> PassivityLaw {
@@ -229,6 +243,7 @@ impl Controller<6> for HyrisoPassivity {
         };
         let y = self.regressor.physical(&input.q, &input.qd, &sig.v, &sig.a);
         let y2 = self.regressor.per_row(&y);
+        self.last_y2t_s = y2.transpose() * sig.s;
         let (p, robust_norm) = match self.law {
             PassivityLaw::Adaptive => {
                 let p = passivity_command(&y2, &self.estimate.theta, &self.ks, &sig.s);
@@ -237,6 +252,7 @@ impl Controller<6> for HyrisoPassivity {
             }
             PassivityLaw::Robust => {
                 let du = self.spong.delta_u(&y2, &sig.s);
+                self.last_delta_u = du;
                 let theta = RowParameters::repeat(1.0) + du;
                 (passivity_command(&y2, &theta, &self.ks, &sig.s), du.norm())
             }
