@@ -1,6 +1,11 @@
 //! `hyriso-adaptive` and `hyriso-robust`: the passivity-based task-space laws of the HyRiSo
-//! review on the planar tip position of the `hyriso` robot, without null-space subtasks so
-//! far (ψ_s = 0).
+//! review on the planar tip position of the `hyriso` robot, with the null-space subtasks of
+//! a [`SubtaskSet`] (obstacles over the body's control points, joint limits; none: ψ_s = 0).
+//!
+//! ψ_s enters v through (I − J⁺J) and a = v̇ takes its full derivative, including
+//! (I − J⁺J)ψ̇_s with ψ̇_s the central directional difference along q̇ ([`SlidingReference`]):
+//! so ṡ = q̈ − a holds exactly and the passivity argument (H10) is the same with and without
+//! subtasks (chosen; dropping ψ̇_s would leave a disturbance Y-term the laws do not cancel).
 //!
 //! Each step: the reference (a task reference, or a joint reference mapped through the
 //! model: the hold) gives X_d, Ẋ_d, Ẍ_d; [`SlidingReference`] gives s, v, a; the regressor
@@ -18,11 +23,12 @@
 use super::passivity::{passivity_command, AdaptiveEstimate, SlidingGain, SpongTerm};
 use super::regressor::{actuation_of, HyrisoRegressor, RowParameters};
 use super::sliding::{PlanarReference, SlidingReference};
+use super::subtasks::SubtaskSet;
 use crate::control::{
     ControlDiagnostics, ControlInput, ControlMode, ControlOutput, Controller, Reference,
     DIAGNOSTIC_SLOTS,
 };
-use crate::model::{HyrisoParams, JVec, RobotModel};
+use crate::model::{hyriso_from, Hyriso, HyrisoParams, JVec, RobotModel};
 use nalgebra::Vector2;
 
 /// Which law.
@@ -52,7 +58,10 @@ pub struct PassivityParams {
     pub ks: [f64; 6],
     /// γ of Γ = γ I (adaptive). Spec: 1.
     pub gamma: f64,
-    /// ρ ≥ ‖Θ_0 − Θ_2‖ (robust), normalised units. Spec: 1.2 × the true distance.
+    /// ρ (robust), normalised units; the theory wants ρ ≥ ‖Θ_0 − Θ_2‖ (spec: 1.2 × the true
+    /// distance, 3.9 for the spec's HY1a model). Default 0.1 (chosen): with ε = 0.05 the
+    /// sampled loop diverges within milliseconds for ρ ≥ 0.5 (1.0, the spec's value;
+    /// docs/hyriso.md), and 0.1 is the largest tried that runs.
     pub rho: f64,
     /// ε (robust), actuator units × rad/s. Spec: 0.05.
     pub epsilon: f64,
@@ -64,14 +73,14 @@ impl Default for PassivityParams {
             lambda: 5.0,
             ks: [1.0, 0.5, 0.1, 2.5, 0.05, 1.0],
             gamma: 1.0,
-            rho: 1.0,
+            rho: 0.1,
             epsilon: 0.05,
         }
     }
 }
 
 /// `extra` slots.
-pub const DIAGNOSTICS: [&str; 8] = [
+pub const DIAGNOSTICS: [&str; 11] = [
     "task_error_m",
     "task_error_x_m",
     "task_error_y_m",
@@ -80,6 +89,9 @@ pub const DIAGNOSTICS: [&str; 8] = [
     "det_jjt_m4",
     "robust_term_norm",
     "ultimate_bound",
+    "min_obstacle_distance_m",
+    "obstacle_violation",
+    "joint_limit_violation",
 ];
 
 /// The controller.
@@ -93,6 +105,14 @@ pub struct HyrisoPassivity {
     actuation: JVec<6>,
     /// λ_min(Q), Q = D_0 + K_s of the nominal robot (diagonal), for δ.
     lambda_min_q: f64,
+    /// The nominal robot, for the control points' kinematics (the uncertainty is in the
+    /// dynamics and the actuators; lengths are known).
+    body: Hyriso,
+    subtasks: SubtaskSet,
+    /// The last step's Y_2ᵀ s and δu (zero for the adaptive law): with the true Θ_2 (known
+    /// in simulation only) they give the cross term sᵀY_2(Θ̃_0 + δu) of (20)-(22) (H11).
+    last_y2t_s: RowParameters,
+    last_delta_u: RowParameters,
 }
 
 impl HyrisoPassivity {
@@ -117,7 +137,31 @@ impl HyrisoPassivity {
                     .map(|i| d[i] / a[i] + params.ks[i])
                     .fold(f64::INFINITY, f64::min)
             },
+            body: hyriso_from(nominal),
+            subtasks: SubtaskSet::none(),
+            last_y2t_s: RowParameters::zeros(),
+            last_delta_u: RowParameters::zeros(),
         }
+    }
+
+    /// The same controller with these subtasks.
+    pub fn with_subtasks(mut self, subtasks: SubtaskSet) -> Self {
+        self.subtasks = subtasks;
+        self
+    }
+
+    /// Replace the subtasks (between cycles; a `Copy` value: no allocation).
+    pub fn set_subtasks(&mut self, subtasks: SubtaskSet) {
+        self.subtasks = subtasks;
+    }
+
+    pub fn subtasks(&self) -> &SubtaskSet {
+        &self.subtasks
+    }
+
+    /// The last step's (Y_2ᵀ s, δu) (H11's cross term with a known Θ̃_0).
+    pub fn last_cross_term_factors(&self) -> (&RowParameters, &RowParameters) {
+        (&self.last_y2t_s, &self.last_delta_u)
     }
 
     pub fn law(&self) -> PassivityLaw {
@@ -179,11 +223,16 @@ impl Controller<6> for HyrisoPassivity {
 
     fn step(&mut self, model: &dyn RobotModel<6>, input: &ControlInput<6>) -> ControlOutput<6> {
         let r = self.planar_reference(model, &input.reference);
+        let (subtasks, body) = (&self.subtasks, &self.body);
+        let field = |q: &JVec<6>| subtasks.psi(body, q).0;
         let no_subtask = |_: &JVec<6>| JVec::<6>::zeros();
-        let sig = match self
-            .sliding
-            .signals(model, &input.q, &input.qd, &r, &no_subtask)
-        {
+        let psi: &dyn Fn(&JVec<6>) -> JVec<6> = if subtasks.is_empty() {
+            &no_subtask
+        } else {
+            &field
+        };
+        let status = (!subtasks.is_empty()).then(|| subtasks.psi(body, &input.q).1);
+        let sig = match self.sliding.signals(model, &input.q, &input.qd, &r, psi) {
             Ok(sig) => sig,
             Err(_) => {
                 return ControlOutput {
@@ -194,6 +243,7 @@ impl Controller<6> for HyrisoPassivity {
         };
         let y = self.regressor.physical(&input.q, &input.qd, &sig.v, &sig.a);
         let y2 = self.regressor.per_row(&y);
+        self.last_y2t_s = y2.transpose() * sig.s;
         let (p, robust_norm) = match self.law {
             PassivityLaw::Adaptive => {
                 let p = passivity_command(&y2, &self.estimate.theta, &self.ks, &sig.s);
@@ -202,6 +252,7 @@ impl Controller<6> for HyrisoPassivity {
             }
             PassivityLaw::Robust => {
                 let du = self.spong.delta_u(&y2, &sig.s);
+                self.last_delta_u = du;
                 let theta = RowParameters::repeat(1.0) + du;
                 (passivity_command(&y2, &theta, &self.ks, &sig.s), du.norm())
             }
@@ -218,6 +269,11 @@ impl Controller<6> for HyrisoPassivity {
             PassivityLaw::Robust => self.ultimate_bound(),
             PassivityLaw::Adaptive => f64::NAN,
         };
+        if let Some(st) = status {
+            extra[8] = st.min_obstacle_distance;
+            extra[9] = f64::from(u8::from(st.obstacle_violation));
+            extra[10] = f64::from(u8::from(st.joint_limit_violation));
+        }
         ControlOutput {
             tau: self.actuation.component_mul(&p),
             diagnostics: ControlDiagnostics {
