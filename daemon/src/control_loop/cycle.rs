@@ -53,6 +53,18 @@ pub struct CycleTiming {
     pub missed_deadlines: u64,
 }
 
+impl CycleTiming {
+    /// Loop time at which this cycle actually woke up (scheduled time plus wake-up latency):
+    /// what the state screen measures the plant's motion over. The scheduled time alone
+    /// undercounts after a late wake-up, during which a free-running plant goes on moving
+    /// (regression `regression_a_late_wake_up_refused_a_moving_plant_as_bad_state`: after an
+    /// 80 ms stall of the loop's CPU the soak's moving arm was refused as `bad_state`). In fast
+    /// mode the latency is 0, so nothing changes there.
+    pub fn woke_at_ns(&self) -> u64 {
+        self.t_ns.saturating_add(self.wake_latency_ns)
+    }
+}
+
 pub struct ControlLoop<const N: usize> {
     model: Arc<dyn RobotModel<N>>,
     controllers: ControllerTable<N>,
@@ -440,7 +452,9 @@ impl<const N: usize> ControlLoop<N> {
                     followed: self.last.session,
                     other,
                 }),
-                _ => self.screen.judge(s, &self.last, adopting, timing.t_ns),
+                _ => self
+                    .screen
+                    .judge(s, &self.last, adopting, timing.woke_at_ns()),
             };
             match verdict {
                 Verdict::Bad(reason) => self.refuse_state(s, reason),
@@ -456,7 +470,7 @@ impl<const N: usize> ControlLoop<N> {
                     self.have_plant = true;
                     self.consecutive_missing = 0;
                     self.last_state_cycle = self.cycle;
-                    self.screen.accepted(timing.t_ns);
+                    self.screen.accepted(timing.woke_at_ns());
                     got_state = true;
                     if first || returning {
                         if returning {
