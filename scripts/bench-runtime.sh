@@ -13,6 +13,10 @@
 #     already past after a late wake-up), and cyclictest's wake-ups later than one period;
 #   * plant losses (armd re-anchors) against cyclictest's wake-ups later than the plant-loss
 #     threshold (loop.plant_lost_after periods) on the plant's CPU.
+# The VM stalls each CPU on its own, so a second cyclictest runs on the LOOP's CPU, one
+# priority below the loop (79: it never delays the loop, and the loop delays it by at most one
+# cycle, tens of us), and armd's deadline misses are also compared with that CPU's missed
+# periods: the same CPU over the same seconds (as scripts/soak.sh does).
 # It prints one line per run on stderr and ONE summary line on stdout: medians over all runs
 # and the spread (min-max) of the ratios.
 #
@@ -65,8 +69,10 @@ for pair in $(seq 1 "$PAIRS"); do
     done
     cyclictest -m -q -p 80 -a "$other" -t 1 -i 1000 -D "${DUR}s" -h 100000 > "$d/cyclictest.txt" &
     CT=$!; PIDS="$PIDS $CT"
+    cyclictest -m -q -p 79 -a "$loop_cpu" -t 1 -i 1000 -D "${DUR}s" -h 100000 > "$d/cyclictest_loop_cpu.txt" &
+    CTL=$!; PIDS="$PIDS $CTL"
     "$B/armctl" --instance "$inst" status --json > "$d/status0.json"
-    wait "$CT"
+    wait "$CT"; wait "$CTL"
     "$B/armctl" --instance "$inst" status --json > "$d/status.json"
     kill -TERM "$ARMD"; wait "$ARMD" || true
     kill -TERM "$PLANT"; wait "$PLANT" || true
@@ -112,10 +118,11 @@ rows = []
 for i in range(1, runs + 1):
     d = tmp / f"run{i}"
     ct = cyclictest(d / "cyclictest.txt")
+    ctl = cyclictest(d / "cyclictest_loop_cpu.txt")
     st, st0 = json.loads((d / "status.json").read_text()), json.loads((d / "status0.json").read_text())
     t, t0 = st["timing"], st0["timing"]
     w = t["wake_latency_us"]
-    r = {"loop_cpu": int((d / "loop_cpu").read_text()), "ct": ct, "armd_p99": w["p99"], "armd_p50": w["p50"],
+    r = {"loop_cpu": int((d / "loop_cpu").read_text()), "ct": ct, "ctl": ctl, "armd_p99": w["p99"], "armd_p50": w["p50"],
          "armd_p999": w["p999"], "armd_max": w["max"],
          "misses": t["deadline_misses"] - t0["deadline_misses"],
          "missing": t["missing_samples"] - t0["missing_samples"],
@@ -126,7 +133,8 @@ for i in range(1, runs + 1):
           f"armd {r['armd_p50']:.0f}/{r['armd_p99']:.0f}/{r['armd_p999']:.0f}/{r['armd_max']:.0f}, "
           f"cyclictest {ct['p50']}/{ct['p99']}/{ct['p999']}/{ct['max']} ({ct['samples']} samples); "
           f"p99 ratio {r['ratio']:.2f}; deadline misses armd {r['misses']}, cyclictest missed periods "
-          f"{ct['missed']} (late wake-ups {ct['late']}); missing samples {r['missing']}; plant_lost "
+          f"{ct['missed']} (late wake-ups {ct['late']}), on the loop's CPU {ctl['missed']} (p99 {ctl['p99']}, "
+          f"max {ctl['max']}); missing samples {r['missing']}; plant_lost "
           f"(re-anchors) {r['reanchors']}, cyclictest > {lost_after} ms {ct['stalls']}; rt_active "
           f"{r['rt']}, faults {r['faults']}", file=sys.stderr)
 
@@ -136,13 +144,17 @@ def split(cpu):
     v = [r["ratio"] for r in rows if r["loop_cpu"] == cpu]
     return f"{med(v):.2f}" if v else "-"
 mr = [r["misses"] / max(r["ct"]["missed"], 1) for r in rows]
+ml = [r["misses"] / max(r["ctl"]["missed"], 1) for r in rows]
 print(f"bench-runtime: {runs} runs of {dur} s ({runs // 2} pairs, loop on CPU 1 then 0, cyclictest on the other, "
       f"concurrently; controller {controller}): wake p99 armd/cyclictest median {med(ratios):.2f} "
       f"(spread {min(ratios):.2f}-{max(ratios):.2f}; loop on CPU 1 {split(1)}, CPU 0 {split(0)}); "
       f"p99 us median armd {med(r['armd_p99'] for r in rows):.0f}, cyclictest {med(r['ct']['p99'] for r in rows)}; "
       f"deadline misses per run median armd {med(r['misses'] for r in rows)}, cyclictest missed periods "
       f"{med(r['ct']['missed'] for r in rows)} (ratio median {med(mr):.2f}, spread {min(mr):.2f}-{max(mr):.2f}; "
-      f"cyclictest late wake-ups {med(r['ct']['late'] for r in rows)}); plant_lost total {sum(r['reanchors'] for r in rows)} "
+      f"cyclictest late wake-ups {med(r['ct']['late'] for r in rows)}); against the loop's own CPU's missed periods "
+      f"(cyclictest at priority 79 beside the loop) median {med(r['ctl']['missed'] for r in rows)}, ratio median "
+      f"{med(ml):.2f} (spread {min(ml):.2f}-{max(ml):.2f}, total {sum(r['misses'] for r in rows)} vs "
+      f"{sum(r['ctl']['missed'] for r in rows)}); plant_lost total {sum(r['reanchors'] for r in rows)} "
       f"vs cyclictest wake-ups > {lost_after} ms total {sum(r['ct']['stalls'] for r in rows)}; "
       f"missing samples total {sum(r['missing'] for r in rows)}; rt_active {all(r['rt'] for r in rows)}; "
       f"load {load0} -> {load1}, compilers running {busy0} -> {busy1}")
