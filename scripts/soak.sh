@@ -149,6 +149,11 @@ ct_stalls = sum(n for us, n in hist if us > lost_after * 1000) + over
 lhist, lmx, lover = histogram("cyclictest_loop_cpu.txt")
 lct_late = sum(n for us, n in lhist if us > 1000) + lover
 lct_missed = missed_periods(lhist, lmx, lover)
+# The loop misses a deadline when its cycle ENDS after it; cyclictest has no cycle. The loop's
+# CPU's missed periods had each of its wake-ups been followed by a cycle of the loop's p99
+# length (a reference for the counting difference, reported, not a criterion).
+cycle_p99 = json.loads((tmp / "status.json").read_text())["timing"]["cycle_us"]["p99"]
+lct_missed_with_cycle = sum(n * ((us + int(round(cycle_p99))) // 1000) for us, n in lhist) + lover * ((lmx + int(round(cycle_p99))) // 1000)
 st = json.loads((tmp / "status.json").read_text())
 t = st["timing"]
 w = t["wake_latency_us"]
@@ -164,6 +169,7 @@ checks = {
 print(f"soak: {secs} s ({secs / 60:.1f} min), realtime, defaults, recording on; load {load0} -> {load1}, compilers running {busy0} -> {busy1}")
 print(f"  cycles                 {st['cycles']}")
 print(f"  deadline misses        {t['deadline_misses']}   (cyclictest at the same time, on the loop's CPU 1: {lct_missed} missed periods, {lct_late} wake-ups > 1 ms, max {lmx} us; on CPU 0: {ct_missed} missed periods, {ct_late} wake-ups > 1 ms)")
+print(f"                         (the loop's CPU's missed periods with a cycle of the loop's p99 length, {cycle_p99:.0f} us, after each wake-up: {lct_missed_with_cycle})")
 print(f"  wake-up latency, us    p99 {w['p99']:.0f}, p99.9 {w['p999']:.0f}, max {w['max']:.0f}")
 print(f"  missing samples        {t['missing_samples']}  (skipped {t['skipped_samples']}, duplicate {t['duplicate_samples']})")
 print(f"  plant_lost events      {plant_lost}   (cyclictest wake-ups > {lost_after} ms on the plant's CPU: {ct_stalls}; max {mx} us)")
