@@ -1,16 +1,21 @@
 //! One step of each HyRiSo passivity law on `hyriso` (the HY1a start, on the circle), with
 //! the regressor alone and the project's joint computed-torque step on the same robot
-//! measured in the same run as the baseline.
+//! measured in the same run as the baseline; each law also with the subtasks (HY2's two
+//! obstacles near the body, so that their barriers are active, and the joint-limit product)
+//! and with the published damping as sampled (`explicit`, no M(q) solve) for comparison.
 
 use armd_core::control::hyriso::regressor::HyrisoRegressor;
-use armd_core::control::hyriso::{HyrisoPassivity, PassivityLaw, PassivityParams};
+use armd_core::control::hyriso::{
+    HyrisoPassivity, JointLimitBarrier, JointLimitForm, PassivityLaw, PassivityParams,
+    PointObstacle, SampledDamping, SubtaskSet,
+};
 use armd_core::control::{
     ControlInput, Controller, JointComputedTorque, JointGains, JointReference, Reference,
     TaskReference,
 };
 use armd_core::model::{hyriso, HyrisoParams, JVec};
 use criterion::{criterion_group, criterion_main, Criterion};
-use nalgebra::{Isometry3, Translation3, Vector6};
+use nalgebra::{Isometry3, Translation3, Vector2, Vector6};
 use std::hint::black_box;
 
 const Q0: [f64; 6] = [-0.2966, 0.4820, 0.5247, 0.6474, 0.5419, 0.5335];
@@ -37,12 +42,37 @@ fn bench_hyriso(c: &mut Criterion) {
         twist: Vector6::new(0.0, 0.126, 0.0, 0.0, 0.0, 0.0),
         accel: Vector6::new(-0.158, 0.0, 0.0, 0.0, 0.0, 0.0),
     });
+    // Obstacles inside R of joint 3 and of segment 4's chord midpoint at Q0 (the barriers
+    // and their gradients are computed, not skipped).
+    let points = armd_core::control::hyriso::control_points(&m, &JVec::<6>::from(Q0));
+    let near = |k: usize| {
+        PointObstacle::new(points[k].position + Vector2::new(0.02, 0.03), 0.06, 0.03).unwrap()
+    };
+    let limits = JointLimitBarrier::new(
+        JVec::<6>::from(HyrisoParams::nominal().q_limit).map(|v| -v),
+        JVec::<6>::from(HyrisoParams::nominal().q_limit),
+        JointLimitForm::Product,
+    )
+    .unwrap();
+    let subtasks = SubtaskSet::none()
+        .with_obstacles(&[near(1), near(4)], 0.01)
+        .unwrap()
+        .with_joint_limits(limits, 10.0)
+        .unwrap();
     for law in [PassivityLaw::Adaptive, PassivityLaw::Robust] {
-        let mut ctl = HyrisoPassivity::new(law, &PassivityParams::default(), &nominal);
-        let x = input(task);
-        group.bench_function(law.name(), |b| {
-            b.iter(|| black_box(ctl.step(&m, black_box(&x))))
-        });
+        for (label, damping, set) in [
+            ("", SampledDamping::Implicit, SubtaskSet::none()),
+            ("/subtasks", SampledDamping::Implicit, subtasks),
+            ("/explicit", SampledDamping::Explicit, SubtaskSet::none()),
+        ] {
+            let mut ctl = HyrisoPassivity::new(law, &PassivityParams::default(), &nominal)
+                .with_damping(damping)
+                .with_subtasks(set);
+            let x = input(task);
+            group.bench_function(format!("{}{label}", law.name()), |b| {
+                b.iter(|| black_box(ctl.step(&m, black_box(&x))))
+            });
+        }
     }
     let reg = HyrisoRegressor::new(&nominal);
     let (q, qd) = (JVec::<6>::from(Q0), JVec::<6>::repeat(0.1));

@@ -202,10 +202,29 @@ impl<const N: usize> SimPlant<N> {
         Ok(())
     }
 
+    /// The brake's torque for this period: the viscous damping B = diag(`brake_damping`) in
+    /// its backward-Euler form over the period, −(B⁻¹ + T M(q)⁻¹)⁻¹ q̇ = −(B q̇ − T B (M + T B)⁻¹
+    /// B q̇). Held for the period it takes the arm's velocity, alone, to (I + T M⁻¹B)⁻¹ q̇
+    /// (eigenvalues in (0, 1]): stable by construction, for any B and any inertia. The plain
+    /// −B q̇ held for the period (the first brake) diverges once T λ_max(M⁻¹B) > 2, which on
+    /// hyriso (λ_min(M) ~ 1e-5 kg m² near straight segments) was every B from about
+    /// 0.1 N m s/rad up, the default 200 included. Where T B ≪ M (the rigid robots' heavy
+    /// joints) this is B q̇ to within T B / M.
+    fn brake_torque(&self) -> JVec<N> {
+        let b = &self.brake_damping;
+        let w = b.component_mul(&self.state.qd);
+        let mut a = self.model.mass_matrix(&self.state.q);
+        for i in 0..N {
+            a[(i, i)] += self.period * b[i];
+        }
+        let x = armd_core::model::solve_spd(a, w);
+        -(w - b.component_mul(&x) * self.period)
+    }
+
     /// Integrate one period under the held torque (or the brake, while braking).
     pub fn advance(&mut self) {
         self.tau_applied = if self.braking {
-            -self.brake_damping.component_mul(&self.state.qd)
+            self.brake_torque()
         } else {
             self.tau
         };
@@ -381,6 +400,73 @@ mod tests {
         }
         assert_eq!(a, run());
         assert!(a[0] != a[1]);
+    }
+
+    /// The bug: on hyriso the plant's brake (−B q̇ held for the period) diverged for the
+    /// default B = 200 N m s/rad (T λ_max(M⁻¹B) ~ 1e4 ≫ 2): a moving arm that lost its daemon
+    /// ended in a non-finite state. Now the default brake stops it: finite every period, the
+    /// speed below 1e-3 rad/s after 2 s. The same brake still stops the puma's joint 1.
+    #[test]
+    fn regression_the_default_brake_diverged_hyriso() {
+        let cfg = PlantConfig::from_toml("robot = \"hyriso\"\n").unwrap();
+        assert_eq!(cfg.brake_damping, vec![200.0]);
+        let armd_core::model::AnyRobot::Hyriso(model) = cfg.plant_robot().unwrap() else {
+            panic!("hyriso has six variables")
+        };
+        let q0 = JVec::<6>::from([-0.2966, 0.4820, 0.5247, 0.6474, 0.5419, 0.5335]);
+        let mut p = SimPlant::new(model, q0, &cfg);
+        // Set it moving: 50 ms of a torque on every row.
+        let mut cmd = TorqueCommand::zeroed(6);
+        cmd.tau[..6].copy_from_slice(&[0.5, -0.3, 0.05, 0.02, -0.02, 0.01]);
+        for k in 0..50 {
+            cmd.seq = k;
+            p.accept(&cmd).unwrap();
+            p.advance();
+        }
+        let moving = p.state().qd.norm();
+        assert!(moving > 0.1, "{moving}");
+        // The daemon is gone: 20 periods of the held torque, then the brake.
+        let mut outcome = IdleOutcome::Waiting;
+        while outcome == IdleOutcome::Waiting {
+            outcome = p.idle_period();
+        }
+        assert_eq!(outcome, IdleOutcome::BrakeEngaged);
+        let mut speeds = vec![p.state().qd.norm()];
+        for _ in 0..2000 {
+            assert_eq!(p.idle_period(), IdleOutcome::Braking);
+            assert!(
+                !p.diverged(),
+                "the braked hyriso diverged: {:?}",
+                p.state().qd
+            );
+            speeds.push(p.state().qd.norm());
+        }
+        let end = *speeds.last().unwrap();
+        println!(
+            "hyriso braked from {:.3} rad/s to {end:.2e} rad/s in 2 s",
+            speeds[0]
+        );
+        assert!(end < 1e-3, "{end}");
+        let puma_end = {
+            let mut p = plant();
+            let mut cmd = TorqueCommand::zeroed(6);
+            let g = p.model().gravity(&p.state().q);
+            cmd.tau[..6].copy_from_slice(g.as_slice());
+            cmd.tau[0] += 20.0;
+            for k in 0..100 {
+                cmd.seq = k;
+                p.accept(&cmd).unwrap();
+                p.advance();
+            }
+            assert!(p.state().qd[0].abs() > 0.1);
+            for _ in 0..520 {
+                p.idle_period();
+                assert!(!p.diverged());
+            }
+            p.state().qd[0].abs()
+        };
+        println!("puma joint 1 after 0.5 s of brake: {puma_end:.2e} rad/s");
+        assert!(puma_end < 1e-3, "{puma_end}");
     }
 
     #[test]

@@ -11,7 +11,9 @@ use super::definition::ScenarioError;
 use super::figure::{Figure, FigurePanel, FigureSeries};
 use super::hyriso_run::{control_point_name, run_hyriso, HyrisoRun, HyrisoSetup, PlanarPath};
 use super::params::{ParamSet, ParamSpec, ParamTable, Range};
-use crate::control::hyriso::{JointLimitForm, PassivityLaw, PassivityParams, PointObstacle};
+use crate::control::hyriso::{
+    JointLimitForm, PassivityLaw, PassivityParams, PointObstacle, SampledDamping,
+};
 use crate::model::{HyrisoPerturbation, HYRISO_COORDINATES};
 use nalgebra::Vector2;
 use serde::Serialize;
@@ -162,6 +164,12 @@ fn table(s: &HyrisoSetup, experiment: Experiment) -> ParamTable {
         .with(ParamSpec::number("gamma", "1", p.gamma, "Gamma = gamma I (adaptive)").range(Range::NonNegative))
         .with(ParamSpec::number("rho", "1", p.rho, "rho of the robust term (normalised units)").range(Range::NonNegative))
         .with(ParamSpec::number("epsilon", "1", p.epsilon, "boundary layer epsilon of the robust term").range(Range::Positive))
+        .with(ParamSpec::choice(
+            "damping",
+            &["implicit", "explicit"],
+            "implicit",
+            "the laws' damping over the period: backward-Euler (G^-1 + T M^-1)^-1 s, or the published K_s s held (unstable where T lambda_max(M^-1 A K_s) > 2)",
+        ))
         .with(ParamSpec::number("duration", "s", s.duration, "simulated time").range(Range::Between(0.01, 600.0)))
         .with(ParamSpec::vector(
             "uncertainty",
@@ -234,6 +242,8 @@ pub fn setup_of(
     p.gamma = param(name, params.number("gamma"))?;
     p.rho = param(name, params.number("rho"))?;
     p.epsilon = param(name, params.number("epsilon"))?;
+    s.damping = SampledDamping::from_name(param(name, params.text("damping"))?)
+        .unwrap_or(SampledDamping::Implicit);
     s.duration = param(name, params.number("duration"))?;
     let u = param(name, params.array::<6>("uncertainty"))?;
     s.uncertainty = HyrisoPerturbation {

@@ -11,7 +11,7 @@
 
 use crate::control::hyriso::{
     control_points, HyrisoPassivity, JointLimitBarrier, JointLimitForm, PassivityLaw,
-    PassivityParams, PointObstacle, SubtaskSet, CONTROL_POINT_NAMES,
+    PassivityParams, PointObstacle, SampledDamping, SubtaskSet, CONTROL_POINT_NAMES,
 };
 use crate::control::{
     ControlDiagnostics, ControlInput, ControlOutput, Controller, Reference, TaskReference,
@@ -79,6 +79,9 @@ impl PlanarPath {
 pub struct HyrisoSetup {
     pub law: PassivityLaw,
     pub params: PassivityParams,
+    /// How the laws' damping is applied over the period (default implicit; explicit is the
+    /// published law as sampled, docs/hyriso.md).
+    pub damping: SampledDamping,
     pub path: PlanarPath,
     pub duration: f64,
     /// Constant force on the tip, base frame (x, y), N.
@@ -111,6 +114,7 @@ impl HyrisoSetup {
         Self {
             law,
             params: PassivityParams::default(),
+            damping: SampledDamping::Implicit,
             path: PlanarPath::Circle {
                 center: [0.45, 0.25],
                 radius: 0.1,
@@ -287,8 +291,9 @@ pub fn run_hyriso(setup: &HyrisoSetup) -> Result<HyrisoRun, String> {
     setup.uncertainty.validate().map_err(|e| e.to_string())?;
     let nominal = setup.uncertainty.apply(&truth_params);
     let model = hyriso_from(&nominal);
-    let law =
-        HyrisoPassivity::new(setup.law, &setup.params, &nominal).with_subtasks(setup.subtasks()?);
+    let law = HyrisoPassivity::new(setup.law, &setup.params, &nominal)
+        .with_damping(setup.damping)
+        .with_subtasks(setup.subtasks()?);
     let theta_true = law.regressor().row_parameters(&truth_params);
     let theta_error = crate::control::hyriso::regressor::RowParameters::repeat(1.0) - theta_true;
     let u = &setup.uncertainty;

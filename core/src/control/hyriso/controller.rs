@@ -13,15 +13,24 @@
 //! normalisation); p = Y_2 Θ − K_s s with Θ the adaptive estimate (updated after the
 //! command) or Θ_0 + δu; the generalised force is τ = A_nom p.
 //!
-//! Actuation: the loop carries generalised forces, so the controller converts with its
-//! nominal A. A plant whose actuators differ (τ_applied = A_true p) is not modelled yet: the
-//! actuation part of the review's uncertainty is not exercised (docs/hyriso.md).
+//! The damping over the period (default [`SampledDamping::Implicit`], `sampled_damping.rs`):
+//! the loop holds p for T, and −K_s s held for T diverges where T λ_max(M⁻¹ A K_s) > 2
+//! (hyriso's straightening soft segments, HY2). So the damping is applied in its
+//! backward-Euler form −A⁻¹ (G⁻¹ + T M̂⁻¹)⁻¹ s with G = A K_s and M̂ the nominal model's M(q),
+//! and for the robust law G also carries the Spong term, which is itself a diagonal damping
+//! (Y_2 Y_2ᵀ is diagonal: Y_2 is block-diagonal in rows): Y_2 δu = −β diag(‖y_2,i‖²) s,
+//! β = ρ / max(ε, ‖Y_2ᵀ s‖). As T → 0 this is the published law exactly;
+//! [`SampledDamping::Explicit`] is the published law as sampled.
+//!
+//! Actuation: τ_cmd = A_nom p on the wire; a plant whose actuators differ applies A_true p
+//! (docs/hyriso.md, "Actuators").
 //!
 //! A task singularity (det(JJᵀ) below the refusal threshold) gives a NaN torque, which the
 //! daemon's guard turns into a fault hold.
 
 use super::passivity::{passivity_command, AdaptiveEstimate, SlidingGain, SpongTerm};
 use super::regressor::{actuation_of, HyrisoRegressor, RowParameters};
+use super::sampled_damping::{implicit_damping_force, SampledDamping};
 use super::sliding::{PlanarReference, SlidingReference};
 use super::subtasks::SubtaskSet;
 use crate::control::{
@@ -109,6 +118,7 @@ pub struct HyrisoPassivity {
     /// dynamics and the actuators; lengths are known).
     body: Hyriso,
     subtasks: SubtaskSet,
+    damping: SampledDamping,
     /// The last step's Y_2ᵀ s and δu (zero for the adaptive law): with the true Θ_2 (known
     /// in simulation only) they give the cross term sᵀY_2(Θ̃_0 + δu) of (20)-(22) (H11).
     last_y2t_s: RowParameters,
@@ -139,6 +149,7 @@ impl HyrisoPassivity {
             },
             body: hyriso_from(nominal),
             subtasks: SubtaskSet::none(),
+            damping: SampledDamping::Implicit,
             last_y2t_s: RowParameters::zeros(),
             last_delta_u: RowParameters::zeros(),
         }
@@ -148,6 +159,17 @@ impl HyrisoPassivity {
     pub fn with_subtasks(mut self, subtasks: SubtaskSet) -> Self {
         self.subtasks = subtasks;
         self
+    }
+
+    /// The same controller with its damping applied `damping`-ly over the period (default
+    /// [`SampledDamping::Implicit`]; `Explicit` is the published law as sampled).
+    pub fn with_damping(mut self, damping: SampledDamping) -> Self {
+        self.damping = damping;
+        self
+    }
+
+    pub fn damping(&self) -> SampledDamping {
+        self.damping
     }
 
     /// Replace the subtasks (between cycles; a `Copy` value: no allocation).
@@ -244,19 +266,40 @@ impl Controller<6> for HyrisoPassivity {
         let y = self.regressor.physical(&input.q, &input.qd, &sig.v, &sig.a);
         let y2 = self.regressor.per_row(&y);
         self.last_y2t_s = y2.transpose() * sig.s;
-        let (p, robust_norm) = match self.law {
-            PassivityLaw::Adaptive => {
-                let p = passivity_command(&y2, &self.estimate.theta, &self.ks, &sig.s);
-                self.estimate.adapt(&y2, &sig.s, input.dt);
-                (p, f64::NAN)
-            }
+        // Θ of the command and the rows' damping in actuator units: K_s, plus for the robust
+        // law the Spong term, which is a diagonal damping itself (Y_2 is block-diagonal in
+        // rows, so Y_2 Y_2ᵀ = diag(‖y_2,i‖²) and Y_2 δu = −β diag(‖y_2,i‖²) s with
+        // β = ρ / max(ε, ‖Y_2ᵀ s‖)).
+        let (theta, gain, robust_norm) = match self.law {
+            PassivityLaw::Adaptive => (self.estimate.theta, self.ks, f64::NAN),
             PassivityLaw::Robust => {
                 let du = self.spong.delta_u(&y2, &sig.s);
                 self.last_delta_u = du;
-                let theta = RowParameters::repeat(1.0) + du;
-                (passivity_command(&y2, &theta, &self.ks, &sig.s), du.norm())
+                let norm = du.norm();
+                match self.damping {
+                    SampledDamping::Explicit => (RowParameters::repeat(1.0) + du, self.ks, norm),
+                    SampledDamping::Implicit => {
+                        let beta = self.spong.rho / self.last_y2t_s.norm().max(self.spong.epsilon);
+                        let gain = SlidingGain::from_fn(|i, _| {
+                            self.ks[i] + beta * y2.row(i).norm_squared()
+                        });
+                        (RowParameters::repeat(1.0), gain, norm)
+                    }
+                }
             }
         };
+        let p = match self.damping {
+            SampledDamping::Explicit => passivity_command(&y2, &theta, &gain, &sig.s),
+            SampledDamping::Implicit => {
+                let g = self.actuation.component_mul(&gain);
+                let m = self.body.mass_matrix(&input.q);
+                let force = implicit_damping_force(&g, &m, input.dt, &sig.s);
+                y2 * theta - force.component_div(&self.actuation)
+            }
+        };
+        if self.law == PassivityLaw::Adaptive {
+            self.estimate.adapt(&y2, &sig.s, input.dt);
+        }
         let mut extra = [f64::NAN; DIAGNOSTIC_SLOTS];
         extra[0] = sig.e.norm();
         extra[1] = sig.e.x;
@@ -285,6 +328,92 @@ impl Controller<6> for HyrisoPassivity {
                 extra,
                 ..ControlDiagnostics::default()
             },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::TaskReference;
+    use crate::model::HyrisoPerturbation;
+    use nalgebra::{Isometry3, Translation3, Vector6};
+
+    fn input(q: JVec<6>, qd: JVec<6>, dt: f64) -> ControlInput<6> {
+        let r = Reference::Task(TaskReference {
+            pose: Isometry3::from_parts(Translation3::new(0.52, 0.29, 0.0), Default::default()),
+            twist: Vector6::new(-0.03, 0.1, 0.0, 0.0, 0.0, 0.0),
+            accel: Vector6::new(-0.2, -0.05, 0.0, 0.0, 0.0, 0.0),
+        });
+        ControlInput {
+            t: 0.0,
+            dt,
+            q,
+            qd,
+            tau_measured: JVec::zeros(),
+            wrench: Vector6::zeros(),
+            reference: r,
+            goal: r,
+        }
+    }
+
+    /// The robust term is a diagonal damping: Y_2 Y_2ᵀ is diagonal (Y_2 is block-diagonal
+    /// in rows), exactly, at random arguments. The implicit form folds it into G on that.
+    #[test]
+    fn the_per_row_regressor_has_a_diagonal_gram_matrix() {
+        let reg = HyrisoRegressor::new(&HyrisoParams::nominal());
+        let mut rnd = crate::control::hyriso::test_rng(0x0dd_ba11_5eed_0013);
+        for _ in 0..10 {
+            let v = |r: &mut dyn FnMut() -> f64| JVec::<6>::from_fn(|_, _| r());
+            let (q, qd, vv, a) = (v(&mut rnd), v(&mut rnd), v(&mut rnd), v(&mut rnd));
+            let y2 = reg.per_row(&reg.physical(&q, &qd, &vv, &a));
+            let gram = y2 * y2.transpose();
+            for i in 0..6 {
+                assert!(gram[(i, i)] > 0.0);
+                for j in 0..6 {
+                    if i != j {
+                        assert_eq!(gram[(i, j)], 0.0, "({i}, {j})");
+                    }
+                }
+            }
+        }
+    }
+
+    /// As the period vanishes the implicit laws are the published ones (both laws, the
+    /// robust one inside and outside its boundary layer).
+    #[test]
+    fn the_implicit_laws_tend_to_the_published_ones_as_the_period_vanishes() {
+        let nominal = HyrisoPerturbation::spec_nominal().apply(&HyrisoParams::nominal());
+        let model = hyriso_from(&nominal);
+        let q = JVec::<6>::from([-0.2966, 0.4820, 0.5247, 0.6474, 0.5419, 0.5335]);
+        for (law, epsilon) in [
+            (PassivityLaw::Adaptive, 0.05),
+            (PassivityLaw::Robust, 0.05),
+            (PassivityLaw::Robust, 1e3),
+        ] {
+            let params = PassivityParams {
+                rho: 0.5,
+                epsilon,
+                ..PassivityParams::default()
+            };
+            for qd in [
+                JVec::<6>::from([0.05, -0.1, 0.2, -0.3, 0.1, 0.2]),
+                JVec::<6>::from([0.5, -1.0, 2.0, -3.0, 1.0, 2.0]),
+            ] {
+                let step = |d: SampledDamping, dt: f64| {
+                    let mut c = HyrisoPassivity::new(law, &params, &nominal).with_damping(d);
+                    c.step(&model, &input(q, qd, dt)).tau
+                };
+                let (e, i) = (
+                    step(SampledDamping::Explicit, 1e-14),
+                    step(SampledDamping::Implicit, 1e-14),
+                );
+                assert!(
+                    (e - i).norm() <= 1e-6 * e.norm(),
+                    "{law:?} eps {epsilon}: {e} vs {i}"
+                );
+                assert!(e.iter().all(|v| v.is_finite()));
+            }
         }
     }
 }

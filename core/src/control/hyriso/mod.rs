@@ -12,6 +12,8 @@
 //! - [`passivity`]: the command p = Y_2 Θ − K_s s, the adaptive estimate (9) and the robust
 //!   (Spong) term (17)-(19) with its ultimate bound.
 //!
+//! - [`sampled_damping`]: the laws' damping in its backward-Euler form over the control
+//!   period (the sampled published law diverges where λ_min(M) is small);
 //! - [`control_points`]: the body points Ω (joints, chord midpoints) with their Jacobians;
 //! - [`subtasks`]: the composed null-space term ψ_s of the obstacle and joint-limit
 //!   subtasks, a `Copy` set of fixed capacity;
@@ -23,6 +25,7 @@ pub mod joint_limit_barrier;
 pub mod obstacle_barrier;
 pub mod passivity;
 pub mod regressor;
+pub mod sampled_damping;
 pub mod sliding;
 pub mod subtasks;
 
@@ -30,6 +33,7 @@ pub use control_points::{control_points, ControlPoint, CONTROL_POINT_NAMES};
 pub use controller::{HyrisoPassivity, PassivityLaw, PassivityParams};
 pub use joint_limit_barrier::{JointLimitBarrier, JointLimitForm};
 pub use obstacle_barrier::PointObstacle;
+pub use sampled_damping::{explicit_loop_gain, implicit_damping_force, SampledDamping};
 pub use sliding::{PlanarReference, SlidingError, SlidingReference, SlidingSignals};
 pub use subtasks::{SubtaskError, SubtaskSet, SubtaskStatus, MAX_OBSTACLES};
 
