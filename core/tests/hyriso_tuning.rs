@@ -215,3 +215,41 @@ fn tuning_sweep_reported() {
         }
     }
 }
+
+/// H2 (spec §4) with the spec's ρ = 1.2 ‖Θ_0 − Θ_2‖ (3.94 for its model), ε = 0.05 and the
+/// tuned Λ = 10 s⁻¹, K_s = 10 × the spec's (the tuning the spec allows, docs/hyriso.md): with
+/// the damping's backward-Euler form the run completes (the published law as sampled
+/// diverges at 1 ms with these gains), max ‖s‖ over [5, 10] s ≤ 2δ (δ = √(ερ/(4 λ_min(Q))),
+/// Q = D_0 + K_s in actuator units) and RMS ‖e‖ over [5, 10] s ≤ 3 mm. Measured: 0.300 ≤
+/// 0.628, 0.517 mm.
+#[test]
+fn h2_the_robust_law_stays_within_twice_its_ultimate_bound_with_the_specs_rho() {
+    let rho_spec = 1.2 * {
+        let mut s = setup(
+            PassivityLaw::Robust,
+            SampledDamping::Implicit,
+            g(5.0, 1.0, 0.0, 0.1, 0.05),
+        );
+        s.duration = 0.002;
+        run_hyriso(&s).unwrap().nominal_distance
+    };
+    let gains = g(10.0, 10.0, 0.0, rho_spec, 0.05);
+    let o = outcome(&setup(
+        PassivityLaw::Robust,
+        SampledDamping::Implicit,
+        gains,
+    ));
+    println!(
+        "H2: rho {rho_spec:.3}, max |s| [5, 10] s {:.3} vs 2 delta {:.3}, rms |e| [5, 10] s {:.3} mm",
+        o.max_s_5_10,
+        2.0 * o.delta,
+        o.rms_5_10 * 1e3
+    );
+    assert!(o.h2(), "{o:?}");
+    let explicit = outcome(&setup(
+        PassivityLaw::Robust,
+        SampledDamping::Explicit,
+        gains,
+    ));
+    assert!(!explicit.completed, "{explicit:?}");
+}
