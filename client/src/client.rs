@@ -595,6 +595,25 @@ impl ArmClient {
         self.command(RequestKind::StopRecording, "")
     }
 
+    /// Replace the point obstacles the active controller's null-space subtask avoids (the
+    /// HyRiSo laws; issue 13), at most [`wire::MAX_OBSTACLES`]; the daemon checks them (finite,
+    /// 0 < r < R; rejected `invalid_obstacle` naming the obstacle and field) and that the
+    /// active controller has such a subtask (`no_obstacle_subtask`). Sent as given: nothing is
+    /// checked here, the daemon's word is the one that counts.
+    pub fn set_obstacles(&self, obstacles: &[wire::Obstacle]) -> Result<Reply, RequestError> {
+        self.request(
+            ServiceKind::Control,
+            wire::encode_obstacles_header(),
+            obstacles.len(),
+            |i| wire::encode_obstacle(&obstacles[i]),
+        )
+    }
+
+    /// Remove every run-time and configured obstacle (a `SetObstacles` without any).
+    pub fn clear_obstacles(&self) -> Result<Reply, RequestError> {
+        self.set_obstacles(&[])
+    }
+
     /// A request answered with a JSON document; `bad` names what is wrong with the answer (not
     /// JSON, or rejected: `KIND rejected: MESSAGE`).
     fn json_answer(

@@ -6,6 +6,8 @@ pub mod client_name;
 pub mod cmd;
 pub mod exit_code;
 pub mod live_run;
+pub mod planar_plot;
+pub mod planar_shape;
 pub mod plot;
 pub mod progress;
 pub mod recording;

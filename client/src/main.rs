@@ -61,6 +61,9 @@ enum Command {
     Cancel(cmd::safety::SafetyArgs),
     /// Bumpless switch to another controller.
     Switch(cmd::switch::SwitchArgs),
+    /// Set or clear the point obstacles the active controller avoids (HyRiSo laws).
+    #[command(subcommand)]
+    Obstacles(cmd::obstacles::ObstaclesCommand),
     /// Summarise, plot, export or re-verify MCAP recordings offline.
     Replay(cmd::replay::ReplayArgs),
     /// Start, stop or ask about the daemon's MCAP recording.
@@ -94,6 +97,7 @@ impl Command {
             Command::Send(a) => Some(&mut a.json),
             Command::Hold(a) | Command::Resume(a) | Command::Cancel(a) => Some(&mut a.json),
             Command::Switch(a) => Some(&mut a.json),
+            Command::Obstacles(a) => Some(a.json_flag()),
             Command::Replay(a) => Some(&mut a.json),
             Command::Urdf(_)
             | Command::Record(_)
@@ -215,6 +219,7 @@ fn main() -> ExitCode {
         Command::Resume(args) => cmd::safety::run(SafetyVerb::Resume, args, &cli.instance),
         Command::Cancel(args) => cmd::safety::run(SafetyVerb::Cancel, args, &cli.instance),
         Command::Switch(args) => cmd::switch::run(args, &cli.instance),
+        Command::Obstacles(args) => cmd::obstacles::run(args, &cli.instance),
         Command::Replay(args) => cmd::replay::run(args),
         Command::Record(args) => cmd::record::run(args, &cli.instance, json),
         Command::Completions { shell } => completions(*shell),

@@ -38,7 +38,7 @@ pub enum PlotError {
 }
 
 /// Registers the bundled font as `sans-serif` (normal and bold), once per process.
-fn register_fonts() -> bool {
+pub(crate) fn register_fonts() -> bool {
     static REGISTERED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     *REGISTERED.get_or_init(|| {
         register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular()).is_ok()

@@ -42,6 +42,9 @@ pub enum LoopCommand<const N: usize> {
     ConfigureExecutor(armd_core::trajectory::ExecutorConfig),
     /// Make controller `index` (in the daemon's table) active, bumplessly.
     SwitchController(usize),
+    /// Replace the point obstacles of every controller with an obstacle subtask (issue 13;
+    /// checked by the control server). `Copy` data, nothing to free.
+    SetObstacles(armd_core::wire::ObstacleSet),
 }
 
 impl<const N: usize> LoopCommand<N> {

@@ -124,6 +124,9 @@ pub fn run_robot<const N: usize>(
     crate::config::trajectory::trajectory_configs(&cfg.extra, cfg.cycle.period)?;
     let controllers = build_table::<N>(&cfg.controllers, &cfg.robot)?;
     let names: Vec<&'static str> = controllers.names().collect();
+    let obstacle_controllers: Vec<bool> = (0..controllers.len())
+        .map(|i| controllers.get(i).is_some_and(|c| c.obstacles().is_some()))
+        .collect();
     let initial =
         controllers
             .index_of(&cfg.controller)
@@ -218,6 +221,7 @@ pub fn run_robot<const N: usize>(
         instance: cfg.instance.clone(),
         model,
         controller_names: names,
+        obstacle_controllers,
         ends: server_ends,
         shared: shared.clone(),
         config: cfg.clone(),

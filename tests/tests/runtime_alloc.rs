@@ -11,7 +11,8 @@
 //! The same on elbow2 under T_d with every backstepping law (Soltanpour & Shafiei 2009) and a
 //! planar task trajectory, and on ddarm with `compliance` (Kazerooni 1990) pressing on the
 //! plant's stiff wall (the force path of the law and its online bound in every cycle), and
-//! on hyriso with both HyRiSo laws (issue 13), their obstacle and joint-limit subtasks active.
+//! on hyriso with both HyRiSo laws (issue 13), their obstacle and joint-limit subtasks active
+//! and run-time obstacles set and cleared through the command ring (`SetObstacles`).
 //!
 //! A second part drives `ControlLoop::cycle` directly (no IPC) through the paths that only
 //! bad input reaches: refused states of every kind (`bad_state`), the fault hold, Resume, the
@@ -124,6 +125,7 @@ fn run(mode: LoopMode, tag: &str, duration: f64) -> (u64, u64, u64) {
             joint_disturbance: None,
             wall: None,
             controllers: "",
+            obstacles: None,
         },
         puma560(),
         q0,
@@ -164,6 +166,7 @@ fn run_elbow2_backstepping(mode: LoopMode, tag: &str, duration: f64) -> (u64, u6
             joint_disturbance: Some(vec![50.0, 10.0]),
             wall: None,
             controllers: "",
+            obstacles: None,
         },
         model,
         q0,
@@ -211,6 +214,7 @@ fn run_ddarm_compliance(mode: LoopMode, tag: &str, duration: f64) -> (u64, u64, 
                 damping: setup.wall_damping,
             }),
             controllers: "",
+            obstacles: None,
         },
         model,
         q0,
@@ -249,6 +253,9 @@ struct LoopRun<'a> {
     wall: Option<armd_plant::config::WallConfig>,
     /// `[controllers]` as TOML ("" = the defaults).
     controllers: &'a str,
+    /// Obstacles sent (`SetObstacles`) after each switch to a controller with an obstacle
+    /// subtask, alternating with a clear.
+    obstacles: Option<armd_core::wire::ObstacleSet>,
 }
 
 /// The same on hyriso (issue 13): from the spec's bent q0 on hold, a joint trajectory on
@@ -269,6 +276,15 @@ fn run_hyriso(mode: LoopMode, tag: &str, duration: f64) -> (u64, u64, u64) {
             wall: None,
             controllers:
                 "[hyriso.subtasks]\nobstacles = [[0.5, 0.2, 0.3, 0.01]]\njoint_limits = true\n",
+            // After each switch: two other obstacles (a SetObstacles through the ring, issue
+            // 13), so that applying a set is counted too.
+            obstacles: Some(
+                armd_core::wire::ObstacleSet::new(&[
+                    armd_core::wire::Obstacle::new(0.45, 0.25, 0.3, 0.01),
+                    armd_core::wire::Obstacle::new(-0.1, 0.45, 0.1, 0.02),
+                ])
+                .unwrap(),
+            ),
         },
         armd_core::model::hyriso(),
         q0,
@@ -399,9 +415,22 @@ fn run_robot<const N: usize, M: RobotModel<N> + Clone + 'static>(
             shared.status.read().trajectory.state == succeeded
         });
     }
-    for &c in &switches {
+    for (k, &c) in switches.iter().enumerate() {
         assert!(server.send(LoopCommand::SwitchController(c)).is_ok());
         wait("a controller switch", &|| index() == c);
+        if let Some(set) = r.obstacles.filter(|_| c != hold) {
+            // A set, then (after the next switch) the empty set: both are applied.
+            let set = if k % 2 == 0 {
+                set
+            } else {
+                armd_core::wire::ObstacleSet::empty()
+            };
+            assert!(server.send(LoopCommand::SetObstacles(set)).is_ok());
+            let n = set.len() as u32;
+            wait("the obstacles in the status", &|| {
+                shared.status.read().obstacles == n
+            });
+        }
         // Some cycles on each law.
         let at = shared.status.read().cycles;
         wait("50 cycles after a switch", &|| {

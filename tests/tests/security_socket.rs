@@ -350,6 +350,8 @@ fn read_only_members_read_and_hold_but_every_other_command_is_refused_naming_the
         (&["cancel", "--json"][..], "cancel"),
         (&["switch", "hold", "--json"][..], "switch_controller"),
         (&["record", "stop", "--json"][..], "stop_recording"),
+        // Issue 13: run-time obstacles are commanding (refused before any other check).
+        (&["obstacles", "clear", "--json"][..], "set_obstacles"),
     ] {
         let (code, out, err) = armctl_as(&viewer, &rig, &socket, args);
         assert_eq!(code, 4, "{args:?}: {out:?} {err}");

@@ -6,6 +6,7 @@ pub mod bench;
 pub mod demo;
 pub mod model;
 pub mod model_bounds;
+pub mod obstacles;
 pub mod record;
 pub mod replay;
 pub mod safety;

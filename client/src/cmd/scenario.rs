@@ -227,6 +227,12 @@ fn run_one(args: &ScenarioRunArgs, instance: &str) -> anyhow::Result<ExitCode> {
     })?;
     if let Some(dir) = &args.out {
         write_report(dir, &report)?;
+        // The planar robot's x-y figure (issue 13: the review's Fig. 4 and 5).
+        let obstacles = params.tuples("obstacles").unwrap_or(&[]);
+        if let Some(view) = crate::planar_plot::hyriso_scenario_view(&report, obstacles) {
+            let path = dir.join("hyriso-planar.png");
+            crate::planar_plot::plot_planar(&path, &view, 900)?;
+        }
     }
     if args.json {
         println!("{}", report.metrics.to_json_text(false)?);

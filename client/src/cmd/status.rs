@@ -270,6 +270,7 @@ pub fn status_json(s: &Status) -> serde_json::Value {
         "warnings": StatusWarnings::names(s.warnings),
         "controller": from_wire_name(&s.controller),
         "contact_margin": s.contact_margin.is_finite().then_some(s.contact_margin),
+        "obstacles": s.obstacles,
         "controller_index": s.controller_index,
         "robot": from_wire_name(&s.robot),
         "mode": TimingMode::from_u8(s.mode).map_or("unknown", TimingMode::name),
@@ -368,11 +369,14 @@ pub fn status_text(s: &Status) -> String {
     };
     let tr = &s.trajectory;
     let warnings = StatusWarnings::names(s.warnings);
-    let margin = if s.contact_margin.is_finite() {
+    let mut margin = if s.contact_margin.is_finite() {
         format!(" | contact margin {:.3}", s.contact_margin)
     } else {
         String::new()
     };
+    if s.obstacles > 0 {
+        margin.push_str(&format!(" | obstacles {}", s.obstacles));
+    }
     format!(
         "{} {} | {} | controller {}{margin} | cycles {} | t {:.3} s{}\n\
          faults: {} | warnings: {}\n\

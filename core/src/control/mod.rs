@@ -99,4 +99,13 @@ pub trait Controller<const N: usize>: Send {
     fn takes_task_references(&self) -> bool {
         false
     }
+    /// The point obstacles its null-space subtask avoids now, if it has one (the HyRiSo laws,
+    /// issue 13); `None`: it avoids no obstacles and `SetObstacles` is refused while it is
+    /// active.
+    fn obstacles(&self) -> Option<crate::wire::ObstacleSet> {
+        None
+    }
+    /// Replace the point obstacles avoided (between cycles: a `Copy` set, no allocation). A
+    /// controller without an obstacle subtask ignores it.
+    fn set_obstacles(&mut self, _obstacles: &crate::wire::ObstacleSet) {}
 }

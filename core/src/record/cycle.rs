@@ -9,7 +9,7 @@ use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector6};
 
 use crate::control::{ControlDiagnostics, ControlInput, JointReference, Reference, TaskReference};
 use crate::model::JVec;
-use crate::wire::{to_wire_array, AbortReason, JointState, TrajectoryState};
+use crate::wire::{to_wire_array, AbortReason, JointState, ObstacleSet, TrajectoryState};
 use crate::MAX_DOF;
 
 /// One control cycle, as pushed by the loop into the recorder ring. Plain `Copy` data with
@@ -80,6 +80,13 @@ pub struct CycleRecord {
     /// reset (`Controller::reset`) before this cycle's step, bit 6 the joint state received
     /// this cycle was refused (`bad_state`), bit 7 the wrench guard's compliant stop.
     pub flags: u32,
+    /// How many `SetObstacles` requests the loop has applied (0: the configured obstacles
+    /// still stand), and the obstacles in effect this cycle (issue 13). Not a per-cycle topic:
+    /// the recorder writes an `obstacles_set` event where the count changes (and at the start
+    /// of each file once it is non-zero), which the re-simulation applies at that cycle. A
+    /// decoded record has 0 and the empty set.
+    pub obstacles_applied: u32,
+    pub obstacles: ObstacleSet,
 }
 
 impl CycleRecord {

@@ -10,7 +10,35 @@
 
 use super::cycle::CycleRecord;
 use super::message::{event_kind, RecordEvent};
-use crate::wire::TrajectoryState;
+use crate::wire::{ObstacleSet, TrajectoryState};
+
+/// The `obstacles_set` event of cycle `rec`: the obstacles in effect there (issue 13).
+pub fn obstacles_event(rec: &CycleRecord) -> RecordEvent {
+    let set = &rec.obstacles;
+    let detail = match set.len() {
+        0 => "0 obstacles (cleared)".to_owned(),
+        1 => format!("1 obstacle (x,y,R,r m): {}", set.to_text()),
+        n => format!("{n} obstacles (x,y,R,r m): {}", set.to_text()),
+    };
+    RecordEvent::new(rec.t_ns, rec.cycle, event_kind::OBSTACLES_SET, detail)
+}
+
+/// The obstacles of an `obstacles_set` event's detail ([`obstacles_event`]), bit for bit.
+pub fn obstacles_of_event(detail: &str) -> Result<ObstacleSet, String> {
+    let bad = |why: &str| format!("obstacles_set event {detail:?}: {why}");
+    let (count, rest) = detail
+        .split_once(' ')
+        .ok_or_else(|| bad("no obstacle count"))?;
+    let count: usize = count.parse().map_err(|_| bad("no obstacle count"))?;
+    let set = match rest.split_once("): ") {
+        Some((_, list)) => ObstacleSet::parse(list).map_err(|e| bad(&e))?,
+        None => ObstacleSet::empty(),
+    };
+    if set.len() != count {
+        return Err(bad(&format!("{} obstacles listed", set.len())));
+    }
+    Ok(set)
+}
 
 /// The name of controller `index` of a recording's table (`#index` when it is not in it).
 pub fn controller_name(names: &[String], index: u8) -> String {
@@ -21,8 +49,8 @@ pub fn controller_name(names: &[String], index: u8) -> String {
 }
 
 /// The events cycle `rec` implies after cycle `prev`, stamped with `rec`'s time and cycle, in
-/// this order: controller switch, fault hold edge, the replaced trajectory's end, the new
-/// trajectory's start, the trajectory's end. `controllers` are the recording's controller
+/// this order: obstacles set, controller switch, fault hold edge, the replaced trajectory's
+/// end, the new trajectory's start, the trajectory's end. `controllers` are the recording's controller
 /// names, by table index.
 pub fn derived_events(
     prev: &CycleRecord,
@@ -30,6 +58,10 @@ pub fn derived_events(
     controllers: &[String],
 ) -> Vec<RecordEvent> {
     let mut out = Vec::new();
+    // First: the loop applies a SetObstacles before it steps the controller of this cycle.
+    if prev.obstacles_applied != rec.obstacles_applied {
+        out.push(obstacles_event(rec));
+    }
     let mut event = |kind: &str, detail: String| {
         out.push(RecordEvent::new(rec.t_ns, rec.cycle, kind, detail));
     };
@@ -255,6 +287,56 @@ mod tests {
                     "trajectory 3 aborted (fault) at 0.0 %"
                 )
             ]
+        );
+    }
+
+    #[test]
+    fn an_obstacle_change_is_evented_with_its_exact_values() {
+        use crate::wire::Obstacle;
+        let before = rec(9, 0, TrajectoryState::None, 0.0);
+        let set = ObstacleSet::new(&[
+            Obstacle::new(0.62, 0.1 + 0.2, 0.06, 0.03),
+            Obstacle::new(-0.1, 0.45, 0.1, 1.0 / 3.0),
+        ])
+        .unwrap();
+        let after = CycleRecord {
+            obstacles_applied: 1,
+            obstacles: set,
+            ..rec(10, 0, TrajectoryState::None, 0.0)
+        };
+        let events = derived_events(&before, &after, &names());
+        assert_eq!(
+            kinds(&events),
+            [(
+                "obstacles_set",
+                "2 obstacles (x,y,R,r m): 0.62,0.30000000000000004,0.06,0.03; -0.1,0.45,0.1,0.3333333333333333"
+            )]
+        );
+        assert_eq!(events[0].cycle, 10);
+        assert_eq!(obstacles_of_event(&events[0].detail).unwrap(), set);
+        // The same set again is no event; a clear is.
+        let still = CycleRecord { cycle: 11, ..after };
+        assert!(derived_events(&after, &still, &names()).is_empty());
+        let cleared = CycleRecord {
+            obstacles_applied: 2,
+            obstacles: ObstacleSet::empty(),
+            ..still
+        };
+        let events = derived_events(&still, &cleared, &names());
+        assert_eq!(kinds(&events), [("obstacles_set", "0 obstacles (cleared)")]);
+        assert!(obstacles_of_event(&events[0].detail).unwrap().is_empty());
+        let one = CycleRecord {
+            obstacles_applied: 3,
+            obstacles: ObstacleSet::new(&[Obstacle::new(0.5, 0.2, 0.3, 0.01)]).unwrap(),
+            ..still
+        };
+        assert_eq!(
+            obstacles_event(&one).detail,
+            "1 obstacle (x,y,R,r m): 0.5,0.2,0.3,0.01"
+        );
+        assert_eq!(
+            obstacles_of_event("3 obstacles (x,y,R,r m): 0.5,0.2,0.3,0.01").unwrap_err(),
+            "obstacles_set event \"3 obstacles (x,y,R,r m): 0.5,0.2,0.3,0.01\": 1 obstacles listed"
         );
     }
 

@@ -510,6 +510,11 @@ pub mod event_kind {
     /// A commanding request answered (accepted or rejected), with its client's identity
     /// (issue 17 §1.3; not part of the resimulated state).
     pub const CLIENT_REQUEST: &str = "client_request";
+    /// The loop applied a `SetObstacles` request this cycle (or a file starts after one):
+    /// the detail is `N obstacles (x,y,R,r m): x,y,R,r; ...` with every value in the text
+    /// that reads back to its exact bits (`armd_core::record::obstacles_of_event`), so that
+    /// `armctl replay --verify` applies the same set at the same cycle.
+    pub const OBSTACLES_SET: &str = "obstacles_set";
 }
 
 /// One `/events` message.

@@ -17,7 +17,7 @@ pub mod viewer;
 
 pub use clock::LoopClock;
 pub use cycle::{pose_arrays, pose_from_arrays, CycleRecord, GoalKind, UnrecordedInput};
-pub use events::{controller_name, derived_events};
+pub use events::{controller_name, derived_events, obstacles_event, obstacles_of_event};
 pub use message::{
     decode_into_record, decode_joint_state, event_kind, ns_from_stamp, stamp_from_ns, CycleEncoder,
     JointStateMsg, MessageError, RecordEvent, RecordStatus, BASE_FRAME,

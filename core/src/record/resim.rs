@@ -11,7 +11,10 @@
 //! - on cycles with a fresh state it is stepped with the recorded time, measured state,
 //!   measured torque and wrench, reference and goal ([`CycleRecord::control_input`]);
 //! - stale-state cycles are not stepped (the loop repeats the previous torque), nor are the
-//!   cycles of the wrench guard's compliant stop (the loop sends the stop torque).
+//!   cycles of the wrench guard's compliant stop (the loop sends the stop torque);
+//! - the run-time obstacles (`SetObstacles`, issue 13) are applied from the recording's
+//!   `obstacles_set` events ([`Resim::set_obstacles`]) before the cycle each names, as the
+//!   loop applied them before that cycle's step.
 
 use serde::Deserialize;
 
@@ -142,6 +145,18 @@ impl<const N: usize> Resim<N> {
             period: setup.cycle.period,
             active: None,
         })
+    }
+
+    /// Apply a recorded `obstacles_set` event (before the cycle it names is re-run): every
+    /// controller of the table with an obstacle subtask gets `obstacles`, as the loop does.
+    pub fn set_obstacles(&mut self, obstacles: &crate::wire::ObstacleSet) {
+        for i in 0..self.table.len() {
+            if let Some(c) = self.table.get_mut(i) {
+                if c.obstacles().is_some() {
+                    c.set_obstacles(obstacles);
+                }
+            }
+        }
     }
 
     /// Re-run recorded cycle `r` (cycles in recorded order) on `model`.

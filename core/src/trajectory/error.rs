@@ -54,6 +54,12 @@ pub enum RejectCode {
     /// The client is read-only (`[access] read_only_groups`): it may read and hold, not
     /// command (protocol 4). 35: 27..=34 are reserved for other components.
     ReadOnly = 35,
+    /// A `SetObstacles` request with an obstacle that is not finite or not 0 < r < R, or
+    /// more than `armd_core::wire::MAX_OBSTACLES` of them (issue 13).
+    InvalidObstacle = 36,
+    /// A `SetObstacles` request while the active controller has no obstacle subtask (only
+    /// the HyRiSo laws have one).
+    NoObstacleSubtask = 37,
 }
 
 impl RejectCode {
@@ -87,12 +93,14 @@ impl RejectCode {
             RejectCode::Superseded => "superseded",
             RejectCode::ComplianceBound => "compliance_bound",
             RejectCode::ReadOnly => "read_only",
+            RejectCode::InvalidObstacle => "invalid_obstacle",
+            RejectCode::NoObstacleSubtask => "no_obstacle_subtask",
         }
     }
 
     pub fn from_u16(v: u16) -> Option<Self> {
         use RejectCode::*;
-        const ALL: [RejectCode; 27] = [
+        const ALL: [RejectCode; 29] = [
             Empty,
             TooManyPoints,
             NotFinite,
@@ -120,6 +128,8 @@ impl RejectCode {
             Superseded,
             ComplianceBound,
             ReadOnly,
+            InvalidObstacle,
+            NoObstacleSubtask,
         ];
         ALL.into_iter().find(|c| *c as u16 == v)
     }

@@ -45,6 +45,11 @@ pub enum RequestKind {
     /// fault). A daemon older than this request answers `malformed` ("unknown request kind
     /// 9"), so it needs no protocol version of its own.
     RecordingStatus = 9,
+    /// Replace the point obstacles the active controller's null-space subtask avoids (the
+    /// HyRiSo laws, issue 13): one point per obstacle, `values[..4]` = x, y, R, r (m); no
+    /// point clears them (`super::decode_obstacles`). A daemon older than this request answers
+    /// `malformed` ("unknown request kind 10"), so it needs no protocol version of its own.
+    SetObstacles = 10,
 }
 
 impl RequestKind {
@@ -60,6 +65,7 @@ impl RequestKind {
             StopRecording,
             GetConfig,
             RecordingStatus,
+            SetObstacles,
         ]
         .into_iter()
         .find(|k| *k as u32 == v)
@@ -93,6 +99,7 @@ impl RequestKind {
             RequestKind::StopRecording => "stop_recording",
             RequestKind::GetConfig => "get_config",
             RequestKind::RecordingStatus => "recording_status",
+            RequestKind::SetObstacles => "set_obstacles",
         }
     }
 }
@@ -495,6 +502,9 @@ mod tests {
             RequestKind::from_u32(5),
             Some(RequestKind::SwitchController)
         );
+        assert_eq!(RequestKind::from_u32(10), Some(RequestKind::SetObstacles));
+        assert!(RequestKind::SetObstacles.is_commanding());
+        assert!(!RequestKind::SetObstacles.is_safety());
         assert_eq!(RequestKind::from_u32(99), None);
         let h = ControlRequestHeader::command(RequestKind::SwitchController, "hybrid");
         assert_eq!(h.name(), "hybrid");

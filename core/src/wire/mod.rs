@@ -15,6 +15,7 @@ mod client;
 mod control;
 mod faults;
 mod joint_state;
+mod obstacles;
 pub mod socket;
 mod status;
 mod torque_command;
@@ -30,6 +31,10 @@ pub use control::{
 };
 pub use faults::{Fault, Faults};
 pub use joint_state::JointState;
+pub use obstacles::{
+    decode_obstacles, encode_obstacle, encode_obstacles_header, parse_obstacle, Obstacle,
+    ObstacleError, ObstacleSet, MAX_OBSTACLES, OBSTACLE_FIELDS, OBSTACLE_VALUES,
+};
 pub use status::{
     AbortReason, DaemonState, Percentiles, Status, StatusWarnings, TimingMode, TimingStats,
     TrajectoryProgress, TrajectoryState, STATUS_CONTROLLER_NAME,

@@ -264,7 +264,11 @@ pub struct Status {
     pub contact_margin: f64,
     /// [`StatusWarnings`] bits: conditions worth an operator's eye that are not faults.
     pub warnings: u32,
-    pub reserved: u32,
+    /// Point obstacles the controllers with an obstacle subtask avoid now (the HyRiSo laws:
+    /// `[controllers.hyriso.subtasks] obstacles`, then every `SetObstacles` request); 0 when
+    /// no controller of the table has one. A reserved word before (always 0): the layout is
+    /// unchanged.
+    pub obstacles: u32,
     pub trajectory: TrajectoryProgress,
     pub timing: TimingStats,
     /// The last commanding request answered and its client (protocol 4; filled in by the
@@ -318,7 +322,7 @@ impl Status {
             torque_step_max: 0.0,
             contact_margin: f64::NAN,
             warnings: 0,
-            reserved: 0,
+            obstacles: 0,
             trajectory: TrajectoryProgress {
                 id: 0,
                 state: TrajectoryState::None as u8,

@@ -10,9 +10,9 @@ use armd_core::control::{
 use armd_core::model::{JVec, RobotModel};
 use armd_core::record::CycleRecord;
 use armd_core::wire::{
-    to_wire_array, to_wire_name, AbortReason, DaemonState, Fault, Faults, JointState, Status,
-    StatusWarnings, TimingMode, TimingStats, TorqueCommand, TrajectoryState, PROTOCOL_VERSION,
-    STATUS_CONTROLLER_NAME,
+    to_wire_array, to_wire_name, AbortReason, DaemonState, Fault, Faults, JointState, ObstacleSet,
+    Status, StatusWarnings, TimingMode, TimingStats, TorqueCommand, TrajectoryState,
+    PROTOCOL_VERSION, STATUS_CONTROLLER_NAME,
 };
 use armd_core::MAX_DOF;
 use nalgebra::Vector6;
@@ -117,6 +117,10 @@ pub struct ControlLoop<const N: usize> {
     stopping: bool,
     mode: TimingMode,
     rt_active: bool,
+    /// The obstacles of the controllers with an obstacle subtask (the configured ones until
+    /// a `SetObstacles`), and how many `SetObstacles` were applied (recorded, evented).
+    obstacles: ObstacleSet,
+    obstacles_applied: u32,
 }
 
 impl<const N: usize> ControlLoop<N> {
@@ -144,6 +148,10 @@ impl<const N: usize> ControlLoop<N> {
                 .get(setup.initial_controller)
                 .is_some_and(|c| c.takes_task_references()),
         );
+        // The configured obstacles (every HyRiSo law of a table is built with the same set).
+        let obstacles = (0..setup.controllers.len())
+            .find_map(|i| setup.controllers.get(i).and_then(|c| c.obstacles()))
+            .unwrap_or_default();
         let screen = StateScreen::new(setup.model.limits(), setup.period);
         let tracking_switch = TrackingSwitch::new(setup.controllers.tracking());
         Self {
@@ -186,6 +194,8 @@ impl<const N: usize> ControlLoop<N> {
             stopping: false,
             mode: setup.mode,
             rt_active: setup.rt_active,
+            obstacles,
+            obstacles_applied: 0,
         }
     }
 
@@ -347,8 +357,24 @@ impl<const N: usize> ControlLoop<N> {
                     self.switch_controller(i, t)
                 }
                 LoopCommand::ConfigureExecutor(config) => self.motion.configure(config),
+                LoopCommand::SetObstacles(set) => self.set_obstacles(&set),
             }
         }
+    }
+
+    /// New obstacles for every controller with an obstacle subtask, before this cycle's step
+    /// (the active one need not be the only one: a switch between the HyRiSo laws keeps
+    /// them). `Copy` sets: no allocation.
+    fn set_obstacles(&mut self, set: &ObstacleSet) {
+        for i in 0..self.controllers.len() {
+            if let Some(c) = self.controllers.get_mut(i) {
+                if c.obstacles().is_some() {
+                    c.set_obstacles(set);
+                }
+            }
+        }
+        self.obstacles = *set;
+        self.obstacles_applied = self.obstacles_applied.wrapping_add(1);
     }
 
     /// Resume: continue after a hold, or leave a fault hold (`nonfinite_torque`, `bad_state`,
@@ -723,6 +749,8 @@ impl<const N: usize> ControlLoop<N> {
         r.compute_ns = 0;
         r.deadline_misses = timing.missed_deadlines.min(u32::MAX as u64) as u32;
         r.flags = flags;
+        r.obstacles_applied = self.obstacles_applied;
+        r.obstacles = self.obstacles;
     }
 
     /// Write the loop's part of the status (timing percentiles are the status thread's).
@@ -753,6 +781,7 @@ impl<const N: usize> ControlLoop<N> {
         } else {
             0
         };
+        s.obstacles = self.obstacles.len() as u32;
         s.robot = to_wire_name_static(self.model.name());
         s.cycles = self.cycle;
         s.t_ns = self.t_ns;

@@ -10,8 +10,8 @@ use super::file_name::{recording_file_name, unix_now_ns, utc_timestamp};
 use super::writer::{mcap_sequence, ChunkOptions, RecordingWriter};
 use armd_core::record::viewer::ViewerModel;
 use armd_core::record::{
-    controller_name, derived_events, event_kind, CycleRecord, RecordEvent, RecordStatus,
-    RecordingMetadata,
+    controller_name, derived_events, event_kind, obstacles_event, CycleRecord, RecordEvent,
+    RecordStatus, RecordingMetadata,
 };
 use armd_core::wire::{Fault, TrajectoryState};
 use std::fs::File;
@@ -563,8 +563,18 @@ impl State {
             event_kind::RECORDING_STARTED,
             path.display().to_string(),
         );
+        // Obstacles set at run time before this file (issue 13): the re-simulation of this
+        // file alone must start from them, not from the configured ones.
+        let obstacles = self
+            .prev
+            .filter(|p| p.obstacles_applied != 0)
+            .map(|p| obstacles_event(&p));
         writer
             .write_event(&started)
+            .and_then(|_| match &obstacles {
+                Some(ev) => writer.write_event(ev),
+                None => Ok(()),
+            })
             .and_then(|_| writer.flush())
             .map_err(|error| RecorderError::Write {
                 path: path.clone(),

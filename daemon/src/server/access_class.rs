@@ -109,6 +109,7 @@ mod tests {
             RequestKind::SwitchController,
             RequestKind::StartRecording,
             RequestKind::StopRecording,
+            RequestKind::SetObstacles,
         ] {
             assert!(!read_only_may(kind), "{}", kind.name());
         }

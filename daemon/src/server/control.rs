@@ -35,6 +35,7 @@ use crate::config::trajectory::trajectory_configs;
 use crate::config::DaemonConfig;
 use crate::recorder::RecorderHandle;
 use crate::server::client_log::ClientLog;
+use crate::server::obstacles::{self, check_set_obstacles};
 use crate::server::reply::{
     check_request, issue_safety, Incoming, Reply, SafetyCommand, SocketRequest,
 };
@@ -53,6 +54,9 @@ pub struct ControlContext<const N: usize> {
     pub model: Arc<dyn RobotModel<N>>,
     /// Controller names, in table order (`SwitchController(index)`).
     pub controller_names: Vec<&'static str>,
+    /// Per controller, in table order: whether it has an obstacle subtask
+    /// (`Controller::obstacles` is `Some`; `SetObstacles` needs the active one to).
+    pub obstacle_controllers: Vec<bool>,
     pub ends: ServerEnds<N>,
     /// The loop's status snapshot (current q, trajectory progress, faults).
     pub shared: Arc<Shared>,
@@ -186,6 +190,7 @@ struct Server<const N: usize> {
     instance: String,
     validation: ValidationConfig,
     controller_names: Vec<&'static str>,
+    obstacle_controllers: Vec<bool>,
     /// `[controllers] tracking`: what a trajectory runs on under `hold`.
     tracking: String,
     ends: ServerEnds<N>,
@@ -246,6 +251,7 @@ fn run<const N: usize>(
         instance: ctx.instance.clone(),
         validation,
         controller_names: ctx.controller_names,
+        obstacle_controllers: ctx.obstacle_controllers,
         tracking: ctx.config.controllers.tracking.clone(),
         ends: ctx.ends,
         shared: ctx.shared,
@@ -388,6 +394,7 @@ impl<const N: usize> Server<N> {
                     ),
                 },
             },
+            RequestKind::SetObstacles => self.set_obstacles(&active),
             RequestKind::GetConfig => Reply::accepted(0, self.config_json.clone()),
             RequestKind::RecordingStatus => match &self.recorder {
                 None => Reply::rejected(
@@ -398,6 +405,28 @@ impl<const N: usize> Server<N> {
             },
         };
         active.respond(&reply);
+    }
+
+    /// `SetObstacles`: checked here in O(1) (at most `MAX_OBSTACLES` points, the count
+    /// compared first), then applied by the loop between two cycles. The active controller is
+    /// the status's: a switch still in the ring is not seen, which is harmless (the loop gives
+    /// the set to every controller with an obstacle subtask).
+    fn set_obstacles(&mut self, active: &Incoming) -> Reply {
+        let index = self.shared.status.read().controller_index as usize;
+        match check_set_obstacles(
+            &active.header(),
+            active.points(),
+            &self.controller_names,
+            &self.obstacle_controllers,
+            index,
+        ) {
+            Ok(set) => {
+                let text = obstacles::accepted_text(&set);
+                tracing::info!(obstacles = set.len(), "set_obstacles: {text}");
+                self.command(LoopCommand::SetObstacles(set), text)
+            }
+            Err(reply) => reply,
+        }
     }
 
     fn start_recording(&mut self, dir: &str) -> Reply {

@@ -8,6 +8,7 @@
 pub(crate) mod access_class;
 pub(crate) mod client_log;
 pub mod control;
+pub(crate) mod obstacles;
 pub mod reply;
 pub mod safety;
 pub mod socket;

@@ -1,11 +1,17 @@
-//! `--plot OUT.png`: joint tracking, errors, torques and controller state over time.
+//! `--plot OUT.png`: joint tracking, errors, torques and controller state over time; for the
+//! planar `hyriso` also `OUT-planar.png`, the x-y figure of [`crate::planar_plot`].
 
 use std::path::Path;
 
 use anyhow::{bail, Context, Result};
-use armd_core::record::CycleRecord;
+use armd_core::control::registry::{HyrisoConfig, HYRISO_ROBOT};
+use armd_core::model::JVec;
+use armd_core::record::resim::RecordedSetup;
+use armd_core::record::{event_kind, obstacles_of_event, CycleRecord};
+use armd_core::wire::Obstacle;
 
 use super::summary::Stats;
+use crate::planar_plot::{hyriso_view, planar_path, plot_planar};
 use crate::plot::{plot_panels, Panel, Series};
 
 /// Plot series, decimated to at most [`PlotData::MAX_POINTS`] samples while streaming.
@@ -92,6 +98,60 @@ impl PlotData {
         );
         plot_panels(out, &title, &t, &[q, err, tau, ctl], 1400, 320)
             .with_context(|| format!("--plot {}", out.display()))?;
+        let robot = stats.metadata.as_ref().map_or("", |m| m.robot.as_str());
+        if robot == HYRISO_ROBOT && n == 6 {
+            self.draw_planar(&planar_path(out), &title, stats)?;
+        }
         Ok(())
     }
+
+    /// The planar robot's x-y figure (issue 13): tip path (the model's FK of the measured q)
+    /// against the reference (the recorded desired tip), the shape at a few instants and
+    /// every obstacle the recording had (configured, then each `obstacles_set` event's).
+    fn draw_planar(&self, path: &Path, title: &str, stats: &Stats) -> Result<()> {
+        let t0 = self.all[0].t_ns;
+        let samples: Vec<(f64, JVec<6>, [f64; 2])> = self
+            .all
+            .iter()
+            .map(|r| {
+                (
+                    (r.t_ns - t0) as f64 * 1e-9,
+                    JVec::<6>::from_column_slice(&r.q[..6]),
+                    [r.ee_position_des[0], r.ee_position_des[1]],
+                )
+            })
+            .collect();
+        let view = hyriso_view(format!("{title}: x-y"), &samples, recorded_obstacles(stats));
+        plot_planar(path, &view, 900).with_context(|| format!("--plot {}", path.display()))?;
+        Ok(())
+    }
+}
+
+/// The obstacles a recording had: `[controllers.hyriso.subtasks] obstacles` of its
+/// configuration, then those of its `obstacles_set` events, each once.
+fn recorded_obstacles(stats: &Stats) -> Vec<Obstacle> {
+    let mut out: Vec<Obstacle> = Vec::new();
+    let configured = stats
+        .metadata
+        .as_ref()
+        .and_then(|m| RecordedSetup::from_toml(&m.config_toml).ok())
+        .and_then(|s| s.controllers.extra.get("hyriso").cloned())
+        .and_then(|v| v.try_into::<HyrisoConfig>().ok())
+        .map(|c| c.subtasks.obstacles)
+        .unwrap_or_default();
+    let evented = stats
+        .events
+        .iter()
+        .filter(|e| e.kind == event_kind::OBSTACLES_SET)
+        .filter_map(|e| obstacles_of_event(&e.detail).ok());
+    let all = configured
+        .iter()
+        .map(|o| Obstacle::new(o[0], o[1], o[2], o[3]))
+        .chain(evented.flat_map(|set| set.as_slice().to_vec()));
+    for o in all {
+        if !out.contains(&o) {
+            out.push(o);
+        }
+    }
+    out
 }

@@ -158,6 +158,10 @@ impl Stats {
             "client_requests": self.events.iter().filter(|e| e.kind == event_kind::CLIENT_REQUEST).map(|e| json!({
                 "cycle": e.cycle, "request": e.detail,
             })).collect::<Vec<_>>(),
+            // Run-time obstacles (issue 13): each SetObstacles the loop applied.
+            "obstacle_changes": self.events.iter().filter(|e| e.kind == event_kind::OBSTACLES_SET).map(|e| json!({
+                "cycle": e.cycle, "obstacles": e.detail,
+            })).collect::<Vec<_>>(),
             "trajectories": {
                 "accepted": count(event_kind::TRAJECTORY_ACCEPTED),
                 "finished": count(event_kind::TRAJECTORY_FINISHED),
@@ -241,6 +245,19 @@ pub(super) fn human_summary(s: &Stats) -> String {
         let _ = write!(o, "; cycle {}: {}", e.cycle, e.detail);
     }
     let _ = writeln!(o);
+    // Run-time obstacles (issue 13), when the recording has any change.
+    let obstacles: Vec<_> = s
+        .events
+        .iter()
+        .filter(|e| e.kind == event_kind::OBSTACLES_SET)
+        .collect();
+    if !obstacles.is_empty() {
+        let _ = write!(o, "obstacles: {} changes", obstacles.len());
+        for e in obstacles.iter().take(10) {
+            let _ = write!(o, "; cycle {}: {}", e.cycle, e.detail);
+        }
+        let _ = writeln!(o);
+    }
     // Who commanded the arm (issue 17 §1.3): one line per request, the first 20.
     let requests: Vec<_> = s
         .events

@@ -2,6 +2,7 @@
 //! (`armd_core::record::resim`), reporting the first cycle that differs or cannot be re-run.
 
 // `write!` into a `String` cannot fail: the `let _ =` below drop an `Ok`.
+use std::collections::VecDeque;
 use std::fmt::Write as _;
 use std::ops::ControlFlow;
 use std::path::PathBuf;
@@ -9,7 +10,8 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use armd_core::model::{robot_by_name, RobotModel, RobotVisitor};
 use armd_core::record::resim::{RecordedSetup, Replayed, Resim};
-use armd_core::record::RecordingMetadata;
+use armd_core::record::{event_kind, obstacles_of_event, RecordingMetadata};
+use armd_core::wire::ObstacleSet;
 use serde_json::json;
 
 use super::stream;
@@ -160,7 +162,30 @@ fn verify_n<const N: usize>(
     }
     let mut warned_no_goal = false;
     let mut stats = Stats::default();
-    stream(files, &mut stats, |r, _| {
+    // Run-time obstacles (issue 13): each `obstacles_set` event is applied before the cycle
+    // it names, as the loop applied the request before that cycle's step. The recorder writes
+    // an event before its cycle's messages, so it has been read by the time that cycle is.
+    let mut events_seen = 0usize;
+    let mut obstacles: VecDeque<(u64, ObstacleSet)> = VecDeque::new();
+    stream(files, &mut stats, |r, stats| {
+        for ev in &stats.events[events_seen..] {
+            if ev.kind != event_kind::OBSTACLES_SET {
+                continue;
+            }
+            match obstacles_of_event(&ev.detail) {
+                Ok(set) => obstacles.push_back((ev.cycle, set)),
+                Err(why) => {
+                    out.unsupported = Some((ev.cycle, why));
+                    return ControlFlow::Break(());
+                }
+            }
+        }
+        events_seen = stats.events.len();
+        while obstacles.front().is_some_and(|(c, _)| *c <= r.cycle) {
+            if let Some((_, set)) = obstacles.pop_front() {
+                resim.set_obstacles(&set);
+            }
+        }
         if out.first_cycle.is_none() {
             out.first_cycle = Some(r.cycle);
             if r.cycle != 0 {

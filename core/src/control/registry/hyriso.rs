@@ -222,7 +222,7 @@ pub fn build<const N: usize>(
     }
     let mut out = Vec::new();
     for c in config.build(&HyrisoParams::nominal())? {
-        let boxed: Box<dyn Controller<6>> = Box::new(c);
+        let boxed: Box<dyn Controller<6>> = Box::new(RuntimeObstacles(c));
         let any: Box<dyn Any> = Box::new(boxed);
         let same = any.downcast::<Box<dyn Controller<N>>>().map_err(|_| {
             error(format!(
@@ -232,6 +232,80 @@ pub fn build<const N: usize>(
         out.push(*same);
     }
     Ok(out)
+}
+
+// The table's entries must agree with the wire's capacity (one set fits every law).
+const _: () = assert!(crate::wire::MAX_OBSTACLES == crate::control::hyriso::MAX_OBSTACLES);
+
+/// A HyRiSo law as the daemon's table holds it: the law itself, plus its obstacles exposed
+/// through [`Controller::obstacles`] / [`Controller::set_obstacles`], so that a
+/// `SetObstacles` request (issue 13) replaces them between cycles. Every other method is the
+/// law's own (a method added to [`Controller`] and overridden by [`HyrisoPassivity`] must be
+/// forwarded here too).
+pub struct RuntimeObstacles(pub HyrisoPassivity);
+
+impl Controller<6> for RuntimeObstacles {
+    fn name(&self) -> &'static str {
+        self.0.name()
+    }
+    fn reset(&mut self, model: &dyn crate::model::RobotModel<6>, q: &JVec<6>, qd: &JVec<6>) {
+        self.0.reset(model, q, qd)
+    }
+    fn step(
+        &mut self,
+        model: &dyn crate::model::RobotModel<6>,
+        input: &crate::control::ControlInput<6>,
+    ) -> crate::control::ControlOutput<6> {
+        self.0.step(model, input)
+    }
+    fn tracks_trajectories(&self) -> bool {
+        self.0.tracks_trajectories()
+    }
+    fn diagnostic_names(&self) -> &'static [&'static str] {
+        self.0.diagnostic_names()
+    }
+    fn takes_task_references(&self) -> bool {
+        self.0.takes_task_references()
+    }
+    fn obstacles(&self) -> Option<crate::wire::ObstacleSet> {
+        let mut items = [crate::wire::Obstacle::default(); crate::wire::MAX_OBSTACLES];
+        let present = self.0.subtasks().obstacles();
+        for (slot, o) in items.iter_mut().zip(present) {
+            *slot = crate::wire::Obstacle::new(
+                o.center.x,
+                o.center.y,
+                o.avoid_distance,
+                o.safe_distance,
+            );
+        }
+        // The subtask checked them as the wire does (finite, 0 < r < R, at most 8), so this
+        // is the same set.
+        Some(crate::wire::ObstacleSet::new(&items[..present.len()]).unwrap_or_default())
+    }
+    /// The obstacles replaced, the obstacle gain and the joint-limit subtask kept (the gain is
+    /// the configured `k_psi_obstacles`). No allocation: the set and the subtasks are `Copy`.
+    fn set_obstacles(&mut self, obstacles: &crate::wire::ObstacleSet) {
+        let mut points = [PointObstacle {
+            center: Vector2::zeros(),
+            avoid_distance: 0.0,
+            safe_distance: 0.0,
+        }; crate::wire::MAX_OBSTACLES];
+        for (slot, o) in points.iter_mut().zip(obstacles.as_slice()) {
+            *slot = PointObstacle {
+                center: Vector2::new(o.x, o.y),
+                avoid_distance: o.avoid_distance,
+                safe_distance: o.safe_distance,
+            };
+        }
+        let current = *self.0.subtasks();
+        // A checked set (ObstacleSet::new: finite, 0 < r < R, at most MAX_OBSTACLES) passes the
+        // subtask's own check; should it not, the obstacles stay as they were.
+        if let Ok(next) =
+            current.with_obstacles(&points[..obstacles.len()], current.obstacle_gain())
+        {
+            self.0.set_subtasks(next);
+        }
+    }
 }
 
 #[cfg(test)]
@@ -315,6 +389,70 @@ mod tests {
         );
         assert!(err("[hyriso]\nstiffness = 3\n")
             .starts_with("[controllers.hyriso]: unknown field `stiffness`"));
+    }
+
+    /// Regression-style check of the run-time path (issue 13): the table's entries expose
+    /// the configured obstacles, take a new set (gain and joint limits kept) and then step
+    /// exactly as a law built with that set does.
+    #[test]
+    fn table_entries_take_run_time_obstacles_and_step_as_a_law_built_with_them() {
+        use crate::wire::{Obstacle, ObstacleSet};
+        let section = "[subtasks]\nobstacles = [[0.62, 0.3, 0.06, 0.03]]\njoint_limits = true\n";
+        let c: HyrisoConfig = toml::from_str(section).unwrap();
+        let robot = HyrisoParams::nominal();
+        let [law, _] = c.build(&robot).unwrap();
+        let mut entry = RuntimeObstacles(law);
+        assert_eq!(
+            entry.obstacles().unwrap().as_slice(),
+            [Obstacle::new(0.62, 0.3, 0.06, 0.03)]
+        );
+        let set = ObstacleSet::new(&[
+            Obstacle::new(0.5, 0.2, 0.3, 0.01),
+            Obstacle::new(-0.1, 0.45, 0.1, 0.02),
+        ])
+        .unwrap();
+        entry.set_obstacles(&set);
+        assert_eq!(entry.obstacles().unwrap(), set);
+        let subtasks = entry.0.subtasks();
+        assert_eq!(subtasks.obstacle_gain(), 0.01);
+        assert!(subtasks.joint_limits().is_some());
+        // The same law built with those obstacles in its section.
+        let other: HyrisoConfig = toml::from_str(
+            "[subtasks]\nobstacles = [[0.5, 0.2, 0.3, 0.01], [-0.1, 0.45, 0.1, 0.02]]\njoint_limits = true\n",
+        )
+        .unwrap();
+        let [mut built, _] = other.build(&robot).unwrap();
+        let truth = hyriso();
+        let q = JVec::<6>::from([-0.2966, 0.4820, 0.5247, 0.6474, 0.5419, 0.5335]);
+        let reference = Reference::Joint(JointReference {
+            q,
+            qd: JVec::zeros(),
+            qdd: JVec::zeros(),
+        });
+        let input = ControlInput {
+            t: 0.0,
+            dt: 1e-3,
+            q,
+            qd: JVec::zeros(),
+            tau_measured: JVec::zeros(),
+            wrench: Default::default(),
+            reference,
+            goal: reference,
+        };
+        let a = entry.step(&truth, &input);
+        let b = built.step(&truth, &input);
+        assert_eq!(a.tau, b.tau);
+        // ψ_s differs from the configured set's: the obstacles are in the law.
+        let [mut configured, _] = c.build(&robot).unwrap();
+        assert_ne!(configured.step(&truth, &input).tau, a.tau);
+        // Cleared: no obstacle left, the law's distance diagnostic is infinite (joint limits
+        // still active).
+        entry.set_obstacles(&ObstacleSet::empty());
+        assert!(entry.obstacles().unwrap().is_empty());
+        assert_eq!(
+            entry.step(&truth, &input).diagnostics.extra[8],
+            f64::INFINITY
+        );
     }
 
     #[test]
