@@ -296,7 +296,7 @@ mod tests {
         let before = rec(9, 0, TrajectoryState::None, 0.0);
         let set = ObstacleSet::new(&[
             Obstacle::new(0.62, 0.1 + 0.2, 0.06, 0.03),
-            Obstacle::new(-0.1, 0.45, 0.1, 1.0 / 3.0),
+            Obstacle::new(-0.1, 0.45, 0.5, 1.0 / 3.0),
         ])
         .unwrap();
         let after = CycleRecord {
@@ -309,7 +309,7 @@ mod tests {
             kinds(&events),
             [(
                 "obstacles_set",
-                "2 obstacles (x,y,R,r m): 0.62,0.30000000000000004,0.06,0.03; -0.1,0.45,0.1,0.3333333333333333"
+                "2 obstacles (x,y,R,r m): 0.62,0.30000000000000004,0.06,0.03; -0.1,0.45,0.5,0.3333333333333333"
             )]
         );
         assert_eq!(events[0].cycle, 10);
