@@ -93,7 +93,8 @@ struct Stamped<const N: usize> {
 }
 
 /// Why a command was not handed to the loop. Carries the command back (a trajectory must be
-/// freed by the caller, outside the loop).
+/// freed by the caller, outside the loop). Large (a `LoopCommand` holds an obstacle set inline,
+/// 264 B) on purpose: boxing the set would make the loop free memory when it takes it.
 pub enum SendError<const N: usize> {
     /// No room in the ring (for a non-safety command: none outside the reserved slots).
     Full(LoopCommand<N>),
@@ -145,6 +146,7 @@ impl<const N: usize> CommandSender<N> {
         self.reserve
     }
 
+    #[allow(clippy::result_large_err)] // see SendError: the command comes back by value
     fn push(
         state: &mut SenderState<N>,
         reserve: usize,
@@ -169,6 +171,7 @@ impl<const N: usize> CommandSender<N> {
 
     /// Issue `command`; returns its stamp (see [`CommandSender::taken`]). Hold and cancel bump
     /// the stop generation.
+    #[allow(clippy::result_large_err)] // see SendError: the command comes back by value
     pub fn send(&self, command: LoopCommand<N>) -> Result<u64, SendError<N>> {
         let mut state = self.lock();
         Self::push(&mut state, self.reserve, command)
@@ -176,6 +179,7 @@ impl<const N: usize> CommandSender<N> {
 
     /// Hand a validated trajectory to the loop unless a hold or cancel was issued since
     /// `generation` was read ([`CommandSender::stop_generation`] when the submission arrived).
+    #[allow(clippy::result_large_err)] // see SendError: the command comes back by value
     pub fn execute_if_current(
         &self,
         traj: Box<Trajectory<N>>,
@@ -211,6 +215,7 @@ pub struct ServerEnds<const N: usize> {
 impl<const N: usize> ServerEnds<N> {
     /// Send a command; gives it back when the ring is full (or, for a trajectory, when a hold
     /// or cancel was issued meanwhile: never for this plain form, which does not check).
+    #[allow(clippy::result_large_err)] // see SendError: the command comes back by value
     pub fn send(&mut self, cmd: LoopCommand<N>) -> Result<(), LoopCommand<N>> {
         self.commands
             .send(cmd)

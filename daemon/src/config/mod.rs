@@ -120,10 +120,10 @@ impl Default for LoopConfig {
             // threshold declared a live plant lost each time (docs/runtime.md, "Plant loss").
             plant_lost_after: 20,
             fast_sample_timeout: 0.1,
-            // 32 768 records (40.6 MB, 32.8 s at 1 kHz), not 4096 (4.1 s): the recorder thread's
+            // 32 768 records (54 MB, 32.8 s at 1 kHz), not 4096 (4.1 s): the recorder thread's
             // writes stalled for about 14 s while another process wrote 481 MB to the same
             // disk (the 60-minute soak, docs/runtime.md), and a 4.1 s ring dropped 10 141
-            // records. Locked memory stays within the units' LimitMEMLOCK (128 MB).
+            // records. Locked memory stays within armd.service's LimitMEMLOCK (160 MB).
             recorder_ring: 32_768,
             command_ring: 64,
         }
@@ -359,7 +359,7 @@ pub mod range {
     pub const PLANT_LOST_MAX_S: f64 = 1.0;
     /// `loop.fast_sample_timeout`, s of wall time (also bounds how long SIGTERM waits).
     pub const FAST_SAMPLE_TIMEOUT: (f64, f64) = (1e-3, 10.0);
-    /// `loop.recorder_ring`, cycle records of 1240 B: at most 65 536 (81 MB, 65 s at 1 kHz).
+    /// `loop.recorder_ring`, cycle records of 1648 B: at most 65 536 (108 MB, 65 s at 1 kHz).
     pub const RECORDER_RING: (usize, usize) = (2, 65_536);
     /// `loop.command_ring`, commands.
     pub const COMMAND_RING: (usize, usize) = (2, 4096);
