@@ -435,8 +435,12 @@ impl State {
                 let _ = reply.send(r);
             }
             Command::Stop { reply } => {
-                // Everything the loop pushed before the request belongs in the file.
-                while let Ok(rec) = self.consumer.pop() {
+                // Everything the loop pushed before the request belongs in the file, and only
+                // that: a fast-mode loop refills the ring as fast as it is drained (it waits for
+                // room), so draining "until empty" never ended once the records grew to 1648 B
+                // (regression: `record stop` timed out after a motion in fast mode).
+                for _ in 0..self.consumer.slots() {
+                    let Ok(rec) = self.consumer.pop() else { break };
                     self.on_record(&rec);
                 }
                 self.drain_events(events);
